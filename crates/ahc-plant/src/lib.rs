@@ -1,0 +1,282 @@
+//! The winch plant of Li et al., J. Mar. Sci. Eng. 2024, 12, 346 (eqs. 1-11), as plain Rust.
+//!
+//! Knows nothing of configuration files, IPC or time: [`Plant::step`] advances a [`PlantState`] by one
+//! control tick under a held [`PlantInput`], with fixed-step RK4 substeps.
+//!
+//! # Frame and signs (used everywhere in this project)
+//! * Ship heave `x_h` is positive **up**; its acceleration `a_h` likewise.
+//! * The plant is written in ship-relative coordinates. `s` is the distance of the load below the
+//!   ship-fixed sheave (positive **down**), so the load's earth-fixed height is `x_h - s` + const.
+//! * The motor shaft angle `theta` and speed `omega` are positive when **hauling in**. The paid-out
+//!   (unstretched) rope length is `L0 - (R/i) * theta`.
+//! * Rope stretch `dl = s - L0 + (R/i) * theta` (eq. 9-10 rearranged); tension
+//!   `T = max(0, k_l dl + C_l dl')` (a rope cannot push).
+//! * Load, two-mass form of eq. 11: `m s'' = m g - T + m a_h`. Eq. 11 read literally adds `m g` to a
+//!   tension that already contains the static stretch, counting gravity twice. With heave positive up
+//!   the inertial term is `+ m a_h` (a ship accelerating up pulls the sheave away from the load).
+//! * Secondary unit, eqs. 7-8 as one signed equation: `J w' = p_s D - B w - (R/i) T`. The unit is a
+//!   motor (draws flow from the network) when `p_s D w > 0` and a pump (returns flow) when `< 0`.
+
+mod params;
+mod state;
+
+pub use params::{PlantError, PlantParams, ValveModel};
+pub use state::PlantState;
+
+/// What the plant is given for one control tick; held constant over the tick (zero-order hold).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlantInput {
+    /// Servo-valve current, A. Saturated at ±`i_max` by the valve itself.
+    pub valve_a: f64,
+    /// Ship heave acceleration applied to the load, m/s², positive up (taken at mid-tick by callers).
+    pub heave_acc_m_s2: f64,
+    /// Winch brake engaged: the drum is held (an ideal brake; not in the paper, it is the safe state
+    /// of the real-time system), and the secondary unit neither draws nor returns energy.
+    pub brake: bool,
+}
+
+/// What sensors on the real winch would read, derived from a [`PlantState`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlantOutputs {
+    /// Control-cylinder piston position, m (positive = displacement hauling in).
+    pub piston_m: f64,
+    /// Motor shaft speed, rad/s, positive hauling in.
+    pub winch_speed_rad_s: f64,
+    /// Load displacement below its initial ship-relative position, m, positive paying out (down).
+    pub payout_m: f64,
+    /// Control-cylinder pressure difference, Pa.
+    pub pressure_pa: f64,
+    /// Rope tension, N.
+    pub tension_n: f64,
+    /// Hydraulic power drawn from the constant-pressure network, W (negative = recovered).
+    pub hydraulic_power_w: f64,
+}
+
+/// A validated plant: parameters plus the constants derived from them once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plant {
+    p: PlantParams,
+    /// D_max / x_gmax, m³/(rad·m) (eq. 6).
+    disp_gain: f64,
+    /// R / i_jt, m/rad: rope metres per motor radian.
+    rope_ratio: f64,
+    /// 4 β_e / V_t, Pa/m³ (eq. 3).
+    hyd_cap: f64,
+    /// Unstretched rope length paid out at theta = 0, m.
+    l0: f64,
+    /// Load position `s` at the static equilibrium, m.
+    s0: f64,
+}
+
+impl Plant {
+    /// Validates `params` and precomputes the derived constants.
+    pub fn new(params: PlantParams) -> Result<Self, PlantError> {
+        params.validate()?;
+        let disp_gain = params.d_max_m3_per_rad() / params.x_gmax_m;
+        let rope_ratio = params.drum_radius_m / params.gear_ratio;
+        let hyd_cap = 4.0 * params.beta_e_pa / params.v_t_m3;
+        let l0 = params.rope_length_m;
+        let s0 = l0 + params.m_eq_kg * params.g_m_s2 / params.k_l_n_per_m;
+        Ok(Self {
+            p: params,
+            disp_gain,
+            rope_ratio,
+            hyd_cap,
+            l0,
+            s0,
+        })
+    }
+
+    pub fn params(&self) -> &PlantParams {
+        &self.p
+    }
+
+    /// R / i_jt, m of rope per rad of motor shaft.
+    pub fn rope_ratio(&self) -> f64 {
+        self.rope_ratio
+    }
+
+    /// Maximum rope speed at the speed limit n_max, m/s (0.500 m/s for Table 2).
+    pub fn max_rope_speed_m_s(&self) -> f64 {
+        self.p.omega_max_rad_s() * self.rope_ratio
+    }
+
+    /// Maximum static pull at full displacement, N (15.92 kN for Table 2).
+    pub fn max_pull_n(&self) -> f64 {
+        self.p.p_s_pa * self.p.d_max_m3_per_rad() / self.rope_ratio
+    }
+
+    /// Hydraulic natural frequency of the control piston, rad/s: sqrt(4 β_e A_g² / (V_t m_g)).
+    pub fn piston_hydraulic_mode_rad_s(&self) -> f64 {
+        (self.hyd_cap * self.p.a_g_m2 * self.p.a_g_m2 / self.p.m_g_kg).sqrt()
+    }
+
+    /// Displacement of eq. 6, clamped at ±D_max, m³/rad.
+    #[inline]
+    pub fn displacement(&self, x_g: f64) -> f64 {
+        self.disp_gain * x_g.clamp(-self.p.x_gmax_m, self.p.x_gmax_m)
+    }
+
+    /// Valve current that holds the static equilibrium (balances the leakage `C_t p`), A.
+    pub fn equilibrium_current_a(&self) -> f64 {
+        let eq = self.equilibrium();
+        self.p.c_t * eq.p / self.p.k_v
+    }
+
+    /// The exact static equilibrium: winch at rest, rope tension = m g, the piston at the displacement
+    /// whose torque holds the load (eq. 7 with w' = w = 0), the cylinder pressure that holds the piston
+    /// against its spring (eq. 5) and the valve flow that balances the leakage (eq. 3).
+    pub fn equilibrium(&self) -> PlantState {
+        let p = &self.p;
+        let tension = p.m_eq_kg * p.g_m_s2;
+        let d = self.rope_ratio * tension / p.p_s_pa;
+        let x_g = d / self.disp_gain;
+        let pressure = (p.k_g_n_per_m * x_g + 0.0) / p.a_g_m2;
+        let q = p.c_t * pressure;
+        PlantState {
+            x_g,
+            v_g: 0.0,
+            p: pressure,
+            q_v: q,
+            q_v_dot: 0.0,
+            theta: 0.0,
+            omega: 0.0,
+            s: self.s0,
+            s_dot: 0.0,
+            e_motor_j: 0.0,
+            e_pump_j: 0.0,
+            e_diss_j: 0.0,
+        }
+    }
+
+    /// Rope stretch, m, and its rate, m/s (eqs. 9-10 in the frame of the module docs).
+    #[inline]
+    fn stretch(&self, x: &PlantState) -> (f64, f64) {
+        let dl = x.s - self.l0 + self.rope_ratio * x.theta;
+        let dl_dot = x.s_dot + self.rope_ratio * x.omega;
+        (dl, dl_dot)
+    }
+
+    /// Rope tension, N: `max(0, k_l dl + C_l dl')`.
+    #[inline]
+    pub fn tension(&self, x: &PlantState) -> f64 {
+        let (dl, dl_dot) = self.stretch(x);
+        (self.p.k_l_n_per_m * dl + self.p.c_l_n_s_per_m * dl_dot).max(0.0)
+    }
+
+    /// Sensor view of a state.
+    pub fn outputs(&self, x: &PlantState) -> PlantOutputs {
+        PlantOutputs {
+            piston_m: x.x_g,
+            winch_speed_rad_s: x.omega,
+            payout_m: x.s - self.s0,
+            pressure_pa: x.p,
+            tension_n: self.tension(x),
+            hydraulic_power_w: self.p.p_s_pa * self.displacement(x.x_g) * x.omega,
+        }
+    }
+
+    /// Time derivative of the state (eqs. 1-11) under a held input.
+    #[inline]
+    pub fn derivative(&self, x: &PlantState, u: &PlantInput) -> PlantState {
+        let p = &self.p;
+        let i = u.valve_a.clamp(-p.i_max_a, p.i_max_a);
+        // Servo valve: eq. 2 (proportional) or eq. 1 (second order).
+        let (q, q_v_dot, q_v_ddot) = match p.valve {
+            ValveModel::Proportional => (p.k_v * i, 0.0, 0.0),
+            ValveModel::SecondOrder { omega_n, zeta } => (
+                x.q_v,
+                x.q_v_dot,
+                omega_n * omega_n * (p.k_v * i - x.q_v) - 2.0 * zeta * omega_n * x.q_v_dot,
+            ),
+        };
+        // Control cylinder: continuity eq. 3 (C_t of eq. 4 given as one coefficient) and forces eq. 5.
+        let p_dot = self.hyd_cap * (q - p.a_g_m2 * x.v_g - p.c_t * x.p);
+        let friction = p.f_fg_n * sign(x.v_g);
+        let a_g = (p.a_g_m2 * x.p - p.b_g_n_s_per_m * x.v_g - p.k_g_n_per_m * x.x_g - friction)
+            / p.m_g_kg;
+        // Rope and load: eqs. 9-11, two-mass form.
+        let tension = self.tension(x);
+        let (_, dl_dot) = self.stretch(x);
+        let s_ddot = p.g_m_s2 - tension / p.m_eq_kg + u.heave_acc_m_s2;
+        // Secondary unit, eqs. 7-8 (signed), eq. 6 for the displacement.
+        let d = self.displacement(x.x_g);
+        let power = p.p_s_pa * d * x.omega;
+        let (theta_dot, omega_dot) = if u.brake {
+            (0.0, 0.0)
+        } else {
+            (
+                x.omega,
+                (p.p_s_pa * d - p.b_er * x.omega - self.rope_ratio * tension) / p.j_er_kg_m2,
+            )
+        };
+        let rope_loss = if tension > 0.0 {
+            p.c_l_n_s_per_m * dl_dot * dl_dot
+        } else {
+            0.0
+        };
+        PlantState {
+            x_g: x.v_g,
+            v_g: a_g,
+            p: p_dot,
+            q_v: q_v_dot,
+            q_v_dot: q_v_ddot,
+            theta: theta_dot,
+            omega: omega_dot,
+            s: x.s_dot,
+            s_dot: s_ddot,
+            e_motor_j: if u.brake { 0.0 } else { power.max(0.0) },
+            e_pump_j: if u.brake { 0.0 } else { (-power).max(0.0) },
+            e_diss_j: p.b_er * x.omega * x.omega + rope_loss,
+        }
+    }
+
+    /// Advances `x` by `dt` seconds in `substeps` classical RK4 steps with `u` held.
+    ///
+    /// The project's reference integrator: 10 substeps of 0.1 ms per 1 ms tick (the piston's
+    /// hydraulic mode is ≈ 1480 rad/s). Allocation-free; cost is 4 `derivative` calls per substep.
+    pub fn step(&self, x: &mut PlantState, u: &PlantInput, dt: f64, substeps: u32) {
+        let h = dt / f64::from(substeps.max(1));
+        if u.brake {
+            // An ideal spring-applied brake: the drum stops and is held.
+            x.omega = 0.0;
+        }
+        for _ in 0..substeps.max(1) {
+            let k1 = self.derivative(x, u);
+            let k2 = self.derivative(&x.add_scaled(&k1, 0.5 * h), u);
+            let k3 = self.derivative(&x.add_scaled(&k2, 0.5 * h), u);
+            let k4 = self.derivative(&x.add_scaled(&k3, h), u);
+            *x = x.rk4_combine(&k1, &k2, &k3, &k4, h);
+        }
+    }
+
+    /// Mechanical energy of the winch and load relative to the equilibrium, J: kinetic energy of
+    /// shaft and load, rope strain energy, and gravity (ship frame, no heave acceleration).
+    /// With the energy integrals of the state, `e_motor - e_pump = ΔE_mech + e_diss` holds.
+    pub fn mechanical_energy_j(&self, x: &PlantState) -> f64 {
+        let p = &self.p;
+        let (dl, _) = self.stretch(x);
+        let strain = if dl > 0.0 {
+            0.5 * p.k_l_n_per_m * dl * dl
+        } else {
+            0.0
+        };
+        0.5 * p.j_er_kg_m2 * x.omega * x.omega + 0.5 * p.m_eq_kg * x.s_dot * x.s_dot + strain
+            - p.m_eq_kg * p.g_m_s2 * (x.s - self.s0)
+    }
+}
+
+/// Sign with `sign(0) = 0` (Rust's `f64::signum(0.0)` is 1.0).
+#[inline]
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,165 @@
+use super::*;
+
+fn plant() -> Plant {
+    Plant::new(PlantParams::table2()).expect("Table 2 is valid")
+}
+
+#[test]
+fn derived_checks_of_table2() {
+    let p = plant();
+    assert!(
+        (p.max_rope_speed_m_s() - 0.500).abs() < 0.0005,
+        "{}",
+        p.max_rope_speed_m_s()
+    );
+    assert!(
+        (p.max_pull_n() - 15_920.0).abs() < 5.0,
+        "{}",
+        p.max_pull_n()
+    );
+    let eq = p.equilibrium();
+    assert!(
+        (eq.x_g - 6.16e-3).abs() < 0.005e-3,
+        "static piston {}",
+        eq.x_g
+    );
+    assert!((p.piston_hydraulic_mode_rad_s() - 1479.0).abs() < 1.0);
+    assert!((p.params().omega_max_rad_s() - 69.534).abs() < 0.001);
+}
+
+#[test]
+fn equilibrium_is_static() {
+    let p = plant();
+    let eq = p.equilibrium();
+    let u = PlantInput {
+        valve_a: p.equilibrium_current_a(),
+        ..Default::default()
+    };
+    let d = p.derivative(&eq, &u);
+    assert!((p.tension(&eq) - 1000.0 * 9.81).abs() < 1e-9);
+    assert!(d.v_g.abs() < 1e-9, "piston accel {}", d.v_g);
+    assert!(d.p.abs() < 1e-3, "pressure rate {}", d.p);
+    assert!(d.omega.abs() < 1e-9, "shaft accel {}", d.omega);
+    assert!(d.s_dot.abs() < 1e-12, "load accel {}", d.s_dot);
+    // And it stays there for a second of simulation.
+    let mut x = eq;
+    for _ in 0..1000 {
+        p.step(&mut x, &u, 1e-3, 10);
+    }
+    assert!((x.x_g - eq.x_g).abs() < 1e-12 && (x.s - eq.s).abs() < 1e-12 && x.omega.abs() < 1e-12);
+}
+
+#[test]
+fn second_order_valve_equilibrium_is_static() {
+    let mut params = PlantParams::table2();
+    params.valve = ValveModel::SecondOrder {
+        omega_n: 628.3,
+        zeta: 0.7,
+    };
+    let p = Plant::new(params).unwrap();
+    let eq = p.equilibrium();
+    let u = PlantInput {
+        valve_a: p.equilibrium_current_a(),
+        ..Default::default()
+    };
+    let d = p.derivative(&eq, &u);
+    assert!(d.q_v_dot.abs() < 1e-18 && d.p.abs() < 1e-3);
+}
+
+/// A small valve-current bump from the equilibrium, kept clear of the displacement clamp and of a
+/// slack rope so that the right-hand side is smooth.
+fn bump_run(substeps: u32) -> PlantState {
+    let p = plant();
+    let mut x = p.equilibrium();
+    let u = PlantInput {
+        valve_a: p.equilibrium_current_a() + 1e-4,
+        ..Default::default()
+    };
+    for _ in 0..100 {
+        p.step(&mut x, &u, 1e-3, substeps);
+    }
+    x
+}
+
+#[test]
+fn rk4_converges_at_fourth_order() {
+    let reference = bump_run(1280);
+    let err = |x: PlantState| {
+        // Errors in the states scaled to their magnitudes in this run.
+        ((x.x_g - reference.x_g) / 1e-3).abs()
+            + ((x.p - reference.p) / 1e5).abs()
+            + ((x.omega - reference.omega) / 1.0).abs()
+            + ((x.s - reference.s) / 1e-2).abs()
+    };
+    // Substeps of 1, 0.5 and 0.25 ms. From 8 substeps a tick (0.125 ms) on, the error of this run is
+    // at the rounding floor (~1e-10 in these units; measured), so finer steps cannot show the order:
+    // the project default of 10 substeps is already there.
+    let (e1, e2, e4) = (err(bump_run(1)), err(bump_run(2)), err(bump_run(4)));
+    let (r1, r2) = (e1 / e2, e2 / e4);
+    assert!((14.0..18.0).contains(&r1), "ratio {r1} ({e1:e} / {e2:e})");
+    assert!((14.0..18.0).contains(&r2), "ratio {r2} ({e2:e} / {e4:e})");
+    assert!(err(bump_run(10)) < 1e-9);
+}
+
+#[test]
+fn energy_is_conserved_in_the_bookkeeping() {
+    let p = plant();
+    let mut x = p.equilibrium();
+    let e0 = p.mechanical_energy_j(&x);
+    // Haul in for half a second, then pay out: the unit works as a motor, then as a pump.
+    let i_eq = p.equilibrium_current_a();
+    for k in 0..2000 {
+        let valve_a = if k < 300 { i_eq + 2e-4 } else { i_eq - 2e-4 };
+        let u = PlantInput {
+            valve_a,
+            ..Default::default()
+        };
+        p.step(&mut x, &u, 1e-3, 10);
+    }
+    assert!(x.e_motor_j > 10.0, "motor energy {}", x.e_motor_j);
+    assert!(x.e_pump_j > 10.0, "pump energy {}", x.e_pump_j);
+    let hydraulic = x.e_motor_j - x.e_pump_j;
+    let mechanical = p.mechanical_energy_j(&x) - e0 + x.e_diss_j;
+    let scale = x.e_motor_j + x.e_pump_j;
+    assert!(
+        (hydraulic - mechanical).abs() < 1e-6 * scale,
+        "hydraulic {hydraulic} J, mechanical + losses {mechanical} J"
+    );
+}
+
+#[test]
+fn validation_names_the_field() {
+    let mut params = PlantParams::table2();
+    params.m_eq_kg = -1.0;
+    assert_eq!(
+        params.validate(),
+        Err(PlantError::NotPositive("m_eq", -1.0))
+    );
+    let mut params = PlantParams::table2();
+    params.beta_e_pa = f64::NAN;
+    assert_eq!(params.validate(), Err(PlantError::NonFinite("beta_e")));
+    let mut params = PlantParams::table2();
+    params.m_eq_kg = 2000.0;
+    assert!(matches!(
+        params.validate(),
+        Err(PlantError::LoadTooHeavy { .. })
+    ));
+}
+
+#[test]
+fn brake_holds_the_drum() {
+    let p = plant();
+    let mut x = p.equilibrium();
+    x.omega = 5.0;
+    let theta0 = x.theta;
+    let u = PlantInput {
+        valve_a: 0.01,
+        heave_acc_m_s2: 0.0,
+        brake: true,
+    };
+    for _ in 0..100 {
+        p.step(&mut x, &u, 1e-3, 10);
+    }
+    assert_eq!(x.omega, 0.0);
+    assert_eq!(x.theta, theta0);
+}
