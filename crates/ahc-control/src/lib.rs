@@ -1,0 +1,341 @@
+//! Controllers of the heave-compensation winch: three nested loops (load position → winch speed →
+//! piston position → valve current), each either Han's ADRC (eqs. 12-20 of Li et al. 2024) or a PID.
+//!
+//! Configuration and state are kept apart: a validated [`Controller`] is immutable and
+//! [`Controller::process`] advances a separate [`ControllerState`]. Nothing here allocates, locks or
+//! does I/O, so the same code runs in the offline simulator and in the 1 kHz real-time process.
+//!
+//! # What a controller reads and writes
+//! Reads [`ControlInputs`] (measured heave, load payout, winch speed, piston position); writes
+//! [`ControlOutputs`] (valve current, plus the two inner set-points for telemetry). Signs as in
+//! `ahc-plant`: heave up, payout down (paying out), winch speed and piston positive hauling in.
+//!
+//! # The cascade
+//! * outer: reference = measured heave `x_h`, measurement = payout `y` (the winch must pay out what the
+//!   ship rises, so the load's earth-fixed position `x_h - y` stays put); output = winch speed in the
+//!   paying-out direction, limited to ±n_max. The winch speed set-point is its negative.
+//! * middle: reference = winch speed set-point, measurement = winch speed; output = piston set-point,
+//!   limited to ±x_gmax.
+//! * inner: reference = piston set-point, measurement = piston position; output = valve current,
+//!   limited to ±I_max.
+
+mod adrc;
+pub mod han;
+mod pid;
+
+pub use adrc::{Adrc, AdrcConfig, AdrcState, Compensation, Prime, bandwidth_gains};
+pub use pid::{Pid, PidConfig, PidState};
+
+/// One loop of a cascade: a SISO controller with a saturated output.
+pub trait Loop {
+    type State: Copy + Default + core::fmt::Debug;
+    /// One control period: reference `r`, measurement `y`, returns the applied (saturated) output.
+    fn process(&self, st: &mut Self::State, r: f64, y: f64) -> f64;
+    /// Sets the state so that the loop continues from `p.u` at the current operating point
+    /// (bumpless start, and the exact equilibrium at the start of a run).
+    fn prime(&self, st: &mut Self::State, p: &Prime);
+    /// The output last applied.
+    fn output(&self, st: &Self::State) -> f64;
+}
+
+/// A parameter outside its domain, named by its field.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    #[error("{0}: must be a finite number")]
+    NonFinite(&'static str),
+    #[error("{0}: must be > 0 (got {1})")]
+    NotPositive(&'static str, f64),
+    #[error("{0}: must be >= 0 (got {1})")]
+    Negative(&'static str, f64),
+    #[error("{field}: must be in {range} (got {value})")]
+    OutOfRange {
+        field: &'static str,
+        value: f64,
+        range: &'static str,
+    },
+}
+
+pub(crate) fn check_finite(name: &'static str, v: f64) -> Result<(), ParamError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(ParamError::NonFinite(name))
+    }
+}
+
+pub(crate) fn check_positive(name: &'static str, v: f64) -> Result<(), ParamError> {
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError::NotPositive(name, v))
+    }
+}
+
+pub(crate) fn check_non_negative(name: &'static str, v: f64) -> Result<(), ParamError> {
+    if v >= 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError::Negative(name, v))
+    }
+}
+
+/// Names of the three loops, outermost first.
+pub const LOOP_NAMES: [&str; 3] = ["outer", "middle", "inner"];
+
+/// Why a controller was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ControlError {
+    #[error("{loop_name}.{source}")]
+    Param {
+        loop_name: &'static str,
+        #[source]
+        source: ParamError,
+    },
+    #[error(
+        "{loop_name}: the discrete ESO is unstable: spectral radius {spectral_radius:.3} >= 1 of its linearised error dynamics at h = {h} s (reduce beta01..03 or h)"
+    )]
+    EsoUnstable {
+        loop_name: &'static str,
+        spectral_radius: f64,
+        h: f64,
+    },
+    #[error(
+        "{loop_name}.h: the loops run at one period; got {h} s, the outer loop has {h_outer} s"
+    )]
+    PeriodMismatch {
+        loop_name: &'static str,
+        h: f64,
+        h_outer: f64,
+    },
+}
+
+/// Three loops of one kind, outermost first.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Cascade<L> {
+    pub outer: L,
+    pub middle: L,
+    pub inner: L,
+}
+
+impl<L> Cascade<L> {
+    pub fn as_array(&self) -> [&L; 3] {
+        [&self.outer, &self.middle, &self.inner]
+    }
+
+    /// Applies a fallible conversion to each loop, tagging an error with the loop's name.
+    pub fn try_map<M, E>(
+        &self,
+        mut f: impl FnMut(&L) -> Result<M, E>,
+    ) -> Result<Cascade<M>, (&'static str, E)> {
+        Ok(Cascade {
+            outer: f(&self.outer).map_err(|e| (LOOP_NAMES[0], e))?,
+            middle: f(&self.middle).map_err(|e| (LOOP_NAMES[1], e))?,
+            inner: f(&self.inner).map_err(|e| (LOOP_NAMES[2], e))?,
+        })
+    }
+}
+
+/// What every controller reads each tick. SI units, signs as in the crate docs.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControlInputs {
+    /// Measured ship heave, m, positive up.
+    pub heave_m: f64,
+    /// Load payout below its initial ship-relative position, m, positive paying out.
+    pub payout_m: f64,
+    /// Winch (motor shaft) speed, rad/s, positive hauling in.
+    pub winch_speed_rad_s: f64,
+    /// Control piston position, m.
+    pub piston_m: f64,
+}
+
+/// What every controller writes each tick.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControlOutputs {
+    /// Servo-valve current command, A.
+    pub valve_a: f64,
+    /// Winch speed set-point from the outer loop, rad/s, positive hauling in.
+    pub winch_speed_ref_rad_s: f64,
+    /// Piston set-point from the middle loop, m.
+    pub piston_ref_m: f64,
+}
+
+/// The operating point a controller is started (or restarted) at: the inputs, their rates, and the
+/// outputs of each loop to continue from.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct OperatingPoint {
+    pub inputs: ControlInputs,
+    /// Rates of the inputs (heave rate m/s, payout rate m/s, winch acceleration rad/s², piston m/s).
+    pub rates: ControlInputs,
+    pub outputs: ControlOutputs,
+}
+
+impl<L: Loop> Cascade<L> {
+    /// One tick of the cascade, outer to inner.
+    #[inline]
+    pub fn process(&self, st: &mut Cascade<L::State>, inp: &ControlInputs) -> ControlOutputs {
+        let payout_speed = self.outer.process(&mut st.outer, inp.heave_m, inp.payout_m);
+        let winch_speed_ref_rad_s = -payout_speed;
+        let piston_ref_m =
+            self.middle
+                .process(&mut st.middle, winch_speed_ref_rad_s, inp.winch_speed_rad_s);
+        let valve_a = self
+            .inner
+            .process(&mut st.inner, piston_ref_m, inp.piston_m);
+        ControlOutputs {
+            valve_a,
+            winch_speed_ref_rad_s,
+            piston_ref_m,
+        }
+    }
+
+    /// Primes every loop at the operating point.
+    pub fn prime(&self, st: &mut Cascade<L::State>, op: &OperatingPoint) {
+        let (i, r, o) = (&op.inputs, &op.rates, &op.outputs);
+        self.outer.prime(
+            &mut st.outer,
+            &Prime {
+                r: i.heave_m,
+                r_dot: r.heave_m,
+                y: i.payout_m,
+                y_dot: r.payout_m,
+                u: -o.winch_speed_ref_rad_s,
+            },
+        );
+        self.middle.prime(
+            &mut st.middle,
+            &Prime {
+                r: o.winch_speed_ref_rad_s,
+                r_dot: 0.0,
+                y: i.winch_speed_rad_s,
+                y_dot: r.winch_speed_rad_s,
+                u: o.piston_ref_m,
+            },
+        );
+        self.inner.prime(
+            &mut st.inner,
+            &Prime {
+                r: o.piston_ref_m,
+                r_dot: 0.0,
+                y: i.piston_m,
+                y_dot: r.piston_m,
+                u: o.valve_a,
+            },
+        );
+    }
+}
+
+/// Whether a controller whose discrete ESO is unstable is refused or only reported.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StabilityPolicy {
+    Refuse,
+    /// Build it anyway (to demonstrate the divergence); [`Controller::eso_report`] tells the radii.
+    Allow,
+}
+
+/// The one controller interface: a validated three-loop ADRC or PID.
+///
+/// An enum rather than a trait object: dispatch is a match, and building or swapping one never
+/// allocates. The variants differ in size (≈ 360 vs 144 bytes); boxing would cost an allocation.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq)]
+pub enum Controller {
+    Adrc(Cascade<Adrc>),
+    Pid(Cascade<Pid>),
+}
+
+/// State of any [`Controller`]. Holds the state of both kinds, so a state can never be of the wrong
+/// kind for its controller (and a swap of kinds needs no allocation).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControllerState {
+    pub adrc: Cascade<AdrcState>,
+    pub pid: Cascade<PidState>,
+}
+
+impl Controller {
+    /// Validates a three-loop ADRC: every field's domain, one period for all loops, and the discrete
+    /// stability of each ESO ([`AdrcConfig::eso_spectral_radius`]).
+    pub fn adrc(cfg: &Cascade<AdrcConfig>, policy: StabilityPolicy) -> Result<Self, ControlError> {
+        let loops = cfg
+            .try_map(|c| Adrc::new(*c))
+            .map_err(|(loop_name, source)| ControlError::Param { loop_name, source })?;
+        check_periods(cfg.as_array().map(|c| c.h))?;
+        if policy == StabilityPolicy::Refuse {
+            for (loop_name, c) in LOOP_NAMES.iter().zip(cfg.as_array()) {
+                let spectral_radius = c.eso_spectral_radius();
+                if spectral_radius >= 1.0 {
+                    return Err(ControlError::EsoUnstable {
+                        loop_name,
+                        spectral_radius,
+                        h: c.h,
+                    });
+                }
+            }
+        }
+        Ok(Self::Adrc(loops))
+    }
+
+    /// Validates a three-loop PID.
+    pub fn pid(cfg: &Cascade<PidConfig>) -> Result<Self, ControlError> {
+        let loops = cfg
+            .try_map(|c| Pid::new(*c))
+            .map_err(|(loop_name, source)| ControlError::Param { loop_name, source })?;
+        check_periods(cfg.as_array().map(|c| c.h))?;
+        Ok(Self::Pid(loops))
+    }
+
+    /// ESO spectral radius per loop (outer, middle, inner), for ADRC; `None` for PID.
+    pub fn eso_report(&self) -> Option<[f64; 3]> {
+        match self {
+            Self::Adrc(c) => Some(c.as_array().map(|l| l.config().eso_spectral_radius())),
+            Self::Pid(_) => None,
+        }
+    }
+
+    /// Control period, s.
+    pub fn period_s(&self) -> f64 {
+        match self {
+            Self::Adrc(c) => c.outer.config().h,
+            Self::Pid(c) => c.outer.config().h,
+        }
+    }
+
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Adrc(_) => "adrc",
+            Self::Pid(_) => "pid",
+        }
+    }
+
+    /// One control tick. Deadline: well inside the 1 ms period (measured cost: see `ahc bench`).
+    #[inline]
+    pub fn process(&self, st: &mut ControllerState, inp: &ControlInputs) -> ControlOutputs {
+        match self {
+            Self::Adrc(c) => c.process(&mut st.adrc, inp),
+            Self::Pid(c) => c.process(&mut st.pid, inp),
+        }
+    }
+
+    /// Starts the controller from an operating point (see [`Loop::prime`]).
+    pub fn prime(&self, st: &mut ControllerState, op: &OperatingPoint) {
+        match self {
+            Self::Adrc(c) => c.prime(&mut st.adrc, op),
+            Self::Pid(c) => c.prime(&mut st.pid, op),
+        }
+    }
+}
+
+fn check_periods(h: [f64; 3]) -> Result<(), ControlError> {
+    for (loop_name, hi) in LOOP_NAMES.iter().zip(h).skip(1) {
+        if hi != h[0] {
+            return Err(ControlError::PeriodMismatch {
+                loop_name,
+                h: hi,
+                h_outer: h[0],
+            });
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests;

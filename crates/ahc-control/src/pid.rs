@@ -1,0 +1,106 @@
+//! PID loop with a filtered derivative on the measurement and conditional-integration anti-windup.
+
+use crate::adrc::Prime;
+use crate::{Loop, ParamError, check_finite, check_non_negative, check_positive};
+
+/// PID parameters. `e = r - y`; `u = kp e + ki ∫e dt - kd (filtered dy/dt)`, saturated to ±limit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PidConfig {
+    /// Control period, s.
+    pub h: f64,
+    /// Proportional gain, [u]/[y].
+    pub kp: f64,
+    /// Integral gain, [u]/([y]·s).
+    pub ki: f64,
+    /// Derivative gain, [u]·s/[y] (on the measurement, so a reference step gives no kick).
+    pub kd: f64,
+    /// First-order filter time constant of the derivative, s.
+    pub tf: f64,
+    /// Symmetric output limit, [u].
+    pub limit: f64,
+}
+
+/// A validated PID loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pid {
+    cfg: PidConfig,
+}
+
+/// State of one PID loop.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PidState {
+    /// Integrator, [u].
+    pub integral: f64,
+    /// Filtered derivative term, [u].
+    pub derivative: f64,
+    /// Previous measurement, [y].
+    pub y_prev: f64,
+    /// Last output applied, [u].
+    pub u: f64,
+}
+
+impl Pid {
+    pub fn new(cfg: PidConfig) -> Result<Self, ParamError> {
+        for (name, v) in [
+            ("h", cfg.h),
+            ("kp", cfg.kp),
+            ("ki", cfg.ki),
+            ("kd", cfg.kd),
+            ("tf", cfg.tf),
+            ("limit", cfg.limit),
+        ] {
+            check_finite(name, v)?;
+        }
+        check_positive("h", cfg.h)?;
+        check_positive("limit", cfg.limit)?;
+        for (name, v) in [
+            ("kp", cfg.kp),
+            ("ki", cfg.ki),
+            ("kd", cfg.kd),
+            ("tf", cfg.tf),
+        ] {
+            check_non_negative(name, v)?;
+        }
+        Ok(Self { cfg })
+    }
+
+    pub fn config(&self) -> &PidConfig {
+        &self.cfg
+    }
+}
+
+impl Loop for Pid {
+    type State = PidState;
+
+    #[inline]
+    fn process(&self, st: &mut PidState, r: f64, y: f64) -> f64 {
+        let c = &self.cfg;
+        let e = r - y;
+        // Backward-Euler filtered derivative of -y.
+        let a = c.tf / (c.tf + c.h);
+        st.derivative = a * st.derivative - c.kd / (c.tf + c.h) * (y - st.y_prev);
+        st.y_prev = y;
+        let unsat = c.kp * e + st.integral + st.derivative;
+        let u = unsat.clamp(-c.limit, c.limit);
+        // Anti-windup: integrate only while the output is not pushed further into saturation.
+        let winding = (unsat > c.limit && e > 0.0) || (unsat < -c.limit && e < 0.0);
+        if !winding {
+            st.integral += c.ki * c.h * e;
+        }
+        st.u = u;
+        u
+    }
+
+    fn prime(&self, st: &mut PidState, p: &Prime) {
+        let c = &self.cfg;
+        st.u = p.u.clamp(-c.limit, c.limit);
+        st.y_prev = p.y;
+        st.derivative = -c.kd * p.y_dot;
+        // Back-calculate the integrator so that the first output equals the output being replaced.
+        st.integral = st.u - c.kp * (p.r - p.y) - st.derivative;
+    }
+
+    fn output(&self, st: &PidState) -> f64 {
+        st.u
+    }
+}
