@@ -1,0 +1,304 @@
+//! Ship heave for the scenarios: where the disturbance of an AHC run comes from.
+//!
+//! A [`HeaveGenerator`] produces one [`HeaveTick`] per control tick, in order, without allocating:
+//! the measured heave the controller sees at the tick, the true heave kinematics, and the heave
+//! acceleration at mid-tick that the plant applies to the load over the tick. Heave is positive **up**.
+
+mod jonswap;
+mod recorded;
+mod spline;
+
+pub use jonswap::JonswapSpec;
+pub use recorded::{Recording, RecordingError, RecordingFormat};
+pub use spline::CubicSpline;
+
+/// Heave kinematics at one instant. m, m/s, m/s², positive up.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct HeaveSample {
+    pub pos_m: f64,
+    pub vel_m_s: f64,
+    pub acc_m_s2: f64,
+}
+
+/// What one control tick gets from the heave source.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct HeaveTick {
+    /// Tick time, s.
+    pub t_s: f64,
+    /// Heave as the motion reference unit reports it at the tick, m.
+    pub measured: HeaveSample,
+    /// Heave acceleration at mid-tick, applied to the load over the tick, m/s² (0 for a step).
+    pub load_acc_mid_m_s2: f64,
+}
+
+/// The shape of the heave signal.
+#[derive(Debug, Clone, PartialEq)]
+pub enum HeaveSpec {
+    /// No heave.
+    Still,
+    /// A step of the *measured* heave only (the paper's rigid-rope step): no acceleration reaches
+    /// the load, the controller sees the heave jump.
+    Step { amplitude_m: f64, at_s: f64 },
+    /// `A sin(2π t / T)`.
+    Sine { amplitude_m: f64, period_s: f64 },
+    /// Irregular sea from a JONSWAP spectrum.
+    Jonswap(JonswapSpec),
+    /// Recorded heave, interpolated with a natural cubic spline.
+    Recorded(Recording),
+}
+
+/// How the heave signal is scaled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Scale {
+    Factor(f64),
+    /// Rescale so that the largest |heave| on the tick grid over the run equals this, m
+    /// (the paper's measured sea peaks at 0.374 m).
+    TargetMax(f64),
+}
+
+/// A heave source for a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeaveConfig {
+    pub spec: HeaveSpec,
+    pub scale: Scale,
+    /// Smooth fade-in, s (0: none). Ignored for a step.
+    pub fade_in_s: f64,
+    /// Control period, s.
+    pub tick_s: f64,
+    /// Run duration, s (a recording must cover it; `TargetMax` looks at this span).
+    pub duration_s: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum HeaveError {
+    #[error("{0}: must be a finite number")]
+    NonFinite(&'static str),
+    #[error("{0}: must be > 0 (got {1})")]
+    NotPositive(&'static str, f64),
+    #[error("{0}: must be >= 0 (got {1})")]
+    Negative(&'static str, f64),
+    #[error(
+        "duration: {duration_s} s from the recording's start offset needs data the recording does not have (it covers {available_s:.3} s)"
+    )]
+    RecordingTooShort { duration_s: f64, available_s: f64 },
+    #[error(
+        "scale.target_max_m: the signal is identically zero over the run, it cannot be rescaled"
+    )]
+    ZeroSignal,
+    #[error("jonswap.{0}")]
+    Jonswap(&'static str),
+}
+
+/// Produces the heave of a run tick by tick.
+#[derive(Debug, Clone)]
+pub struct HeaveGenerator {
+    source: Source,
+    scale: f64,
+    fade_in_s: f64,
+    tick_s: f64,
+    k: u64,
+}
+
+#[derive(Debug, Clone)]
+enum Source {
+    Still,
+    Step { amplitude_m: f64, at_s: f64 },
+    Sine { amplitude_m: f64, omega: f64 },
+    Jonswap(jonswap::JonswapSea),
+    Recorded { spline: CubicSpline, cursor: usize },
+}
+
+impl HeaveGenerator {
+    pub fn new(cfg: &HeaveConfig) -> Result<Self, HeaveError> {
+        for (name, v) in [
+            ("tick_s", cfg.tick_s),
+            ("duration_s", cfg.duration_s),
+            ("fade_in_s", cfg.fade_in_s),
+        ] {
+            if !v.is_finite() {
+                return Err(HeaveError::NonFinite(name));
+            }
+        }
+        if cfg.tick_s <= 0.0 {
+            return Err(HeaveError::NotPositive("tick_s", cfg.tick_s));
+        }
+        if cfg.duration_s <= 0.0 {
+            return Err(HeaveError::NotPositive("duration_s", cfg.duration_s));
+        }
+        if cfg.fade_in_s < 0.0 {
+            return Err(HeaveError::Negative("fade_in_s", cfg.fade_in_s));
+        }
+        let source = match &cfg.spec {
+            HeaveSpec::Still => Source::Still,
+            HeaveSpec::Step { amplitude_m, at_s } => {
+                finite("step.amplitude_m", *amplitude_m)?;
+                finite("step.at_s", *at_s)?;
+                Source::Step {
+                    amplitude_m: *amplitude_m,
+                    at_s: *at_s,
+                }
+            }
+            HeaveSpec::Sine {
+                amplitude_m,
+                period_s,
+            } => {
+                finite("sine.amplitude_m", *amplitude_m)?;
+                finite("sine.period_s", *period_s)?;
+                if *period_s <= 0.0 {
+                    return Err(HeaveError::NotPositive("sine.period_s", *period_s));
+                }
+                Source::Sine {
+                    amplitude_m: *amplitude_m,
+                    omega: 2.0 * std::f64::consts::PI / period_s,
+                }
+            }
+            HeaveSpec::Jonswap(spec) => {
+                Source::Jonswap(jonswap::JonswapSea::new(spec, cfg.tick_s)?)
+            }
+            HeaveSpec::Recorded(rec) => {
+                let spline = rec.spline();
+                let available_s = spline.end() - spline.start();
+                // The last tick evaluates mid-tick acceleration half a tick past the duration.
+                if cfg.duration_s + cfg.tick_s > available_s {
+                    return Err(HeaveError::RecordingTooShort {
+                        duration_s: cfg.duration_s,
+                        available_s,
+                    });
+                }
+                Source::Recorded { spline, cursor: 0 }
+            }
+        };
+        let mut g = Self {
+            source,
+            scale: 1.0,
+            fade_in_s: cfg.fade_in_s,
+            tick_s: cfg.tick_s,
+            k: 0,
+        };
+        g.scale = match cfg.scale {
+            Scale::Factor(f) => {
+                finite("scale.factor", f)?;
+                f
+            }
+            Scale::TargetMax(target) => {
+                finite("scale.target_max_m", target)?;
+                if target <= 0.0 {
+                    return Err(HeaveError::NotPositive("scale.target_max_m", target));
+                }
+                let mut probe = g.clone();
+                let n = (cfg.duration_s / cfg.tick_s).round() as u64;
+                let peak = (0..n)
+                    .map(|_| probe.next_tick().measured.pos_m.abs())
+                    .fold(0.0, f64::max);
+                if peak == 0.0 {
+                    return Err(HeaveError::ZeroSignal);
+                }
+                target / peak
+            }
+        };
+        Ok(g)
+    }
+
+    /// The heave of the next tick (tick 0 at t = 0).
+    #[inline]
+    pub fn next_tick(&mut self) -> HeaveTick {
+        let k = self.k;
+        self.k += 1;
+        let t = k as f64 * self.tick_s;
+        let t_mid = t + 0.5 * self.tick_s;
+        let (now, acc_mid, applies) = match &mut self.source {
+            Source::Still => (HeaveSample::default(), 0.0, true),
+            Source::Step { amplitude_m, at_s } => {
+                let pos_m = if t >= *at_s { *amplitude_m } else { 0.0 };
+                let s = HeaveSample {
+                    pos_m,
+                    ..Default::default()
+                };
+                (s, 0.0, false)
+            }
+            Source::Sine { amplitude_m, omega } => {
+                let s = sine(*amplitude_m, *omega, t);
+                let s_mid = sine(*amplitude_m, *omega, t_mid);
+                (
+                    fade(s, t, self.fade_in_s),
+                    fade(s_mid, t_mid, self.fade_in_s).acc_m_s2,
+                    true,
+                )
+            }
+            Source::Jonswap(sea) => {
+                let (s, s_mid) = sea.next_pair();
+                (
+                    fade(s, t, self.fade_in_s),
+                    fade(s_mid, t_mid, self.fade_in_s).acc_m_s2,
+                    true,
+                )
+            }
+            Source::Recorded { spline, cursor } => {
+                let t0 = spline.start();
+                let s = spline.eval(t0 + t, cursor);
+                let s_mid = spline.eval(t0 + t_mid, cursor);
+                (
+                    fade(s, t, self.fade_in_s),
+                    fade(s_mid, t_mid, self.fade_in_s).acc_m_s2,
+                    true,
+                )
+            }
+        };
+        let k = self.scale;
+        HeaveTick {
+            t_s: t,
+            measured: HeaveSample {
+                pos_m: k * now.pos_m,
+                vel_m_s: k * now.vel_m_s,
+                acc_m_s2: k * now.acc_m_s2,
+            },
+            load_acc_mid_m_s2: if applies { k * acc_mid } else { 0.0 },
+        }
+    }
+
+    /// The scale factor in use (after `TargetMax` resolved it).
+    pub fn scale(&self) -> f64 {
+        self.scale
+    }
+}
+
+fn finite(name: &'static str, v: f64) -> Result<(), HeaveError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(HeaveError::NonFinite(name))
+    }
+}
+
+#[inline]
+fn sine(a: f64, w: f64, t: f64) -> HeaveSample {
+    let (s, c) = (w * t).sin_cos();
+    HeaveSample {
+        pos_m: a * s,
+        vel_m_s: a * w * c,
+        acc_m_s2: -a * w * w * s,
+    }
+}
+
+/// Multiplies a signal by the quintic smootherstep window `w(τ) = 10τ³ - 15τ⁴ + 6τ⁵`, `τ = t / T`,
+/// for `t < T`, with the product rule for the derivatives. The window's first and second derivatives
+/// vanish at both ends, so heave, rate and acceleration all start from zero and join the signal
+/// without a jump (a raised cosine would jump in acceleration at t = 0).
+#[inline]
+fn fade(s: HeaveSample, t: f64, fade_s: f64) -> HeaveSample {
+    if fade_s <= 0.0 || t >= fade_s {
+        return s;
+    }
+    let x = t / fade_s;
+    let w = x * x * x * (10.0 - 15.0 * x + 6.0 * x * x);
+    let w1 = 30.0 * x * x * (1.0 - x) * (1.0 - x) / fade_s;
+    let w2 = 60.0 * x * (1.0 - x) * (1.0 - 2.0 * x) / (fade_s * fade_s);
+    HeaveSample {
+        pos_m: w * s.pos_m,
+        vel_m_s: w1 * s.pos_m + w * s.vel_m_s,
+        acc_m_s2: w2 * s.pos_m + 2.0 * w1 * s.vel_m_s + w * s.acc_m_s2,
+    }
+}
+
+#[cfg(test)]
+mod tests;
