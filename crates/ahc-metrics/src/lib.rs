@@ -59,7 +59,11 @@ impl CompensationAccumulator {
         let rms_load_m = (self.sum_load2 / n).sqrt();
         let rms_heave_m = (self.sum_heave2 / n).sqrt();
         Compensation {
-            zeta: if rms_heave_m > 0.0 { 1.0 - rms_load_m / rms_heave_m } else { f64::NAN },
+            zeta: if rms_heave_m > 0.0 {
+                1.0 - rms_load_m / rms_heave_m
+            } else {
+                f64::NAN
+            },
             delta_max_m: self.max_abs_load,
             rms_load_m,
             rms_heave_m,
@@ -118,7 +122,9 @@ pub fn step_info(t: &[f64], y: &[f64], t_step_s: f64, settle_band: f64) -> Optio
         .enumerate()
         .map(|(i, &v)| (i, norm(v)))
         .fold((0, f64::MIN), |acc, x| if x.1 > acc.1 { x } else { acc });
-    let settle_from = ys.iter().rposition(|&v| (norm(v) - 1.0).abs() > settle_band);
+    let settle_from = ys
+        .iter()
+        .rposition(|&v| (norm(v) - 1.0).abs() > settle_band);
     let settling_time_s = match settle_from {
         Some(i) if i + 1 < ts.len() => ts[i + 1] - t_step_s,
         Some(_) => f64::NAN,
@@ -164,17 +170,38 @@ mod tests {
         }
         let m = acc.finish();
         assert!(m.zeta > 0.99);
-        assert!(m.zeta_eq21_literal < m.zeta - 0.05, "{}", m.zeta_eq21_literal);
+        assert!(
+            m.zeta_eq21_literal < m.zeta - 0.05,
+            "{}",
+            m.zeta_eq21_literal
+        );
     }
 
     /// A first-order lag with τ = 1 s: rise time τ ln 9, no overshoot, 5 % settling 3τ.
     #[test]
     fn step_info_of_a_first_order_lag() {
         let t: Vec<f64> = (0..20_000).map(|k| k as f64 * 1e-3).collect();
-        let y: Vec<f64> = t.iter().map(|&t| if t < 1.0 { 0.0 } else { 1.0 - (-(t - 1.0)).exp() }).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .map(|&t| {
+                if t < 1.0 {
+                    0.0
+                } else {
+                    1.0 - (-(t - 1.0)).exp()
+                }
+            })
+            .collect();
         let s = step_info(&t, &y, 1.0, 0.05).unwrap();
-        assert!((s.rise_time_s - 9f64.ln()).abs() < 2e-3, "{}", s.rise_time_s);
-        assert!((s.settling_time_s - 20f64.ln()).abs() < 2e-3, "{}", s.settling_time_s);
+        assert!(
+            (s.rise_time_s - 9f64.ln()).abs() < 2e-3,
+            "{}",
+            s.rise_time_s
+        );
+        assert!(
+            (s.settling_time_s - 20f64.ln()).abs() < 2e-3,
+            "{}",
+            s.settling_time_s
+        );
         assert_eq!(s.overshoot, 0.0);
     }
 
@@ -186,7 +213,10 @@ mod tests {
         let t: Vec<f64> = (0..30_000).map(|k| k as f64 * 1e-3).collect();
         let y: Vec<f64> = t
             .iter()
-            .map(|&t| 1.0 - (-z * wn * t).exp() * ((wd * t).cos() + z / (1.0 - z * z).sqrt() * (wd * t).sin()))
+            .map(|&t| {
+                1.0 - (-z * wn * t).exp()
+                    * ((wd * t).cos() + z / (1.0 - z * z).sqrt() * (wd * t).sin())
+            })
             .collect();
         let s = step_info(&t, &y, 0.0, 0.05).unwrap();
         let os = (-std::f64::consts::PI * z / (1.0 - z * z).sqrt()).exp();

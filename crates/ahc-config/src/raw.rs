@@ -1,0 +1,224 @@
+//! The configuration files as they are written: serde structs, unknown keys refused. Units are
+//! those of the validated types (SI unless the key's comment says otherwise).
+
+use serde::Deserialize;
+
+/// `plant.toml`. Keys are the symbols of the paper.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Plant {
+    /// m³/rev
+    pub d_max: f64,
+    /// rev/min
+    pub n_max: f64,
+    pub i_jt: f64,
+    /// m
+    pub r: f64,
+    /// Pa
+    pub p_s: f64,
+    /// kg·m²
+    pub j_er: f64,
+    /// N·m·s/rad
+    pub b_er: f64,
+    /// m²
+    pub a_g: f64,
+    /// m
+    pub x_gmax: f64,
+    /// kg
+    pub m_g: f64,
+    /// N·s/m
+    pub b_g: f64,
+    /// N/m
+    pub k_g: f64,
+    /// N
+    pub f_fg: f64,
+    /// m³
+    pub v_t: f64,
+    /// Pa
+    pub beta_e: f64,
+    /// m³/(s·Pa)
+    pub c_t: f64,
+    /// m³/(s·A)
+    pub k_v: f64,
+    /// A
+    pub i_max: f64,
+    /// kg
+    pub m_eq: f64,
+    /// N/m
+    pub k_l: f64,
+    /// N·s/m
+    pub c_l: f64,
+    /// m
+    pub rope_length: f64,
+    /// m/s²
+    pub g: f64,
+    pub valve: Valve,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Valve {
+    pub model: ValveKind,
+    /// rad/s (second order only)
+    pub omega_n: Option<f64>,
+    pub zeta: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ValveKind {
+    Proportional,
+    SecondOrder,
+}
+
+/// `controllers/<name>.toml`.
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum ControllerFile {
+    Adrc(AdrcFile),
+    Pid(PidFile),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdrcFile {
+    #[serde(default)]
+    pub description: String,
+    /// Control period of all loops, s.
+    pub h: f64,
+    pub compensation: CompensationKind,
+    pub outer: AdrcLoop,
+    pub middle: AdrcLoop,
+    pub inner: AdrcLoop,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CompensationKind {
+    Han,
+    Printed,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdrcLoop {
+    pub td_r: f64,
+    /// s; defaults to h.
+    pub td_h0: Option<f64>,
+    /// rad/s: Gao's bandwidth (eq. 18) instead of beta01..03.
+    pub eso_bandwidth: Option<f64>,
+    /// With eso_bandwidth: correct for the slope of fal in its linear zone (default true).
+    pub fal_corrected: Option<bool>,
+    pub beta01: Option<f64>,
+    pub beta02: Option<f64>,
+    pub beta03: Option<f64>,
+    pub alpha1: Option<f64>,
+    pub alpha2: Option<f64>,
+    pub delta: f64,
+    pub b0: f64,
+    pub nlsef_r: f64,
+    pub h1: f64,
+    pub c: f64,
+    pub limit: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PidFile {
+    #[serde(default)]
+    pub description: String,
+    pub h: f64,
+    pub outer: PidLoop,
+    pub middle: PidLoop,
+    pub inner: PidLoop,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PidLoop {
+    pub kp: f64,
+    #[serde(default)]
+    pub ki: f64,
+    #[serde(default)]
+    pub kd: f64,
+    #[serde(default = "default_tf")]
+    pub tf: f64,
+    pub limit: f64,
+}
+
+fn default_tf() -> f64 {
+    0.01
+}
+
+/// `scenarios/<name>.toml`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    #[serde(default)]
+    pub description: String,
+    /// s
+    pub duration_s: f64,
+    /// s; ζ and Δmax are evaluated from here on.
+    #[serde(default)]
+    pub eval_start_s: f64,
+    /// s
+    #[serde(default)]
+    pub fade_in_s: f64,
+    pub scale: Option<f64>,
+    /// m
+    pub target_max_m: Option<f64>,
+    pub heave: Heave,
+    pub bump: Option<Bump>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Heave {
+    Still,
+    Step { amplitude_m: f64, at_s: f64 },
+    Sine { amplitude_m: f64, period_s: f64 },
+    Jonswap(Jonswap),
+    Recorded(Recorded),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Jonswap {
+    pub hs_m: f64,
+    pub tp_s: f64,
+    pub seed: u64,
+    pub gamma: Option<f64>,
+    pub sigma_a: Option<f64>,
+    pub sigma_b: Option<f64>,
+    pub components: Option<usize>,
+    /// [low, high] as multiples of the peak frequency.
+    pub band: Option<[f64; 2]>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Recorded {
+    /// Relative to the scenario file's folder.
+    pub file: String,
+    pub format: RecordingKind,
+    pub invert: Option<bool>,
+    pub remove_mean: Option<bool>,
+    pub start_s: Option<f64>,
+    pub untimed_rate_hz: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RecordingKind {
+    NmeaPsxn23,
+    Csv,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bump {
+    /// A, added to the equilibrium current.
+    pub step_a: f64,
+    /// s
+    pub at_s: f64,
+}

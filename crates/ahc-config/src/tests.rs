@@ -1,0 +1,194 @@
+use super::*;
+
+fn config() -> ConfigDir {
+    ConfigDir::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../config"))
+}
+
+fn write(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ahc-config-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn shipped_plant_is_table2() {
+    let plant = load_plant(&config().plant_file()).unwrap();
+    assert_eq!(plant.params(), &PlantParams::table2());
+}
+
+#[test]
+fn shipped_controllers_load_and_table3_is_refused() {
+    let c = config();
+    let names = c.names("controllers");
+    assert!(names.len() >= 5, "{names:?}");
+    for name in &names {
+        let file = c.resolve("controllers", name).unwrap();
+        let r = load_controller(&file, StabilityPolicy::Refuse);
+        if name == "adrc-paper-table3" {
+            let msg = r.unwrap_err().to_string();
+            assert!(
+                msg.contains("adrc-paper-table3.toml: outer: the discrete ESO is unstable"),
+                "{msg}"
+            );
+            assert!(load_controller(&file, StabilityPolicy::Allow).is_ok());
+        } else {
+            let nc = r.unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(!nc.description.is_empty(), "{name} has no description");
+        }
+    }
+}
+
+#[test]
+fn shipped_scenarios_load() {
+    let c = config();
+    for name in c.names("scenarios") {
+        let file = c.resolve("scenarios", &name).unwrap();
+        let s = load_scenario(&file, 1e-3).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(s.duration_s > s.eval_start_s);
+    }
+    let step = load_scenario(&c.resolve("scenarios", "step").unwrap(), 1e-3).unwrap();
+    assert_eq!(step.step_at_s, Some(1.0));
+}
+
+#[test]
+fn unknown_names_list_what_exists() {
+    let msg = config()
+        .resolve("controllers", "nope")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("no controller named 'nope'") && msg.contains("adrc, adrc-paper-table3"),
+        "{msg}"
+    );
+}
+
+fn plant_text() -> String {
+    std::fs::read_to_string(config().plant_file()).unwrap()
+}
+
+#[test]
+fn bad_files_name_file_key_and_reason() {
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "neg-mass.toml",
+            plant_text().replace("m_eq = 1000.0", "m_eq = -5.0"),
+            "m_eq: must be > 0 (got -5)",
+        ),
+        (
+            "unknown-key.toml",
+            plant_text().replace("g = 9.81", "g = 9.81\nmass = 3"),
+            "unknown field `mass`",
+        ),
+        (
+            "wrong-type.toml",
+            plant_text().replace("k_l = 1e6", "k_l = \"stiff\""),
+            "k_l",
+        ),
+        (
+            "heavy.toml",
+            plant_text().replace("m_eq = 1000.0", "m_eq = 2000.0"),
+            "the winch pulls at most",
+        ),
+        (
+            "second-order.toml",
+            plant_text()
+                .replace("omega_n = 628.3 ", "")
+                .replace("model = \"proportional\"", "model = \"second-order\""),
+            "valve.omega_n: required",
+        ),
+    ];
+    for (name, text, expect) in cases {
+        let p = write(name, &text);
+        let msg = load_plant(&p).unwrap_err().to_string();
+        assert!(msg.contains(name), "{msg}");
+        assert!(msg.contains(expect), "{name}: {msg}");
+    }
+    let adrc = std::fs::read_to_string(config().resolve("controllers", "adrc").unwrap()).unwrap();
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "nan-b0.toml",
+            adrc.replace("b0 = 1.6e7", "b0 = nan"),
+            "middle.b0: must be a finite number",
+        ),
+        (
+            "neg-limit.toml",
+            adrc.replace("limit = 0.01\n\n[inner]", "limit = -0.01\n\n[inner]"),
+            "middle.limit: must be > 0",
+        ),
+        (
+            "no-gains.toml",
+            adrc.replace("eso_bandwidth = 300.0\n", ""),
+            "inner.eso_bandwidth: give either",
+        ),
+        (
+            "zero-h.toml",
+            adrc.replace("h = 0.001", "h = 0.0"),
+            "h: must be a finite number > 0",
+        ),
+        (
+            "unstable.toml",
+            adrc.replace("eso_bandwidth = 300.0", "eso_bandwidth = 3000.0"),
+            "inner: the discrete ESO is unstable",
+        ),
+        (
+            "bad-kind.toml",
+            adrc.replace("kind = \"adrc\"", "kind = \"lqr\""),
+            "unknown variant `lqr`",
+        ),
+    ];
+    for (name, text, expect) in cases {
+        let p = write(name, &text);
+        let msg = load_controller(&p, StabilityPolicy::Refuse)
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains(name) && msg.contains(expect), "{name}: {msg}");
+    }
+    let cases: Vec<(&str, &str, &str)> = vec![
+        (
+            "no-file.toml",
+            "duration_s = 10.0\n[heave]\nkind = \"recorded\"\nfile = \"missing.nmea\"\nformat = \"csv\"\n",
+            "heave.file: cannot read",
+        ),
+        (
+            "eval.toml",
+            "duration_s = 10.0\neval_start_s = 20.0\n[heave]\nkind = \"still\"\n",
+            "eval_start_s: must be before",
+        ),
+        (
+            "period.toml",
+            "duration_s = 10.0\n[heave]\nkind = \"sine\"\namplitude_m = 1.0\nperiod_s = -1.0\n",
+            "heave.period_s: must be",
+        ),
+        (
+            "extra.toml",
+            "duration_s = 10.0\n[heave]\nkind = \"sine\"\namplitude_m = 1.0\nperiod_s = 1.0\nphase = 2\n",
+            "unknown field `phase`",
+        ),
+        (
+            "both.toml",
+            "duration_s = 10.0\nscale = 2.0\ntarget_max_m = 1.0\n[heave]\nkind = \"still\"\n",
+            "target_max_m: give either",
+        ),
+        (
+            "tp.toml",
+            "duration_s = 10.0\n[heave]\nkind = \"jonswap\"\nhs_m = 1.0\ntp_s = 0.0\nseed = 1\n",
+            "heave.tp_s: must be",
+        ),
+        (
+            "long.toml",
+            "duration_s = 900.0\n[heave]\nkind = \"recorded\"\nfile = \"REC\"\nformat = \"nmea-psxn23\"\n",
+            "recording",
+        ),
+    ];
+    let rec = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../config/data/NBP1406_seap-2014-08-01.nmea"
+    );
+    for (name, text, expect) in cases {
+        let p = write(name, &text.replace("REC", rec));
+        let msg = load_scenario(&p, 1e-3).unwrap_err().to_string();
+        assert!(msg.contains(name) && msg.contains(expect), "{name}: {msg}");
+    }
+}
