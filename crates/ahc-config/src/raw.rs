@@ -71,7 +71,8 @@ pub enum ValveKind {
     SecondOrder,
 }
 
-/// `controllers/<name>.toml`.
+/// `controllers/<name>.toml`. (Parsed once at start-up; the size difference of the variants is harmless.)
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum ControllerFile {

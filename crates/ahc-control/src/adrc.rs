@@ -1,7 +1,7 @@
 //! One loop of Han's ADRC: tracking differentiator (eq. 12), third-order extended state observer
 //! (eq. 15), nonlinear state error feedback (eq. 19) and disturbance compensation (eq. 20).
 
-use crate::han::{fal, fhan};
+use crate::han::{Fal, fhan};
 use crate::{Loop, ParamError, check_finite, check_positive};
 
 /// Which of the two forms of eq. 20 closes the loop.
@@ -130,6 +130,8 @@ impl AdrcConfig {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Adrc {
     cfg: AdrcConfig,
+    fal1: Fal,
+    fal2: Fal,
 }
 
 /// State of one ADRC loop.
@@ -149,7 +151,11 @@ pub struct AdrcState {
 impl Adrc {
     pub fn new(cfg: AdrcConfig) -> Result<Self, ParamError> {
         cfg.check_domain()?;
-        Ok(Self { cfg })
+        Ok(Self {
+            cfg,
+            fal1: Fal::new(cfg.alpha1, cfg.delta),
+            fal2: Fal::new(cfg.alpha2, cfg.delta),
+        })
     }
 
     pub fn config(&self) -> &AdrcConfig {
@@ -184,8 +190,8 @@ impl Loop for Adrc {
         st.r2 += h * fh;
         // Eq. 15: ESO, fed the output applied on the previous tick.
         let e = st.z1 - y;
-        let fe = fal(e, c.alpha1, c.delta);
-        let fe1 = fal(e, c.alpha2, c.delta);
+        let fe = self.fal1.eval(e);
+        let fe1 = self.fal2.eval(e);
         let (z1, z2, z3) = (st.z1, st.z2, st.z3);
         st.z1 = z1 + h * (z2 - c.beta01 * e);
         st.z2 = z2 + h * (z3 - c.beta02 * fe + c.b0 * st.u);

@@ -58,3 +58,49 @@ pub fn fhan(x1: f64, x2: f64, r: f64, h: f64) -> f64 {
     let a = blend(a0 + y, a2, fsg(y, d));
     blend(-r * (a / d), -r * sign(a), fsg(a, d))
 }
+
+/// `fal(·, α, δ)` with its constants precomputed, for the real-time path: the slope `δ^(α-1)` of
+/// the linear zone, and `|e|^α` through `sqrt` for the exponents 1/2 and 1/4 of eq. 15 instead of
+/// `powf`. Gives the same values as [`fal`] (to rounding; tested).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fal {
+    delta: f64,
+    slope: f64,
+    pow: Pow,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Pow {
+    Half,
+    Quarter,
+    Other(f64),
+}
+
+impl Fal {
+    pub fn new(alpha: f64, delta: f64) -> Self {
+        let pow = if alpha == 0.5 {
+            Pow::Half
+        } else if alpha == 0.25 {
+            Pow::Quarter
+        } else {
+            Pow::Other(alpha)
+        };
+        Self {
+            delta,
+            slope: delta.powf(alpha - 1.0),
+            pow,
+        }
+    }
+
+    #[inline]
+    pub fn eval(&self, e: f64) -> f64 {
+        let s = fsg(e, self.delta);
+        let a = e.abs();
+        let outer = match self.pow {
+            Pow::Half => a.sqrt(),
+            Pow::Quarter => a.sqrt().sqrt(),
+            Pow::Other(alpha) => a.powf(alpha),
+        };
+        blend(e * self.slope, outer * sign(e), s)
+    }
+}

@@ -90,6 +90,13 @@ fn fhan_is_time_optimal() {
 
 proptest! {
     #[test]
+    fn precomputed_fal_matches_eq17(e in -1e6f64..1e6, alpha in prop::sample::select(vec![0.25, 0.5, 0.7]), delta in 1e-6f64..1.0) {
+        let a = han::Fal::new(alpha, delta).eval(e);
+        let b = fal(e, alpha, delta);
+        prop_assert!((a - b).abs() <= 1e-12 * b.abs().max(1e-300), "{} vs {}", a, b);
+    }
+
+    #[test]
     fn fhan_is_finite_and_bounded(x1 in -1e12f64..1e12, x2 in -1e12f64..1e12, r in 1e-3f64..1e8, h in 1e-5f64..1.0) {
         let f = fhan(x1, x2, r, h);
         prop_assert!(f.is_finite());

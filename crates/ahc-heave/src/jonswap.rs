@@ -53,25 +53,23 @@ impl JonswapSpec {
     }
 }
 
-#[derive(Debug, Clone, Copy)]
-struct Harmonic {
-    amp: f64,
-    omega: f64,
-    phase: f64,
-    /// Current phasor (cos, sin) of `omega t + phase`.
-    c: f64,
-    s: f64,
-    /// Rotation by half a tick.
-    rc: f64,
-    rs: f64,
-}
-
 /// The sea, advanced half a tick at a time by rotating each harmonic's phasor (no `sin` per tick);
 /// re-synchronised to the exact phase every [`RESYNC_HALF_TICKS`] half ticks so that rounding cannot
-/// drift.
+/// drift. Stored as one array per quantity so the sums vectorise.
 #[derive(Debug, Clone)]
 pub(crate) struct JonswapSea {
-    harmonics: Vec<Harmonic>,
+    /// Amplitude a, a ω and a ω² per harmonic.
+    amp: Vec<f64>,
+    amp_w: Vec<f64>,
+    amp_w2: Vec<f64>,
+    omega: Vec<f64>,
+    phase: Vec<f64>,
+    /// Current phasor (cos, sin) of `omega t + phase`.
+    c: Vec<f64>,
+    s: Vec<f64>,
+    /// Rotation by half a tick.
+    rc: Vec<f64>,
+    rs: Vec<f64>,
     half_tick_s: f64,
     n_half: u64,
 }
@@ -113,59 +111,122 @@ impl JonswapSea {
         let (lo, hi) = (spec.band.0 * wp, spec.band.1 * wp);
         let dw = (hi - lo) / spec.components as f64;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(spec.seed);
-        let mut harmonics: Vec<Harmonic> = (0..spec.components)
-            .map(|i| {
-                // One frequency drawn inside each bin: the sum does not repeat with period 2π/dw.
-                let omega = lo + dw * (i as f64 + rng.random::<f64>());
-                let phase = 2.0 * std::f64::consts::PI * rng.random::<f64>();
-                let (rs, rc) = (omega * 0.5 * tick_s).sin_cos();
-                Harmonic {
-                    amp: (2.0 * spec.shape(omega) * dw).sqrt(),
-                    omega,
-                    phase,
-                    c: phase.cos(),
-                    s: phase.sin(),
-                    rc,
-                    rs,
-                }
-            })
-            .collect();
-        // Normalise to Hs = 4 sqrt(m0), m0 = Σ a²/2.
-        let m0: f64 = harmonics.iter().map(|h| 0.5 * h.amp * h.amp).sum();
-        let k = spec.hs_m / (4.0 * m0.sqrt());
-        for h in &mut harmonics {
-            h.amp *= k;
+        let n = spec.components;
+        let (mut omega, mut phase, mut amp) = (
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+        );
+        for i in 0..n {
+            // One frequency drawn inside each bin: the sum does not repeat with period 2π/dw.
+            let w = lo + dw * (i as f64 + rng.random::<f64>());
+            omega.push(w);
+            phase.push(2.0 * std::f64::consts::PI * rng.random::<f64>());
+            amp.push((2.0 * spec.shape(w) * dw).sqrt());
         }
+        // Normalise to Hs = 4 sqrt(m0), m0 = Σ a²/2.
+        let m0: f64 = amp.iter().map(|a| 0.5 * a * a).sum();
+        let k = spec.hs_m / (4.0 * m0.sqrt());
+        amp.iter_mut().for_each(|a| *a *= k);
+        let half = 0.5 * tick_s;
         Ok(Self {
-            harmonics,
-            half_tick_s: 0.5 * tick_s,
+            amp_w: amp.iter().zip(&omega).map(|(a, w)| a * w).collect(),
+            amp_w2: amp.iter().zip(&omega).map(|(a, w)| a * w * w).collect(),
+            c: phase.iter().map(|p| p.cos()).collect(),
+            s: phase.iter().map(|p| p.sin()).collect(),
+            rc: omega.iter().map(|w| (w * half).cos()).collect(),
+            rs: omega.iter().map(|w| (w * half).sin()).collect(),
+            amp,
+            omega,
+            phase,
+            half_tick_s: half,
             n_half: 0,
         })
-    }
-
-    fn sample(&self) -> HeaveSample {
-        let mut out = HeaveSample::default();
-        for h in &self.harmonics {
-            out.pos_m += h.amp * h.c;
-            out.vel_m_s -= h.amp * h.omega * h.s;
-            out.acc_m_s2 -= h.amp * h.omega * h.omega * h.c;
-        }
-        out
     }
 
     fn advance_half(&mut self) {
         self.n_half += 1;
         if self.n_half.is_multiple_of(RESYNC_HALF_TICKS) {
             let t = self.n_half as f64 * self.half_tick_s;
-            for h in &mut self.harmonics {
-                let (s, c) = (h.omega * t + h.phase).sin_cos();
-                (h.c, h.s) = (c, s);
+            for i in 0..self.c.len() {
+                let (s, c) = (self.omega[i] * t + self.phase[i]).sin_cos();
+                (self.c[i], self.s[i]) = (c, s);
             }
         } else {
-            for h in &mut self.harmonics {
-                (h.c, h.s) = (h.c * h.rc - h.s * h.rs, h.s * h.rc + h.c * h.rs);
+            for (((c, s), rc), rs) in self
+                .c
+                .iter_mut()
+                .zip(self.s.iter_mut())
+                .zip(&self.rc)
+                .zip(&self.rs)
+            {
+                (*c, *s) = (*c * rc - *s * rs, *s * rc + *c * rs);
             }
         }
+    }
+
+    /// Calls `f(k, position)` for ticks `0..n` from the current state, position only, rotating a
+    /// full tick at a time (the rescale pass of `target_max_m`). Leaves `self` untouched.
+    pub(crate) fn positions(&self, n: u64, mut f: impl FnMut(u64, f64)) {
+        let mut c = self.c.clone();
+        let mut s = self.s.clone();
+        let rc2: Vec<f64> = self
+            .rc
+            .iter()
+            .zip(&self.rs)
+            .map(|(c, s)| c * c - s * s)
+            .collect();
+        let rs2: Vec<f64> = self
+            .rc
+            .iter()
+            .zip(&self.rs)
+            .map(|(c, s)| 2.0 * c * s)
+            .collect();
+        for k in 0..n {
+            f(k, self.amp.iter().zip(&c).map(|(a, c)| a * c).sum());
+            let next = 2 * (k + 1);
+            if next.is_multiple_of(RESYNC_HALF_TICKS) {
+                let t = next as f64 * self.half_tick_s;
+                for i in 0..c.len() {
+                    (s[i], c[i]) = (self.omega[i] * t + self.phase[i]).sin_cos();
+                }
+            } else {
+                for i in 0..c.len() {
+                    (c[i], s[i]) = (c[i] * rc2[i] - s[i] * rs2[i], s[i] * rc2[i] + c[i] * rs2[i]);
+                }
+            }
+        }
+    }
+
+    /// The sum over harmonics, in four interleaved partial sums: a single running sum is a chain of
+    /// dependent additions (≈ 4 cycles each) that would dominate the tick.
+    fn sample(&self) -> HeaveSample {
+        let (mut p, mut v, mut a) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
+        let chunks = self
+            .amp
+            .chunks_exact(4)
+            .zip(self.amp_w.chunks_exact(4))
+            .zip(self.amp_w2.chunks_exact(4))
+            .zip(self.c.chunks_exact(4).zip(self.s.chunks_exact(4)));
+        for (((am, aw), aw2), (c, s)) in chunks {
+            for l in 0..4 {
+                p[l] += am[l] * c[l];
+                v[l] -= aw[l] * s[l];
+                a[l] -= aw2[l] * c[l];
+            }
+        }
+        let sum = |x: [f64; 4]| (x[0] + x[1]) + (x[2] + x[3]);
+        let mut out = HeaveSample {
+            pos_m: sum(p),
+            vel_m_s: sum(v),
+            acc_m_s2: sum(a),
+        };
+        for i in self.c.len() / 4 * 4..self.c.len() {
+            out.pos_m += self.amp[i] * self.c[i];
+            out.vel_m_s -= self.amp_w[i] * self.s[i];
+            out.acc_m_s2 -= self.amp_w2[i] * self.c[i];
+        }
+        out
     }
 
     /// The sea at this tick and at its middle; then advances to the next tick.

@@ -185,11 +185,8 @@ impl HeaveGenerator {
                 if target <= 0.0 {
                     return Err(HeaveError::NotPositive("scale.target_max_m", target));
                 }
-                let mut probe = g.clone();
                 let n = (cfg.duration_s / cfg.tick_s).round() as u64;
-                let peak = (0..n)
-                    .map(|_| probe.next_tick().measured.pos_m.abs())
-                    .fold(0.0, f64::max);
+                let peak = g.peak_abs(n);
                 if peak == 0.0 {
                     return Err(HeaveError::ZeroSignal);
                 }
@@ -253,6 +250,31 @@ impl HeaveGenerator {
                 acc_m_s2: k * now.acc_m_s2,
             },
             load_acc_mid_m_s2: if applies { k * acc_mid } else { 0.0 },
+        }
+    }
+
+    /// The largest |measured heave| over the first `n` ticks (before scaling).
+    fn peak_abs(&self, n: u64) -> f64 {
+        match &self.source {
+            Source::Jonswap(sea) => {
+                let mut peak = 0.0f64;
+                sea.positions(n, |k, pos| {
+                    let t = k as f64 * self.tick_s;
+                    let unit = HeaveSample {
+                        pos_m: 1.0,
+                        ..Default::default()
+                    };
+                    let w = fade(unit, t, self.fade_in_s).pos_m;
+                    peak = peak.max((w * pos).abs());
+                });
+                peak
+            }
+            _ => {
+                let mut probe = self.clone();
+                (0..n)
+                    .map(|_| probe.next_tick().measured.pos_m.abs())
+                    .fold(0.0, f64::max)
+            }
         }
     }
 

@@ -10,6 +10,8 @@ pub struct Compensation {
     pub delta_max_m: f64,
     pub rms_load_m: f64,
     pub rms_heave_m: f64,
+    /// max |heave| over the window, m.
+    pub heave_peak_m: f64,
     /// Eq. 21 read literally, `1 - sqrt(mean((x - x̂)² / x²))`: it divides by the heave at every zero
     /// crossing, so it is dominated by a few samples near zero. Secondary and flagged; samples with
     /// heave exactly zero are left out of it.
@@ -26,6 +28,7 @@ pub struct CompensationAccumulator {
     sum_load2: f64,
     sum_heave2: f64,
     max_abs_load: f64,
+    max_abs_heave: f64,
     sum_ratio2: f64,
     n_ratio: u64,
 }
@@ -48,6 +51,7 @@ impl CompensationAccumulator {
         self.sum_load2 += load_m * load_m;
         self.sum_heave2 += heave_m * heave_m;
         self.max_abs_load = self.max_abs_load.max(load_m.abs());
+        self.max_abs_heave = self.max_abs_heave.max(heave_m.abs());
         if heave_m != 0.0 {
             self.n_ratio += 1;
             self.sum_ratio2 += (load_m / heave_m).powi(2);
@@ -67,6 +71,7 @@ impl CompensationAccumulator {
             delta_max_m: self.max_abs_load,
             rms_load_m,
             rms_heave_m,
+            heave_peak_m: self.max_abs_heave,
             zeta_eq21_literal: if self.n_ratio > 0 {
                 1.0 - (self.sum_ratio2 / self.n_ratio as f64).sqrt()
             } else {

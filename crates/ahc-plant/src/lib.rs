@@ -66,6 +66,10 @@ pub struct Plant {
     l0: f64,
     /// Load position `s` at the static equilibrium, m.
     s0: f64,
+    /// Reciprocals of the masses and the inertia (the right-hand side runs 40 times a tick).
+    inv_m_g: f64,
+    inv_m_eq: f64,
+    inv_j: f64,
 }
 
 impl Plant {
@@ -78,6 +82,9 @@ impl Plant {
         let l0 = params.rope_length_m;
         let s0 = l0 + params.m_eq_kg * params.g_m_s2 / params.k_l_n_per_m;
         Ok(Self {
+            inv_m_g: 1.0 / params.m_g_kg,
+            inv_m_eq: 1.0 / params.m_eq_kg,
+            inv_j: 1.0 / params.j_er_kg_m2,
             p: params,
             disp_gain,
             rope_ratio,
@@ -194,20 +201,22 @@ impl Plant {
         let p_dot = self.hyd_cap * (q - p.a_g_m2 * x.v_g - p.c_t * x.p);
         let friction = p.f_fg_n * sign(x.v_g);
         let a_g = (p.a_g_m2 * x.p - p.b_g_n_s_per_m * x.v_g - p.k_g_n_per_m * x.x_g - friction)
-            / p.m_g_kg;
+            * self.inv_m_g;
         // Rope and load: eqs. 9-11, two-mass form.
-        let tension = self.tension(x);
-        let (_, dl_dot) = self.stretch(x);
-        let s_ddot = p.g_m_s2 - tension / p.m_eq_kg + u.heave_acc_m_s2;
+        let (dl, dl_dot) = self.stretch(x);
+        let tension = (p.k_l_n_per_m * dl + p.c_l_n_s_per_m * dl_dot).max(0.0);
+        let s_ddot = p.g_m_s2 - tension * self.inv_m_eq + u.heave_acc_m_s2;
         // Secondary unit, eqs. 7-8 (signed), eq. 6 for the displacement.
         let d = self.displacement(x.x_g);
         let power = p.p_s_pa * d * x.omega;
-        let (theta_dot, omega_dot) = if u.brake {
-            (0.0, 0.0)
+        let (theta_dot, omega_dot, e_motor, e_pump) = if u.brake {
+            (0.0, 0.0, 0.0, 0.0)
         } else {
             (
                 x.omega,
-                (p.p_s_pa * d - p.b_er * x.omega - self.rope_ratio * tension) / p.j_er_kg_m2,
+                (p.p_s_pa * d - p.b_er * x.omega - self.rope_ratio * tension) * self.inv_j,
+                power.max(0.0),
+                (-power).max(0.0),
             )
         };
         let rope_loss = if tension > 0.0 {
@@ -225,8 +234,8 @@ impl Plant {
             omega: omega_dot,
             s: x.s_dot,
             s_dot: s_ddot,
-            e_motor_j: if u.brake { 0.0 } else { power.max(0.0) },
-            e_pump_j: if u.brake { 0.0 } else { (-power).max(0.0) },
+            e_motor_j: e_motor,
+            e_pump_j: e_pump,
             e_diss_j: p.b_er * x.omega * x.omega + rope_loss,
         }
     }

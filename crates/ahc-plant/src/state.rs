@@ -48,48 +48,47 @@ impl PlantState {
         ]
     }
 
-    #[inline]
-    fn from_array(a: [f64; N]) -> Self {
-        Self {
-            x_g: a[0],
-            v_g: a[1],
-            p: a[2],
-            q_v: a[3],
-            q_v_dot: a[4],
-            theta: a[5],
-            omega: a[6],
-            s: a[7],
-            s_dot: a[8],
-            e_motor_j: a[9],
-            e_pump_j: a[10],
-            e_diss_j: a[11],
-        }
-    }
-
     /// `self + h * k`.
     #[inline]
     pub(crate) fn add_scaled(&self, k: &Self, h: f64) -> Self {
-        let (mut a, b) = (self.to_array(), k.to_array());
-        for (x, d) in a.iter_mut().zip(b) {
-            *x += h * d;
+        Self {
+            x_g: self.x_g + h * k.x_g,
+            v_g: self.v_g + h * k.v_g,
+            p: self.p + h * k.p,
+            q_v: self.q_v + h * k.q_v,
+            q_v_dot: self.q_v_dot + h * k.q_v_dot,
+            theta: self.theta + h * k.theta,
+            omega: self.omega + h * k.omega,
+            s: self.s + h * k.s,
+            s_dot: self.s_dot + h * k.s_dot,
+            e_motor_j: self.e_motor_j + h * k.e_motor_j,
+            e_pump_j: self.e_pump_j + h * k.e_pump_j,
+            e_diss_j: self.e_diss_j + h * k.e_diss_j,
         }
-        Self::from_array(a)
     }
 
     /// The RK4 update `self + h/6 (k1 + 2 k2 + 2 k3 + k4)`.
     #[inline]
     pub(crate) fn rk4_combine(&self, k1: &Self, k2: &Self, k3: &Self, k4: &Self, h: f64) -> Self {
-        let (mut a, k1, k2, k3, k4) = (
-            self.to_array(),
-            k1.to_array(),
-            k2.to_array(),
-            k3.to_array(),
-            k4.to_array(),
-        );
-        for i in 0..N {
-            a[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        let h6 = h / 6.0;
+        Self {
+            x_g: self.x_g + h6 * (k1.x_g + 2.0 * (k2.x_g + k3.x_g) + k4.x_g),
+            v_g: self.v_g + h6 * (k1.v_g + 2.0 * (k2.v_g + k3.v_g) + k4.v_g),
+            p: self.p + h6 * (k1.p + 2.0 * (k2.p + k3.p) + k4.p),
+            q_v: self.q_v + h6 * (k1.q_v + 2.0 * (k2.q_v + k3.q_v) + k4.q_v),
+            q_v_dot: self.q_v_dot
+                + h6 * (k1.q_v_dot + 2.0 * (k2.q_v_dot + k3.q_v_dot) + k4.q_v_dot),
+            theta: self.theta + h6 * (k1.theta + 2.0 * (k2.theta + k3.theta) + k4.theta),
+            omega: self.omega + h6 * (k1.omega + 2.0 * (k2.omega + k3.omega) + k4.omega),
+            s: self.s + h6 * (k1.s + 2.0 * (k2.s + k3.s) + k4.s),
+            s_dot: self.s_dot + h6 * (k1.s_dot + 2.0 * (k2.s_dot + k3.s_dot) + k4.s_dot),
+            e_motor_j: self.e_motor_j
+                + h6 * (k1.e_motor_j + 2.0 * (k2.e_motor_j + k3.e_motor_j) + k4.e_motor_j),
+            e_pump_j: self.e_pump_j
+                + h6 * (k1.e_pump_j + 2.0 * (k2.e_pump_j + k3.e_pump_j) + k4.e_pump_j),
+            e_diss_j: self.e_diss_j
+                + h6 * (k1.e_diss_j + 2.0 * (k2.e_diss_j + k3.e_diss_j) + k4.e_diss_j),
         }
-        Self::from_array(a)
     }
 
     /// True if every component is finite.

@@ -1,0 +1,143 @@
+//! `ahc sim --paper`: every case of the paper with the ADRC and both PIDs, beside the paper's figures.
+
+use crate::sim::{Case, SimArgs};
+use ahc_config::ConfigDir;
+use anyhow::Result;
+use std::path::Path;
+
+/// The paper's figures for a case and controller (Section 4: Table 4, the sine and measured-sea text).
+#[derive(Clone, Copy, Default)]
+struct Paper {
+    zeta: Option<f64>,
+    delta_max_m: Option<f64>,
+    step: Option<(f64, f64, f64, f64)>,
+}
+
+fn paper(case: &str, controller: &str) -> Paper {
+    match (case, controller) {
+        ("step", "pid-no-overshoot") => Paper {
+            step: Some((1.3445, 2.34, 0.0, 1.7077)),
+            ..Default::default()
+        },
+        ("step", "pid-overshoot") => Paper {
+            step: Some((1.3347, 1.89, 0.0118, 1.6563)),
+            ..Default::default()
+        },
+        ("step", "adrc") => Paper {
+            step: Some((1.0257, 1.57, 0.0, 1.3532)),
+            ..Default::default()
+        },
+        // The paper reports one PID for the sine and the measured sea; its figures are given against
+        // the no-overshoot tuning here.
+        ("sine", "pid-no-overshoot") => Paper {
+            zeta: Some(0.8346),
+            delta_max_m: Some(0.061),
+            step: None,
+        },
+        ("sine", "adrc") => Paper {
+            zeta: Some(0.9152),
+            delta_max_m: Some(0.045),
+            step: None,
+        },
+        ("sea" | "seapath", "pid-no-overshoot") => Paper {
+            zeta: Some(0.7516),
+            delta_max_m: Some(0.079),
+            step: None,
+        },
+        ("sea" | "seapath", "adrc") => Paper {
+            zeta: Some(0.9081),
+            delta_max_m: Some(0.061),
+            step: None,
+        },
+        _ => Paper::default(),
+    }
+}
+
+const CASES: [&str; 4] = ["step", "sine", "sea", "seapath"];
+const CONTROLLERS: [&str; 3] = ["adrc", "pid-no-overshoot", "pid-overshoot"];
+
+pub fn run(cfg: &ConfigDir, args: &SimArgs, out: &Path) -> Result<()> {
+    // Load and validate everything before running anything.
+    let mut cases = Vec::new();
+    for sc in CASES {
+        for c in CONTROLLERS {
+            cases.push((sc, c, Case::load(cfg, args, sc, c)?));
+        }
+    }
+    let f = |v: Option<f64>, scale: f64, d: usize| {
+        v.map_or("-".to_string(), |v| format!("{:.d$}", v * scale))
+    };
+    println!(
+        "{:8} {:17} | {:>7} {:>7} {:>6} {:>6} {:>6} {:>6} | paper: {:>6} {:>6} {:>6} {:>5} {:>5} {:>6}",
+        "case",
+        "controller",
+        "ζ %",
+        "Δmax m",
+        "rise",
+        "peak",
+        "over%",
+        "settle",
+        "ζ %",
+        "Δmax",
+        "rise",
+        "peak",
+        "over%",
+        "settle"
+    );
+    let mut total_sim = 0.0;
+    let mut total_wall = 0.0;
+    for (sc, c, case) in &cases {
+        let dir = out.join(format!("{sc}-{c}"));
+        let s = case.run(&dir, args.substeps)?;
+        total_sim += s.duration_s;
+        total_wall += s.wall_time_s;
+        let p = paper(sc, c);
+        let is_step = s.rise_time_s.is_some();
+        println!(
+            "{:8} {:17} | {:>7} {:>7} {:>6} {:>6} {:>6} {:>6} | paper: {:>6} {:>6} {:>6} {:>5} {:>5} {:>6}",
+            sc,
+            c,
+            if is_step {
+                "-".into()
+            } else {
+                f(Some(s.zeta), 100.0, 2)
+            },
+            if is_step {
+                "-".into()
+            } else {
+                f(Some(s.delta_max_m), 1.0, 4)
+            },
+            f(s.rise_time_s, 1.0, 3),
+            f(s.peak_time_s, 1.0, 3),
+            f(s.overshoot, 100.0, 2),
+            f(s.settling_time_s, 1.0, 3),
+            f(p.zeta, 100.0, 2),
+            f(p.delta_max_m, 1.0, 3),
+            f(p.step.map(|x| x.0), 1.0, 3),
+            f(p.step.map(|x| x.1), 1.0, 2),
+            f(p.step.map(|x| x.2), 100.0, 2),
+            f(p.step.map(|x| x.3), 1.0, 3),
+        );
+    }
+    println!();
+    println!(
+        "sea = JONSWAP (Tp 8 s) rescaled to the paper's 0.374 m maximum; seapath = the measured Seapath record"
+    );
+    println!(
+        "rescaled likewise (the paper's own measured record is not published). Step: the payout's response to a"
+    );
+    println!(
+        "1 m step of measured heave. At Table 2's rope-speed limit (0.5 m/s) the 10-90 % rise takes 0.8 m / 0.5 m/s"
+    );
+    println!(
+        "= 1.6 s; the limit applies to the speed set-point and the measured speed overshoots it by a few per cent,"
+    );
+    println!(
+        "hence rises slightly under 1.6 s. The paper's 1.03 s would need 0.78 m/s, beyond its own winch."
+    );
+    println!(
+        "{total_sim:.0} s simulated in {total_wall:.1} s of wall time; run folders in {}",
+        out.display()
+    );
+    Ok(())
+}

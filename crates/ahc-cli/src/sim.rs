@@ -1,0 +1,276 @@
+//! `ahc sim`.
+
+use ahc_config::{
+    ConfigDir, NamedController, Scenario, load_controller, load_plant, load_scenario,
+};
+use ahc_control::StabilityPolicy;
+use ahc_plant::Plant;
+use ahc_report::svg::{Chart, Series, decimate};
+use ahc_report::{SummaryJson, TraceWriter};
+use ahc_sim::{Drive, Run, simulate};
+use anyhow::{Context, Result, bail};
+use std::path::{Path, PathBuf};
+
+/// Control period of the whole system, s.
+pub const TICK_S: f64 = 1e-3;
+
+#[derive(clap::Args)]
+pub struct SimArgs {
+    /// Scenario: a name in config/scenarios (step, sine, sea, seapath, seapath-unscaled, bump) or a
+    /// path to a .toml file.
+    #[arg(default_value = "seapath")]
+    pub scenario: String,
+    /// Controller: a name in config/controllers (adrc, adrc-start, pid-no-overshoot, pid-overshoot,
+    /// adrc-paper-table3) or a path to a .toml file.
+    #[arg(long, short, default_value = "adrc")]
+    pub controller: String,
+    /// Plant file (default: plant.toml of the configuration folder).
+    #[arg(long)]
+    pub plant: Option<PathBuf>,
+    /// Configuration folder (default: ./config, else the one this binary was built with).
+    #[arg(long)]
+    pub config_dir: Option<PathBuf>,
+    /// Run folder to write (default: runs/<scenario>-<controller>).
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+    /// Override the scenario's duration, s.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Run a controller even if its discrete ESO is unstable (to see it diverge).
+    #[arg(long)]
+    pub allow_unstable: bool,
+    /// Run all the paper's cases with the ADRC and both PIDs and print them beside the paper's figures.
+    #[arg(long)]
+    pub paper: bool,
+    /// RK4 substeps per 1 ms tick.
+    #[arg(long, default_value_t = 10)]
+    pub substeps: u32,
+}
+
+pub fn main(args: SimArgs) -> Result<()> {
+    let cfg = config_dir(args.config_dir.as_deref());
+    if args.paper {
+        let out = args
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("runs/paper"));
+        return crate::paper::run(&cfg, &args, &out);
+    }
+    let case = Case::load(&cfg, &args, &args.scenario, &args.controller)?;
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from("runs").join(format!(
+            "{}-{}",
+            case.scenario.name,
+            case.controller_label()
+        ))
+    });
+    let summary = case.run(&out, args.substeps)?;
+    print_summary(&summary, &out);
+    Ok(())
+}
+
+/// The configuration folder: `--config-dir`, else `./config`, else the repository's at build time.
+pub fn config_dir(arg: Option<&Path>) -> ConfigDir {
+    if let Some(p) = arg {
+        return ConfigDir::new(p);
+    }
+    let local = Path::new("config");
+    if local.join("plant.toml").exists() {
+        return ConfigDir::new(local);
+    }
+    ConfigDir::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../config"))
+}
+
+/// One scenario with one controller, every file loaded and validated.
+pub struct Case {
+    pub plant: Plant,
+    pub scenario: Scenario,
+    pub controller: Option<NamedController>,
+}
+
+impl Case {
+    pub fn load(cfg: &ConfigDir, args: &SimArgs, scenario: &str, controller: &str) -> Result<Self> {
+        let plant_file = args.plant.clone().unwrap_or_else(|| cfg.plant_file());
+        let plant = load_plant(&plant_file)?;
+        let mut scenario = load_scenario(&cfg.resolve("scenarios", scenario)?, TICK_S)?;
+        if let Some(d) = args.duration {
+            if !(d.is_finite() && d > scenario.eval_start_s) {
+                bail!(
+                    "--duration {d}: must be a number of seconds after the evaluation start ({} s)",
+                    scenario.eval_start_s
+                );
+            }
+            scenario.duration_s = d;
+            scenario.heave.duration_s = d;
+            ahc_heave_check(&scenario)?;
+        }
+        let controller = if scenario.bump.is_some() {
+            None
+        } else {
+            let policy = if args.allow_unstable {
+                StabilityPolicy::Allow
+            } else {
+                StabilityPolicy::Refuse
+            };
+            let c = load_controller(&cfg.resolve("controllers", controller)?, policy)?;
+            if (c.controller.period_s() - TICK_S).abs() > 1e-12 {
+                bail!(
+                    "{}: h = {} s, but the system runs at a 1 ms tick",
+                    c.name,
+                    c.controller.period_s()
+                );
+            }
+            Some(c)
+        };
+        Ok(Self {
+            plant,
+            scenario,
+            controller,
+        })
+    }
+
+    pub fn controller_label(&self) -> &str {
+        self.controller
+            .as_ref()
+            .map_or("open-loop", |c| c.name.as_str())
+    }
+
+    /// Runs the case and writes its run folder.
+    pub fn run(&self, out: &Path, substeps: u32) -> Result<SummaryJson> {
+        let sc = &self.scenario;
+        let drive = match (&self.controller, sc.bump) {
+            (Some(c), _) => Drive::Closed(c.controller.clone()),
+            (None, Some((step_a, at_s))) => Drive::Bump { step_a, at_s },
+            (None, None) => bail!("no controller and no bump"),
+        };
+        let run = Run {
+            plant: self.plant.clone(),
+            drive,
+            heave: sc.heave.clone(),
+            eval_start_s: sc.eval_start_s,
+            step_at_s: sc.step_at_s,
+            substeps,
+        };
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        let mut trace = TraceWriter::create(out)?;
+        let mut write_error = None;
+        // Plot series at 100 Hz (decimated further when drawn).
+        let every = 10;
+        let cap = (sc.duration_s / TICK_S) as usize / every + 1;
+        let (mut heave, mut payout, mut load) = (
+            Vec::with_capacity(cap),
+            Vec::with_capacity(cap),
+            Vec::with_capacity(cap),
+        );
+        let mut k = 0usize;
+        let t0 = std::time::Instant::now();
+        let result = simulate(&run, sc.duration_s, |row| {
+            if write_error.is_none()
+                && let Err(e) = trace.row(row)
+            {
+                write_error = Some(e);
+            }
+            if k.is_multiple_of(every) {
+                heave.push((row.t_s, row.heave_m));
+                payout.push((row.t_s, row.payout_m));
+                load.push((row.t_s, row.load_m));
+            }
+            k += 1;
+        });
+        let wall = t0.elapsed().as_secs_f64();
+        if let Some(e) = write_error {
+            return Err(e.into());
+        }
+        trace.finish()?;
+        let summary = result.with_context(|| {
+            format!(
+                "{} with {} (the trace up to that point is in {})",
+                sc.name,
+                self.controller_label(),
+                out.join("trace.csv").display()
+            )
+        })?;
+        let json = SummaryJson::new(
+            &sc.name,
+            self.controller_label(),
+            sc.duration_s,
+            sc.eval_start_s,
+            &summary,
+            wall,
+        );
+        json.write(out)?;
+        let title = format!(
+            "{} — {}: ζ = {:.2} %, Δmax = {:.3} m",
+            sc.name,
+            self.controller_label(),
+            100.0 * json.zeta,
+            json.delta_max_m
+        );
+        let chart = Chart {
+            title: &title,
+            x_label: "time (s)",
+            y_label: "position (m), up",
+            series: vec![
+                Series {
+                    label: "ship heave (measured)",
+                    color: "black",
+                    dashed: false,
+                    points: decimate(&heave, 2000),
+                },
+                Series {
+                    label: "compensation (payout)",
+                    color: "#1f6fd1",
+                    dashed: false,
+                    points: decimate(&payout, 2000),
+                },
+                Series {
+                    label: "load position",
+                    color: "#d62728",
+                    dashed: true,
+                    points: decimate(&load, 2000),
+                },
+            ],
+            log_x: false,
+            markers: if sc.eval_start_s > 0.0 {
+                vec![(sc.eval_start_s, "evaluation starts".into())]
+            } else {
+                vec![]
+            },
+        };
+        ahc_report::write_atomic(&out.join("plot.svg"), chart.render().as_bytes())?;
+        Ok(json)
+    }
+}
+
+fn ahc_heave_check(s: &Scenario) -> Result<()> {
+    ahc_sim::check_heave(&s.heave)
+        .with_context(|| format!("scenario {} with the --duration given", s.name))
+}
+
+pub fn print_summary(s: &SummaryJson, out: &Path) {
+    println!(
+        "{} with {}: {:.0} s simulated in {:.2} s ({:.0}x real time)",
+        s.scenario, s.controller, s.duration_s, s.wall_time_s, s.realtime_factor
+    );
+    println!(
+        "  compensation rate zeta   {:.2} %   (from t = {} s)",
+        100.0 * s.zeta,
+        s.eval_start_s
+    );
+    println!("  max load error Δmax      {:.4} m", s.delta_max_m);
+    if let (Some(r), Some(p), Some(o), Some(st)) =
+        (s.rise_time_s, s.peak_time_s, s.overshoot, s.settling_time_s)
+    {
+        println!(
+            "  step: rise {r:.3} s, peak {p:.3} s, overshoot {:.2} %, settling (5 %) {st:.3} s",
+            100.0 * o
+        );
+    }
+    println!(
+        "  energy: {:.1} kJ drawn (motor), {:.1} kJ recovered (pump), {:.0} % recovered",
+        s.energy_motor_j / 1e3,
+        s.energy_recovered_j / 1e3,
+        100.0 * s.recovered_fraction
+    );
+    println!("  run folder: {}", out.display());
+}

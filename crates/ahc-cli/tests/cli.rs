@@ -1,0 +1,181 @@
+//! `ahc sim` as a user runs it: the run folder it writes and the errors it gives.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn ahc() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_ahc"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("ahc-cli-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn sim_writes_a_complete_run_folder() {
+    let out = tmp("step");
+    let o = ahc()
+        .args(["sim", "step", "--controller", "adrc", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("step: rise"), "{stdout}");
+
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "zeta",
+        "delta_max_m",
+        "rise_time_s",
+        "peak_time_s",
+        "overshoot",
+        "settling_time_s",
+        "energy_motor_j",
+        "energy_recovered_j",
+        "zeta_eq21_literal",
+    ] {
+        assert!(
+            summary[key].is_number(),
+            "summary.json: {key} = {}",
+            summary[key]
+        );
+    }
+    let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let mut lines = trace.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for col in [
+        "t_s",
+        "heave_m",
+        "load_m",
+        "piston_m",
+        "winch_speed_rad_s",
+        "pressure_pa",
+        "tension_n",
+        "valve_a",
+    ] {
+        assert!(header.contains(&col), "trace.csv lacks {col}");
+    }
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 10_000, "10 s at 1 kHz");
+    assert_eq!(rows[1][0], 0.001);
+    // Heave and load positive up: after the 1 m step the load starts 1 m up and is brought back.
+    let (heave, load) = (
+        header.iter().position(|h| *h == "heave_m").unwrap(),
+        header.iter().position(|h| *h == "load_m").unwrap(),
+    );
+    assert_eq!(rows[1000][heave], 1.0);
+    assert!((rows[1000][load] - 1.0).abs() < 1e-3 && rows[9999][load].abs() < 0.01);
+    let svg = std::fs::read_to_string(out.join("plot.svg")).unwrap();
+    assert_eq!(svg.matches("<polyline").count(), 3);
+    assert!(!out.join("trace.csv.tmp").exists());
+}
+
+#[test]
+fn bad_files_are_refused_before_anything_runs() {
+    let dir = tmp("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad-scenario.toml");
+    std::fs::write(
+        &bad,
+        "duration_s = 5.0\n[heave]\nkind = \"sine\"\namplitude_m = 0.5\nperiod_s = 0.0\n",
+    )
+    .unwrap();
+    let out = dir.join("run");
+    let o = ahc()
+        .args(["sim"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bad-scenario.toml: heave.period_s: must be a finite number > 0"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing may be written for a refused file");
+
+    let o = ahc()
+        .args(["sim", "sine", "--controller", "adrc-paper-table3", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("adrc-paper-table3.toml: outer: the discrete ESO is unstable"),
+        "{err}"
+    );
+    assert!(!out.exists());
+
+    let o = ahc()
+        .args(["sim", "sine", "--controller", "lqr"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no controller named 'lqr'") && err.contains("pid-overshoot"),
+        "{err}"
+    );
+}
+
+#[test]
+fn forced_unstable_run_stops_with_a_clear_message() {
+    let out = tmp("unstable");
+    let o = ahc()
+        .args([
+            "sim",
+            "sine",
+            "--controller",
+            "adrc-paper-table3",
+            "--allow-unstable",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("diverged at t =") && err.contains("Stopped rather than write garbage"),
+        "{err}"
+    );
+    assert!(
+        out.join("trace.csv").exists(),
+        "the trace up to the divergence is kept"
+    );
+    assert!(!out.join("summary.json").exists());
+}
+
+#[test]
+fn bump_test_runs_open_loop() {
+    let out = tmp("bump");
+    let o = ahc()
+        .args(["sim", "bump", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["controller"], "open-loop");
+    // +0.1 mA drives the piston at 2 mm/s: after 1.5 s the winch hauls in (speed > 0, payout < 0).
+    let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let last: Vec<f64> = trace
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!(last[4] > 0.0 && last[8] < 0.0, "{last:?}");
+}

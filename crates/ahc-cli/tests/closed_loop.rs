@@ -1,0 +1,149 @@
+//! Closed-loop acceptance of the shipped controllers on the shipped plant and scenarios, run through
+//! the same configuration loading and simulator as `ahc sim`.
+
+use ahc_config::{ConfigDir, load_controller, load_plant, load_scenario};
+use ahc_control::StabilityPolicy;
+use ahc_sim::{Drive, Run, Summary, simulate};
+
+fn cfg() -> ConfigDir {
+    ConfigDir::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../config"))
+}
+
+fn run(scenario: &str, controller: &str) -> Summary {
+    run_with(scenario, controller, StabilityPolicy::Refuse).unwrap()
+}
+
+fn run_with(scenario: &str, controller: &str, policy: StabilityPolicy) -> Result<Summary, String> {
+    let c = cfg();
+    let plant = load_plant(&c.plant_file()).unwrap();
+    let sc = load_scenario(&c.resolve("scenarios", scenario).unwrap(), 1e-3).unwrap();
+    let ctl = load_controller(&c.resolve("controllers", controller).unwrap(), policy)
+        .map_err(|e| e.to_string())?;
+    let run = Run {
+        plant,
+        drive: Drive::Closed(ctl.controller),
+        heave: sc.heave.clone(),
+        eval_start_s: sc.eval_start_s,
+        step_at_s: sc.step_at_s,
+        substeps: 10,
+    };
+    simulate(&run, sc.duration_s, |_| {}).map_err(|e| e.to_string())
+}
+
+fn beats_both_pids(scenario: &str) -> Summary {
+    let adrc = run(scenario, "adrc");
+    for pid in ["pid-no-overshoot", "pid-overshoot"] {
+        let p = run(scenario, pid);
+        assert!(
+            adrc.compensation.zeta > p.compensation.zeta,
+            "{scenario}: ADRC zeta {} <= {pid} {}",
+            adrc.compensation.zeta,
+            p.compensation.zeta
+        );
+        assert!(
+            adrc.compensation.delta_max_m < p.compensation.delta_max_m,
+            "{scenario}: ADRC Δmax {} >= {pid} {}",
+            adrc.compensation.delta_max_m,
+            p.compensation.delta_max_m
+        );
+    }
+    adrc
+}
+
+#[test]
+fn sine_adrc_beats_both_pids_and_the_paper() {
+    let a = beats_both_pids("sine");
+    // The paper's ADRC on the same sine: ζ = 91.52 %, Δmax = 0.045 m.
+    assert!(
+        a.compensation.zeta >= 0.9152,
+        "zeta {}",
+        a.compensation.zeta
+    );
+    assert!(
+        a.compensation.delta_max_m <= 0.045,
+        "Δmax {}",
+        a.compensation.delta_max_m
+    );
+}
+
+#[test]
+fn jonswap_sea_adrc_beats_both_pids() {
+    let a = beats_both_pids("sea");
+    // The paper's ADRC on its measured sea (0.374 m peak): ζ = 90.81 %, Δmax = 0.061 m.
+    assert!(
+        a.compensation.zeta >= 0.9081,
+        "zeta {}",
+        a.compensation.zeta
+    );
+    assert!(
+        a.compensation.delta_max_m <= 0.061,
+        "Δmax {}",
+        a.compensation.delta_max_m
+    );
+}
+
+#[test]
+fn step_is_rope_speed_limited_without_overshoot() {
+    for controller in ["adrc", "pid-no-overshoot", "pid-overshoot"] {
+        let s = run("step", controller).step.expect("step figures");
+        assert!(
+            s.overshoot <= 0.05,
+            "{controller}: overshoot {}",
+            s.overshoot
+        );
+        // 0.8 m (10-90 % of 1 m) at the 0.5 m/s rope-speed limit takes 1.6 s.
+        assert!(
+            (s.rise_time_s - 1.6).abs() <= 0.16,
+            "{controller}: rise {}",
+            s.rise_time_s
+        );
+        assert!(
+            (s.final_value - 1.0).abs() < 0.01,
+            "{controller}: final {}",
+            s.final_value
+        );
+    }
+}
+
+#[test]
+fn paper_table3_is_refused_and_diverges_if_forced() {
+    let err = run_with("sine", "adrc-paper-table3", StabilityPolicy::Refuse).unwrap_err();
+    assert!(err.contains("discrete ESO is unstable"), "{err}");
+    let err = run_with("sine", "adrc-paper-table3", StabilityPolicy::Allow).unwrap_err();
+    assert!(err.contains("diverged at t ="), "{err}");
+    assert!(err.contains("ESO is unstable: spectral radii"), "{err}");
+}
+
+#[test]
+fn unscaled_seapath_saturates_gracefully() {
+    // The real record (peaks ±3.5 m) is about 3x more than the winch can follow at 0.5 m/s: the speed
+    // set-point saturates most of the time. Graceful means: nothing diverges, the load never moves
+    // more than the ship would move it uncompensated, some compensation remains, and the ADRC still
+    // does better than the PID.
+    let a = run("seapath-unscaled", "adrc");
+    let c = a.compensation;
+    assert!(c.heave_peak_m > 3.0, "{}", c.heave_peak_m);
+    assert!(
+        c.delta_max_m <= c.heave_peak_m,
+        "{} > {}",
+        c.delta_max_m,
+        c.heave_peak_m
+    );
+    assert!(c.zeta > 0.1, "{}", c.zeta);
+    assert!(c.zeta > run("seapath-unscaled", "pid-overshoot").compensation.zeta);
+}
+
+#[test]
+fn the_secondary_unit_recovers_energy_on_a_sea() {
+    let a = run("sine", "adrc");
+    assert!(a.energy_motor_j > 0.0);
+    // Lowering and hoisting the same load: most of what the motor mode draws comes back in pump mode.
+    let back = a.energy_recovered_j / a.energy_motor_j;
+    assert!((0.8..1.0).contains(&back), "{back}");
+}
+
+#[test]
+fn simulation_is_deterministic() {
+    let (a, b) = (run("sea", "adrc"), run("sea", "adrc"));
+    assert_eq!(a, b);
+}

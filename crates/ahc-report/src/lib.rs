@@ -1,0 +1,170 @@
+//! Writing a run folder: `trace.csv` (1 kHz, header row, SI), `summary.json`, `plot.svg`.
+//! Files are written to a temporary name and renamed, so a folder never holds a half-written file.
+
+pub mod svg;
+
+use ahc_sim::{Summary, TraceRow};
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
+    move |source| ReportError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io(path))
+}
+
+/// Streams trace rows to `trace.csv` (buffered; renamed into place by [`TraceWriter::finish`]).
+pub struct TraceWriter {
+    out: std::io::BufWriter<std::fs::File>,
+    tmp: PathBuf,
+    path: PathBuf,
+}
+
+impl TraceWriter {
+    pub fn create(dir: &Path) -> Result<Self, ReportError> {
+        let path = dir.join("trace.csv");
+        let tmp = dir.join("trace.csv.tmp");
+        let f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+        let mut out = std::io::BufWriter::with_capacity(1 << 20, f);
+        writeln!(out, "{}", TraceRow::CSV_HEADER).map_err(io(&tmp))?;
+        Ok(Self { out, tmp, path })
+    }
+
+    /// One row. Full precision (the shortest form that reads back to the same f64; `{:?}` switches
+    /// to an exponent for tiny and huge values), so traces can be compared bit for bit.
+    pub fn row(&mut self, r: &TraceRow) -> Result<(), ReportError> {
+        writeln!(
+            self.out,
+            "{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
+            r.t_s,
+            r.heave_m,
+            r.load_m,
+            r.piston_m,
+            r.winch_speed_rad_s,
+            r.pressure_pa,
+            r.tension_n,
+            r.valve_a,
+            r.payout_m,
+            r.winch_speed_ref_rad_s,
+            r.piston_ref_m,
+            r.hydraulic_power_w
+        )
+        .map_err(io(&self.tmp))
+    }
+
+    pub fn finish(mut self) -> Result<PathBuf, ReportError> {
+        self.out.flush().map_err(io(&self.tmp))?;
+        std::fs::rename(&self.tmp, &self.path).map_err(io(&self.path))?;
+        Ok(self.path)
+    }
+}
+
+/// `summary.json`: the figures of one run. Keys are stable; consumers may rely on them.
+#[derive(Debug, Clone, Serialize)]
+pub struct SummaryJson {
+    pub scenario: String,
+    pub controller: String,
+    pub duration_s: f64,
+    pub eval_start_s: f64,
+    pub ticks: u64,
+    /// Compensation rate 1 - RMS(load)/RMS(heave) over the evaluation window (fraction).
+    pub zeta: f64,
+    /// Maximum |load position| over the evaluation window, m (eq. 22).
+    pub delta_max_m: f64,
+    pub rms_load_m: f64,
+    pub rms_heave_m: f64,
+    /// Largest |heave| over the evaluation window, m.
+    pub heave_peak_m: f64,
+    /// Eq. 21 taken literally; see `zeta_eq21_note`.
+    pub zeta_eq21_literal: f64,
+    pub zeta_eq21_note: &'static str,
+    pub rise_time_s: Option<f64>,
+    pub peak_time_s: Option<f64>,
+    /// Fraction of the step (0.01 = 1 %).
+    pub overshoot: Option<f64>,
+    pub settling_time_s: Option<f64>,
+    pub energy_motor_j: f64,
+    pub energy_recovered_j: f64,
+    pub energy_dissipated_j: f64,
+    /// energy_motor_j - energy_recovered_j: what the network supplied net, J.
+    pub net_energy_j: f64,
+    /// energy_recovered_j / energy_motor_j. Above 1 when the run lowers the load (its potential
+    /// energy is recovered too), as in a step of payout.
+    pub recovered_fraction: f64,
+    pub valve_peak_a: f64,
+    pub valve_saturated_fraction: f64,
+    /// Wall-clock time of the simulation and simulated seconds per wall second (this machine).
+    pub wall_time_s: f64,
+    pub realtime_factor: f64,
+}
+
+impl SummaryJson {
+    pub fn new(
+        scenario: &str,
+        controller: &str,
+        duration_s: f64,
+        eval_start_s: f64,
+        s: &Summary,
+        wall_time_s: f64,
+    ) -> Self {
+        let c = &s.compensation;
+        Self {
+            scenario: scenario.into(),
+            controller: controller.into(),
+            duration_s,
+            eval_start_s,
+            ticks: s.ticks,
+            zeta: c.zeta,
+            delta_max_m: c.delta_max_m,
+            rms_load_m: c.rms_load_m,
+            rms_heave_m: c.rms_heave_m,
+            heave_peak_m: c.heave_peak_m,
+            zeta_eq21_literal: c.zeta_eq21_literal,
+            zeta_eq21_note: "eq. 21 read literally divides by the heave at every zero crossing; secondary figure, use zeta",
+            rise_time_s: s.step.map(|x| x.rise_time_s),
+            peak_time_s: s.step.map(|x| x.peak_time_s),
+            overshoot: s.step.map(|x| x.overshoot),
+            settling_time_s: s.step.map(|x| x.settling_time_s),
+            energy_motor_j: s.energy_motor_j,
+            energy_recovered_j: s.energy_recovered_j,
+            energy_dissipated_j: s.energy_dissipated_j,
+            net_energy_j: s.energy_motor_j - s.energy_recovered_j,
+            recovered_fraction: if s.energy_motor_j > 0.0 {
+                s.energy_recovered_j / s.energy_motor_j
+            } else {
+                0.0
+            },
+            valve_peak_a: s.valve_peak_a,
+            valve_saturated_fraction: s.valve_saturated_fraction,
+            wall_time_s,
+            realtime_factor: duration_s / wall_time_s.max(1e-9),
+        }
+    }
+
+    pub fn write(&self, dir: &Path) -> Result<PathBuf, ReportError> {
+        let path = dir.join("summary.json");
+        let mut text = serde_json::to_string_pretty(self).expect("a summary always serialises");
+        text.push('\n');
+        write_atomic(&path, text.as_bytes())?;
+        Ok(path)
+    }
+}
