@@ -1,6 +1,7 @@
 //! `ahc`: the command-line entry point. Thin: parses arguments and hands over to the libraries.
 
 mod paper;
+mod run;
 mod sim;
 
 use clap::{Parser, Subcommand};
@@ -20,12 +21,16 @@ struct Cli {
 enum Cmd {
     /// Run a scenario offline, in one process, faster than real time; write a run folder.
     Sim(sim::SimArgs),
+    /// Run the four real-time processes (mru-feeder, rt-controller, plant-process, monitor) over
+    /// iceoryx2 at 1 kHz as one process group.
+    Run(run::RunArgs),
 }
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.cmd {
         Cmd::Sim(args) => sim::main(args),
+        Cmd::Run(args) => run::main(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

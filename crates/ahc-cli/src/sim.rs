@@ -5,7 +5,6 @@ use ahc_config::{
 };
 use ahc_control::StabilityPolicy;
 use ahc_plant::Plant;
-use ahc_report::svg::{Chart, Series, decimate};
 use ahc_report::{SummaryJson, TraceWriter};
 use ahc_sim::{Drive, Run, simulate};
 use anyhow::{Context, Result, bail};
@@ -206,38 +205,8 @@ impl Case {
             100.0 * json.zeta,
             json.delta_max_m
         );
-        let chart = Chart {
-            title: &title,
-            x_label: "time (s)",
-            y_label: "position (m), up",
-            series: vec![
-                Series {
-                    label: "ship heave (measured)",
-                    color: "black",
-                    dashed: false,
-                    points: decimate(&heave, 2000),
-                },
-                Series {
-                    label: "compensation (payout)",
-                    color: "#1f6fd1",
-                    dashed: false,
-                    points: decimate(&payout, 2000),
-                },
-                Series {
-                    label: "load position",
-                    color: "#d62728",
-                    dashed: true,
-                    points: decimate(&load, 2000),
-                },
-            ],
-            log_x: false,
-            markers: if sc.eval_start_s > 0.0 {
-                vec![(sc.eval_start_s, "evaluation starts".into())]
-            } else {
-                vec![]
-            },
-        };
-        ahc_report::write_atomic(&out.join("plot.svg"), chart.render().as_bytes())?;
+        let svg = ahc_report::fig8_svg(&title, &heave, &payout, &load, sc.eval_start_s, &[]);
+        ahc_report::write_atomic(&out.join("plot.svg"), svg.as_bytes())?;
         Ok(json)
     }
 }

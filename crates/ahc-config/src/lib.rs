@@ -441,5 +441,159 @@ pub fn load_scenario(file: &Path, tick_s: f64) -> Result<Scenario, ConfigError> 
     })
 }
 
+pub use raw::Mode;
+
+/// A validated run configuration, and everything it names, loaded and checked.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    pub file: PathBuf,
+    pub dir: ConfigDir,
+    pub scenario: Scenario,
+    pub controller: NamedController,
+    pub plant: Plant,
+    pub mode: Mode,
+    /// Empty: the launcher picks `ahc-<pid>`.
+    pub prefix: String,
+    pub out: PathBuf,
+    pub stale_ticks: u32,
+    pub connect_timeout_s: f64,
+    pub controller_rt: raw::ControllerRt,
+    /// Real-time settings of mru-feeder and plant-process.
+    pub peers_rt: raw::ControllerRt,
+    /// Phases within the tick, µs: feeder, controller, plant.
+    pub phases_us: [u32; 3],
+}
+
+impl Clone for raw::ControllerRt {
+    fn clone(&self) -> Self {
+        Self {
+            core: self.core,
+            fifo_priority: self.fifo_priority,
+            lock_memory: self.lock_memory,
+            dma_latency: self.dma_latency,
+            timer_slack_ns: self.timer_slack_ns,
+        }
+    }
+}
+
+/// Loads a run file and everything it names (scenario, controller, plant, recordings), validating
+/// all of it: a process calls this before it touches shared memory.
+pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
+    let r: raw::RunFile = parse_file(file)?;
+    let dir = ConfigDir::new(file.parent().unwrap_or(Path::new(".")));
+    // Names resolve in the folders beside the run file; paths are relative to the run file.
+    let here = |p: PathBuf| {
+        if p.is_relative() && !p.starts_with(&dir.root) {
+            dir.root.join(p)
+        } else {
+            p
+        }
+    };
+    let mut scenario = load_scenario(&here(dir.resolve("scenarios", &r.scenario)?), tick_s)?;
+    if let Some(d) = r.duration_s {
+        if !(d.is_finite() && d > scenario.eval_start_s) {
+            return Err(invalid(
+                file,
+                "duration_s",
+                format!(
+                    "must be a number of seconds after the scenario's evaluation start ({} s)",
+                    scenario.eval_start_s
+                ),
+            ));
+        }
+        scenario.duration_s = d;
+        scenario.heave.duration_s = d;
+        ahc_heave::HeaveGenerator::new(&scenario.heave)
+            .map_err(|e| invalid(file, "duration_s", e.to_string()))?;
+    }
+    if scenario.bump.is_some() {
+        return Err(invalid(
+            file,
+            "scenario",
+            "an open-loop bump scenario has no controller to run; use `ahc sim`",
+        ));
+    }
+    let controller = load_controller(
+        &here(dir.resolve("controllers", &r.controller)?),
+        StabilityPolicy::Refuse,
+    )?;
+    if (controller.controller.period_s() - tick_s).abs() > 1e-12 {
+        return Err(invalid(
+            file,
+            "controller",
+            format!(
+                "its period h = {} s differs from the 1 ms tick",
+                controller.controller.period_s()
+            ),
+        ));
+    }
+    let plant = load_plant(&dir.root.join(&r.plant))?;
+    if r.stale_ticks == 0 {
+        return Err(invalid(file, "stale_ticks", "must be at least 1"));
+    }
+    if !(r.connect_timeout_s.is_finite() && r.connect_timeout_s > 0.0) {
+        return Err(invalid(
+            file,
+            "connect_timeout_s",
+            "must be a finite number > 0",
+        ));
+    }
+    for (table, rt) in [
+        ("controller_rt", &r.controller_rt),
+        ("peers_rt", &r.peers_rt),
+    ] {
+        if let Some(p) = rt.fifo_priority
+            && !(1..=99).contains(&p)
+        {
+            return Err(invalid(
+                file,
+                format!("{table}.fifo_priority"),
+                format!("must be in 1..=99 (got {p})"),
+            ));
+        }
+        if let Some(c) = rt.core {
+            let n = std::thread::available_parallelism().map_or(1, |n| n.get());
+            if c >= n {
+                return Err(invalid(
+                    file,
+                    format!("{table}.core"),
+                    format!("this machine has CPUs 0..{} (got {c})", n - 1),
+                ));
+            }
+        }
+    }
+    let ph = &r.phases_us;
+    if !(ph.feeder < ph.controller && ph.controller < ph.plant && ph.plant < 1000) {
+        return Err(invalid(
+            file,
+            "phases_us",
+            "must be ordered feeder < controller < plant < 1000 µs",
+        ));
+    }
+    if !r.prefix.is_empty()
+        && !r
+            .prefix
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+    {
+        return Err(invalid(file, "prefix", "letters, digits, '-' and '_' only"));
+    }
+    Ok(RunConfig {
+        file: file.to_path_buf(),
+        dir,
+        scenario,
+        controller,
+        plant,
+        mode: r.mode,
+        prefix: r.prefix,
+        out: PathBuf::from(r.out),
+        stale_ticks: r.stale_ticks,
+        connect_timeout_s: r.connect_timeout_s,
+        controller_rt: r.controller_rt,
+        peers_rt: r.peers_rt,
+        phases_us: [ph.feeder, ph.controller, ph.plant],
+    })
+}
+
 #[cfg(test)]
 mod tests;

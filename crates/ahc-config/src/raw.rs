@@ -223,3 +223,47 @@ pub struct Bump {
     /// s
     pub at_s: f64,
 }
+
+/// A run of the process group (`config/default.toml`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunFile {
+    pub scenario: String,
+    pub controller: String,
+    pub plant: String,
+    pub duration_s: Option<f64>,
+    pub mode: Mode,
+    #[serde(default)]
+    pub prefix: String,
+    pub out: String,
+    pub stale_ticks: u32,
+    pub connect_timeout_s: f64,
+    pub controller_rt: ControllerRt,
+    pub peers_rt: ControllerRt,
+    pub phases_us: Phases,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    Realtime,
+    Lockstep,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerRt {
+    pub core: Option<usize>,
+    pub fifo_priority: Option<u8>,
+    pub lock_memory: bool,
+    pub dma_latency: bool,
+    pub timer_slack_ns: Option<u64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Phases {
+    pub feeder: u32,
+    pub controller: u32,
+    pub plant: u32,
+}

@@ -192,3 +192,38 @@ fn bad_files_name_file_key_and_reason() {
         assert!(msg.contains(name) && msg.contains(expect), "{name}: {msg}");
     }
 }
+
+#[test]
+fn default_run_loads() {
+    let run = load_run(&config().root.join("default.toml"), 1e-3).unwrap();
+    assert_eq!(run.scenario.name, "seapath");
+    assert_eq!(run.scenario.duration_s, 60.0);
+    assert_eq!(run.mode, Mode::Realtime);
+    let text = std::fs::read_to_string(config().root.join("default.toml")).unwrap();
+    let p = write(
+        "run-bad-phase.toml",
+        &text.replace("plant = 500", "plant = 100"),
+    );
+    // A copy outside config/ cannot find the scenarios: names are resolved beside the run file.
+    let msg = load_run(&p, 1e-3).unwrap_err().to_string();
+    assert!(msg.contains("no scenario named 'seapath'"), "{msg}");
+    let p = config()
+        .root
+        .join("..")
+        .join("target")
+        .join("run-bad-phase.toml");
+    let _ = std::fs::create_dir_all(p.parent().unwrap());
+    let text = text
+        .replace("plant = \"plant.toml\"", "plant = \"../config/plant.toml\"")
+        .replace(
+            "scenario = \"seapath\"",
+            "scenario = \"../config/scenarios/seapath.toml\"",
+        )
+        .replace(
+            "controller = \"adrc\"",
+            "controller = \"../config/controllers/adrc.toml\"",
+        );
+    std::fs::write(&p, text.replace("plant = 500", "plant = 100")).unwrap();
+    let msg = load_run(&p, 1e-3).unwrap_err().to_string();
+    assert!(msg.contains("phases_us: must be ordered"), "{msg}");
+}

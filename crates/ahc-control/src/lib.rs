@@ -315,6 +315,21 @@ impl Controller {
         }
     }
 
+    /// The outputs last applied by each loop (what the controller is commanding now).
+    pub fn last_output(&self, st: &ControllerState) -> ControlOutputs {
+        fn out<L: Loop>(c: &Cascade<L>, s: &Cascade<L::State>) -> ControlOutputs {
+            ControlOutputs {
+                valve_a: c.inner.output(&s.inner),
+                winch_speed_ref_rad_s: -c.outer.output(&s.outer),
+                piston_ref_m: c.middle.output(&s.middle),
+            }
+        }
+        match self {
+            Self::Adrc(c) => out(c, &st.adrc),
+            Self::Pid(c) => out(c, &st.pid),
+        }
+    }
+
     /// Starts the controller from an operating point (see [`Loop::prime`]).
     pub fn prime(&self, st: &mut ControllerState, op: &OperatingPoint) {
         match self {

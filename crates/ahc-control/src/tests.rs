@@ -294,3 +294,19 @@ fn prime_continues_from_the_held_output() {
     let u = pid_loop.process(&mut st, p.r, p.y);
     assert!((u - p.u).abs() < 1e-12, "pid {u}");
 }
+
+#[test]
+fn last_output_is_what_was_primed() {
+    let c = Controller::adrc(&tuned(), StabilityPolicy::Refuse).unwrap();
+    let mut st = ControllerState::default();
+    let op = OperatingPoint {
+        outputs: ControlOutputs {
+            valve_a: 0.001,
+            winch_speed_ref_rad_s: -3.0,
+            piston_ref_m: 0.006,
+        },
+        ..Default::default()
+    };
+    c.prime(&mut st, &op);
+    assert_eq!(c.last_output(&st), op.outputs);
+}

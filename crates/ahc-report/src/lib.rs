@@ -3,6 +3,51 @@
 
 pub mod svg;
 
+/// The plot of a run in the style of the paper's Fig. 8: heave, compensation (payout) and load
+/// position against time; points as (t, value), any density (decimated here).
+pub fn fig8_svg(
+    title: &str,
+    heave: &[(f64, f64)],
+    payout: &[(f64, f64)],
+    load: &[(f64, f64)],
+    eval_start_s: f64,
+    markers: &[(f64, String)],
+) -> String {
+    use svg::{Chart, Series, decimate};
+    let mut m: Vec<(f64, String)> = markers.to_vec();
+    if eval_start_s > 0.0 {
+        m.push((eval_start_s, "evaluation starts".into()));
+    }
+    Chart {
+        title,
+        x_label: "time (s)",
+        y_label: "position (m), up",
+        series: vec![
+            Series {
+                label: "ship heave (measured)",
+                color: "black",
+                dashed: false,
+                points: decimate(heave, 2000),
+            },
+            Series {
+                label: "compensation (payout)",
+                color: "#1f6fd1",
+                dashed: false,
+                points: decimate(payout, 2000),
+            },
+            Series {
+                label: "load position",
+                color: "#d62728",
+                dashed: true,
+                points: decimate(load, 2000),
+            },
+        ],
+        log_x: false,
+        markers: m,
+    }
+    .render()
+}
+
 use ahc_sim::{Summary, TraceRow};
 use serde::Serialize;
 use std::io::Write;
@@ -115,6 +160,11 @@ pub struct SummaryJson {
     /// Wall-clock time of the simulation and simulated seconds per wall second (this machine).
     pub wall_time_s: f64,
     pub realtime_factor: f64,
+    /// The process group's timing and safety record (`ahc run` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub timing: Option<serde_json::Value>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub group: Option<serde_json::Value>,
 }
 
 impl SummaryJson {
@@ -157,6 +207,8 @@ impl SummaryJson {
             valve_saturated_fraction: s.valve_saturated_fraction,
             wall_time_s,
             realtime_factor: duration_s / wall_time_s.max(1e-9),
+            timing: None,
+            group: None,
         }
     }
 

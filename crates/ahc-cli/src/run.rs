@@ -1,0 +1,365 @@
+//! `ahc run`: the four processes as one process group.
+
+use ahc_config::{Mode, load_run};
+use anyhow::{Context, Result, bail};
+use std::io::{BufRead, BufReader, Write};
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, Command, ExitStatus, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// Run configuration (default: config/default.toml).
+    pub config: Option<PathBuf>,
+    /// "realtime" or "lockstep" (default: the configuration's).
+    #[arg(long)]
+    pub mode: Option<String>,
+    /// Run folder (default: the configuration's `out`).
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+    /// iceoryx2 service prefix (default: the configuration's, else ahc-<pid>).
+    #[arg(long)]
+    pub prefix: Option<String>,
+}
+
+/// The processes, in the order they are started. The monitor's successful exit ends the run.
+const PROCESSES: [&str; 4] = ["monitor", "plant-process", "rt-controller", "mru-feeder"];
+
+struct Proc {
+    name: &'static str,
+    child: Child,
+    stdin: Option<ChildStdin>,
+    status: Option<ExitStatus>,
+}
+
+enum Line {
+    Ready(usize),
+    Text(usize, String),
+    Closed,
+}
+
+pub fn main(args: RunArgs) -> Result<()> {
+    let cfg_path = args
+        .config
+        .clone()
+        .unwrap_or_else(|| crate::sim::config_dir(None).root.join("default.toml"));
+    let run = load_run(&cfg_path, crate::sim::TICK_S)?;
+    let mode = match args.mode.as_deref() {
+        None => run.mode,
+        Some("realtime") => Mode::Realtime,
+        Some("lockstep") => Mode::Lockstep,
+        Some(m) => bail!("--mode {m}: must be \"realtime\" or \"lockstep\""),
+    };
+    let prefix = args.prefix.clone().unwrap_or_else(|| {
+        if run.prefix.is_empty() {
+            format!("ahc-{}", std::process::id())
+        } else {
+            run.prefix.clone()
+        }
+    });
+    let out = args.out.clone().unwrap_or_else(|| run.out.clone());
+    let cfg_abs =
+        std::fs::canonicalize(&cfg_path).with_context(|| cfg_path.display().to_string())?;
+    let bin_dir = std::env::current_exe()?
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    for name in PROCESSES {
+        if !bin_dir.join(name).exists() {
+            bail!(
+                "{} not found next to ahc: build the workspace first (cargo build --release)",
+                bin_dir.join(name).display()
+            );
+        }
+    }
+    // A previous group killed mid-run leaves its nodes behind: clean them before creating ours.
+    let (cleaned, failed) = ahc_ipc::cleanup_dead_nodes();
+    if cleaned + failed > 0 {
+        println!(
+            "ahc run: removed the resources of {cleaned} dead iceoryx2 node(s){}",
+            if failed > 0 {
+                format!(", {failed} could not be cleaned")
+            } else {
+                String::new()
+            }
+        );
+    }
+    let _ = std::fs::remove_file(out.join("summary.json"));
+    let stop = ahc_rt::StopFlag::install()?;
+    println!(
+        "ahc run: {} with {} for {:.0} s, {} mode, prefix {prefix}",
+        run.scenario.name,
+        run.controller.name,
+        run.scenario.duration_s,
+        if mode == Mode::Realtime {
+            "realtime"
+        } else {
+            "lockstep"
+        }
+    );
+
+    let (tx, rx) = mpsc::channel();
+    let mut procs: Vec<Proc> = Vec::new();
+    let mut pgid: i32 = 0;
+    for (i, name) in PROCESSES.iter().enumerate() {
+        let mut cmd = Command::new(bin_dir.join(name));
+        cmd.arg("--config")
+            .arg(&cfg_abs)
+            .args([
+                "--prefix",
+                &prefix,
+                "--mode",
+                if mode == Mode::Realtime {
+                    "realtime"
+                } else {
+                    "lockstep"
+                },
+            ])
+            .arg("--out")
+            .arg(&out)
+            .args(["--parent-pid", &std::process::id().to_string()])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .process_group(pgid);
+        let mut child = match cmd.spawn() {
+            Ok(c) => c,
+            Err(e) => {
+                stop_group(pgid, &mut procs);
+                bail!("starting {name}: {e}");
+            }
+        };
+        if pgid == 0 {
+            pgid = child.id() as i32;
+        }
+        let stdout = child.stdout.take().expect("piped");
+        let tx = tx.clone();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines() {
+                let Ok(line) = line else { break };
+                let msg = if line == "READY" {
+                    Line::Ready(i)
+                } else {
+                    Line::Text(i, line)
+                };
+                if tx.send(msg).is_err() {
+                    return;
+                }
+            }
+            let _ = tx.send(Line::Closed);
+        });
+        println!("ahc run: started {name} (pid {})", child.id());
+        procs.push(Proc {
+            name,
+            stdin: child.stdin.take(),
+            child,
+            status: None,
+        });
+    }
+
+    // Wait until every process has its services connected.
+    let deadline = Instant::now() + Duration::from_secs_f64(run.connect_timeout_s + 5.0);
+    let mut ready = [false; 4];
+    while !ready.iter().all(|&r| r) {
+        if let Some(failure) = poll_children(&mut procs) {
+            stop_group(pgid, &mut procs);
+            bail!("{failure} before the group was connected");
+        }
+        if stop.is_set() {
+            stop_group(pgid, &mut procs);
+            bail!("interrupted while starting");
+        }
+        if Instant::now() > deadline {
+            stop_group(pgid, &mut procs);
+            bail!(
+                "the processes did not connect within {:.0} s",
+                run.connect_timeout_s + 5.0
+            );
+        }
+        match rx.recv_timeout(Duration::from_millis(5)) {
+            Ok(Line::Ready(i)) => ready[i] = true,
+            Ok(Line::Text(i, t)) => println!("[{}] {t}", PROCESSES[i]),
+            _ => {}
+        }
+    }
+    let t0 = ahc_rt::now_ns() + 100_000_000;
+    for p in &mut procs {
+        if let Some(s) = &mut p.stdin {
+            let _ = writeln!(s, "START {t0}").and_then(|_| s.flush());
+        }
+    }
+    println!("ahc run: all four connected; running (Ctrl-C stops)");
+
+    let mut failure: Option<String> = None;
+    let mut signalled = false;
+    loop {
+        while let Ok(l) = rx.try_recv() {
+            if let Line::Text(i, t) = l {
+                println!("[{}] {t}", PROCESSES[i]);
+            }
+        }
+        if stop.is_set() && !signalled {
+            signalled = true;
+            println!("ahc run: interrupted: stopping the group");
+            signal_group(pgid, libc::SIGTERM);
+        }
+        if let Some(f) = poll_children(&mut procs) {
+            failure = Some(f);
+            break;
+        }
+        if procs[0].status.is_some_and(|s| s.success()) {
+            // The monitor has written the run folder: release the others.
+            for p in &mut procs {
+                if let Some(mut s) = p.stdin.take() {
+                    let _ = writeln!(s, "STOP");
+                }
+            }
+        }
+        if procs.iter().all(|p| p.status.is_some()) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    if let Some(f) = &failure {
+        println!("ahc run: {f}: stopping the group");
+        // Give the survivors a moment to see the loss and reach their safe state, and the monitor
+        // to record it, before they are asked to stop.
+        std::thread::sleep(Duration::from_millis(300));
+        stop_group(pgid, &mut procs);
+    }
+    for p in &procs {
+        let s = p.status.map_or("?".into(), describe_status);
+        println!("ahc run: {} {s}", p.name);
+    }
+    let summary_path = out.join("summary.json");
+    match std::fs::read_to_string(&summary_path) {
+        Ok(text) => print_headline(&text, &out),
+        Err(_) => println!(
+            "ahc run: no summary was written ({} missing)",
+            summary_path.display()
+        ),
+    }
+    match failure {
+        Some(f) => bail!("{f}"),
+        None if signalled => bail!("interrupted"),
+        None if procs.iter().all(|p| p.status.is_some_and(|s| s.success())) => Ok(()),
+        None => bail!("a process of the group failed (see above)"),
+    }
+}
+
+/// Records exits; returns a description of the first abnormal one.
+fn poll_children(procs: &mut [Proc]) -> Option<String> {
+    let mut failure = None;
+    for p in procs.iter_mut() {
+        if p.status.is_none()
+            && let Ok(Some(s)) = p.child.try_wait()
+        {
+            p.status = Some(s);
+            if !s.success() && failure.is_none() {
+                failure = Some(format!(
+                    "{} (pid {}) {}",
+                    p.name,
+                    p.child.id(),
+                    describe_status(s)
+                ));
+            }
+        }
+    }
+    failure
+}
+
+fn describe_status(s: ExitStatus) -> String {
+    match (s.code(), s.signal()) {
+        (Some(0), _) => "exited normally".into(),
+        (Some(c), _) => format!("exited with status {c}"),
+        (None, Some(sig)) => format!("was killed by signal {sig} ({})", signal_name(sig)),
+        _ => "ended".into(),
+    }
+}
+
+fn signal_name(sig: i32) -> &'static str {
+    match sig {
+        libc::SIGKILL => "SIGKILL",
+        libc::SIGTERM => "SIGTERM",
+        libc::SIGINT => "SIGINT",
+        libc::SIGSEGV => "SIGSEGV",
+        libc::SIGABRT => "SIGABRT",
+        libc::SIGBUS => "SIGBUS",
+        _ => "signal",
+    }
+}
+
+fn signal_group(pgid: i32, sig: i32) {
+    if pgid > 0 {
+        // SAFETY: plain syscall on our own process group.
+        unsafe { libc::killpg(pgid, sig) };
+    }
+}
+
+/// SIGTERM to the group, up to 3 s for it to finish, then SIGKILL.
+fn stop_group(pgid: i32, procs: &mut [Proc]) {
+    for p in procs.iter_mut() {
+        p.stdin.take();
+    }
+    signal_group(pgid, libc::SIGTERM);
+    let t = Instant::now();
+    while t.elapsed() < Duration::from_secs(3) {
+        let _ = poll_children(procs);
+        if procs.iter().all(|p| p.status.is_some()) {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    signal_group(pgid, libc::SIGKILL);
+    for p in procs.iter_mut() {
+        if p.status.is_none() {
+            p.status = p.child.wait().ok();
+        }
+    }
+}
+
+fn print_headline(text: &str, out: &Path) {
+    let Ok(v) = serde_json::from_str::<serde_json::Value>(text) else {
+        println!("ahc run: summary.json unreadable");
+        return;
+    };
+    let f = |p: &str| v.pointer(p).and_then(|x| x.as_f64());
+    println!("ahc run: run folder {}", out.display());
+    println!(
+        "  ζ = {:.2} %, Δmax = {:.4} m over {:.1} s",
+        100.0 * f("/zeta").unwrap_or(f64::NAN),
+        f("/delta_max_m").unwrap_or(f64::NAN),
+        f("/duration_s").unwrap_or(0.0)
+    );
+    if v.get("timing").is_some() {
+        println!(
+            "  controller wake-up lateness p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; overruns {}; wake-ups > 500 µs {}",
+            f("/timing/wake_lateness/p50_us").unwrap_or(f64::NAN),
+            f("/timing/wake_lateness/p99_us").unwrap_or(f64::NAN),
+            f("/timing/wake_lateness/p99_9_us").unwrap_or(f64::NAN),
+            f("/timing/wake_lateness/max_us").unwrap_or(f64::NAN),
+            v.pointer("/timing/overruns")
+                .and_then(|x| x.as_u64())
+                .unwrap_or(0),
+            v.pointer("/timing/wakeups_over_500us")
+                .and_then(|x| x.as_u64())
+                .unwrap_or(0)
+        );
+    }
+    if let Some(g) = v.get("group") {
+        if g.get("complete") == Some(&serde_json::Value::Bool(false)) {
+            println!(
+                "  INCOMPLETE run: {} of {} ticks recorded",
+                g["rows_recorded"], g["ticks_planned"]
+            );
+        }
+        if !g["plant_brake_tick"].is_null() || !g["controller_safe_state_tick"].is_null() {
+            println!(
+                "  safe state: controller from tick {}, plant brake from tick {}",
+                g["controller_safe_state_tick"], g["plant_brake_tick"]
+            );
+        }
+    }
+}

@@ -1,0 +1,214 @@
+//! The services of one AHC process group, all opened through [`Group::service`] with one set of
+//! settings: iceoryx2 fixes a service's limits when the first process creates it and refuses an
+//! opener that asks for more, so every process must ask for exactly the same.
+//!
+//! Service names are `<prefix>/<topic>`; two groups with different prefixes never see each other.
+
+use ahc_msg::{HeaveSample, PlantSample, Progress, Telemetry, ValveCommand};
+use core::fmt::Debug;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::PortFactory as _;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+use std::time::{Duration, Instant};
+
+/// A topic: its message type, its name and who is on it.
+pub trait Topic: Debug + Copy + ZeroCopySend + 'static {
+    const NAME: &'static str;
+    /// Subscribers the running group has on this topic (one publisher each).
+    const SUBSCRIBERS: usize;
+}
+
+impl Topic for HeaveSample {
+    const NAME: &'static str = "heave";
+    /// rt-controller, plant-process (the mid-tick acceleration), monitor.
+    const SUBSCRIBERS: usize = 3;
+}
+impl Topic for PlantSample {
+    const NAME: &'static str = "plant";
+    /// rt-controller, monitor.
+    const SUBSCRIBERS: usize = 2;
+}
+impl Topic for ValveCommand {
+    const NAME: &'static str = "command";
+    /// plant-process, monitor.
+    const SUBSCRIBERS: usize = 2;
+}
+impl Topic for Telemetry {
+    const NAME: &'static str = "telemetry";
+    /// monitor.
+    const SUBSCRIBERS: usize = 1;
+}
+impl Topic for Progress {
+    const NAME: &'static str = "progress";
+    /// mru-feeder (lockstep back-pressure).
+    const SUBSCRIBERS: usize = 1;
+}
+
+/// The settings of every service; fixed at creation. The buffer holds 256 samples per subscriber:
+/// the monitor drains every 10 ms in realtime mode, and in lockstep the feeder runs at most
+/// [`LOCKSTEP_WINDOW`] ticks ahead of the monitor.
+pub const SUBSCRIBER_BUFFER: usize = 256;
+pub const MAX_PUBLISHERS: usize = 2;
+pub const MAX_SUBSCRIBERS: usize = 8;
+pub const MAX_NODES: usize = 16;
+/// How far (ticks) the feeder may run ahead of the monitor in lockstep.
+pub const LOCKSTEP_WINDOW: u64 = 64;
+
+#[derive(Debug, thiserror::Error)]
+pub enum IpcError {
+    #[error("service name '{0}': {1}")]
+    Name(String, String),
+    #[error("creating the iceoryx2 node '{0}': {1}")]
+    Node(String, String),
+    #[error("opening service '{0}': {1}")]
+    Service(String, String),
+    #[error("creating a port on '{0}': {1}")]
+    Port(String, String),
+    #[error("'{0}' did not get its peers within {1:?}: {2}")]
+    NotConnected(String, Duration, String),
+}
+
+pub type Service<T> = PortFactory<ipc::Service, T, ()>;
+pub type Pub<T> = Publisher<ipc::Service, T, ()>;
+pub type Sub<T> = Subscriber<ipc::Service, T, ()>;
+
+/// One process's membership of a group: its iceoryx2 node and the group's prefix.
+pub struct Group {
+    pub node: Node<ipc::Service>,
+    pub prefix: String,
+}
+
+impl Group {
+    /// Creates the node `name` (creation also cleans up the resources of dead nodes). Signal
+    /// handling is left to the process (it stops at a tick boundary).
+    pub fn join(prefix: &str, name: &str) -> Result<Self, IpcError> {
+        // iceoryx2 warns on every start that it runs without a config file; only errors matter here
+        // (IOX2_LOG_LEVEL overrides).
+        set_log_level_from_env_or(LogLevel::Error);
+        let node_name =
+            NodeName::new(name).map_err(|e| IpcError::Name(name.into(), format!("{e:?}")))?;
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| IpcError::Node(name.into(), format!("{e:?}")))?;
+        Ok(Self {
+            node,
+            prefix: prefix.into(),
+        })
+    }
+
+    pub fn service_name<T: Topic>(&self) -> String {
+        format!("{}/{}", self.prefix, T::NAME)
+    }
+
+    /// Opens (or creates) the service of topic `T` with the group's one set of settings.
+    pub fn service<T: Topic>(&self) -> Result<Service<T>, IpcError> {
+        let name = self.service_name::<T>();
+        let sn =
+            ServiceName::new(&name).map_err(|e| IpcError::Name(name.clone(), format!("{e:?}")))?;
+        self.node
+            .service_builder(&sn)
+            .publish_subscribe::<T>()
+            .max_publishers(MAX_PUBLISHERS)
+            .max_subscribers(MAX_SUBSCRIBERS)
+            .max_nodes(MAX_NODES)
+            .history_size(0)
+            .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+            .enable_safe_overflow(true)
+            .open_or_create()
+            .map_err(|e| IpcError::Service(name, format!("{e:?}")))
+    }
+
+    pub fn publisher<T: Topic>(&self, svc: &Service<T>) -> Result<Pub<T>, IpcError> {
+        svc.publisher_builder()
+            .create()
+            .map_err(|e| IpcError::Port(self.service_name::<T>(), format!("{e:?}")))
+    }
+
+    pub fn subscriber<T: Topic>(&self, svc: &Service<T>) -> Result<Sub<T>, IpcError> {
+        svc.subscriber_builder()
+            .buffer_size(SUBSCRIBER_BUFFER)
+            .create()
+            .map_err(|e| IpcError::Port(self.service_name::<T>(), format!("{e:?}")))
+    }
+}
+
+/// Whether a service has its whole group on it: one publisher and `T::SUBSCRIBERS` subscribers.
+pub fn connected<T: Topic>(svc: &Service<T>) -> bool {
+    let d = svc.dynamic_config();
+    d.number_of_publishers() >= 1 && d.number_of_subscribers() >= T::SUBSCRIBERS
+}
+
+/// Counts of a service, for error messages.
+pub fn describe<T: Topic>(svc: &Service<T>) -> String {
+    let d = svc.dynamic_config();
+    format!(
+        "{}: {} publisher(s), {}/{} subscriber(s)",
+        T::NAME,
+        d.number_of_publishers(),
+        d.number_of_subscribers(),
+        T::SUBSCRIBERS
+    )
+}
+
+/// Polls `ready` every millisecond until it holds or `timeout` passes.
+pub fn wait_until(
+    what: &str,
+    timeout: Duration,
+    mut ready: impl FnMut() -> bool,
+    describe: impl Fn() -> String,
+) -> Result<(), IpcError> {
+    let t0 = Instant::now();
+    while !ready() {
+        if t0.elapsed() > timeout {
+            return Err(IpcError::NotConnected(what.into(), timeout, describe()));
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    Ok(())
+}
+
+/// Sends a copy of `v`. Allocation-free. Returns false if the sample could not be sent.
+#[inline]
+pub fn send<T: Topic>(p: &Pub<T>, v: T) -> bool {
+    p.send_copy(v).is_ok()
+}
+
+/// Drains `s` and returns the newest sample (realtime mode: the freshest value wins).
+#[inline]
+pub fn latest<T: Topic>(s: &Sub<T>) -> Option<T> {
+    let mut last = None;
+    while let Ok(Some(sample)) = s.receive() {
+        last = Some(*sample);
+    }
+    last
+}
+
+/// The oldest sample not yet received (lockstep: samples are consumed in order).
+#[inline]
+pub fn next<T: Topic>(s: &Sub<T>) -> Option<T> {
+    match s.receive() {
+        Ok(Some(sample)) => Some(*sample),
+        _ => None,
+    }
+}
+
+/// Removes what dead nodes left behind (their ports and the services only they held).
+/// Returns (cleaned, failed).
+pub fn cleanup_dead_nodes() -> (usize, usize) {
+    let (mut ok, mut failed) = (0, 0);
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(view) = state {
+            // Bounded: a cleanup that cannot get the node's lock gives up instead of hanging.
+            match view.blocking_remove_stale_resources(Duration::from_millis(500)) {
+                Ok(()) => ok += 1,
+                Err(_) => failed += 1,
+            }
+        }
+        CallbackProgression::Continue
+    });
+    (ok, failed)
+}

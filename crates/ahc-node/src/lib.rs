@@ -1,0 +1,231 @@
+//! The scaffold of an AHC process: parse the common arguments, load and validate the whole run
+//! configuration *before* any shared memory is touched, arrange to die with the launcher, and the
+//! READY / START handshake on stdin/stdout with which `ahc run` starts the group on one clock.
+
+use ahc_config::{ConfigError, Mode, RunConfig, load_run};
+use ahc_ipc::{Sub, Topic};
+use ahc_rt::{StopFlag, now_ns};
+use std::io::{BufRead, Write};
+use std::path::PathBuf;
+
+/// Control period, ns.
+pub const TICK_NS: u64 = 1_000_000;
+pub const TICK_S: f64 = 1e-3;
+
+/// The arguments every process takes.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ProcessArgs {
+    /// Run configuration (names and paths in it are relative to its folder).
+    #[arg(long, default_value = "config/default.toml")]
+    pub config: PathBuf,
+    /// iceoryx2 service prefix of the group (default: the configuration's, else "ahc").
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// "realtime" or "lockstep" (default: the configuration's).
+    #[arg(long)]
+    pub mode: Option<String>,
+    /// Run folder (monitor).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// The launcher's pid: die with it.
+    #[arg(long)]
+    pub parent_pid: Option<u32>,
+    /// Start on our own as soon as the group is connected (no launcher handshake).
+    #[arg(long)]
+    pub standalone: bool,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error("--mode {0}: must be \"realtime\" or \"lockstep\"")]
+    Mode(String),
+    #[error("the launcher is gone: {0}")]
+    Launcher(String),
+    #[error("stdin: expected \"START <t0_ns>\", got {0:?}")]
+    Handshake(String),
+    #[error(transparent)]
+    Ipc(#[from] ahc_ipc::IpcError),
+    #[error("signal handler: {0}")]
+    Signal(std::io::Error),
+}
+
+/// A process's view of the run.
+pub struct Context {
+    pub name: &'static str,
+    pub run: RunConfig,
+    pub prefix: String,
+    pub mode: Mode,
+    pub out: PathBuf,
+    pub stop: StopFlag,
+    pub standalone: bool,
+    /// Number of ticks in the run.
+    pub ticks: u64,
+}
+
+impl Context {
+    /// Loads and validates everything; no shared memory is touched yet.
+    pub fn new(name: &'static str, args: &ProcessArgs) -> Result<Self, NodeError> {
+        if !args.standalone {
+            ahc_rt::die_with_parent(args.parent_pid)
+                .map_err(|e| NodeError::Launcher(e.to_string()))?;
+        }
+        let stop = StopFlag::install().map_err(NodeError::Signal)?;
+        let run = load_run(&args.config, TICK_S)?;
+        let mode = match args.mode.as_deref() {
+            None => run.mode,
+            Some("realtime") => Mode::Realtime,
+            Some("lockstep") => Mode::Lockstep,
+            Some(other) => return Err(NodeError::Mode(other.into())),
+        };
+        let prefix = args.prefix.clone().unwrap_or_else(|| {
+            if run.prefix.is_empty() {
+                "ahc".into()
+            } else {
+                run.prefix.clone()
+            }
+        });
+        let out = args.out.clone().unwrap_or_else(|| run.out.clone());
+        let ticks = (run.scenario.duration_s / TICK_S).round() as u64;
+        Ok(Self {
+            name,
+            run,
+            prefix,
+            mode,
+            out,
+            stop,
+            standalone: args.standalone,
+            ticks,
+        })
+    }
+
+    /// Waits until `connected` holds (every service of this process has its whole group), says
+    /// READY to the launcher and returns the start time t_0 it answers with (CLOCK_MONOTONIC ns).
+    pub fn handshake(
+        &self,
+        connected: impl FnMut() -> bool,
+        describe: impl Fn() -> String,
+    ) -> Result<u64, NodeError> {
+        let timeout = std::time::Duration::from_secs_f64(self.run.connect_timeout_s);
+        ahc_ipc::wait_until(self.name, timeout, connected, describe)?;
+        if self.standalone {
+            return Ok(now_ns() + 10 * TICK_NS);
+        }
+        let mut out = std::io::stdout().lock();
+        writeln!(out, "READY")
+            .and_then(|_| out.flush())
+            .map_err(|e| NodeError::Launcher(e.to_string()))?;
+        let mut line = String::new();
+        std::io::stdin()
+            .lock()
+            .read_line(&mut line)
+            .map_err(|e| NodeError::Launcher(e.to_string()))?;
+        line.trim()
+            .strip_prefix("START ")
+            .and_then(|t| t.parse().ok())
+            .ok_or(NodeError::Handshake(line.trim().to_string()))
+    }
+
+    /// After the last tick: stay on the services until the launcher says STOP (or closes stdin, or
+    /// a signal comes), so that the monitor can still read what this process published.
+    pub fn linger(&self) {
+        if self.standalone {
+            return;
+        }
+        let mut line = String::new();
+        let _ = std::io::stdin().lock().read_line(&mut line);
+    }
+
+    /// Applies real-time settings (realtime mode only); reports each failure once.
+    pub fn apply_rt(&self, rt: &ahc_config::raw::ControllerRt) -> Option<ahc_rt::RtState> {
+        if self.mode != Mode::Realtime {
+            return None;
+        }
+        let st = ahc_rt::apply(&ahc_rt::RtConfig {
+            core: rt.core,
+            fifo_priority: rt.fifo_priority,
+            lock_memory: rt.lock_memory,
+            dma_latency: rt.dma_latency,
+            timer_slack_ns: rt.timer_slack_ns,
+        });
+        for f in &st.failures {
+            self.say(format!(
+                "WARNING: real-time setting not applied: {f}; running anyway, timing will be worse"
+            ));
+        }
+        Some(st)
+    }
+
+    pub fn say(&self, msg: impl std::fmt::Display) {
+        eprintln!("{}: {msg}", self.name);
+    }
+}
+
+/// Why a lockstep wait ended without the sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WaitEnd {
+    Stopped,
+    /// No sample for `timeout`: the publisher is dead or hung.
+    TimedOut,
+    /// A later sample came first: tick `k` was lost.
+    Gap(u64),
+}
+
+/// Lockstep: waits for the sample of tick `k` on `s` (spinning briefly, then yielding the CPU to the
+/// other processes of the group). Allocation-free.
+#[inline]
+pub fn wait_seq<T: Topic + HasSeq>(
+    s: &Sub<T>,
+    k: u64,
+    stop: &StopFlag,
+    timeout_ns: u64,
+) -> Result<T, WaitEnd> {
+    let mut spins = 0u32;
+    let mut t0 = 0u64;
+    loop {
+        while let Some(v) = ahc_ipc::next(s) {
+            match v.seq().cmp(&k) {
+                std::cmp::Ordering::Equal => return Ok(v),
+                std::cmp::Ordering::Less => continue,
+                std::cmp::Ordering::Greater => return Err(WaitEnd::Gap(v.seq())),
+            }
+        }
+        spins += 1;
+        if spins < 64 {
+            std::hint::spin_loop();
+            continue;
+        }
+        std::thread::yield_now();
+        if spins.is_multiple_of(256) {
+            if stop.is_set() {
+                return Err(WaitEnd::Stopped);
+            }
+            let now = now_ns();
+            if t0 == 0 {
+                t0 = now;
+            } else if now - t0 > timeout_ns {
+                return Err(WaitEnd::TimedOut);
+            }
+        }
+    }
+}
+
+/// Lockstep waits give up after this long without a sample (a dead or stopped peer), ns.
+pub const LOCKSTEP_TIMEOUT_NS: u64 = 2_000_000_000;
+
+/// Messages that carry a tick sequence number.
+pub trait HasSeq {
+    fn seq(&self) -> u64;
+}
+
+macro_rules! has_seq {
+    ($($t:ty),*) => { $(impl HasSeq for $t { #[inline] fn seq(&self) -> u64 { self.seq } })* };
+}
+has_seq!(
+    ahc_msg::HeaveSample,
+    ahc_msg::PlantSample,
+    ahc_msg::ValveCommand,
+    ahc_msg::Telemetry,
+    ahc_msg::Progress
+);

@@ -1,0 +1,276 @@
+//! Real-time plumbing, Linux only: what a 1 kHz loop needs from the OS, and the clock it runs on.
+//!
+//! [`apply`] makes each setting and says which failed (no privilege, no such core, not a Linux-RT
+//! kernel…) once, in words; the loop runs regardless and the flags go into telemetry.
+
+use ahc_msg::RtFlags;
+use std::io::Write;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// What a process asks of the OS.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RtConfig {
+    /// Pin the thread to this CPU.
+    pub core: Option<usize>,
+    /// SCHED_FIFO at this priority (1-99).
+    pub fifo_priority: Option<u8>,
+    /// mlockall(MCL_CURRENT | MCL_FUTURE).
+    pub lock_memory: bool,
+    /// Hold /dev/cpu_dma_latency at 0 while running (as cyclictest does).
+    pub dma_latency: bool,
+    /// prctl(PR_SET_TIMERSLACK), ns.
+    pub timer_slack_ns: Option<u64>,
+}
+
+/// What [`apply`] achieved. Keep it alive: dropping it releases the DMA-latency hold.
+#[derive(Debug, Default)]
+pub struct RtState {
+    pub flags: u32,
+    /// One line per setting that failed.
+    pub failures: Vec<String>,
+    _dma: Option<std::fs::File>,
+}
+
+/// Applies `cfg` to the calling thread and process.
+pub fn apply(cfg: &RtConfig) -> RtState {
+    let mut st = RtState::default();
+    if let Some(core) = cfg.core {
+        let ok = core_affinity::get_core_ids().is_some_and(|ids| ids.iter().any(|c| c.id == core))
+            && core_affinity::set_for_current(core_affinity::CoreId { id: core });
+        if ok {
+            st.flags |= RtFlags::AFFINITY;
+        } else {
+            st.failures.push(format!(
+                "pinning to CPU {core} failed (not in this process's CPU set?)"
+            ));
+        }
+    }
+    if cfg.lock_memory {
+        // SAFETY: plain syscall.
+        if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
+            st.flags |= RtFlags::MLOCKALL;
+        } else {
+            st.failures.push(format!(
+                "mlockall failed: {} (needs CAP_IPC_LOCK or a memlock limit)",
+                std::io::Error::last_os_error()
+            ));
+        }
+    }
+    if let Some(ns) = cfg.timer_slack_ns {
+        // SAFETY: plain syscall.
+        if unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, ns as libc::c_ulong, 0, 0, 0) } == 0 {
+            st.flags |= RtFlags::TIMER_SLACK;
+        } else {
+            st.failures.push(format!(
+                "timer slack {ns} ns: {}",
+                std::io::Error::last_os_error()
+            ));
+        }
+    }
+    if cfg.dma_latency {
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/cpu_dma_latency")
+        {
+            Ok(mut f) => match f.write_all(&0i32.to_ne_bytes()) {
+                Ok(()) => {
+                    st.flags |= RtFlags::DMA_LATENCY;
+                    st._dma = Some(f);
+                }
+                Err(e) => st.failures.push(format!("/dev/cpu_dma_latency: {e}")),
+            },
+            Err(e) => st.failures.push(format!("/dev/cpu_dma_latency: {e}")),
+        }
+    }
+    if let Some(prio) = cfg.fifo_priority {
+        // thread-priority 3: only this call gives SCHED_FIFO; the other setters map the value to a
+        // nice level and keep SCHED_OTHER.
+        use thread_priority::*;
+        let r = ThreadPriorityValue::try_from(prio)
+            .map_err(|e| format!("{e:?}"))
+            .and_then(|v| {
+                set_thread_priority_and_policy(
+                    thread_native_id(),
+                    ThreadPriority::Crossplatform(v),
+                    ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
+                )
+                .map_err(|e| format!("{e:?}"))
+            });
+        match r {
+            Ok(()) => st.flags |= RtFlags::FIFO,
+            Err(e) => st.failures.push(format!(
+                "SCHED_FIFO priority {prio} refused: {e} (needs root or CAP_SYS_NICE)"
+            )),
+        }
+    }
+    st
+}
+
+/// CLOCK_MONOTONIC, ns.
+#[inline]
+pub fn now_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes into ts; CLOCK_MONOTONIC exists on every Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// Sleeps until CLOCK_MONOTONIC reaches `t_ns` (absolute: no drift from the time spent awake).
+#[inline]
+pub fn sleep_until_ns(t_ns: u64) {
+    let ts = libc::timespec {
+        tv_sec: (t_ns / 1_000_000_000) as libc::time_t,
+        tv_nsec: (t_ns % 1_000_000_000) as libc::c_long,
+    };
+    // SAFETY: plain syscall; retried on EINTR.
+    while unsafe {
+        libc::clock_nanosleep(
+            libc::CLOCK_MONOTONIC,
+            libc::TIMER_ABSTIME,
+            &ts,
+            std::ptr::null_mut(),
+        )
+    } == libc::EINTR
+    {}
+}
+
+/// A periodic loop on absolute deadlines: tick k's deadline is `t0 + k period + phase`.
+#[derive(Debug, Clone)]
+pub struct Periodic {
+    t0_ns: u64,
+    period_ns: u64,
+    phase_ns: u64,
+    k: u64,
+    overruns: u64,
+    last_wake_ns: u64,
+}
+
+/// One wake-up of a [`Periodic`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wake {
+    /// The tick to run now.
+    pub k: u64,
+    pub now_ns: u64,
+    /// How late the wake-up was for tick k's deadline, ns.
+    pub lateness_ns: u64,
+    /// Time since the previous wake-up, ns (0 for the first).
+    pub period_ns: u64,
+    /// Whole periods skipped so far.
+    pub overruns: u64,
+}
+
+impl Periodic {
+    pub fn new(t0_ns: u64, period_ns: u64, phase_ns: u64) -> Self {
+        Self {
+            t0_ns,
+            period_ns,
+            phase_ns,
+            k: 0,
+            overruns: 0,
+            last_wake_ns: 0,
+        }
+    }
+
+    pub fn deadline_ns(&self, k: u64) -> u64 {
+        self.t0_ns + k * self.period_ns + self.phase_ns
+    }
+
+    /// Sleeps to the next tick's deadline. A wake-up that comes a whole period or more late skips
+    /// the missed ticks (counted as overruns) instead of running them in a burst, as ros2_control does.
+    #[inline]
+    pub fn wait(&mut self) -> Wake {
+        let deadline = self.deadline_ns(self.k);
+        sleep_until_ns(deadline);
+        let now = now_ns();
+        let late = now.saturating_sub(deadline);
+        if late >= self.period_ns {
+            let missed = late / self.period_ns;
+            self.k += missed;
+            self.overruns += missed;
+        }
+        let k = self.k;
+        let wake = Wake {
+            k,
+            now_ns: now,
+            lateness_ns: now.saturating_sub(self.deadline_ns(k)),
+            period_ns: if self.last_wake_ns == 0 {
+                0
+            } else {
+                now - self.last_wake_ns
+            },
+            overruns: self.overruns,
+        };
+        self.last_wake_ns = now;
+        self.k += 1;
+        wake
+    }
+}
+
+/// Set by SIGINT or SIGTERM; the loop checks it at each tick boundary (an atomic load, no syscall).
+#[derive(Clone)]
+pub struct StopFlag(Arc<AtomicBool>);
+
+impl StopFlag {
+    pub fn install() -> std::io::Result<Self> {
+        let f = Arc::new(AtomicBool::new(false));
+        signal_hook::flag::register(signal_hook::consts::SIGINT, f.clone())?;
+        signal_hook::flag::register(signal_hook::consts::SIGTERM, f.clone())?;
+        Ok(Self(f))
+    }
+
+    #[inline]
+    pub fn is_set(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+}
+
+/// Asks the kernel to send SIGTERM to this process when its parent dies (the launcher), so that no
+/// child outlives the group. Also checks that the parent is not already gone.
+pub fn die_with_parent(expected_parent: Option<u32>) -> std::io::Result<()> {
+    // SAFETY: plain syscall.
+    if unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM, 0, 0, 0) } != 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    if let Some(p) = expected_parent {
+        // SAFETY: plain syscall.
+        if unsafe { libc::getppid() } as u32 != p {
+            return Err(std::io::Error::other("the launcher is already gone"));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn periodic_skips_missed_periods() {
+        let t0 = now_ns();
+        let mut p = Periodic::new(t0, 1_000_000, 0);
+        let w0 = p.wait();
+        assert_eq!(w0.k, 0);
+        // Stall for 5.5 periods: the next wake skips the missed ticks and counts them.
+        std::thread::sleep(std::time::Duration::from_micros(5_500));
+        let w1 = p.wait();
+        assert!(w1.k >= 5 && w1.overruns == w1.k - 1, "{w1:?}");
+        assert!(w1.lateness_ns < 1_000_000);
+        let w2 = p.wait();
+        assert_eq!(w2.k, w1.k + 1);
+        assert!(w2.now_ns >= p.deadline_ns(w2.k));
+    }
+
+    #[test]
+    fn failures_are_reported_in_words() {
+        let st = apply(&RtConfig {
+            core: Some(9999),
+            ..Default::default()
+        });
+        assert_eq!(st.flags & RtFlags::AFFINITY, 0);
+        assert!(st.failures[0].contains("CPU 9999"), "{:?}", st.failures);
+    }
+}

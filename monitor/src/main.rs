@@ -1,0 +1,363 @@
+//! monitor: subscribes to every topic, assembles one row per tick (heave(k), plant(k), command(k),
+//! telemetry(k)), computes the compensation metrics with the same accumulator as `ahc sim`, records
+//! HDR histograms of the controller's timing, and writes the run folder: `summary.json` (the core's
+//! keys plus `timing` and `group`), `trace.csv`, `plot.svg`, `<metric>.hlog`, `<metric>.hgrm`.
+//!
+//! Soft real-time: it drains its subscriptions every 10 ms in realtime mode (buffers hold 256
+//! samples) and does its file I/O there; in lockstep it consumes samples in order and tells the
+//! feeder how far it got, so nothing is ever dropped and the trace equals `ahc sim`'s bit for bit.
+
+mod timing;
+
+use ahc_config::Mode;
+use ahc_ipc::{Group, connected, describe, send};
+use ahc_metrics::{CompensationAccumulator, step_info};
+use ahc_msg::{HeaveSample, PlantSample, Progress, Telemetry, ValveCommand};
+use ahc_node::{Context, HasSeq, ProcessArgs, TICK_S};
+use ahc_report::{SummaryJson, TraceWriter, write_atomic};
+use ahc_rt::now_ns;
+use ahc_sim::{Summary, TraceRow};
+use anyhow::{Context as _, Result};
+use clap::Parser;
+use std::time::Duration;
+use timing::Metric;
+
+#[derive(Parser)]
+#[command(name = "monitor", about = "AHC: records the run")]
+struct Args {
+    #[command(flatten)]
+    p: ProcessArgs,
+}
+
+/// Samples by tick, for assembling rows out of four streams.
+struct Ring<T> {
+    slots: Vec<Option<T>>,
+    newest: Option<u64>,
+    received: u64,
+}
+
+const RING: usize = 4096;
+
+impl<T: Copy + HasSeq> Ring<T> {
+    fn new() -> Self {
+        Self {
+            slots: vec![None; RING],
+            newest: None,
+            received: 0,
+        }
+    }
+    fn put(&mut self, v: T) {
+        let s = v.seq();
+        self.slots[(s as usize) % RING] = Some(v);
+        self.newest = Some(self.newest.map_or(s, |n| n.max(s)));
+        self.received += 1;
+    }
+    fn get(&self, k: u64) -> Option<T> {
+        self.slots[(k as usize) % RING].filter(|v| v.seq() == k)
+    }
+    fn drain(&mut self, sub: &ahc_ipc::Sub<T>) -> bool
+    where
+        T: ahc_ipc::Topic,
+    {
+        let mut any = false;
+        while let Some(v) = ahc_ipc::next(sub) {
+            self.put(v);
+            any = true;
+        }
+        any
+    }
+}
+
+fn main() -> Result<()> {
+    let args = Args::parse();
+    let ctx = Context::new("monitor", &args.p)?;
+    let run = &ctx.run;
+    std::fs::create_dir_all(&ctx.out).with_context(|| format!("creating {}", ctx.out.display()))?;
+
+    let group = Group::join(&ctx.prefix, "monitor")?;
+    let (hs, ps, cs, ts, gs) = (
+        group.service::<HeaveSample>()?,
+        group.service::<PlantSample>()?,
+        group.service::<ValveCommand>()?,
+        group.service::<Telemetry>()?,
+        group.service::<Progress>()?,
+    );
+    let (h_sub, p_sub, c_sub, t_sub) = (
+        group.subscriber(&hs)?,
+        group.subscriber(&ps)?,
+        group.subscriber(&cs)?,
+        group.subscriber(&ts)?,
+    );
+    let progress = group.publisher(&gs)?;
+    let t0 = ctx.handshake(
+        || connected(&hs) && connected(&ps) && connected(&cs) && connected(&ts) && connected(&gs),
+        || {
+            [
+                describe(&hs),
+                describe(&ps),
+                describe(&cs),
+                describe(&ts),
+                describe(&gs),
+            ]
+            .join("; ")
+        },
+    )?;
+    let wall0 = std::time::Instant::now();
+    let epoch0 = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64());
+
+    let (mut rh, mut rp, mut rc, mut rt) = (
+        Ring::<HeaveSample>::new(),
+        Ring::<PlantSample>::new(),
+        Ring::<ValveCommand>::new(),
+        Ring::<Telemetry>::new(),
+    );
+    let mut trace = TraceWriter::create(&ctx.out)?;
+    let mut acc = CompensationAccumulator::new(run.scenario.eval_start_s);
+    let step_at = run.scenario.step_at_s;
+    let (mut st_t, mut st_y) = (Vec::new(), Vec::new());
+    let (mut plot_h, mut plot_p, mut plot_l) = (Vec::new(), Vec::new(), Vec::new());
+    let mut metrics = [
+        Metric::new("wake_lateness"),
+        Metric::new("period"),
+        Metric::new("compute"),
+        Metric::new("sensor_to_actuator"),
+        Metric::new("heave_age"),
+        Metric::new("plant_age"),
+    ];
+    let i_max = run.plant.params().i_max_a;
+    let (mut valve_peak, mut saturated) = (0.0f64, 0u64);
+    let (mut over_500us, mut missing_rows) = (0u64, 0u64);
+    let mut last_tel: Option<Telemetry> = None;
+    let mut plant_brake_tick: Option<u64> = None;
+    let mut controller_safe_tick: Option<u64> = None;
+    let mut k = 0u64;
+    let mut last_activity = now_ns();
+    let idle_limit_ns: u64 = 2_000_000_000;
+
+    loop {
+        let got = rh.drain(&h_sub) | rp.drain(&p_sub) | rc.drain(&c_sub) | rt.drain(&t_sub);
+        if got {
+            last_activity = now_ns();
+        }
+        // Emit every complete row, in order.
+        let mut advanced = false;
+        while k < ctx.ticks {
+            let (h, p, c, t) = (rh.get(k), rp.get(k), rc.get(k), rt.get(k));
+            let (Some(h), Some(p), Some(c), Some(t)) = (h, p, c, t) else {
+                // Realtime: give up on a row once the stream is 200 ticks past it.
+                let newest = [rh.newest, rp.newest]
+                    .into_iter()
+                    .flatten()
+                    .max()
+                    .unwrap_or(0);
+                if ctx.mode == Mode::Realtime && newest > k + 200 {
+                    missing_rows += 1;
+                    k += 1;
+                    continue;
+                }
+                break;
+            };
+            let row = TraceRow {
+                t_s: k as f64 * TICK_S,
+                heave_m: h.heave_m,
+                load_m: h.heave_m - p.payout_m,
+                payout_m: p.payout_m,
+                piston_m: p.piston_m,
+                winch_speed_rad_s: p.winch_speed_rad_s,
+                pressure_pa: p.pressure_pa,
+                tension_n: p.tension_n,
+                valve_a: c.valve_a,
+                winch_speed_ref_rad_s: c.winch_speed_ref_rad_s,
+                piston_ref_m: c.piston_ref_m,
+                hydraulic_power_w: p.hydraulic_power_w,
+            };
+            trace.row(&row)?;
+            acc.push(row.t_s, row.heave_m, row.load_m);
+            if step_at.is_some() {
+                st_t.push(row.t_s);
+                st_y.push(row.payout_m);
+            }
+            if k.is_multiple_of(10) {
+                plot_h.push((row.t_s, row.heave_m));
+                plot_p.push((row.t_s, row.payout_m));
+                plot_l.push((row.t_s, row.load_m));
+            }
+            valve_peak = valve_peak.max(c.valve_a.abs());
+            if c.valve_a.abs() >= i_max {
+                saturated += 1;
+            }
+            if ctx.mode == Mode::Realtime {
+                metrics[0].record(t.wake_lateness_ns);
+                if t.period_ns > 0 {
+                    metrics[1].record(t.period_ns);
+                }
+                metrics[2].record(t.compute_ns);
+                metrics[4].record(t.heave_age_ns);
+                metrics[5].record(t.plant_age_ns);
+                if t.wake_lateness_ns > 500_000 {
+                    over_500us += 1;
+                }
+                if let Some(next) = rp.get(k + 1)
+                    && next.s2a_ns > 0
+                {
+                    metrics[3].record(next.s2a_ns);
+                }
+                if (k + 1).is_multiple_of(1000) {
+                    let start = Duration::from_millis(k + 1 - 1000);
+                    for m in &mut metrics {
+                        m.close_interval(start, Duration::from_secs(1));
+                    }
+                }
+            }
+            if t.safe_state != 0 && controller_safe_tick.is_none() {
+                controller_safe_tick = Some(k);
+            }
+            last_tel = Some(t);
+            k += 1;
+            advanced = true;
+        }
+        // The plant's brake can come on without rows (the controller is gone): watch it directly.
+        if plant_brake_tick.is_none()
+            && let Some(n) = rp.newest
+            && let Some(p) = rp.get(n)
+            && p.brake != 0
+        {
+            plant_brake_tick = Some(n);
+        }
+        if advanced && ctx.mode == Mode::Lockstep {
+            send(
+                &progress,
+                Progress {
+                    seq: k - 1,
+                    t_ns: now_ns(),
+                },
+            );
+        }
+        let done = k >= ctx.ticks && (rp.get(ctx.ticks).is_some() || ctx.mode == Mode::Realtime);
+        if done || ctx.stop.is_set() || now_ns().saturating_sub(last_activity) > idle_limit_ns {
+            break;
+        }
+        match ctx.mode {
+            Mode::Realtime => std::thread::sleep(Duration::from_millis(10)),
+            Mode::Lockstep => {
+                if !got {
+                    std::thread::yield_now();
+                }
+            }
+        }
+    }
+    let wall = wall0.elapsed().as_secs_f64();
+    let complete = k >= ctx.ticks;
+    trace.finish()?;
+
+    // The energy integrals at the end of the last recorded tick.
+    let end_plant = rp.get(k).or(rp.newest.and_then(|n| rp.get(n)));
+    let rows = k - missing_rows;
+    let summary = Summary {
+        compensation: acc.finish(),
+        step: step_at.and_then(|at| step_info(&st_t, &st_y, at, 0.05)),
+        energy_motor_j: end_plant.map_or(0.0, |p| p.energy_motor_j),
+        energy_recovered_j: end_plant.map_or(0.0, |p| p.energy_pump_j),
+        energy_dissipated_j: end_plant.map_or(0.0, |p| p.energy_diss_j),
+        ticks: k,
+        valve_peak_a: valve_peak,
+        valve_saturated_fraction: saturated as f64 / k.max(1) as f64,
+    };
+    let duration_s = k as f64 * TICK_S;
+    let mut json = SummaryJson::new(
+        &run.scenario.name,
+        &run.controller.name,
+        duration_s,
+        run.scenario.eval_start_s,
+        &summary,
+        wall,
+    );
+    let tel = last_tel.unwrap_or_default();
+    if ctx.mode == Mode::Realtime {
+        let mut timing = serde_json::Map::new();
+        for m in &metrics {
+            timing.insert(m.name.into(), m.json());
+        }
+        timing.insert("overruns".into(), tel.overruns.into());
+        timing.insert("wakeups_over_500us".into(), over_500us.into());
+        timing.insert("rt_flags".into(), rt_flags_json(tel.rt_flags));
+        json.timing = Some(serde_json::Value::Object(timing));
+    }
+    json.group = Some(serde_json::json!({
+        "mode": match ctx.mode { Mode::Realtime => "realtime", Mode::Lockstep => "lockstep" },
+        "prefix": ctx.prefix,
+        "complete": complete,
+        "ticks_planned": ctx.ticks,
+        "rows_recorded": rows,
+        "rows_missing": missing_rows,
+        "samples_received": { "heave": rh.received, "plant": rp.received, "command": rc.received, "telemetry": rt.received },
+        "controller_safe_state_tick": controller_safe_tick,
+        "plant_brake_tick": plant_brake_tick,
+        "stale_inputs": tel.stale_inputs,
+        "rejected_nonfinite": tel.rejected_nonfinite,
+        "plant_stale_commands": end_plant.map_or(0, |p| p.stale_commands),
+    }));
+    if ctx.mode == Mode::Realtime {
+        for m in &mut metrics {
+            m.close_interval(
+                Duration::from_millis(k - k % 1000),
+                Duration::from_millis(k % 1000 + 1),
+            );
+            write_atomic(&ctx.out.join(format!("{}.hlog", m.name)), &m.hlog(epoch0))?;
+            write_atomic(
+                &ctx.out.join(format!("{}.hgrm", m.name)),
+                m.hgrm().as_bytes(),
+            )?;
+        }
+    }
+    json.write(&ctx.out)?;
+    let title = format!(
+        "{} — {} ({}): ζ = {:.2} %, Δmax = {:.3} m",
+        run.scenario.name,
+        run.controller.name,
+        if ctx.mode == Mode::Realtime {
+            "ahc run, realtime"
+        } else {
+            "ahc run, lockstep"
+        },
+        100.0 * json.zeta,
+        json.delta_max_m
+    );
+    let mut markers = Vec::new();
+    if let Some(t) = plant_brake_tick {
+        markers.push((t as f64 * TICK_S, "plant brake".to_string()));
+    }
+    write_atomic(
+        &ctx.out.join("plot.svg"),
+        ahc_report::fig8_svg(
+            &title,
+            &plot_h,
+            &plot_p,
+            &plot_l,
+            run.scenario.eval_start_s,
+            &markers,
+        )
+        .as_bytes(),
+    )?;
+    let _ = t0;
+    if !complete {
+        ctx.say(format!(
+            "run incomplete: {k} of {} ticks recorded",
+            ctx.ticks
+        ));
+    }
+    Ok(())
+}
+
+fn rt_flags_json(f: u32) -> serde_json::Value {
+    use ahc_msg::RtFlags;
+    serde_json::json!({
+        "affinity": f & RtFlags::AFFINITY != 0,
+        "sched_fifo": f & RtFlags::FIFO != 0,
+        "mlockall": f & RtFlags::MLOCKALL != 0,
+        "dma_latency": f & RtFlags::DMA_LATENCY != 0,
+        "timer_slack": f & RtFlags::TIMER_SLACK != 0,
+    })
+}

@@ -1,0 +1,104 @@
+//! HDR histograms of the controller's timing: whole-run histograms for the summary and `.hgrm`
+//! percentile tables, and one-second interval histograms serialised into `.hlog` interval logs
+//! (HdrHistogram's V2 compressed log format, readable by its log analysers). Values recorded in ns.
+
+use hdrhistogram::Histogram;
+use hdrhistogram::serialization::V2DeflateSerializer;
+use hdrhistogram::serialization::interval_log::{IntervalLogWriterBuilder, Tag};
+use std::time::Duration;
+
+pub struct Metric {
+    pub name: &'static str,
+    pub total: Histogram<u64>,
+    interval: Histogram<u64>,
+    log: Vec<u8>,
+}
+
+impl Metric {
+    pub fn new(name: &'static str) -> Self {
+        // 1 ns .. 100 s, 3 significant digits; bounded up front, so recording never allocates.
+        let h = Histogram::new_with_bounds(1, 100_000_000_000, 3).expect("valid bounds");
+        Self {
+            name,
+            total: h.clone(),
+            interval: h,
+            log: Vec::new(),
+        }
+    }
+
+    #[inline]
+    pub fn record(&mut self, ns: u64) {
+        self.total.saturating_record(ns.max(1));
+        self.interval.saturating_record(ns.max(1));
+    }
+
+    /// Closes the current interval [start, start + len) into the log.
+    pub fn close_interval(&mut self, start: Duration, len: Duration) {
+        if self.interval.is_empty() {
+            return;
+        }
+        let mut ser = V2DeflateSerializer::new();
+        let mut w = IntervalLogWriterBuilder::new()
+            .with_max_value_divisor(1000.0)
+            .begin_log_with(&mut self.log, &mut ser)
+            .expect("writes to memory");
+        let _ = w.write_histogram(&self.interval, start, len, Tag::new(self.name));
+        self.interval.reset();
+    }
+
+    /// The `.hlog` text: header, then one line per interval.
+    pub fn hlog(&self, start_epoch_s: f64) -> Vec<u8> {
+        let mut out = format!(
+            "#[Histogram log of {} (values in ns; the max column is in µs)]\n#[StartTime: {start_epoch_s:.3} (seconds since epoch)]\n\"StartTimestamp\",\"Interval_Length\",\"Interval_Max\",\"Interval_Compressed_Histogram\"\n",
+            self.name
+        )
+        .into_bytes();
+        out.extend_from_slice(&self.log);
+        out
+    }
+
+    /// The `.hgrm` percentile table (HdrHistogram's outputPercentileDistribution layout), in µs.
+    pub fn hgrm(&self) -> String {
+        let h = &self.total;
+        let mut s = String::from("       Value     Percentile TotalCount 1/(1-Percentile)\n\n");
+        for v in h.iter_quantiles(5) {
+            let q = v.quantile_iterated_to();
+            let inv = if q < 1.0 {
+                format!("{:14.2}", 1.0 / (1.0 - q))
+            } else {
+                String::new()
+            };
+            s.push_str(&format!(
+                "{:12.3} {:14.12} {:10} {inv}\n",
+                v.value_iterated_to() as f64 / 1000.0,
+                q,
+                v.count_since_last_iteration()
+            ));
+        }
+        s.push_str(&format!(
+            "#[Mean    = {:12.3}, StdDeviation   = {:12.3}]\n#[Max     = {:12.3}, Total count    = {:12}]\n",
+            h.mean() / 1000.0,
+            h.stdev() / 1000.0,
+            h.max() as f64 / 1000.0,
+            h.len()
+        ));
+        s
+    }
+
+    /// p50 … max in µs, and the count.
+    pub fn json(&self) -> serde_json::Value {
+        let h = &self.total;
+        let q = |p: f64| {
+            if h.is_empty() {
+                serde_json::Value::Null
+            } else {
+                (h.value_at_quantile(p) as f64 / 1000.0).into()
+            }
+        };
+        serde_json::json!({
+            "p50_us": q(0.5), "p90_us": q(0.9), "p99_us": q(0.99), "p99_9_us": q(0.999), "p99_99_us": q(0.9999),
+            "max_us": if h.is_empty() { serde_json::Value::Null } else { (h.max() as f64 / 1000.0).into() },
+            "count": h.len(),
+        })
+    }
+}
