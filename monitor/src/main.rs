@@ -226,6 +226,13 @@ fn main() -> Result<()> {
         {
             plant_brake_tick = Some(n);
         }
+        if controller_safe_tick.is_none()
+            && let Some(n) = rt.newest
+            && let Some(t) = rt.get(n)
+            && t.safe_state != 0
+        {
+            controller_safe_tick = Some(n);
+        }
         if advanced && ctx.mode == Mode::Lockstep {
             send(
                 &progress,

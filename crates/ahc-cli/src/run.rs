@@ -327,12 +327,19 @@ fn print_headline(text: &str, out: &Path) {
     };
     let f = |p: &str| v.pointer(p).and_then(|x| x.as_f64());
     println!("ahc run: run folder {}", out.display());
-    println!(
-        "  ζ = {:.2} %, Δmax = {:.4} m over {:.1} s",
-        100.0 * f("/zeta").unwrap_or(f64::NAN),
-        f("/delta_max_m").unwrap_or(f64::NAN),
-        f("/duration_s").unwrap_or(0.0)
-    );
+    match f("/zeta") {
+        Some(z) => println!(
+            "  ζ = {:.2} %, Δmax = {:.4} m over {:.1} s",
+            100.0 * z,
+            f("/delta_max_m").unwrap_or(f64::NAN),
+            f("/duration_s").unwrap_or(0.0)
+        ),
+        None => println!(
+            "  ζ and Δmax: none, the run ended ({:.1} s) before the evaluation window (from {} s)",
+            f("/duration_s").unwrap_or(0.0),
+            f("/eval_start_s").unwrap_or(0.0)
+        ),
+    }
     if v.get("timing").is_some() {
         println!(
             "  controller wake-up lateness p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; overruns {}; wake-ups > 500 µs {}",
@@ -356,9 +363,14 @@ fn print_headline(text: &str, out: &Path) {
             );
         }
         if !g["plant_brake_tick"].is_null() || !g["controller_safe_state_tick"].is_null() {
+            let tick = |v: &serde_json::Value| {
+                v.as_u64()
+                    .map_or("none".to_string(), |t| format!("tick {t}"))
+            };
             println!(
-                "  safe state: controller from tick {}, plant brake from tick {}",
-                g["controller_safe_state_tick"], g["plant_brake_tick"]
+                "  safe state: controller {}, plant brake {} (first occurrence)",
+                tick(&g["controller_safe_state_tick"]),
+                tick(&g["plant_brake_tick"])
             );
         }
     }

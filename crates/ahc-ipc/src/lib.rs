@@ -199,6 +199,7 @@ pub fn next<T: Topic>(s: &Sub<T>) -> Option<T> {
 /// Removes what dead nodes left behind (their ports and the services only they held).
 /// Returns (cleaned, failed).
 pub fn cleanup_dead_nodes() -> (usize, usize) {
+    set_log_level_from_env_or(LogLevel::Error);
     let (mut ok, mut failed) = (0, 0);
     let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
         if let NodeState::Dead(view) = state {
