@@ -303,3 +303,56 @@ fn sigkill_of_a_process_brings_the_safe_state_and_stops_the_group() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+#[test]
+fn no_child_outlives_the_launcher() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tmp("pdeath");
+    let run = run_file(&dir, &short_sine(&dir), 10.0, "realtime");
+    let mut launcher = ahc()
+        .arg("run")
+        .arg(&run)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut pids = Vec::new();
+    for l in BufReader::new(launcher.stdout.take().unwrap())
+        .lines()
+        .map_while(Result::ok)
+    {
+        if let Some(rest) = l.strip_prefix("ahc run: started ")
+            && let Some(pid) = rest.split("(pid ").nth(1)
+        {
+            pids.push(pid.trim_end_matches(')').parse::<i32>().unwrap());
+        }
+        if l.contains("all four connected") {
+            break;
+        }
+    }
+    assert_eq!(pids.len(), 4);
+    launcher.kill().unwrap(); // SIGKILL: the launcher gets no chance to clean up
+    launcher.wait().unwrap();
+    let t0 = Instant::now();
+    // SAFETY: kill(pid, 0) only checks whether the process exists.
+    while pids
+        .iter()
+        .any(|&p| unsafe { libc_kill(p, 0) } == 0 && !is_zombie(p))
+    {
+        assert!(
+            t0.elapsed() < Duration::from_secs(5),
+            "children still alive 5 s after the launcher died: {pids:?}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn is_zombie(pid: i32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat")).map_or(true, |s| {
+        s.rsplit(')')
+            .next()
+            .is_some_and(|r| r.trim_start().starts_with('Z'))
+    })
+}

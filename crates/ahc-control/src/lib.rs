@@ -122,6 +122,15 @@ impl<L> Cascade<L> {
         [&self.outer, &self.middle, &self.inner]
     }
 
+    /// Loop `i` of [`LOOP_NAMES`] (0 outer, 1 middle, 2 inner).
+    pub fn loop_mut(&mut self, i: usize) -> &mut L {
+        match i {
+            0 => &mut self.outer,
+            1 => &mut self.middle,
+            _ => &mut self.inner,
+        }
+    }
+
     /// Applies a fallible conversion to each loop, tagging an error with the loop's name.
     pub fn try_map<M, E>(
         &self,
@@ -336,6 +345,148 @@ impl Controller {
             Self::Adrc(c) => c.prime(&mut st.adrc, op),
             Self::Pid(c) => c.prime(&mut st.pid, op),
         }
+    }
+}
+
+/// Why a retune was refused before validation (the path does not name a parameter).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RetuneError {
+    #[error("'{0}': expected <loop>.<parameter>, loop one of outer, middle, inner")]
+    Path(String),
+    #[error("'{param}' is not a parameter of a {kind} loop (parameters: {known})")]
+    UnknownParam {
+        kind: &'static str,
+        param: String,
+        known: &'static str,
+    },
+    #[error(transparent)]
+    Invalid(#[from] ControlError),
+}
+
+/// The parameters [`Controller::with_param`] knows, as the TOML keys of the controller files.
+pub const ADRC_PARAMS: &str = "td_r, td_h0, eso_bandwidth, beta01, beta02, beta03, alpha1, alpha2, delta, b0, nlsef_r, h1, c, limit";
+pub const PID_PARAMS: &str = "kp, ki, kd, tf, limit";
+
+impl Controller {
+    /// A copy of this controller with one parameter changed (`path` = `<loop>.<param>`, the keys of
+    /// the controller files; `eso_bandwidth` sets beta01..03 by eq. 18 with the fal correction),
+    /// validated exactly as a loaded file is. Allocates nothing, but call it off the real-time path:
+    /// validation computes eigenvalues.
+    pub fn with_param(&self, path: &str, value: f64) -> Result<Controller, RetuneError> {
+        let (loop_name, param) = path
+            .split_once('.')
+            .ok_or_else(|| RetuneError::Path(path.into()))?;
+        let idx = LOOP_NAMES
+            .iter()
+            .position(|l| *l == loop_name)
+            .ok_or_else(|| RetuneError::Path(path.into()))?;
+        match self {
+            Self::Adrc(c) => {
+                let mut cfg = Cascade {
+                    outer: *c.outer.config(),
+                    middle: *c.middle.config(),
+                    inner: *c.inner.config(),
+                };
+                let l = cfg.loop_mut(idx);
+                match param {
+                    "td_r" => l.td_r = value,
+                    "td_h0" => l.td_h0 = value,
+                    "beta01" => l.beta01 = value,
+                    "beta02" => l.beta02 = value,
+                    "beta03" => l.beta03 = value,
+                    "alpha1" => l.alpha1 = value,
+                    "alpha2" => l.alpha2 = value,
+                    "delta" => l.delta = value,
+                    "b0" => l.b0 = value,
+                    "nlsef_r" => l.nlsef_r = value,
+                    "h1" => l.h1 = value,
+                    "c" => l.c = value,
+                    "limit" => l.limit = value,
+                    "eso_bandwidth" => {
+                        if !value.is_finite() {
+                            return Err(ControlError::Param {
+                                loop_name: LOOP_NAMES[idx],
+                                source: ParamError::NonFinite("eso_bandwidth"),
+                            }
+                            .into());
+                        }
+                        (l.beta01, l.beta02, l.beta03) =
+                            bandwidth_gains(value, l.delta, l.alpha1, l.alpha2, true);
+                    }
+                    _ => {
+                        return Err(RetuneError::UnknownParam {
+                            kind: "adrc",
+                            param: param.into(),
+                            known: ADRC_PARAMS,
+                        });
+                    }
+                }
+                Ok(Controller::adrc(&cfg, StabilityPolicy::Refuse)?)
+            }
+            Self::Pid(c) => {
+                let mut cfg = Cascade {
+                    outer: *c.outer.config(),
+                    middle: *c.middle.config(),
+                    inner: *c.inner.config(),
+                };
+                let l = cfg.loop_mut(idx);
+                match param {
+                    "kp" => l.kp = value,
+                    "ki" => l.ki = value,
+                    "kd" => l.kd = value,
+                    "tf" => l.tf = value,
+                    "limit" => l.limit = value,
+                    _ => {
+                        return Err(RetuneError::UnknownParam {
+                            kind: "pid",
+                            param: param.into(),
+                            known: PID_PARAMS,
+                        });
+                    }
+                }
+                Ok(Controller::pid(&cfg)?)
+            }
+        }
+    }
+
+    /// The parameters of each loop, as `key = value` text (for `ahc ctl list`).
+    pub fn describe(&self) -> String {
+        use core::fmt::Write;
+        let mut s = String::new();
+        match self {
+            Self::Adrc(c) => {
+                for (n, l) in LOOP_NAMES.iter().zip(c.as_array()) {
+                    let l = l.config();
+                    let _ = writeln!(
+                        s,
+                        "  {n}: td_r {} td_h0 {} beta01 {} beta02 {} beta03 {} delta {} b0 {} nlsef_r {} h1 {} c {} limit {} (ESO radius {:.3})",
+                        l.td_r,
+                        l.td_h0,
+                        l.beta01,
+                        l.beta02,
+                        l.beta03,
+                        l.delta,
+                        l.b0,
+                        l.nlsef_r,
+                        l.h1,
+                        l.c,
+                        l.limit,
+                        l.eso_spectral_radius()
+                    );
+                }
+            }
+            Self::Pid(c) => {
+                for (n, l) in LOOP_NAMES.iter().zip(c.as_array()) {
+                    let l = l.config();
+                    let _ = writeln!(
+                        s,
+                        "  {n}: kp {} ki {} kd {} tf {} limit {}",
+                        l.kp, l.ki, l.kd, l.tf, l.limit
+                    );
+                }
+            }
+        }
+        s
     }
 }
 

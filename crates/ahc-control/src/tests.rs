@@ -310,3 +310,49 @@ fn last_output_is_what_was_primed() {
     c.prime(&mut st, &op);
     assert_eq!(c.last_output(&st), op.outputs);
 }
+
+#[test]
+fn retune_validates_like_a_file() {
+    let c = Controller::adrc(&tuned(), StabilityPolicy::Refuse).unwrap();
+    let t = c.with_param("outer.h1", 0.15).unwrap();
+    let Controller::Adrc(a) = &t else { panic!() };
+    assert_eq!(a.outer.config().h1, 0.15);
+    assert_eq!(
+        c.with_param("inner.b0", f64::NAN).unwrap_err().to_string(),
+        "inner.b0: must be a finite number"
+    );
+    assert!(
+        c.with_param("middle.limit", -1.0)
+            .unwrap_err()
+            .to_string()
+            .contains("middle.limit: must be > 0")
+    );
+    let e = c
+        .with_param("inner.eso_bandwidth", 3000.0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("inner: the discrete ESO is unstable"), "{e}");
+    assert!(
+        c.with_param("inner.kp", 1.0)
+            .unwrap_err()
+            .to_string()
+            .contains("not a parameter of a adrc loop")
+    );
+    assert!(matches!(
+        c.with_param("top.h1", 1.0),
+        Err(RetuneError::Path(_))
+    ));
+    let p = Controller::pid(&Cascade {
+        outer: pid(700.0, 0.0, 69.5),
+        middle: pid(1e-4, 5e-4, 0.01),
+        inner: pid(5.0, 0.0, 0.01),
+    })
+    .unwrap();
+    assert!(p.with_param("outer.ki", 800.0).is_ok());
+    assert!(
+        p.with_param("outer.ki", -1.0)
+            .unwrap_err()
+            .to_string()
+            .contains("outer.ki: must be >= 0")
+    );
+}
