@@ -132,6 +132,21 @@ fn main() -> Result<()> {
     let mut last_tel: Option<Telemetry> = None;
     let mut plant_brake_tick: Option<u64> = None;
     let mut controller_safe_tick: Option<u64> = None;
+    // Controller changes as the telemetry reports them, and ζ / Δmax per controller segment.
+    let names: Vec<String> = run.bank.iter().map(|c| c.name.clone()).collect();
+    let name = |i: u32| {
+        names
+            .get(i as usize)
+            .cloned()
+            .unwrap_or_else(|| format!("#{i}"))
+    };
+    let mut changes_seen = 0u64;
+    let mut events: Vec<serde_json::Value> = Vec::new();
+    let mut segments: Vec<(u64, String, CompensationAccumulator)> = vec![(
+        0,
+        name(0),
+        CompensationAccumulator::new(run.scenario.eval_start_s),
+    )];
     let mut k = 0u64;
     let mut last_activity = now_ns();
     let idle_limit_ns: u64 = 2_000_000_000;
@@ -175,6 +190,36 @@ fn main() -> Result<()> {
             };
             trace.row(&row)?;
             acc.push(row.t_s, row.heave_m, row.load_m);
+            if t.changes > changes_seen {
+                changes_seen = t.changes;
+                let kind = if t.last_change_kind == ahc_msg::ChangeKind::Retune as u32 {
+                    "retune"
+                } else {
+                    "switch"
+                };
+                let who = if t.last_requester == ahc_msg::Requester::Operator as u32 {
+                    "operator"
+                } else {
+                    "schedule"
+                };
+                events.push(serde_json::json!({
+                    "tick": t.last_change_tick,
+                    "t_s": t.last_change_tick as f64 * TICK_S,
+                    "kind": kind,
+                    "from": name(t.last_change_from),
+                    "to": if kind == "retune" { name(t.last_change_from) } else { name(t.active_controller) },
+                    "requester": who,
+                    "valve_bump_a": t.last_bump_a,
+                }));
+                segments.push((
+                    k,
+                    name(t.active_controller),
+                    CompensationAccumulator::new(run.scenario.eval_start_s),
+                ));
+            }
+            if let Some(seg) = segments.last_mut() {
+                seg.2.push(row.t_s, row.heave_m, row.load_m);
+            }
             if step_at.is_some() {
                 st_t.push(row.t_s);
                 st_y.push(row.payout_m);
@@ -292,7 +337,25 @@ fn main() -> Result<()> {
         timing.insert("rt_flags".into(), rt_flags_json(tel.rt_flags));
         json.timing = Some(serde_json::Value::Object(timing));
     }
+    let seg_json: Vec<serde_json::Value> = segments
+        .iter()
+        .enumerate()
+        .map(|(i, (start, ctl, a))| {
+            let end = segments.get(i + 1).map_or(k, |n| n.0);
+            let m = a.finish();
+            serde_json::json!({
+                "controller": ctl,
+                "from_s": *start as f64 * TICK_S,
+                "to_s": end as f64 * TICK_S,
+                "zeta": if m.samples > 0 { serde_json::json!(m.zeta) } else { serde_json::Value::Null },
+                "delta_max_m": if m.samples > 0 { serde_json::json!(m.delta_max_m) } else { serde_json::Value::Null },
+                "evaluated_samples": m.samples,
+            })
+        })
+        .collect();
     json.group = Some(serde_json::json!({
+        "events": events,
+        "segments": seg_json,
         "mode": match ctx.mode { Mode::Realtime => "realtime", Mode::Lockstep => "lockstep" },
         "prefix": ctx.prefix,
         "complete": complete,
@@ -332,7 +395,19 @@ fn main() -> Result<()> {
         100.0 * json.zeta,
         json.delta_max_m
     );
-    let mut markers = Vec::new();
+    let mut markers: Vec<(f64, String)> = events
+        .iter()
+        .map(|e| {
+            (
+                e["t_s"].as_f64().unwrap_or(0.0),
+                format!(
+                    "{} → {}",
+                    e["kind"].as_str().unwrap_or(""),
+                    e["to"].as_str().unwrap_or("")
+                ),
+            )
+        })
+        .collect();
     if let Some(t) = plant_brake_tick {
         markers.push((t as f64 * TICK_S, "plant brake".to_string()));
     }

@@ -1,6 +1,6 @@
-//! The controller's tick: read the freshest heave and plant samples, check them, run the controller,
-//! publish the valve command and a telemetry sample. Allocation-free, lock-free, no I/O (tested with
-//! a counting allocator).
+//! The controller's tick: read the freshest heave and plant samples, check them, apply a pending
+//! controller change, run the active controller, publish the valve command and a telemetry sample.
+//! No allocation, locking or I/O of its own (tested with a counting allocator).
 //!
 //! Deadline: the whole tick must finish well inside the 300 µs between the controller's phase
 //! (200 µs) and the plant's (500 µs); the controller's compute alone is ≈ 0.1 µs (see `sim_speed`).
@@ -9,15 +9,100 @@
 //! missing) the controller commands the safe state: valve neutral (0 A) and a brake request. When
 //! fresh samples return it resumes, primed from the current measurements so that it starts from
 //! where the winch is. A non-finite value never reaches the valve.
+//!
+//! Changes (ros2_control style: prepared off this thread, applied at a tick boundary): a switch to
+//! another controller of the bank, or the replacement of one by a retuned copy, arrives ready-built
+//! through a wait-free queue ([`Mailbox`]) or from the prepared schedule. At the tick it takes effect
+//! the incoming controller is primed bumplessly — from the current measurements and the outputs the
+//! outgoing one applied last — and the bump is measured: the incoming command minus the command the
+//! outgoing controller would have given (run on a copy of its state). Replaced controllers go back
+//! through the queue, so nothing is freed here either.
 
-use ahc_control::{ControlInputs, Controller, ControllerState, OperatingPoint};
+use ahc_control::{ControlInputs, ControlOutputs, Controller, ControllerState, OperatingPoint};
 use ahc_ipc::{Pub, Sub, latest, send};
-use ahc_msg::{HeaveSample, PlantSample, Telemetry, ValveCommand};
+use ahc_msg::{ChangeKind, HeaveSample, PlantSample, Requester, Telemetry, ValveCommand};
 use ahc_node::{LOCKSTEP_TIMEOUT_NS, WaitEnd, wait_seq};
 use ahc_rt::{StopFlag, now_ns};
 
+const TICK_S: f64 = ahc_node::TICK_S;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+/// A change, built off the real-time thread.
+#[derive(Debug)]
+pub struct Change {
+    /// Identifies the reply.
+    pub id: u64,
+    pub requester: Requester,
+    /// Index in the bank.
+    pub target: usize,
+    /// `Some`: replaces `bank[target]` (a retune); afterwards it holds the replaced controller.
+    pub replacement: Option<Controller>,
+}
+
+/// The answer to a [`Change`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ack {
+    pub id: u64,
+    /// The tick at which it took effect.
+    pub tick: u64,
+    pub bump_a: f64,
+    /// Why it was not applied.
+    pub refused: Option<&'static str>,
+}
+
+/// The real-time end of the wait-free queues to the control thread.
+pub struct Mailbox {
+    pub changes: rtrb::Consumer<Box<Change>>,
+    pub returned: rtrb::Producer<Box<Change>>,
+    pub acks: rtrb::Producer<Ack>,
+}
+
+/// What the control thread may read at any time (atomics: no lock).
+#[derive(Debug, Default)]
+pub struct Shared {
+    pub tick: AtomicU64,
+    pub active: AtomicU64,
+    pub overruns: AtomicU64,
+    pub safe_state: AtomicBool,
+    pub changes: AtomicU64,
+    pub last_change_tick: AtomicU64,
+    pub last_change_from: AtomicU64,
+    pub last_bump_bits: AtomicU64,
+}
+
+/// Capacity of the change queues (a burst of requests beyond it is refused by the control thread).
+pub const MAILBOX: usize = 16;
+
+/// Creates the queues: the real-time end and the control thread's end.
+pub fn mailbox() -> (Mailbox, ControlEnd) {
+    let (ctx, crx) = rtrb::RingBuffer::new(MAILBOX);
+    let (rtx, rrx) = rtrb::RingBuffer::new(MAILBOX);
+    let (atx, arx) = rtrb::RingBuffer::new(MAILBOX);
+    (
+        Mailbox {
+            changes: crx,
+            returned: rtx,
+            acks: atx,
+        },
+        ControlEnd {
+            changes: ctx,
+            returned: rrx,
+            acks: arx,
+        },
+    )
+}
+
+/// The control thread's end of the queues.
+pub struct ControlEnd {
+    pub changes: rtrb::Producer<Box<Change>>,
+    pub returned: rtrb::Consumer<Box<Change>>,
+    pub acks: rtrb::Consumer<Ack>,
+}
+
 pub struct ControllerNode {
-    pub controller: Controller,
+    bank: Vec<Controller>,
+    active: usize,
     state: ControllerState,
     heave: Sub<HeaveSample>,
     plant: Sub<PlantSample>,
@@ -25,8 +110,21 @@ pub struct ControllerNode {
     tel: Pub<Telemetry>,
     last_heave: Option<HeaveSample>,
     last_plant: Option<PlantSample>,
+    /// The plant sample before `last_plant`, for the rates a swap primes with.
+    prev_plant: Option<PlantSample>,
     stale_ticks: u64,
     rt_flags: u32,
+    /// m of rope per rad of motor: the payout rate a swap primes with is -rope_ratio * ω.
+    rope_ratio: f64,
+    mailbox: Option<Mailbox>,
+    /// Prepared scripted changes by tick, consumed in order.
+    schedule: Vec<(u64, Option<Box<Change>>)>,
+    next_scheduled: usize,
+    /// Returned scripted changes (holding replaced controllers) live here until exit. Boxed on
+    /// purpose: the boxes are moved here as they are, freeing nothing on the real-time thread.
+    #[allow(clippy::vec_box)]
+    spent: Vec<Box<Change>>,
+    pub shared: Arc<Shared>,
     /// Safe state now (valve neutral, brake requested); counters reported in telemetry.
     pub safe_state: bool,
     /// First tick of the first safe state, and how many ticks were spent in it.
@@ -34,6 +132,8 @@ pub struct ControllerNode {
     pub safe_ticks: u64,
     pub rejected_nonfinite: u64,
     pub stale_inputs: u64,
+    changes: u64,
+    last_change: (u64, u32, f64, ChangeKind, Requester),
 }
 
 /// Timing of one tick as the loop saw it.
@@ -45,37 +145,78 @@ pub struct TickTiming {
     pub overruns: u64,
 }
 
+/// The ports of the controller.
+pub struct Ports {
+    pub heave: Sub<HeaveSample>,
+    pub plant: Sub<PlantSample>,
+    pub cmd: Pub<ValveCommand>,
+    pub tel: Pub<Telemetry>,
+}
+
 impl ControllerNode {
-    #[allow(clippy::too_many_arguments)]
+    /// `bank[0]` is active at the start, primed at `start`. `schedule`: (tick, target, replacement).
     pub fn new(
-        controller: Controller,
+        bank: Vec<Controller>,
         start: &OperatingPoint,
-        heave: Sub<HeaveSample>,
-        plant: Sub<PlantSample>,
-        cmd: Pub<ValveCommand>,
-        tel: Pub<Telemetry>,
+        ports: Ports,
         stale_ticks: u32,
         rt_flags: u32,
+        rope_ratio: f64,
+        schedule: Vec<(u64, usize, Option<Controller>)>,
     ) -> Self {
         let mut state = ControllerState::default();
-        controller.prime(&mut state, start);
+        bank[0].prime(&mut state, start);
+        let n = schedule.len();
         Self {
-            controller,
+            bank,
+            active: 0,
             state,
-            heave,
-            plant,
-            cmd,
-            tel,
+            heave: ports.heave,
+            plant: ports.plant,
+            cmd: ports.cmd,
+            tel: ports.tel,
             last_heave: None,
             last_plant: None,
+            prev_plant: None,
             stale_ticks: u64::from(stale_ticks),
             rt_flags,
+            rope_ratio,
+            mailbox: None,
+            schedule: schedule
+                .into_iter()
+                .enumerate()
+                .map(|(i, (tick, target, replacement))| {
+                    (
+                        tick,
+                        Some(Box::new(Change {
+                            id: i as u64,
+                            requester: Requester::Schedule,
+                            target,
+                            replacement,
+                        })),
+                    )
+                })
+                .collect(),
+            next_scheduled: 0,
+            spent: Vec::with_capacity(n),
+            shared: Arc::new(Shared::default()),
             safe_state: false,
             safe_since: None,
             safe_ticks: 0,
             rejected_nonfinite: 0,
             stale_inputs: 0,
+            changes: 0,
+            last_change: (0, 0, 0.0, ChangeKind::None, Requester::Schedule),
         }
+    }
+
+    pub fn with_mailbox(mut self, m: Mailbox) -> Self {
+        self.mailbox = Some(m);
+        self
+    }
+
+    pub fn active(&self) -> usize {
+        self.active
     }
 
     /// Realtime: one tick `k` at its wake-up; inputs are the freshest samples.
@@ -90,6 +231,7 @@ impl ControllerNode {
         }
         if let Some(p) = latest(&self.plant) {
             if p.is_finite() {
+                self.prev_plant = self.last_plant;
                 self.last_plant = Some(p);
             } else {
                 self.rejected_nonfinite += 1;
@@ -116,26 +258,9 @@ impl ControllerNode {
         } else {
             // Nothing received yet, but not for long: hold the output (the primed equilibrium).
             self.stale_inputs += 1;
-            self.hold(k, t);
+            self.compute_and_publish(k, None, None, t);
         }
-    }
-
-    /// Publishes the controller's current output again, without running it.
-    fn hold(&mut self, k: u64, t: TickTiming) {
-        let out = self.controller.last_output(&self.state);
-        let now = now_ns();
-        let cmd = ValveCommand {
-            seq: k,
-            t_ns: now,
-            valve_a: out.valve_a,
-            winch_speed_ref_rad_s: out.winch_speed_ref_rad_s,
-            piston_ref_m: out.piston_ref_m,
-            input_t_ns: 0,
-            brake_request: u32::from(self.safe_state),
-            _pad: 0,
-        };
-        send(&self.cmd, cmd);
-        self.telemetry(k, now, t, None, None, &cmd);
+        self.shared.overruns.store(t.overruns, Ordering::Relaxed);
     }
 
     /// Lockstep: waits for heave(k) and plant(k), then runs the tick. A peer that is gone or
@@ -152,6 +277,10 @@ impl ControllerNode {
             }
         };
         let (h, p) = (h.is_finite().then_some(h), p.is_finite().then_some(p));
+        if let Some(p) = p {
+            self.prev_plant = self.last_plant;
+            self.last_plant = Some(p);
+        }
         match (h, p) {
             (Some(h), Some(p)) if self.safe_state => self.resume(&h, &p),
             (Some(_), Some(_)) => {}
@@ -164,33 +293,91 @@ impl ControllerNode {
         Ok(())
     }
 
-    /// Leaves the safe state: primes the controller at the measured operating point, continuing from
-    /// the neutral valve and the winch's current speed and piston position.
-    fn resume(&mut self, h: &HeaveSample, p: &PlantSample) {
-        let op = OperatingPoint {
+    fn operating_point(
+        &self,
+        h: &HeaveSample,
+        p: &PlantSample,
+        outputs: ControlOutputs,
+    ) -> OperatingPoint {
+        OperatingPoint {
             inputs: ControlInputs {
                 heave_m: h.heave_m,
                 payout_m: p.payout_m,
                 winch_speed_rad_s: p.winch_speed_rad_s,
                 piston_m: p.piston_m,
             },
-            rates: ControlInputs {
-                heave_m: h.heave_rate_m_s,
-                ..Default::default()
-            },
-            outputs: ahc_control::ControlOutputs {
-                valve_a: 0.0,
-                winch_speed_ref_rad_s: p.winch_speed_rad_s,
-                piston_ref_m: p.piston_m,
-            },
+            rates: self.rates(h, p),
+            outputs,
+        }
+    }
+
+    /// Rates of the inputs at a swap: heave rate from the MRU, payout rate from the drum speed,
+    /// winch acceleration and piston velocity from the last two plant samples (if consecutive).
+    fn rates(&self, h: &HeaveSample, p: &PlantSample) -> ControlInputs {
+        let (dw, dx) = match self.prev_plant {
+            Some(q) if q.seq + 1 == p.seq => (
+                p.winch_speed_rad_s - q.winch_speed_rad_s,
+                p.piston_m - q.piston_m,
+            ),
+            _ => (0.0, 0.0),
         };
-        self.controller.prime(&mut self.state, &op);
+        ControlInputs {
+            heave_m: h.heave_rate_m_s,
+            payout_m: -self.rope_ratio * p.winch_speed_rad_s,
+            winch_speed_rad_s: dw / TICK_S,
+            piston_m: dx / TICK_S,
+        }
+    }
+
+    /// Leaves the safe state: primes the active controller at the measured operating point,
+    /// continuing from the neutral valve and the winch's current speed and piston position.
+    fn resume(&mut self, h: &HeaveSample, p: &PlantSample) {
+        let outputs = ControlOutputs {
+            valve_a: 0.0,
+            winch_speed_ref_rad_s: p.winch_speed_rad_s,
+            piston_ref_m: p.piston_m,
+        };
+        let op = self.operating_point(h, p, outputs);
+        self.bank[self.active].prime(&mut self.state, &op);
         self.safe_state = false;
     }
 
     fn enter_safe_state(&mut self, k: u64) {
         self.safe_state = true;
         self.safe_since.get_or_insert(k);
+    }
+
+    /// The next change due: the schedule's (by tick) first, else one from the mailbox.
+    #[inline]
+    fn take_change(&mut self, k: u64) -> Option<Box<Change>> {
+        if let Some((tick, slot)) = self.schedule.get_mut(self.next_scheduled)
+            && *tick <= k
+        {
+            self.next_scheduled += 1;
+            return slot.take();
+        }
+        self.mailbox.as_mut().and_then(|m| m.changes.pop().ok())
+    }
+
+    /// Hands a used change back (to the control thread, or keeps a scripted one until exit).
+    #[inline]
+    fn give_back(&mut self, c: Box<Change>, ack: Ack) {
+        if c.requester == Requester::Schedule {
+            // Capacity reserved at start: no allocation.
+            if self.spent.len() < self.spent.capacity() {
+                self.spent.push(c);
+            } else {
+                core::mem::forget(c);
+            }
+            return;
+        }
+        if let Some(m) = self.mailbox.as_mut() {
+            let _ = m.acks.push(ack);
+            if let Err(rtrb::PushError::Full(c)) = m.returned.push(c) {
+                // The control thread is not draining: keep the block rather than free it here.
+                core::mem::forget(c);
+            }
+        }
     }
 
     #[inline]
@@ -210,34 +397,215 @@ impl ControllerNode {
             brake_request: 1,
             ..Default::default()
         };
-        if let (false, Some(h), Some(p)) = (self.safe_state, h, p) {
-            let inputs = ControlInputs {
-                heave_m: h.heave_m,
-                payout_m: p.payout_m,
-                winch_speed_rad_s: p.winch_speed_rad_s,
-                piston_m: p.piston_m,
-            };
-            let out = self.controller.process(&mut self.state, &inputs);
-            if out.valve_a.is_finite() {
+        let change = self.take_change(k);
+        let running = !self.safe_state;
+        match (running, h, p) {
+            (true, Some(h), Some(p)) => {
+                let inputs = ControlInputs {
+                    heave_m: h.heave_m,
+                    payout_m: p.payout_m,
+                    winch_speed_rad_s: p.winch_speed_rad_s,
+                    piston_m: p.piston_m,
+                };
+                let out = match change {
+                    Some(c) => {
+                        let (out, c, ack) = self.apply_change(k, c, &h, &p, &inputs);
+                        self.give_back(c, ack);
+                        out
+                    }
+                    None => self.bank[self.active].process(&mut self.state, &inputs),
+                };
+                if out.valve_a.is_finite() {
+                    cmd = ValveCommand {
+                        seq: k,
+                        t_ns: 0,
+                        valve_a: out.valve_a,
+                        winch_speed_ref_rad_s: out.winch_speed_ref_rad_s,
+                        piston_ref_m: out.piston_ref_m,
+                        input_t_ns: h.t_ns.max(p.t_ns),
+                        brake_request: 0,
+                        _pad: 0,
+                    };
+                } else {
+                    self.rejected_nonfinite += 1;
+                    self.enter_safe_state(k);
+                }
+            }
+            (true, _, _) => {
+                // No inputs yet (start-up grace): hold the primed output.
+                if let Some(c) = change {
+                    let (c, ack) = self.apply_without_inputs(k, c);
+                    self.give_back(c, ack);
+                }
+                let out = self.bank[self.active].last_output(&self.state);
                 cmd = ValveCommand {
                     seq: k,
-                    t_ns: 0,
                     valve_a: out.valve_a,
                     winch_speed_ref_rad_s: out.winch_speed_ref_rad_s,
                     piston_ref_m: out.piston_ref_m,
-                    input_t_ns: h.t_ns.max(p.t_ns),
                     brake_request: 0,
-                    _pad: 0,
+                    ..Default::default()
                 };
-            } else {
-                self.rejected_nonfinite += 1;
-                self.enter_safe_state(k);
+            }
+            (false, _, _) => {
+                // Safe state: a change still takes effect; the controller is primed when it resumes.
+                if let Some(c) = change {
+                    let (c, ack) = self.apply_without_inputs(k, c);
+                    self.give_back(c, ack);
+                }
             }
         }
         let sent = now_ns();
         cmd.t_ns = sent;
         send(&self.cmd, cmd);
         self.telemetry(k, now, t, h, p, &cmd);
+        self.shared.tick.store(k, Ordering::Relaxed);
+        self.shared
+            .safe_state
+            .store(self.safe_state, Ordering::Relaxed);
+    }
+
+    /// Applies a change at tick `k` with inputs: primes the incoming controller bumplessly and
+    /// measures the bump. Returns its first output, the change (holding what it replaced) and the ack.
+    fn apply_change(
+        &mut self,
+        k: u64,
+        mut c: Box<Change>,
+        h: &HeaveSample,
+        p: &PlantSample,
+        inputs: &ControlInputs,
+    ) -> (ControlOutputs, Box<Change>, Ack) {
+        let from = self.active;
+        let retune = c.replacement.is_some();
+        if !retune && c.target == from {
+            let out = self.bank[from].process(&mut self.state, inputs);
+            let ack = Ack {
+                id: c.id,
+                tick: k,
+                bump_a: 0.0,
+                refused: Some("already active"),
+            };
+            return (out, c, ack);
+        }
+        if c.target >= self.bank.len() {
+            let out = self.bank[from].process(&mut self.state, inputs);
+            let ack = Ack {
+                id: c.id,
+                tick: k,
+                bump_a: 0.0,
+                refused: Some("no such controller"),
+            };
+            return (out, c, ack);
+        }
+        // What the outgoing controller would command now, on a copy of its state.
+        let applied = self.bank[from].last_output(&self.state);
+        let mut shadow = self.state;
+        let would = self.bank[from].process(&mut shadow, inputs);
+        if let Some(new) = c.replacement.as_mut() {
+            core::mem::swap(&mut self.bank[c.target], new);
+        } else {
+            self.active = c.target;
+        }
+        let out = if c.target == self.active {
+            let op = self.operating_point(h, p, applied);
+            self.bank[self.active].prime(&mut self.state, &op);
+            self.bank[self.active].process(&mut self.state, inputs)
+        } else {
+            // A retune of a controller that is not running: nothing to prime.
+            self.bank[self.active].process(&mut self.state, inputs)
+        };
+        let bump_a = if c.target == self.active {
+            out.valve_a - would.valve_a
+        } else {
+            0.0
+        };
+        // For a retune `from` names the controller retuned.
+        let from = if retune { c.target } else { from };
+        self.record_change(
+            k,
+            from,
+            bump_a,
+            if retune {
+                ChangeKind::Retune
+            } else {
+                ChangeKind::Switch
+            },
+            c.requester,
+        );
+        let ack = Ack {
+            id: c.id,
+            tick: k,
+            bump_a,
+            refused: None,
+        };
+        (out, c, ack)
+    }
+
+    /// A change in the safe state or before the first inputs: takes effect, primed later.
+    fn apply_without_inputs(&mut self, k: u64, mut c: Box<Change>) -> (Box<Change>, Ack) {
+        let from = self.active;
+        if c.target >= self.bank.len() || (c.replacement.is_none() && c.target == from) {
+            let ack = Ack {
+                id: c.id,
+                tick: k,
+                bump_a: 0.0,
+                refused: Some(if c.target == from {
+                    "already active"
+                } else {
+                    "no such controller"
+                }),
+            };
+            return (c, ack);
+        }
+        let retune = c.replacement.is_some();
+        let held = self.bank[from].last_output(&self.state);
+        if let Some(new) = c.replacement.as_mut() {
+            core::mem::swap(&mut self.bank[c.target], new);
+        } else {
+            self.active = c.target;
+        }
+        // Continue from what was held, at the operating point the last prime used.
+        if let (Some(h), Some(p)) = (self.last_heave, self.last_plant) {
+            let op = self.operating_point(&h, &p, held);
+            self.bank[self.active].prime(&mut self.state, &op);
+        }
+        let from = if retune { c.target } else { from };
+        self.record_change(
+            k,
+            from,
+            0.0,
+            if retune {
+                ChangeKind::Retune
+            } else {
+                ChangeKind::Switch
+            },
+            c.requester,
+        );
+        let ack = Ack {
+            id: c.id,
+            tick: k,
+            bump_a: 0.0,
+            refused: None,
+        };
+        (c, ack)
+    }
+
+    fn record_change(
+        &mut self,
+        k: u64,
+        from: usize,
+        bump_a: f64,
+        kind: ChangeKind,
+        who: Requester,
+    ) {
+        self.changes += 1;
+        self.last_change = (k, from as u32, bump_a, kind, who);
+        let s = &self.shared;
+        s.active.store(self.active as u64, Ordering::Relaxed);
+        s.changes.store(self.changes, Ordering::Relaxed);
+        s.last_change_tick.store(k, Ordering::Relaxed);
+        s.last_change_from.store(from as u64, Ordering::Relaxed);
+        s.last_bump_bits.store(bump_a.to_bits(), Ordering::Relaxed);
     }
 
     #[inline]
@@ -250,6 +618,7 @@ impl ControllerNode {
         p: Option<PlantSample>,
         cmd: &ValveCommand,
     ) {
+        let (ct, cfrom, cbump, ckind, cwho) = self.last_change;
         send(
             &self.tel,
             Telemetry {
@@ -265,7 +634,13 @@ impl ControllerNode {
                 stale_inputs: self.stale_inputs,
                 winch_speed_ref_rad_s: cmd.winch_speed_ref_rad_s,
                 piston_ref_m: cmd.piston_ref_m,
-                active_controller: 0,
+                changes: self.changes,
+                last_change_tick: ct,
+                last_bump_a: cbump,
+                last_change_from: cfrom,
+                last_change_kind: ckind as u32,
+                last_requester: cwho as u32,
+                active_controller: self.active as u32,
                 safe_state: u32::from(self.safe_state),
                 rt_flags: self.rt_flags,
                 _pad: 0,

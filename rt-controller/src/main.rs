@@ -2,15 +2,25 @@
 //! SCHED_FIFO, memory locked, /dev/cpu_dma_latency held at 0, timer slack 1 ns, sleeping to absolute
 //! deadlines (`t0 + k ms + phase`); each setting that fails is reported once and recorded in the
 //! telemetry flags. Lockstep mode: runs tick k as soon as heave(k) and plant(k) are there.
+//!
+//! A second, ordinary thread serves `ahc ctl` (iceoryx2 request-response on `<prefix>/control`): it
+//! parses, builds and validates every change, hands it to the real-time thread through a wait-free
+//! queue, waits for the tick at which it took effect and replies.
 
 use ahc_config::Mode;
+use ahc_control::Controller;
 use ahc_ipc::{Group, connected, describe};
-use ahc_msg::{HeaveSample, PlantSample, Telemetry, ValveCommand};
+use ahc_msg::{
+    CtlOp, CtlRequest, CtlResponse, HeaveSample, PlantSample, Requester, Telemetry, ValveCommand,
+};
 use ahc_node::{Context, ProcessArgs, TICK_NS};
 use ahc_rt::Periodic;
 use anyhow::Result;
 use clap::Parser;
-use rt_controller::{ControllerNode, TickTiming};
+use rt_controller::{Change, ControlEnd, ControllerNode, Ports, Shared, TickTiming, mailbox};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 #[derive(Parser)]
 #[command(name = "rt-controller", about = "AHC: the real-time controller")]
@@ -23,6 +33,9 @@ fn main() -> Result<()> {
     let args = Args::parse();
     let ctx = Context::new("rt-controller", &args.p)?;
     let start = ahc_sim::equilibrium_operating_point(&ctx.run.plant);
+    for (name, why) in &ctx.run.bank_refused {
+        ctx.say(format!("controller '{name}' left out of the bank: {why}"));
+    }
 
     let group = Group::join(&ctx.prefix, "rt-controller")?;
     let (hs, ps, cs, ts) = (
@@ -31,25 +44,52 @@ fn main() -> Result<()> {
         group.service::<ValveCommand>()?,
         group.service::<Telemetry>()?,
     );
-    let (heave, plant, cmd, tel) = (
-        group.subscriber(&hs)?,
-        group.subscriber(&ps)?,
-        group.publisher(&cs)?,
-        group.publisher(&ts)?,
-    );
+    let ports = Ports {
+        heave: group.subscriber(&hs)?,
+        plant: group.subscriber(&ps)?,
+        cmd: group.publisher(&cs)?,
+        tel: group.publisher(&ts)?,
+    };
 
     let rt = ctx.apply_rt(&ctx.run.controller_rt);
     let rt_flags = rt.as_ref().map_or(0, |r| r.flags);
+    let bank: Vec<Controller> = ctx.run.bank.iter().map(|c| c.controller.clone()).collect();
+    let schedule = ctx
+        .run
+        .schedule
+        .iter()
+        .map(|s| (s.tick, s.target, s.replacement.clone()))
+        .collect();
+    let (mb, end) = mailbox();
     let mut node = ControllerNode::new(
-        ctx.run.controller.controller.clone(),
+        bank.clone(),
         &start,
-        heave,
-        plant,
-        cmd,
-        tel,
+        ports,
         ctx.run.stale_ticks,
         rt_flags,
-    );
+        ctx.run.plant.rope_ratio(),
+        schedule,
+    )
+    .with_mailbox(mb);
+
+    let ctl_stop = Arc::new(AtomicBool::new(false));
+    let control = {
+        let (prefix, stop, shared) = (ctx.prefix.clone(), ctl_stop.clone(), node.shared.clone());
+        let names: Vec<(String, String)> = ctx
+            .run
+            .bank
+            .iter()
+            .map(|c| (c.name.clone(), c.description.clone()))
+            .collect();
+        let refused = ctx.run.bank_refused.clone();
+        std::thread::Builder::new()
+            .name("control".into())
+            .spawn(move || {
+                if let Err(e) = serve_control(&prefix, names, refused, bank, end, &shared, &stop) {
+                    eprintln!("rt-controller: control service stopped: {e}");
+                }
+            })?
+    };
 
     let t0 = ctx.handshake(
         || connected(&hs) && connected(&ps) && connected(&cs) && connected(&ts),
@@ -112,5 +152,187 @@ fn main() -> Result<()> {
     }
     drop(rt);
     ctx.linger();
+    ctl_stop.store(true, Ordering::Relaxed);
+    let _ = control.join();
+    Ok(())
+}
+
+/// The control service: runs on an ordinary thread; everything that allocates or can fail is here.
+fn serve_control(
+    prefix: &str,
+    names: Vec<(String, String)>,
+    refused: Vec<(String, String)>,
+    mut mirror: Vec<Controller>,
+    mut end: ControlEnd,
+    shared: &Shared,
+    stop: &AtomicBool,
+) -> Result<()> {
+    let group = Group::join(prefix, "rt-controller-control")?;
+    let svc = group.control()?;
+    let server = svc
+        .server_builder()
+        .create()
+        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let mut next_id = 1u64;
+    let tick = || shared.tick.load(Ordering::Relaxed);
+    while !stop.load(Ordering::Relaxed) {
+        // Replaced controllers are dropped here, never on the real-time thread.
+        while end.returned.pop().is_ok() {}
+        while let Ok(Some(req)) = server.receive() {
+            let r: CtlRequest = *req.payload();
+            let active = shared.active.load(Ordering::Relaxed) as usize;
+            let reply = |accepted: bool, last: bool, tick: u64, text: &str| {
+                let _ = req.send_copy(CtlResponse::new(accepted, last, tick, text));
+            };
+            let known = names
+                .iter()
+                .map(|n| n.0.as_str())
+                .collect::<Vec<_>>()
+                .join(", ");
+            match r.op {
+                x if x == CtlOp::List as u32 => {
+                    for (i, ((name, desc), c)) in names.iter().zip(&mirror).enumerate() {
+                        let mark = if i == active { " (active)" } else { "" };
+                        let text = format!("{name}{mark}: {} — {desc}\n{}", c.kind(), c.describe());
+                        reply(
+                            true,
+                            i + 1 == names.len() && refused.is_empty(),
+                            tick(),
+                            &text,
+                        );
+                    }
+                    for (i, (name, why)) in refused.iter().enumerate() {
+                        reply(
+                            true,
+                            i + 1 == refused.len(),
+                            tick(),
+                            &format!("{name} (not in the bank): {why}"),
+                        );
+                    }
+                }
+                x if x == CtlOp::Status as u32 => {
+                    let n = shared.changes.load(Ordering::Relaxed);
+                    let last = if n == 0 {
+                        "none".to_string()
+                    } else {
+                        format!(
+                            "tick {} from {} (valve bump {:.3e} A)",
+                            shared.last_change_tick.load(Ordering::Relaxed),
+                            names
+                                .get(shared.last_change_from.load(Ordering::Relaxed) as usize)
+                                .map_or("?", |n| n.0.as_str()),
+                            f64::from_bits(shared.last_bump_bits.load(Ordering::Relaxed))
+                        )
+                    };
+                    let text = format!(
+                        "active: {}\ntick: {}\noverruns: {}\nsafe state: {}\nchanges: {n}, last: {last}",
+                        names[active].0,
+                        tick(),
+                        shared.overruns.load(Ordering::Relaxed),
+                        if shared.safe_state.load(Ordering::Relaxed) {
+                            "yes"
+                        } else {
+                            "no"
+                        }
+                    );
+                    reply(true, true, tick(), &text);
+                }
+                x if x == CtlOp::Switch as u32 || x == CtlOp::Set as u32 => {
+                    let arg = r.arg();
+                    let switch = x == CtlOp::Switch as u32;
+                    let name = if switch {
+                        arg
+                    } else {
+                        arg.split_once('.').map_or(arg, |(n, _)| n)
+                    };
+                    let Some(target) = names.iter().position(|n| n.0 == name) else {
+                        reply(
+                            false,
+                            true,
+                            tick(),
+                            &format!("unknown controller '{name}' (the bank: {known})"),
+                        );
+                        continue;
+                    };
+                    let replacement = if switch {
+                        if target == active {
+                            reply(false, true, tick(), &format!("'{name}' is already active"));
+                            continue;
+                        }
+                        None
+                    } else {
+                        let path = arg.split_once('.').map_or("", |(_, p)| p);
+                        match mirror[target].with_param(path, r.value) {
+                            Ok(c) => Some(c),
+                            Err(e) => {
+                                reply(false, true, tick(), &format!("refused: {name}.{e}"));
+                                continue;
+                            }
+                        }
+                    };
+                    let id = next_id;
+                    next_id += 1;
+                    let change = Box::new(Change {
+                        id,
+                        requester: Requester::Operator,
+                        target,
+                        replacement: replacement.clone(),
+                    });
+                    if end.changes.push(change).is_err() {
+                        reply(false, true, tick(), "refused: too many changes pending");
+                        continue;
+                    }
+                    // The real-time thread answers at the tick boundary where it took the change.
+                    let t0 = Instant::now();
+                    let ack = loop {
+                        if let Ok(a) = end.acks.pop()
+                            && a.id == id
+                        {
+                            break Some(a);
+                        }
+                        if t0.elapsed() > Duration::from_secs(2) {
+                            break None;
+                        }
+                        std::thread::sleep(Duration::from_micros(200));
+                    };
+                    match ack {
+                        Some(a) if a.refused.is_none() => {
+                            if let Some(c) = replacement {
+                                mirror[target] = c;
+                            }
+                            let what = if switch {
+                                format!("switched to {name}")
+                            } else {
+                                format!("set {arg} = {}", r.value)
+                            };
+                            reply(
+                                true,
+                                true,
+                                a.tick,
+                                &format!(
+                                    "{what} at tick {} (valve bump {:.3e} A)",
+                                    a.tick, a.bump_a
+                                ),
+                            );
+                        }
+                        Some(a) => reply(
+                            false,
+                            true,
+                            a.tick,
+                            &format!("refused: {}", a.refused.unwrap_or("?")),
+                        ),
+                        None => reply(
+                            false,
+                            true,
+                            tick(),
+                            "refused: the controller did not take the change within 2 s (is the run over?)",
+                        ),
+                    }
+                }
+                other => reply(false, true, tick(), &format!("unknown request op {other}")),
+            }
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
     Ok(())
 }

@@ -1,6 +1,7 @@
-//! The controller's tick (receive, compute, publish) makes no allocation of its own after start-up,
-//! including when it enters the safe state and when it resumes. Counted with a global allocator that
-//! counts; the test itself plays mru-feeder and plant-process over real iceoryx2 services.
+//! The controller's tick (receive, compute, publish, apply a controller change) makes no allocation
+//! of its own after start-up, including when it enters the safe state, resumes, and takes 1000
+//! switches and retunes in a row. Counted with a global allocator that counts; the test itself plays
+//! mru-feeder, plant-process and the control thread over real iceoryx2 services.
 //!
 //! What it cannot show is zero allocations in all: iceoryx2 0.10 heap-allocates one small `Rc`
 //! (the sample's shared state, `ChunkMutSharedState::new`) on every loan, so each `send` of a sample
@@ -11,8 +12,8 @@
 use ahc_config::{ConfigDir, load_controller, load_plant};
 use ahc_control::StabilityPolicy;
 use ahc_ipc::{Group, send};
-use ahc_msg::{HeaveSample, PlantSample, Telemetry, ValveCommand};
-use rt_controller::{ControllerNode, TickTiming};
+use ahc_msg::{HeaveSample, PlantSample, Requester, Telemetry, ValveCommand};
+use rt_controller::{Change, ControllerNode, Ports, TickTiming, mailbox};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -46,14 +47,18 @@ unsafe impl GlobalAlloc for Counting {
 static A: Counting = Counting;
 
 #[test]
-fn controller_tick_allocates_nothing() {
+fn controller_tick_allocates_nothing_of_its_own() {
     let cfg = ConfigDir::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config"));
     let plant = load_plant(&cfg.plant_file()).unwrap();
-    let ctl = load_controller(
-        &cfg.resolve("controllers", "adrc").unwrap(),
-        StabilityPolicy::Refuse,
-    )
-    .unwrap();
+    let load = |n: &str| {
+        load_controller(
+            &cfg.resolve("controllers", n).unwrap(),
+            StabilityPolicy::Refuse,
+        )
+        .unwrap()
+        .controller
+    };
+    let (adrc, pid) = (load("adrc"), load("pid-overshoot"));
     let g = Group::join(
         &format!("ahc-noalloc-{}", std::process::id()),
         "no-alloc-test",
@@ -67,17 +72,24 @@ fn controller_tick_allocates_nothing() {
     );
     let (heave_pub, plant_pub) = (g.publisher(&hs).unwrap(), g.publisher(&ps).unwrap());
     let (cmd_sub, tel_sub) = (g.subscriber(&cs).unwrap(), g.subscriber(&ts).unwrap());
+    let ports = Ports {
+        heave: g.subscriber(&hs).unwrap(),
+        plant: g.subscriber(&ps).unwrap(),
+        cmd: g.publisher(&cs).unwrap(),
+        tel: g.publisher(&ts).unwrap(),
+    };
+    let (mb, mut end) = mailbox();
     let start = ahc_sim::equilibrium_operating_point(&plant);
     let mut node = ControllerNode::new(
-        ctl.controller,
+        vec![adrc.clone(), pid.clone()],
         &start,
-        g.subscriber(&hs).unwrap(),
-        g.subscriber(&ps).unwrap(),
-        g.publisher(&cs).unwrap(),
-        g.publisher(&ts).unwrap(),
+        ports,
         3,
         0,
-    );
+        plant.rope_ratio(),
+        vec![],
+    )
+    .with_mailbox(mb);
     let eq = plant.outputs(&plant.equilibrium());
     let feed = |k: u64, with_plant: bool| {
         let x = (k as f64 * 1e-3).sin() * 0.01;
@@ -91,17 +103,15 @@ fn controller_tick_allocates_nothing() {
             },
         );
         if with_plant {
-            send(
-                &plant_pub,
-                PlantSample {
-                    seq: k,
-                    t_ns: ahc_rt::now_ns(),
-                    piston_m: eq.piston_m,
-                    payout_m: x * 0.9,
-                    tension_n: eq.tension_n,
-                    ..Default::default()
-                },
-            );
+            let p = PlantSample {
+                seq: k,
+                t_ns: ahc_rt::now_ns(),
+                piston_m: eq.piston_m,
+                payout_m: x * 0.9,
+                tension_n: eq.tension_n,
+                ..Default::default()
+            };
+            send(&plant_pub, p);
         }
     };
     let drain = || {
@@ -113,19 +123,7 @@ fn controller_tick_allocates_nothing() {
         while let Ok(Some(_)) = tel_sub.receive() {}
         (c, last)
     };
-    // Warm-up: the first ticks may set up lazily (connections, buffers).
-    for k in 0..100 {
-        feed(k, true);
-        node.tick_realtime(k, TickTiming::default());
-        drain();
-    }
-    let (mut counted, mut freed) = (0, 0);
-    let mut commands = 0;
-    let mut braked = false;
-    SIZES.store(0, Ordering::Relaxed);
-    for k in 100..1100 {
-        // Ticks 500..510 lose the plant samples: safe state, then resume.
-        feed(k, !(500..510).contains(&k));
+    let tick = |node: &mut ControllerNode, k: u64| {
         let (a0, f0) = (
             ALLOCS.load(Ordering::Relaxed),
             FREES.load(Ordering::Relaxed),
@@ -138,12 +136,28 @@ fn controller_tick_allocates_nothing() {
                 ..Default::default()
             },
         );
-        counted += ALLOCS.load(Ordering::Relaxed) - a0;
-        freed += FREES.load(Ordering::Relaxed) - f0;
         assert!(
             SIZES.load(Ordering::Relaxed).count_ones() <= 1,
             "tick {k}: allocations of more than one size"
         );
+        (
+            ALLOCS.load(Ordering::Relaxed) - a0,
+            FREES.load(Ordering::Relaxed) - f0,
+        )
+    };
+    // Warm-up: the first ticks may set up lazily (connections, buffers).
+    for k in 0..100 {
+        feed(k, true);
+        node.tick_realtime(k, TickTiming::default());
+        drain();
+    }
+
+    // 1000 ticks; ticks 500..510 lose the plant samples: safe state, then resume.
+    let (mut counted, mut freed, mut commands, mut braked) = (0, 0, 0, false);
+    for k in 100..1100 {
+        feed(k, !(500..510).contains(&k));
+        let (a, f) = tick(&mut node, k);
+        (counted, freed) = (counted + a, freed + f);
         let (n, last) = drain();
         commands += n;
         braked |= last.is_some_and(|c| c.brake_request == 1);
@@ -162,7 +176,7 @@ fn controller_tick_allocates_nothing() {
     );
     assert!(!node.safe_state, "and the fresh ones must have ended it");
 
-    // Lockstep ticks too.
+    // Lockstep ticks.
     let stop = ahc_rt::StopFlag::install().unwrap();
     let mut counted = 0;
     for k in 1100..1600 {
@@ -177,4 +191,66 @@ fn controller_tick_allocates_nothing() {
         2 * 500,
         "allocations in 500 lockstep ticks beyond iceoryx2's one per sample"
     );
+
+    // 1000 controller changes in a row, one per tick: switches ADRC <-> PID and, every tenth, a
+    // retune of the inactive controller. Built beforehand, off the real-time thread, as the control
+    // thread does; the tick only applies them and hands the replaced ones back.
+    let retuned = pid.with_param("outer.kp", 650.0).unwrap();
+    let mut ready: Vec<Box<Change>> = (0..1000u64)
+        .map(|i| {
+            let retune = i % 10 == 9;
+            // After switch i the active controller is i % 2 == 0 ? PID : ADRC.
+            let (target, replacement) = if retune {
+                let inactive = if i % 2 == 0 { 0 } else { 1 };
+                (
+                    inactive,
+                    Some(if inactive == 1 {
+                        retuned.clone()
+                    } else {
+                        adrc.clone()
+                    }),
+                )
+            } else {
+                (((i + 1) % 2) as usize, None)
+            };
+            Box::new(Change {
+                id: i,
+                requester: Requester::Operator,
+                target,
+                replacement,
+            })
+        })
+        .rev()
+        .collect();
+    let (mut counted, mut acks, mut applied, mut worst_bump) = (0, 0, 0, 0.0f64);
+    let mut returned = Vec::with_capacity(1000);
+    for k in 1600..2600 {
+        feed(k, true);
+        end.changes.push(ready.pop().unwrap()).unwrap();
+        counted += tick(&mut node, k).0;
+        while let Ok(a) = end.acks.pop() {
+            acks += 1;
+            assert_eq!(a.tick, k, "a change takes effect at the tick that takes it");
+            if a.refused.is_none() {
+                applied += 1;
+                worst_bump = worst_bump.max(a.bump_a.abs());
+            }
+        }
+        while let Ok(c) = end.returned.pop() {
+            returned.push(c);
+        }
+        drain();
+    }
+    assert_eq!(
+        counted,
+        2 * 1000,
+        "allocations in 1000 swap ticks beyond iceoryx2's one per sample"
+    );
+    assert_eq!(
+        (acks, returned.len()),
+        (1000, 1000),
+        "every change answered and handed back"
+    );
+    assert!(applied >= 900, "switches and retunes applied: {applied}");
+    assert!(worst_bump.is_finite());
 }

@@ -1,5 +1,6 @@
 //! `ahc`: the command-line entry point. Thin: parses arguments and hands over to the libraries.
 
+mod ctl;
 mod paper;
 mod run;
 mod sim;
@@ -24,6 +25,8 @@ enum Cmd {
     /// Run the four real-time processes (mru-feeder, rt-controller, plant-process, monitor) over
     /// iceoryx2 at 1 kHz as one process group.
     Run(run::RunArgs),
+    /// Inspect and change the controllers of a running group: list, status, switch, set.
+    Ctl(ctl::CtlArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -31,6 +34,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.cmd {
         Cmd::Sim(args) => sim::main(args),
         Cmd::Run(args) => run::main(args),
+        Cmd::Ctl(args) => ctl::main(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -449,7 +449,14 @@ pub struct RunConfig {
     pub file: PathBuf,
     pub dir: ConfigDir,
     pub scenario: Scenario,
+    /// The active controller at the start (also `bank[0]`).
     pub controller: NamedController,
+    /// Every controller rt-controller holds, built and validated; the active one first.
+    pub bank: Vec<NamedController>,
+    /// Controllers named in `controllers` that were refused, with the reason.
+    pub bank_refused: Vec<(String, String)>,
+    /// Scripted changes, in time order, prepared (built and validated) at load.
+    pub schedule: Vec<ScheduledChange>,
     pub plant: Plant,
     pub mode: Mode,
     /// Empty: the launcher picks `ahc-<pid>`.
@@ -474,6 +481,18 @@ impl Clone for raw::ControllerRt {
             timer_slack_ns: self.timer_slack_ns,
         }
     }
+}
+
+/// A scripted controller change, ready to apply.
+#[derive(Debug, Clone)]
+pub struct ScheduledChange {
+    pub tick: u64,
+    /// Index in the bank of the controller switched to or retuned.
+    pub target: usize,
+    /// `Some`: the retuned controller that replaces `bank[target]`; `None`: a switch.
+    pub replacement: Option<ahc_control::Controller>,
+    /// What it is, for people: `switch pid-overshoot`, `set adrc.outer.h1 = 0.1`.
+    pub text: String,
 }
 
 /// Loads a run file and everything it names (scenario, controller, plant, recordings), validating
@@ -526,6 +545,112 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
                 controller.controller.period_s()
             ),
         ));
+    }
+    // The bank: the active controller, then the others named; a refused one is reported, not fatal,
+    // unless the schedule needs it.
+    let mut bank = vec![controller.clone()];
+    let mut bank_refused = Vec::new();
+    for name in &r.controllers {
+        let stem = Path::new(name)
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or(name);
+        if bank.iter().any(|c| c.name == stem) {
+            continue;
+        }
+        match dir
+            .resolve("controllers", name)
+            .map(here)
+            .and_then(|f| load_controller(&f, StabilityPolicy::Refuse))
+        {
+            Ok(c) if (c.controller.period_s() - tick_s).abs() > 1e-12 => bank_refused.push((
+                c.name,
+                format!(
+                    "period {} s differs from the 1 ms tick",
+                    c.controller.period_s()
+                ),
+            )),
+            Ok(c) => bank.push(c),
+            Err(e) => bank_refused.push((stem.to_string(), e.to_string())),
+        }
+    }
+    let duration_s = scenario.duration_s;
+    let mut schedule: Vec<ScheduledChange> = Vec::new();
+    let mut current: Vec<ahc_control::Controller> =
+        bank.iter().map(|c| c.controller.clone()).collect();
+    let find = |name: &str| bank.iter().position(|c| c.name == name);
+    let known = bank
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
+    for (i, e) in r.schedule.iter().enumerate() {
+        let key = |k: &str| format!("schedule[{i}].{k}");
+        if !(e.at_s.is_finite() && e.at_s >= 0.0 && e.at_s < duration_s) {
+            return Err(invalid(
+                file,
+                key("at_s"),
+                format!(
+                    "must be within the run (0 .. {duration_s} s), got {}",
+                    e.at_s
+                ),
+            ));
+        }
+        let tick = (e.at_s / tick_s).round() as u64;
+        if schedule.last().is_some_and(|s| s.tick >= tick) {
+            return Err(invalid(
+                file,
+                key("at_s"),
+                "entries must be in increasing time order",
+            ));
+        }
+        let ch = match (&e.switch, &e.set, e.value) {
+            (Some(name), None, None) => {
+                let target = find(name).ok_or_else(|| {
+                    invalid(
+                        file,
+                        key("switch"),
+                        format!("'{name}' is not in the controller bank ({known})"),
+                    )
+                })?;
+                ScheduledChange {
+                    tick,
+                    target,
+                    replacement: None,
+                    text: format!("switch {name}"),
+                }
+            }
+            (None, Some(path), Some(value)) => {
+                let (name, param) = path
+                    .split_once('.')
+                    .ok_or_else(|| invalid(file, key("set"), "expected NAME.loop.param"))?;
+                let target = find(name).ok_or_else(|| {
+                    invalid(
+                        file,
+                        key("set"),
+                        format!("'{name}' is not in the controller bank ({known})"),
+                    )
+                })?;
+                let new = current[target]
+                    .with_param(param, value)
+                    .map_err(|e| invalid(file, key("set"), e.to_string()))?;
+                current[target] = new.clone();
+                ScheduledChange {
+                    tick,
+                    target,
+                    replacement: Some(new),
+                    text: format!("set {path} = {value}"),
+                }
+            }
+            _ => {
+                return Err(invalid(
+                    file,
+                    key("switch"),
+                    "give either switch = NAME, or set = NAME.loop.param with value",
+                ));
+            }
+        };
+        schedule.push(ch);
     }
     let plant = load_plant(&dir.root.join(&r.plant))?;
     if r.stale_ticks == 0 {
@@ -583,6 +708,9 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
         dir,
         scenario,
         controller,
+        bank,
+        bank_refused,
+        schedule,
         plant,
         mode: r.mode,
         prefix: r.prefix,

@@ -230,6 +230,12 @@ pub struct Bump {
 pub struct RunFile {
     pub scenario: String,
     pub controller: String,
+    /// The controller bank of rt-controller (the active one is added if missing).
+    #[serde(default)]
+    pub controllers: Vec<String>,
+    /// Scripted switches and retunes.
+    #[serde(default)]
+    pub schedule: Vec<ScheduleEntry>,
     pub plant: String,
     pub duration_s: Option<f64>,
     pub mode: Mode,
@@ -266,4 +272,16 @@ pub struct Phases {
     pub feeder: u32,
     pub controller: u32,
     pub plant: u32,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScheduleEntry {
+    /// s from the start of the run.
+    pub at_s: f64,
+    /// Controller to switch to…
+    pub switch: Option<String>,
+    /// …or `NAME.loop.param` to set to `value`.
+    pub set: Option<String>,
+    pub value: Option<f64>,
 }

@@ -203,8 +203,15 @@ impl Loop for Adrc {
     }
 
     fn prime(&self, st: &mut AdrcState, p: &Prime) {
-        st.r1 = p.r;
-        st.r2 = p.r_dot;
+        // The TD of eq. 12 assumes a reference at rest: primed at (r, r_dot) it would brake r2 at its
+        // full rate r on the first tick (measured: a 0.6 rad/s jump of the outer output, 3.6 % of
+        // I_max at the valve after the two inner loops). Solving eq. 13 for fhan = 0 with x2 = v gives
+        // the lag at which a TD tracking a reference moving at v is undisturbed:
+        // x1 = -(v|v| / (2 r_TD) + 1.5 h0 v). Prime it there.
+        let v = p.r_dot;
+        let c = &self.cfg;
+        st.r1 = p.r - (v * v.abs() / (2.0 * c.td_r) + 1.5 * c.td_h0 * v);
+        st.r2 = v;
         st.z1 = p.y;
         st.z2 = p.y_dot;
         st.z3 = 0.0;

@@ -210,11 +210,13 @@ impl<L: Loop> Cascade<L> {
                 u: -o.winch_speed_ref_rad_s,
             },
         );
+        // The inner loops are taken to be tracking: each reference moves at its measurement's rate
+        // (a primed TD rate of 0 would make the fast inner TDs jump on the first tick).
         self.middle.prime(
             &mut st.middle,
             &Prime {
                 r: o.winch_speed_ref_rad_s,
-                r_dot: 0.0,
+                r_dot: r.winch_speed_rad_s,
                 y: i.winch_speed_rad_s,
                 y_dot: r.winch_speed_rad_s,
                 u: o.piston_ref_m,
@@ -224,7 +226,7 @@ impl<L: Loop> Cascade<L> {
             &mut st.inner,
             &Prime {
                 r: o.piston_ref_m,
-                r_dot: 0.0,
+                r_dot: r.piston_m,
                 y: i.piston_m,
                 y_dot: r.piston_m,
                 u: o.valve_a,

@@ -20,6 +20,10 @@ pub struct PidConfig {
     pub limit: f64,
 }
 
+/// Time constant with which a loop without integral action (`ki = 0`) lets go of the bias that a
+/// bumpless start gave it (see [`Loop::prime`]), s. Without it the bias would stay for ever.
+pub const TRANSFER_BIAS_BLEED_S: f64 = 0.5;
+
 /// A validated PID loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pid {
@@ -84,7 +88,10 @@ impl Loop for Pid {
         let u = unsat.clamp(-c.limit, c.limit);
         // Anti-windup: integrate only while the output is not pushed further into saturation.
         let winding = (unsat > c.limit && e > 0.0) || (unsat < -c.limit && e < 0.0);
-        if !winding {
+        if c.ki == 0.0 {
+            // No integral action: what a bumpless start put here is a transfer bias, bled off.
+            st.integral -= st.integral * (c.h / TRANSFER_BIAS_BLEED_S);
+        } else if !winding {
             st.integral += c.ki * c.h * e;
         }
         st.u = u;

@@ -356,3 +356,25 @@ fn retune_validates_like_a_file() {
             .contains("outer.ki: must be >= 0")
     );
 }
+
+/// A TD primed on a moving reference stays undisturbed: eq. 13 gives (almost) zero at the lag
+/// the prime puts it at.
+#[test]
+fn td_primed_on_a_moving_reference_does_not_brake() {
+    let c = tuned();
+    let a = Adrc::new(c.outer).unwrap();
+    let mut st = AdrcState::default();
+    let v = 0.314;
+    a.prime(
+        &mut st,
+        &Prime {
+            r: 0.2,
+            r_dot: v,
+            y: 0.2,
+            y_dot: v,
+            u: 10.0,
+        },
+    );
+    let fh = fhan(st.r1 - 0.2, st.r2, c.outer.td_r, c.outer.td_h0);
+    assert!(fh.abs() < 1e-6 * c.outer.td_r, "fhan {fh}");
+}

@@ -4,11 +4,14 @@
 //!
 //! Service names are `<prefix>/<topic>`; two groups with different prefixes never see each other.
 
-use ahc_msg::{HeaveSample, PlantSample, Progress, Telemetry, ValveCommand};
+use ahc_msg::{
+    CtlRequest, CtlResponse, HeaveSample, PlantSample, Progress, Telemetry, ValveCommand,
+};
 use core::fmt::Debug;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use iceoryx2::service::Service as _;
 use iceoryx2::service::port_factory::PortFactory as _;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use std::time::{Duration, Instant};
@@ -71,6 +74,13 @@ pub enum IpcError {
 }
 
 pub type Service<T> = PortFactory<ipc::Service, T, ()>;
+pub type ControlService = iceoryx2::service::port_factory::request_response::PortFactory<
+    ipc::Service,
+    CtlRequest,
+    (),
+    CtlResponse,
+    (),
+>;
 pub type Pub<T> = Publisher<ipc::Service, T, ()>;
 pub type Sub<T> = Subscriber<ipc::Service, T, ()>;
 
@@ -120,6 +130,45 @@ impl Group {
             .enable_safe_overflow(true)
             .open_or_create()
             .map_err(|e| IpcError::Service(name, format!("{e:?}")))
+    }
+
+    /// The service name of the control service (request-response, `ahc ctl` → rt-controller).
+    pub fn control_name(&self) -> String {
+        format!("{}/control", self.prefix)
+    }
+
+    /// Opens (or creates) the control service with its one set of settings.
+    pub fn control(&self) -> Result<ControlService, IpcError> {
+        let name = self.control_name();
+        let sn =
+            ServiceName::new(&name).map_err(|e| IpcError::Name(name.clone(), format!("{e:?}")))?;
+        self.node
+            .service_builder(&sn)
+            .request_response::<CtlRequest, CtlResponse>()
+            .max_clients(4)
+            .max_servers(1)
+            .max_nodes(MAX_NODES)
+            .max_active_requests_per_client(2)
+            .max_response_buffer_size(32)
+            .open_or_create()
+            .map_err(|e| IpcError::Service(name, format!("{e:?}")))
+    }
+
+    /// Opens the control service only if a group created it (`ahc ctl` must not create one).
+    pub fn control_if_running(&self) -> Result<Option<ControlService>, IpcError> {
+        let name = self.control_name();
+        let sn =
+            ServiceName::new(&name).map_err(|e| IpcError::Name(name.clone(), format!("{e:?}")))?;
+        let exists = ipc::Service::does_exist(
+            &sn,
+            Config::global_config(),
+            MessagingPattern::RequestResponse,
+        )
+        .map_err(|e| IpcError::Service(name.clone(), format!("{e:?}")))?;
+        if !exists {
+            return Ok(None);
+        }
+        self.control().map(Some)
     }
 
     pub fn publisher<T: Topic>(&self, svc: &Service<T>) -> Result<Pub<T>, IpcError> {
@@ -212,4 +261,22 @@ pub fn cleanup_dead_nodes() -> (usize, usize) {
         CallbackProgression::Continue
     });
     (ok, failed)
+}
+
+/// The prefixes of the groups whose control service exists (dead nodes are cleaned up first, so a
+/// group that was killed does not count).
+pub fn running_groups() -> Vec<String> {
+    cleanup_dead_nodes();
+    let mut out = Vec::new();
+    let _ = ipc::Service::list(Config::global_config(), |s| {
+        let name = s.static_details.name().as_str().to_string();
+        // Only the control service is named `<prefix>/control`.
+        if let Some(prefix) = name.strip_suffix("/control") {
+            out.push(prefix.to_string());
+        }
+        CallbackProgression::Continue
+    });
+    out.sort();
+    out.dedup();
+    out
 }

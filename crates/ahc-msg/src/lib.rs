@@ -84,7 +84,7 @@ pub struct ValveCommand {
 
 /// Topic `telemetry`, from rt-controller, one per tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::ControllerTelemetry.v1")]
+#[type_name("ahc::ControllerTelemetry.v2")]
 #[repr(C)]
 pub struct Telemetry {
     pub seq: u64,
@@ -107,7 +107,17 @@ pub struct Telemetry {
     /// Loop set-points.
     pub winch_speed_ref_rad_s: f64,
     pub piston_ref_m: f64,
-    /// Index of the active controller in the controller's configuration.
+    /// Controller changes applied so far (switches and retunes), and the last one: its tick, the
+    /// controller switched from (for a retune: the one retuned) and the valve-current bump it caused, A (the incoming controller's
+    /// command minus what the outgoing one would have commanded on that tick).
+    pub changes: u64,
+    pub last_change_tick: u64,
+    pub last_bump_a: f64,
+    pub last_change_from: u32,
+    /// [`ChangeKind`] of the last change, and who asked for it ([`Requester`]).
+    pub last_change_kind: u32,
+    pub last_requester: u32,
+    /// Index of the active controller in the run's controller bank.
     pub active_controller: u32,
     /// 1 once the safe state is commanded (latched).
     pub safe_state: u32,
@@ -166,5 +176,107 @@ impl PlantSample {
 impl ValveCommand {
     pub fn is_finite(&self) -> bool {
         self.valve_a.is_finite()
+    }
+}
+
+/// What a controller change was.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum ChangeKind {
+    None = 0,
+    Switch = 1,
+    Retune = 2,
+}
+
+/// Who asked for a controller change.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Requester {
+    Schedule = 1,
+    Operator = 2,
+}
+
+/// Bytes of text in a control request or response.
+pub const CTL_TEXT: usize = 128;
+pub const CTL_REPLY_TEXT: usize = 1024;
+
+/// Service `control` (request-response), `ahc ctl` → rt-controller.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[type_name("ahc::ControlRequest.v1")]
+#[repr(C)]
+pub struct CtlRequest {
+    /// [`CtlOp`].
+    pub op: u32,
+    pub arg_len: u32,
+    /// `switch`: controller name; `set`: `NAME.loop.param`.
+    pub arg: [u8; CTL_TEXT],
+    /// `set`: the new value.
+    pub value: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum CtlOp {
+    List = 1,
+    Status = 2,
+    Switch = 3,
+    Set = 4,
+}
+
+/// A reply to a [`CtlRequest`]; `list` streams one per controller, `last` = 1 on the final one.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[type_name("ahc::ControlResponse.v1")]
+#[repr(C)]
+pub struct CtlResponse {
+    /// 1 accepted, 0 refused.
+    pub accepted: u32,
+    pub last: u32,
+    /// The tick at which the change took effect (accepted switch or set), else the current tick.
+    pub tick: u64,
+    pub text_len: u32,
+    pub _pad: u32,
+    pub text: [u8; CTL_REPLY_TEXT],
+}
+
+impl CtlRequest {
+    pub fn new(op: CtlOp, arg: &str, value: f64) -> Self {
+        let mut a = [0u8; CTL_TEXT];
+        let n = arg.len().min(CTL_TEXT);
+        a[..n].copy_from_slice(&arg.as_bytes()[..n]);
+        Self {
+            op: op as u32,
+            arg_len: n as u32,
+            arg: a,
+            value,
+        }
+    }
+
+    pub fn arg(&self) -> &str {
+        core::str::from_utf8(&self.arg[..(self.arg_len as usize).min(CTL_TEXT)]).unwrap_or("")
+    }
+}
+
+impl CtlResponse {
+    pub fn new(accepted: bool, last: bool, tick: u64, text: &str) -> Self {
+        let mut t = [0u8; CTL_REPLY_TEXT];
+        // Cut on a character boundary.
+        let mut n = text.len().min(CTL_REPLY_TEXT);
+        while !text.is_char_boundary(n) {
+            n -= 1;
+        }
+        t[..n].copy_from_slice(&text.as_bytes()[..n]);
+        Self {
+            accepted: u32::from(accepted),
+            last: u32::from(last),
+            tick,
+            text_len: n as u32,
+            _pad: 0,
+            text: t,
+        }
+    }
+
+    pub fn text(&self) -> &str {
+        core::str::from_utf8(&self.text[..(self.text_len as usize).min(CTL_REPLY_TEXT)])
+            .unwrap_or("")
     }
 }
