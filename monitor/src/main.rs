@@ -1,7 +1,7 @@
 //! monitor: subscribes to every topic, assembles one row per tick (heave(k), plant(k), command(k),
 //! telemetry(k)), computes the compensation metrics with the same accumulator as `ahc sim`, records
 //! HDR histograms of the controller's timing, and writes the run folder: `summary.json` (the core's
-//! keys plus `timing` and `group`), `trace.csv`, `plot.svg`, `<metric>.hlog`, `<metric>.hgrm`.
+//! keys plus `timing` and `group`), `trace.csv`, `plot.svg`, `<metric>.hlog`, `<metric>.hgrm`, `<metric>.hdr` (the whole-run histogram, V2 encoded).
 //!
 //! Soft real-time: it drains its subscriptions every 10 ms in realtime mode (buffers hold 256
 //! samples) and does its file I/O there; in lockstep it consumes samples in order and tells the
@@ -380,6 +380,7 @@ fn main() -> Result<()> {
                 &ctx.out.join(format!("{}.hgrm", m.name)),
                 m.hgrm().as_bytes(),
             )?;
+            write_atomic(&ctx.out.join(format!("{}.hdr", m.name)), &m.hdr())?;
         }
     }
     json.write(&ctx.out)?;

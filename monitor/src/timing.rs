@@ -57,6 +57,14 @@ impl Metric {
         out
     }
 
+    /// The whole-run histogram in HdrHistogram's V2 encoding (`<metric>.hdr`; `ahc bench` merges it).
+    pub fn hdr(&self) -> Vec<u8> {
+        use hdrhistogram::serialization::{Serializer, V2Serializer};
+        let mut out = Vec::new();
+        let _ = V2Serializer::new().serialize(&self.total, &mut out);
+        out
+    }
+
     /// The `.hgrm` percentile table (HdrHistogram's outputPercentileDistribution layout), in µs.
     pub fn hgrm(&self) -> String {
         let h = &self.total;

@@ -1,5 +1,7 @@
 //! `ahc`: the command-line entry point. Thin: parses arguments and hands over to the libraries.
 
+mod bench;
+mod bench_transport;
 mod ctl;
 mod paper;
 mod run;
@@ -27,6 +29,11 @@ enum Cmd {
     Run(run::RunArgs),
     /// Inspect and change the controllers of a running group: list, status, switch, set.
     Ctl(ctl::CtlArgs),
+    /// Latency and jitter of the 1 kHz loop against this machine's own floor, in one run.
+    Bench(bench::BenchArgs),
+    /// (internal) The echoing end of `ahc bench`'s transport part.
+    #[command(hide = true)]
+    BenchPong(bench_transport::PongArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -35,6 +42,8 @@ fn main() -> std::process::ExitCode {
         Cmd::Sim(args) => sim::main(args),
         Cmd::Run(args) => run::main(args),
         Cmd::Ctl(args) => ctl::main(args),
+        Cmd::Bench(args) => bench::main(args),
+        Cmd::BenchPong(args) => bench_transport::pong(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -1,0 +1,669 @@
+//! `ahc bench`: latency and jitter of the 1 kHz loop against the machine's own floor, in one run.
+//! Figures are printed and written, never judged: this tool measures, the reader decides.
+
+use ahc_config::{load_run, raw::ControllerRt};
+use ahc_rt::{Periodic, RtConfig, now_ns};
+use anyhow::{Context, Result, bail};
+use hdrhistogram::Histogram;
+use serde_json::{Value, json};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// Seconds per part (baseline, system, transport, compute).
+    #[arg(long, default_value_t = 10.0)]
+    pub seconds: f64,
+    /// Output folder (default: runs/bench).
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+    /// Run configuration whose real-time settings are used (default: config/default.toml).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+pub fn hist() -> Histogram<u64> {
+    Histogram::new_with_bounds(1, 100_000_000_000, 3).expect("valid bounds")
+}
+
+/// One measured distribution, ns.
+pub struct Dist {
+    pub name: String,
+    pub h: Histogram<u64>,
+    pub overruns: Option<u64>,
+}
+
+fn dist_json(d: &Dist) -> Value {
+    let h = &d.h;
+    let q = |p: f64| {
+        if h.is_empty() {
+            Value::Null
+        } else {
+            json!(h.value_at_quantile(p) as f64 / 1000.0)
+        }
+    };
+    // Late wake-ups are counted for wake-up latency only: a period or a designed phase gap is
+    // around 1000 or 500 µs by construction.
+    let latency = d.name.contains("lateness") || d.name.contains("cyclictest");
+    let over = latency.then(|| {
+        h.iter_recorded()
+            .filter(|v| v.value_iterated_to() > 500_000)
+            .map(|v| v.count_at_value())
+            .sum::<u64>()
+    });
+    json!({
+        "count": h.len(), "p50_us": q(0.5), "p90_us": q(0.9), "p99_us": q(0.99), "p99_9_us": q(0.999),
+        "p99_99_us": q(0.9999), "max_us": if h.is_empty() { Value::Null } else { json!(h.max() as f64 / 1000.0) },
+        "over_500us": over, "overruns": d.overruns,
+    })
+}
+
+fn print_table(title: &str, rows: &[&Dist]) {
+    println!("\n{title}");
+    println!(
+        "  {:34} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7}",
+        "", "p50 µs", "p90", "p99", "p99.9", "p99.99", "max", "overruns", ">500µs"
+    );
+    for d in rows {
+        let j = dist_json(d);
+        let f = |k: &str| j[k].as_f64().map_or("-".into(), |v| format!("{v:.2}"));
+        println!(
+            "  {:34} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7}",
+            d.name,
+            f("p50_us"),
+            f("p90_us"),
+            f("p99_us"),
+            f("p99_9_us"),
+            f("p99_99_us"),
+            f("max_us"),
+            d.overruns.map_or("-".into(), |o| o.to_string()),
+            j["over_500us"]
+                .as_u64()
+                .map_or("-".into(), |o| o.to_string())
+        );
+    }
+}
+
+fn progress(msg: &str) {
+    eprint!("\r\x1b[2Kahc bench: {msg}");
+    let _ = std::io::stderr().flush();
+}
+
+/// What this machine is.
+fn machine() -> Value {
+    let read = |p: &str| std::fs::read_to_string(p).unwrap_or_default();
+    let cpu = read("/proc/cpuinfo")
+        .lines()
+        .find(|l| l.starts_with("model name"))
+        .and_then(|l| l.split(':').nth(1))
+        .unwrap_or("?")
+        .trim()
+        .to_string();
+    let kernel = read("/proc/sys/kernel/osrelease").trim().to_string();
+    let version = read("/proc/sys/kernel/version").trim().to_string();
+    let preempt = {
+        let p = read("/sys/kernel/debug/sched/preempt");
+        if !p.is_empty() {
+            p.trim().to_string()
+        } else if version.contains("PREEMPT_RT") {
+            "PREEMPT_RT".into()
+        } else if version.contains("PREEMPT_DYNAMIC") {
+            "PREEMPT_DYNAMIC (mode not readable)".into()
+        } else if version.contains("PREEMPT") {
+            "PREEMPT".into()
+        } else {
+            "unknown".into()
+        }
+    };
+    json!({
+        "cpu": cpu, "cores": std::thread::available_parallelism().map_or(0, |n| n.get()),
+        "kernel": kernel, "kernel_version": version, "preemption": preempt,
+        "rt_throttling": read("/proc/sys/kernel/sched_rt_runtime_us").trim(),
+    })
+}
+
+fn rt_config(r: &ControllerRt) -> RtConfig {
+    RtConfig {
+        core: r.core,
+        fifo_priority: r.fifo_priority,
+        lock_memory: r.lock_memory,
+        dma_latency: r.dma_latency,
+        timer_slack_ns: r.timer_slack_ns,
+    }
+}
+
+/// Part 1: a bare periodic thread with the controller's real-time settings, sleeping to absolute
+/// 1 ms deadlines (what cyclictest measures, by our own code).
+fn baseline(rt: &ControllerRt, seconds: f64) -> (Dist, Dist, Value) {
+    let cfg = rt_config(rt);
+    let n = (seconds * 1000.0) as u64;
+    let (late, period, flags, failures) = std::thread::spawn(move || {
+        let st = ahc_rt::apply(&cfg);
+        let (mut late, mut period) = (hist(), hist());
+        let mut p = Periodic::new(now_ns() + 10_000_000, 1_000_000, 0);
+        let mut overruns = 0;
+        loop {
+            let w = p.wait();
+            if w.k >= n {
+                break;
+            }
+            late.saturating_record(w.lateness_ns.max(1));
+            if w.period_ns > 0 {
+                period.saturating_record(w.period_ns);
+            }
+            overruns = w.overruns;
+        }
+        ((late, overruns), period, st.flags, st.failures)
+    })
+    .join()
+    .expect("baseline thread");
+    let (late, overruns) = late;
+    let settings = json!({ "flags": rt_flags_json(flags), "refused": failures });
+    (
+        Dist {
+            name: "baseline wake-up lateness".into(),
+            h: late,
+            overruns: Some(overruns),
+        },
+        Dist {
+            name: "baseline period".into(),
+            h: period,
+            overruns: None,
+        },
+        settings,
+    )
+}
+
+fn rt_flags_json(f: u32) -> Value {
+    use ahc_msg::RtFlags;
+    json!({
+        "affinity": f & RtFlags::AFFINITY != 0, "sched_fifo": f & RtFlags::FIFO != 0, "mlockall": f & RtFlags::MLOCKALL != 0,
+        "dma_latency": f & RtFlags::DMA_LATENCY != 0, "timer_slack": f & RtFlags::TIMER_SLACK != 0,
+    })
+}
+
+/// cyclictest with matching options, if it is installed: its histogram (µs buckets) as a Dist.
+fn cyclictest(rt: &ControllerRt, seconds: f64) -> Option<Dist> {
+    let mut c = Command::new("cyclictest");
+    c.args(["-m", "-t", "1", "-i", "1000", "-q", "-h", "20000"])
+        .arg(format!("-D{}", seconds.round().max(1.0) as u64));
+    if let Some(core) = rt.core {
+        c.arg(format!("-a{core}"));
+    }
+    if let Some(p) = rt.fifo_priority {
+        c.arg(format!("-p{p}")).arg("--policy=fifo");
+    }
+    let o = c
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .output()
+        .ok()?;
+    let mut h = hist();
+    for l in String::from_utf8_lossy(&o.stdout).lines() {
+        let mut it = l.split_whitespace();
+        if let (Some(a), Some(b)) = (it.next(), it.next())
+            && let (Ok(us), Ok(n)) = (a.parse::<u64>(), b.parse::<u64>())
+            && n > 0
+        {
+            h.saturating_record_n((us * 1000).max(1), n);
+        }
+    }
+    (!h.is_empty()).then(|| Dist {
+        name: "cyclictest latency".into(),
+        h,
+        overruns: None,
+    })
+}
+
+/// Resident memory of the processes whose command line contains `needle`, kB, by name.
+fn rss_of(needle: &str) -> Vec<(String, u64)> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
+        let p = e.path();
+        let Ok(cmd) = std::fs::read(p.join("cmdline")) else {
+            continue;
+        };
+        let cmd = String::from_utf8_lossy(&cmd).replace('\0', " ");
+        if !cmd.contains(needle) {
+            continue;
+        }
+        let name = cmd
+            .split_whitespace()
+            .next()
+            .and_then(|b| Path::new(b).file_name())
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_default();
+        let status = std::fs::read_to_string(p.join("status")).unwrap_or_default();
+        if let Some(kb) = status
+            .lines()
+            .find(|l| l.starts_with("VmRSS:"))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|v| v.parse().ok())
+        {
+            out.push((name, kb));
+        }
+    }
+    out
+}
+
+fn read_hdr(p: &Path) -> Result<Histogram<u64>> {
+    let bytes = std::fs::read(p).with_context(|| p.display().to_string())?;
+    hdrhistogram::serialization::Deserializer::new()
+        .deserialize(&mut bytes.as_slice())
+        .map_err(|e| anyhow::anyhow!("{}: {e:?}", p.display()))
+}
+
+/// A run file for `ahc run` in `dir`: the bench scenario, `seconds`, `mode`, real-time settings of `base`.
+fn bench_run_file(base: &Path, dir: &Path, seconds: f64, mode: &str) -> Result<PathBuf> {
+    let root = base.parent().unwrap_or(Path::new("."));
+    let root = std::fs::canonicalize(root)?;
+    let text = std::fs::read_to_string(base)?;
+    let mut out = String::new();
+    let mut top = true;
+    for line in text.lines() {
+        // Only the top-level keys, before the first [table].
+        top &= !line.trim_start().starts_with('[');
+        let key = if top {
+            line.split('=').next().unwrap_or("").trim()
+        } else {
+            ""
+        };
+        let replaced = match key {
+            "scenario" => format!("scenario = \"{}/scenarios/bench.toml\"", root.display()),
+            "controller" => format!("controller = \"{}/controllers/adrc.toml\"", root.display()),
+            "controllers" => "controllers = []".to_string(),
+            "plant" => format!("plant = \"{}/plant.toml\"", root.display()),
+            "duration_s" => format!("duration_s = {seconds:?}"),
+            "mode" => format!("mode = \"{mode}\""),
+            "prefix" => "prefix = \"\"".to_string(),
+            _ => line.to_string(),
+        };
+        out.push_str(&replaced);
+        out.push('\n');
+    }
+    let p = dir.join(format!("run-{mode}.toml"));
+    std::fs::write(&p, out)?;
+    Ok(p)
+}
+
+/// Part 2: the four processes in realtime mode; returns the controller's distributions, RSS peaks.
+fn system(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value, Value)> {
+    let run = bench_run_file(base, out, seconds, "realtime")?;
+    let folder = out.join("system");
+    let prefix = format!("ahc-bench-{}", std::process::id());
+    let mut child = Command::new(std::env::current_exe()?)
+        .arg("run")
+        .arg(&run)
+        .args(["--prefix", &prefix, "--out"])
+        .arg(&folder)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()?;
+    let mut rss: std::collections::BTreeMap<String, u64> = Default::default();
+    let t0 = Instant::now();
+    loop {
+        if let Some(s) = child.try_wait()? {
+            if !s.success() {
+                bail!(
+                    "the system part's `ahc run` failed ({s}); see {}",
+                    folder.display()
+                );
+            }
+            break;
+        }
+        for (name, kb) in rss_of(&format!("--prefix {prefix}")) {
+            let e = rss.entry(name).or_default();
+            *e = (*e).max(kb);
+        }
+        progress(&format!(
+            "system: {:.0} / {seconds:.0} s",
+            t0.elapsed().as_secs_f64()
+        ));
+        std::thread::sleep(Duration::from_millis(250));
+    }
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json"))?)?;
+    let overruns = summary["timing"]["overruns"].as_u64();
+    let mut d = Vec::new();
+    for (m, label) in [
+        ("wake_lateness", "system wake-up lateness"),
+        ("period", "system period"),
+        ("compute", "system compute (tick)"),
+        ("sensor_to_actuator", "system sensor-to-actuator"),
+    ] {
+        d.push(Dist {
+            name: label.into(),
+            h: read_hdr(&folder.join(format!("{m}.hdr")))?,
+            overruns: if m == "wake_lateness" { overruns } else { None },
+        });
+    }
+    Ok((d, json!(rss), summary["timing"]["rt_flags"].clone()))
+}
+
+/// Part 4: nanoseconds per tick of each controller and of the plant, simulated seconds per wall
+/// second for `ahc sim` and a lockstep group.
+fn compute(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value)> {
+    let cfg = crate::sim::config_dir(None);
+    let plant = ahc_config::load_plant(&cfg.plant_file())?;
+    let mut dists = Vec::new();
+    let budget = (seconds / 4.0).max(0.2);
+    // Each sample is the mean of a batch of 100 ticks (a clock read per tick would cost as much as
+    // the tick itself).
+    for name in ["adrc", "pid-overshoot"] {
+        let c = ahc_config::load_controller(
+            &cfg.resolve("controllers", name)?,
+            ahc_control::StabilityPolicy::Refuse,
+        )?
+        .controller;
+        let mut st = ahc_control::ControllerState::default();
+        c.prime(&mut st, &ahc_sim::equilibrium_operating_point(&plant));
+        let mut h = hist();
+        let t0 = Instant::now();
+        let mut k = 0u64;
+        while t0.elapsed().as_secs_f64() < budget {
+            let a = now_ns();
+            for _ in 0..100 {
+                let x = (k as f64 * 1e-3).sin() * 1e-3;
+                k += 1;
+                std::hint::black_box(c.process(
+                    &mut st,
+                    std::hint::black_box(&ahc_control::ControlInputs {
+                        heave_m: x,
+                        payout_m: x,
+                        winch_speed_rad_s: x,
+                        piston_m: 0.006 + x,
+                    }),
+                ));
+            }
+            h.saturating_record(((now_ns() - a) / 100).max(1));
+        }
+        dists.push(Dist {
+            name: format!("compute: {name} (3 loops)"),
+            h,
+            overruns: None,
+        });
+    }
+    let mut x = plant.equilibrium();
+    let u = ahc_plant::PlantInput {
+        valve_a: plant.equilibrium_current_a(),
+        ..Default::default()
+    };
+    let mut h = hist();
+    let t0 = Instant::now();
+    while t0.elapsed().as_secs_f64() < budget {
+        let a = now_ns();
+        for _ in 0..100 {
+            plant.step(&mut x, std::hint::black_box(&u), 1e-3, 10);
+        }
+        h.saturating_record(((now_ns() - a) / 100).max(1));
+    }
+    dists.push(Dist {
+        name: "compute: plant tick (10 RK4)".into(),
+        h,
+        overruns: None,
+    });
+
+    // ahc sim: 600 s of sea, no trace.
+    let sea = ahc_config::load_scenario(&cfg.resolve("scenarios", "sea")?, 1e-3)?;
+    let ctl = ahc_config::load_controller(
+        &cfg.resolve("controllers", "adrc")?,
+        ahc_control::StabilityPolicy::Refuse,
+    )?
+    .controller;
+    let mut heave = sea.heave.clone();
+    heave.duration_s = 600.0;
+    let run = ahc_sim::Run {
+        plant: plant.clone(),
+        drive: ahc_sim::Drive::Closed(ctl),
+        heave,
+        eval_start_s: sea.eval_start_s,
+        step_at_s: None,
+        substeps: 10,
+    };
+    let t0 = Instant::now();
+    ahc_sim::simulate(&run, 600.0, |_| {})?;
+    let sim_factor = 600.0 / t0.elapsed().as_secs_f64();
+    // A lockstep group: the four processes on the bench sea, trace and all.
+    let sim_s = (seconds * 6.0).clamp(6.0, 600.0);
+    let run = bench_run_file(base, out, sim_s, "lockstep")?;
+    let t0 = Instant::now();
+    let s = Command::new(std::env::current_exe()?)
+        .arg("run")
+        .arg(&run)
+        .arg("--out")
+        .arg(out.join("lockstep"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()?;
+    if !s.success() {
+        bail!("the lockstep group failed ({s})");
+    }
+    let lockstep_factor = sim_s / t0.elapsed().as_secs_f64();
+    Ok((
+        dists,
+        json!({ "sim_realtime_factor": sim_factor, "sim_seconds": 600.0, "lockstep_group_realtime_factor": lockstep_factor, "lockstep_seconds": sim_s }),
+    ))
+}
+
+pub fn main(args: BenchArgs) -> Result<()> {
+    if !(args.seconds.is_finite() && args.seconds >= 1.0) {
+        bail!("--seconds {}: must be at least 1", args.seconds);
+    }
+    let base = args
+        .config
+        .clone()
+        .unwrap_or_else(|| crate::sim::config_dir(None).root.join("default.toml"));
+    let run = load_run(&base, 1e-3)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs/bench"));
+    std::fs::create_dir_all(&out)?;
+    let n = args.seconds;
+    let m = machine();
+    println!(
+        "ahc bench: {n:.0} s per part on {} ({} cores), kernel {} ({}); output in {}",
+        m["cpu"].as_str().unwrap_or("?"),
+        m["cores"],
+        m["kernel"].as_str().unwrap_or("?"),
+        m["preemption"].as_str().unwrap_or("?"),
+        out.display()
+    );
+
+    progress("baseline (bare periodic thread)");
+    let (b_late, b_period, b_settings) = baseline(&run.controller_rt, n);
+    let refused = b_settings["refused"]
+        .as_array()
+        .cloned()
+        .unwrap_or_default();
+    for r in &refused {
+        println!(
+            "ahc bench: WARNING: real-time setting refused: {}",
+            r.as_str().unwrap_or("")
+        );
+    }
+    progress("baseline: cyclictest (if installed)");
+    let cyc = cyclictest(&run.controller_rt, n);
+
+    progress("system (the four processes, realtime)");
+    let (sys, rss, sys_flags) = system(&base, &out, n)?;
+
+    let per = (n / 4.0).max(0.25);
+    let mut transport = Vec::new();
+    for kind in crate::bench_transport::KINDS {
+        progress(&format!("transport: {kind}"));
+        transport.push(crate::bench_transport::ping(kind, per)?);
+    }
+    progress("compute");
+    let (comp, speed) = compute(&base, &out, n)?;
+    eprintln!("\r\x1b[2Kahc bench: done");
+
+    let mut base_rows = vec![&b_late, &b_period];
+    if let Some(c) = &cyc {
+        base_rows.push(c);
+    }
+    print_table(
+        "1. baseline: bare periodic thread, the controller's real-time settings",
+        &base_rows,
+    );
+    print_table(
+        "2. system: rt-controller in the four-process group, realtime",
+        &sys.iter().collect::<Vec<_>>(),
+    );
+    print_table(
+        "3. transport: round trip of a Telemetry sample between two processes, 1 kHz",
+        &transport.iter().collect::<Vec<_>>(),
+    );
+    print_table(
+        "4. compute: per tick (means of 100-tick batches)",
+        &comp.iter().collect::<Vec<_>>(),
+    );
+
+    let q = |d: &Dist, p: f64| d.h.value_at_quantile(p) as f64;
+    let ratio = |a: f64, b: f64| if b > 0.0 { json!(a / b) } else { Value::Null };
+    let over = |d: &Dist| dist_json(d)["over_500us"].as_u64().unwrap_or(0);
+    let poll = &transport[0];
+    let ratios = json!({
+        "system_over_baseline_wake_lateness_p99": ratio(q(&sys[0], 0.99), q(&b_late, 0.99)),
+        "system_over_baseline_wake_lateness_p99_9": ratio(q(&sys[0], 0.999), q(&b_late, 0.999)),
+        "system_wakeups_over_500us": over(&sys[0]), "baseline_wakeups_over_500us": over(&b_late),
+        // Sensor-to-actuator includes the 500 µs the phases put between heave(k) and the plant by
+        // design; what transport and wake-ups add is its spread, p99 - p50.
+        "system_sensor_to_actuator_p99_minus_p50_us": (q(&sys[3], 0.99) - q(&sys[3], 0.5)) / 1000.0,
+        "bare_iceoryx2_poll_round_trip_p99_us": q(poll, 0.99) / 1000.0,
+        "iceoryx2_event_over_poll_p50": ratio(q(&transport[1], 0.5), q(poll, 0.5)),
+        "uds_over_iceoryx2_poll_p50": ratio(q(&transport[2], 0.5), q(poll, 0.5)),
+        "udp_over_iceoryx2_poll_p50": ratio(q(&transport[3], 0.5), q(poll, 0.5)),
+    });
+    println!("\nratios (same run):");
+    for (k, v) in ratios.as_object().unwrap() {
+        println!(
+            "  {k:58} {}",
+            v.as_f64().map_or(v.to_string(), |x| format!("{x:.2}"))
+        );
+    }
+    let ctl_p99 = q(&comp[0], 0.99) / 1000.0;
+    println!("\ntargets (printed, not asserted):");
+    println!(
+        "  controller wake-up lateness within 1.1x the baseline at p99/p99.9: {:.2}x / {:.2}x",
+        ratios["system_over_baseline_wake_lateness_p99"]
+            .as_f64()
+            .unwrap_or(f64::NAN),
+        ratios["system_over_baseline_wake_lateness_p99_9"]
+            .as_f64()
+            .unwrap_or(f64::NAN)
+    );
+    println!(
+        "  wake-ups over 500 µs, system vs baseline: {} vs {}",
+        over(&sys[0]),
+        over(&b_late)
+    );
+    println!("  controller compute p99 <= 2 µs: {ctl_p99:.3} µs (ADRC, three loops)");
+    println!(
+        "  ahc sim >= 1000x real time: {:.0}x",
+        speed["sim_realtime_factor"].as_f64().unwrap_or(0.0)
+    );
+    println!(
+        "  lockstep group >= 20x real time: {:.0}x (bounded by hand-offs between processes: each tick crosses feeder -> controller -> plant -> monitor)",
+        speed["lockstep_group_realtime_factor"]
+            .as_f64()
+            .unwrap_or(0.0)
+    );
+    println!("  resident memory, kB (peak while running): {rss}");
+
+    // Files: percentile tables, bench.json, the percentile-distribution plot.
+    let all: Vec<&Dist> = base_rows
+        .iter()
+        .copied()
+        .chain(sys.iter())
+        .chain(transport.iter())
+        .chain(comp.iter())
+        .collect();
+    let mut parts = serde_json::Map::new();
+    for d in &all {
+        parts.insert(d.name.clone(), dist_json(d));
+        let file = d
+            .name
+            .replace([' ', ':', '(', ')', '/'], "_")
+            .replace("__", "_");
+        let mut s = String::from("       Value     Percentile TotalCount 1/(1-Percentile)\n\n");
+        for v in d.h.iter_quantiles(5) {
+            let qv = v.quantile_iterated_to();
+            let inv = if qv < 1.0 {
+                format!("{:14.2}", 1.0 / (1.0 - qv))
+            } else {
+                String::new()
+            };
+            s.push_str(&format!(
+                "{:12.3} {:14.12} {:10} {inv}\n",
+                v.value_iterated_to() as f64 / 1000.0,
+                qv,
+                v.count_since_last_iteration()
+            ));
+        }
+        ahc_report::write_atomic(
+            &out.join(format!("{}.hgrm", file.trim_matches('_'))),
+            s.as_bytes(),
+        )?;
+    }
+    let j = json!({
+        "seconds_per_part": n, "machine": m, "baseline_rt_settings": b_settings, "system_rt_flags": sys_flags,
+        "distributions": parts, "ratios": ratios, "speed": speed, "resident_memory_kb": rss,
+        "cyclictest": cyc.is_some(),
+    });
+    ahc_report::write_atomic(
+        &out.join("bench.json"),
+        serde_json::to_string_pretty(&j)?.as_bytes(),
+    )?;
+    let colors = [
+        "#000000", "#1f6fd1", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2",
+    ];
+    let plotted: Vec<&Dist> = [
+        &b_late,
+        &sys[0],
+        &sys[3],
+        &transport[0],
+        &transport[1],
+        &transport[2],
+        &transport[3],
+    ]
+    .into_iter()
+    .chain(cyc.as_ref())
+    .collect();
+    let series: Vec<ahc_report::svg::Series> = plotted
+        .iter()
+        .enumerate()
+        .map(|(i, d)| ahc_report::svg::Series {
+            label: d.name.as_str(),
+            color: colors[i % colors.len()],
+            dashed: i >= 3,
+            points: d
+                .h
+                .iter_quantiles(5)
+                .filter(|v| v.quantile_iterated_to() < 1.0)
+                .map(|v| {
+                    (
+                        1.0 / (1.0 - v.quantile_iterated_to()),
+                        v.value_iterated_to() as f64 / 1000.0,
+                    )
+                })
+                .collect(),
+        })
+        .collect();
+    let chart = ahc_report::svg::Chart {
+        title: "latency by percentile (x: 1/(1-percentile): 10 = p90, 100 = p99, 1000 = p99.9)",
+        x_label: "1 / (1 - percentile)",
+        y_label: "latency (µs)",
+        series,
+        log_x: true,
+        markers: vec![],
+    };
+    ahc_report::write_atomic(&out.join("percentiles.svg"), chart.render().as_bytes())?;
+    println!(
+        "\nahc bench: bench.json, percentiles.svg and .hgrm tables in {}",
+        out.display()
+    );
+    Ok(())
+}
