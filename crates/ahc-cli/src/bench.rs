@@ -655,9 +655,11 @@ pub fn main(args: BenchArgs) -> Result<()> {
     let chart = ahc_report::svg::Chart {
         title: "latency by percentile (x: 1/(1-percentile): 10 = p90, 100 = p99, 1000 = p99.9)",
         x_label: "1 / (1 - percentile)",
-        y_label: "latency (µs)",
+        y_label: "latency (µs, log)",
         series,
         log_x: true,
+        log_y: true,
+        widen_earlier: false,
         markers: vec![],
     };
     ahc_report::write_atomic(&out.join("percentiles.svg"), chart.render().as_bytes())?;

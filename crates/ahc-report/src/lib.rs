@@ -43,6 +43,8 @@ pub fn fig8_svg(
             },
         ],
         log_x: false,
+        log_y: false,
+        widen_earlier: true,
         markers: m,
     }
     .render()

@@ -17,8 +17,11 @@ pub struct Chart<'a> {
     pub x_label: &'a str,
     pub y_label: &'a str,
     pub series: Vec<Series<'a>>,
-    /// Optional logarithmic x axis (for percentile plots), base 10.
+    /// Optional logarithmic axes (for percentile plots), base 10.
     pub log_x: bool,
+    pub log_y: bool,
+    /// Draw earlier series wider, so that a curve another one follows closely still shows (Fig. 8).
+    pub widen_earlier: bool,
     /// Vertical markers: (x, label).
     pub markers: Vec<(f64, String)>,
 }
@@ -81,6 +84,7 @@ fn esc(s: &str) -> String {
 impl Chart<'_> {
     pub fn render(&self) -> String {
         let fx = |x: f64| if self.log_x { x.max(1e-300).log10() } else { x };
+        let fy = |y: f64| if self.log_y { y.max(1e-300).log10() } else { y };
         let pts = self
             .series
             .iter()
@@ -88,7 +92,7 @@ impl Chart<'_> {
             .filter(|p| p.0.is_finite() && p.1.is_finite());
         let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
         for &(x, y) in pts {
-            let x = fx(x);
+            let (x, y) = (fx(x), fy(y));
             x0 = x0.min(x);
             x1 = x1.max(x);
             y0 = y0.min(y);
@@ -103,7 +107,8 @@ impl Chart<'_> {
         let pad = 0.05 * (y1 - y0).max(1e-12);
         let (y0, y1) = (y0 - pad, y1 + pad);
         let sx = |x: f64| L + (fx(x) - x0) / (x1 - x0) * (W - L - R);
-        let sy = |y: f64| T + (y1 - y) / (y1 - y0) * (H - T - B);
+        let sy = |y: f64| T + (y1 - fy(y)) / (y1 - y0) * (H - T - B);
+        let sy_raw = |v: f64| T + (y1 - v) / (y1 - y0) * (H - T - B);
         let mut s = String::new();
         let _ = write!(
             s,
@@ -115,19 +120,36 @@ impl Chart<'_> {
             esc(self.title)
         );
         // Grid and ticks.
-        let ys = tick_step(y1 - y0, 6.0);
-        let mut y = (y0 / ys).ceil() * ys;
-        while y <= y1 {
-            let py = sy(y);
-            let _ = writeln!(
-                s,
-                r##"<line x1="{L}" y1="{py:.1}" x2="{}" y2="{py:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" text-anchor="end">{}</text>"##,
-                W - R,
-                L - 6.0,
-                py + 4.0,
-                fmt_tick(y, ys)
-            );
-            y += ys;
+        if self.log_y {
+            let mut d = y0.ceil();
+            while d <= y1 {
+                let py = sy_raw(d);
+                let v = 10f64.powf(d);
+                let _ = writeln!(
+                    s,
+                    r##"<line x1="{L}" y1="{py:.1}" x2="{}" y2="{py:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" text-anchor="end">{}</text>"##,
+                    W - R,
+                    L - 6.0,
+                    py + 4.0,
+                    fmt_tick(v, v)
+                );
+                d += 1.0;
+            }
+        } else {
+            let ys = tick_step(y1 - y0, 6.0);
+            let mut y = (y0 / ys).ceil() * ys;
+            while y <= y1 {
+                let py = sy_raw(y);
+                let _ = writeln!(
+                    s,
+                    r##"<line x1="{L}" y1="{py:.1}" x2="{}" y2="{py:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" text-anchor="end">{}</text>"##,
+                    W - R,
+                    L - 6.0,
+                    py + 4.0,
+                    fmt_tick(y, ys)
+                );
+                y += ys;
+            }
         }
         if self.log_x {
             let mut d = x0.floor();
@@ -199,7 +221,11 @@ impl Chart<'_> {
                 ""
             };
             // Earlier series are drawn wider, so a curve that another one follows closely still shows.
-            let width = 1.4 + 1.2 * (self.series.len() - 1 - i) as f64;
+            let width = if self.widen_earlier {
+                1.4 + 1.2 * (self.series.len() - 1 - i) as f64
+            } else {
+                1.6
+            };
             let _ = writeln!(
                 s,
                 r#"<polyline fill="none" stroke="{}" stroke-width="{width:.1}"{dash} points="{}"/>"#,
@@ -292,6 +318,8 @@ mod tests {
                 },
             ],
             log_x: false,
+            log_y: false,
+            widen_earlier: true,
             markers: vec![(0.5, "swap".into())],
         };
         let s = c.render();
