@@ -467,6 +467,41 @@ impl ControllerNode {
 
     /// Applies a change at tick `k` with inputs: primes the incoming controller bumplessly and
     /// measures the bump. Returns its first output, the change (holding what it replaced) and the ack.
+    /// Checks a change and puts it in place (a switch of the active index, or the replacement
+    /// swapped into the bank; the change then holds what it replaced). `Err` says why not.
+    fn swap_in(&mut self, c: &mut Change) -> Result<(), &'static str> {
+        if c.target >= self.bank.len() {
+            return Err("no such controller");
+        }
+        match c.replacement.as_mut() {
+            Some(new) => core::mem::swap(&mut self.bank[c.target], new),
+            None if c.target == self.active => return Err("already active"),
+            None => self.active = c.target,
+        }
+        Ok(())
+    }
+
+    /// Records an applied change and answers it.
+    fn applied(&mut self, k: u64, c: &Change, from: usize, bump_a: f64) -> Ack {
+        let retune = c.replacement.is_some();
+        // For a retune `from` names the controller retuned.
+        let from = if retune { c.target } else { from };
+        let kind = if retune {
+            ChangeKind::Retune
+        } else {
+            ChangeKind::Switch
+        };
+        self.record_change(k, from, bump_a, kind, c.requester);
+        Ack {
+            id: c.id,
+            tick: k,
+            bump_a,
+            refused: None,
+        }
+    }
+
+    /// Applies a change at tick `k` with inputs: primes the incoming controller bumplessly and
+    /// measures the bump. Returns its first output, the change (holding what it replaced) and the ack.
     fn apply_change(
         &mut self,
         k: u64,
@@ -476,117 +511,55 @@ impl ControllerNode {
         inputs: &ControlInputs,
     ) -> (ControlOutputs, Box<Change>, Ack) {
         let from = self.active;
-        let retune = c.replacement.is_some();
-        if !retune && c.target == from {
-            let out = self.bank[from].process(&mut self.state, inputs);
-            let ack = Ack {
-                id: c.id,
-                tick: k,
-                bump_a: 0.0,
-                refused: Some("already active"),
-            };
-            return (out, c, ack);
-        }
-        if c.target >= self.bank.len() {
-            let out = self.bank[from].process(&mut self.state, inputs);
-            let ack = Ack {
-                id: c.id,
-                tick: k,
-                bump_a: 0.0,
-                refused: Some("no such controller"),
-            };
-            return (out, c, ack);
-        }
-        // What the outgoing controller would command now, on a copy of its state.
+        // What the outgoing controller applied last, and would command now (on a copy of its state).
         let applied = self.bank[from].last_output(&self.state);
         let mut shadow = self.state;
         let would = self.bank[from].process(&mut shadow, inputs);
-        if let Some(new) = c.replacement.as_mut() {
-            core::mem::swap(&mut self.bank[c.target], new);
-        } else {
-            self.active = c.target;
+        if let Err(why) = self.swap_in(&mut c) {
+            let out = self.bank[from].process(&mut self.state, inputs);
+            let ack = Ack {
+                id: c.id,
+                tick: k,
+                bump_a: 0.0,
+                refused: Some(why),
+            };
+            return (out, c, ack);
         }
-        let out = if c.target == self.active {
+        let primed = c.target == self.active;
+        if primed {
             let op = self.operating_point(h, p, applied);
             self.bank[self.active].prime(&mut self.state, &op);
-            self.bank[self.active].process(&mut self.state, inputs)
-        } else {
-            // A retune of a controller that is not running: nothing to prime.
-            self.bank[self.active].process(&mut self.state, inputs)
-        };
-        let bump_a = if c.target == self.active {
+        }
+        // (A retune of a controller that is not running needs no prime.)
+        let out = self.bank[self.active].process(&mut self.state, inputs);
+        let bump_a = if primed {
             out.valve_a - would.valve_a
         } else {
             0.0
         };
-        // For a retune `from` names the controller retuned.
-        let from = if retune { c.target } else { from };
-        self.record_change(
-            k,
-            from,
-            bump_a,
-            if retune {
-                ChangeKind::Retune
-            } else {
-                ChangeKind::Switch
-            },
-            c.requester,
-        );
-        let ack = Ack {
-            id: c.id,
-            tick: k,
-            bump_a,
-            refused: None,
-        };
+        let ack = self.applied(k, &c, from, bump_a);
         (out, c, ack)
     }
 
     /// A change in the safe state or before the first inputs: takes effect, primed later.
     fn apply_without_inputs(&mut self, k: u64, mut c: Box<Change>) -> (Box<Change>, Ack) {
         let from = self.active;
-        if c.target >= self.bank.len() || (c.replacement.is_none() && c.target == from) {
+        let held = self.bank[from].last_output(&self.state);
+        if let Err(why) = self.swap_in(&mut c) {
             let ack = Ack {
                 id: c.id,
                 tick: k,
                 bump_a: 0.0,
-                refused: Some(if c.target == from {
-                    "already active"
-                } else {
-                    "no such controller"
-                }),
+                refused: Some(why),
             };
             return (c, ack);
         }
-        let retune = c.replacement.is_some();
-        let held = self.bank[from].last_output(&self.state);
-        if let Some(new) = c.replacement.as_mut() {
-            core::mem::swap(&mut self.bank[c.target], new);
-        } else {
-            self.active = c.target;
-        }
-        // Continue from what was held, at the operating point the last prime used.
+        // Continue from what was held, at the operating point of the last good samples.
         if let (Some(h), Some(p)) = (self.last_heave, self.last_plant) {
             let op = self.operating_point(&h, &p, held);
             self.bank[self.active].prime(&mut self.state, &op);
         }
-        let from = if retune { c.target } else { from };
-        self.record_change(
-            k,
-            from,
-            0.0,
-            if retune {
-                ChangeKind::Retune
-            } else {
-                ChangeKind::Switch
-            },
-            c.requester,
-        );
-        let ack = Ack {
-            id: c.id,
-            tick: k,
-            bump_a: 0.0,
-            refused: None,
-        };
+        let ack = self.applied(k, &c, from, 0.0);
         (c, ack)
     }
 

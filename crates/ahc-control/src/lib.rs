@@ -122,6 +122,15 @@ impl<L> Cascade<L> {
         [&self.outer, &self.middle, &self.inner]
     }
 
+    /// The same function applied to each loop.
+    pub fn map<M>(&self, mut f: impl FnMut(&L) -> M) -> Cascade<M> {
+        Cascade {
+            outer: f(&self.outer),
+            middle: f(&self.middle),
+            inner: f(&self.inner),
+        }
+    }
+
     /// Loop `i` of [`LOOP_NAMES`] (0 outer, 1 middle, 2 inner).
     pub fn loop_mut(&mut self, i: usize) -> &mut L {
         match i {
@@ -384,11 +393,7 @@ impl Controller {
             .ok_or_else(|| RetuneError::Path(path.into()))?;
         match self {
             Self::Adrc(c) => {
-                let mut cfg = Cascade {
-                    outer: *c.outer.config(),
-                    middle: *c.middle.config(),
-                    inner: *c.inner.config(),
-                };
+                let mut cfg = c.map(|l| *l.config());
                 let l = cfg.loop_mut(idx);
                 match param {
                     "td_r" => l.td_r = value,
@@ -426,11 +431,7 @@ impl Controller {
                 Ok(Controller::adrc(&cfg, StabilityPolicy::Refuse)?)
             }
             Self::Pid(c) => {
-                let mut cfg = Cascade {
-                    outer: *c.outer.config(),
-                    middle: *c.middle.config(),
-                    inner: *c.inner.config(),
-                };
+                let mut cfg = c.map(|l| *l.config());
                 let l = cfg.loop_mut(idx);
                 match param {
                     "kp" => l.kp = value,

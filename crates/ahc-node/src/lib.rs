@@ -229,3 +229,57 @@ has_seq!(
     ahc_msg::Telemetry,
     ahc_msg::Progress
 );
+
+/// For the processes' own tests: runs `bin` on a run file with a bad key and checks that it is
+/// refused, naming file, key and reason, before any shared memory is touched (no READY).
+#[doc(hidden)]
+pub fn assert_refuses_bad_config(bin: &str, config_dir: &std::path::Path) {
+    let dir = std::env::temp_dir().join(format!(
+        "ahc-badcfg-{}-{}",
+        std::process::id(),
+        std::path::Path::new(bin)
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("bin")
+    ));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let cfg = config_dir.display();
+    let text = std::fs::read_to_string(config_dir.join("default.toml"))
+        .expect("default.toml")
+        .replace(
+            "scenario = \"seapath\"",
+            &format!("scenario = \"{cfg}/scenarios/sine.toml\""),
+        )
+        .replace(
+            "controller = \"adrc\"",
+            &format!("controller = \"{cfg}/controllers/adrc.toml\""),
+        )
+        .replace(
+            "plant = \"plant.toml\"",
+            &format!("plant = \"{cfg}/plant.toml\""),
+        )
+        .replace("stale_ticks = 3 ", "stale_ticks = 0 ");
+    let bad = dir.join("bad-run.toml");
+    std::fs::write(&bad, text).expect("write");
+    let o = std::process::Command::new(bin)
+        .args([
+            "--standalone",
+            "--prefix",
+            "ahc-test-never-created",
+            "--config",
+        ])
+        .arg(&bad)
+        .output()
+        .expect("run the process");
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bad-run.toml: stale_ticks: must be at least 1"),
+        "{err}"
+    );
+    assert!(
+        o.stdout.is_empty(),
+        "no READY: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+}
