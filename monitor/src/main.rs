@@ -3,6 +3,9 @@
 //! HDR histograms of the controller's timing, and writes the run folder: `summary.json` (the core's
 //! keys plus `timing` and `group`), `trace.csv`, `plot.svg`, `<metric>.hlog`, `<metric>.hgrm`, `<metric>.hdr` (the whole-run histogram, V2 encoded).
 //!
+//! Live: every second (realtime mode) it prints ζ and Δmax over the last 10 s, the active
+//! controller and the wake-up lateness so far; the same windows go into `summary.json`.
+//!
 //! Soft real-time: it drains its subscriptions every 10 ms in realtime mode (buffers hold 256
 //! samples) and does its file I/O there; in lockstep it consumes samples in order and tells the
 //! feeder how far it got, so nothing is ever dropped and the trace equals `ahc sim`'s bit for bit.
@@ -147,6 +150,12 @@ fn main() -> Result<()> {
         name(0),
         CompensationAccumulator::new(run.scenario.eval_start_s),
     )];
+    // Live figures: ζ and Δmax over the last WINDOW_S seconds, from one accumulator per second.
+    const WINDOW_S: usize = 10;
+    let mut seconds: std::collections::VecDeque<(f64, f64, f64)> =
+        std::collections::VecDeque::with_capacity(WINDOW_S + 1);
+    let (mut sec_l2, mut sec_h2, mut sec_max) = (0.0f64, 0.0f64, 0.0f64);
+    let mut windows: Vec<serde_json::Value> = Vec::new();
     let mut k = 0u64;
     let mut last_activity = now_ns();
     let idle_limit_ns: u64 = 2_000_000_000;
@@ -219,6 +228,39 @@ fn main() -> Result<()> {
             }
             if let Some(seg) = segments.last_mut() {
                 seg.2.push(row.t_s, row.heave_m, row.load_m);
+            }
+            sec_l2 += row.load_m * row.load_m;
+            sec_h2 += row.heave_m * row.heave_m;
+            sec_max = sec_max.max(row.load_m.abs());
+            if (k + 1).is_multiple_of(1000) {
+                seconds.push_back((sec_l2, sec_h2, sec_max));
+                if seconds.len() > WINDOW_S {
+                    seconds.pop_front();
+                }
+                (sec_l2, sec_h2, sec_max) = (0.0, 0.0, 0.0);
+                let (l2, h2, mx) = seconds.iter().fold((0.0, 0.0, 0.0f64), |a, s| {
+                    (a.0 + s.0, a.1 + s.1, a.2.max(s.2))
+                });
+                let zeta = if h2 > 0.0 {
+                    1.0 - (l2 / h2).sqrt()
+                } else {
+                    f64::NAN
+                };
+                let t_end = (k + 1) as f64 * TICK_S;
+                windows.push(serde_json::json!({ "t_end_s": t_end, "window_s": seconds.len(), "zeta": zeta, "delta_max_m": mx }));
+                if ctx.mode == Mode::Realtime {
+                    let late = &metrics[0].total;
+                    println!(
+                        "t = {t_end:5.0} s  ζ({} s) = {:6.2} %  Δmax({} s) = {:.4} m  controller: {}  lateness p99 {:.0} µs (run)  safe state: {}",
+                        seconds.len(),
+                        100.0 * zeta,
+                        seconds.len(),
+                        mx,
+                        name(t.active_controller),
+                        late.value_at_quantile(0.99) as f64 / 1000.0,
+                        if t.safe_state != 0 { "YES" } else { "no" }
+                    );
+                }
             }
             if step_at.is_some() {
                 st_t.push(row.t_s);
@@ -354,6 +396,7 @@ fn main() -> Result<()> {
         })
         .collect();
     json.group = Some(serde_json::json!({
+        "windows": windows,
         "events": events,
         "segments": seg_json,
         "mode": match ctx.mode { Mode::Realtime => "realtime", Mode::Lockstep => "lockstep" },

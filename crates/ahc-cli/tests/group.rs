@@ -178,6 +178,18 @@ fn realtime_run_records_every_topic_and_a_complete_folder() {
         );
     }
     assert!(s["zeta"].as_f64().unwrap().is_finite() && s["delta_max_m"].as_f64().unwrap() > 0.0);
+    // Live windowed figures: one per second, each with ζ and Δmax.
+    let w = g["windows"].as_array().unwrap();
+    assert!(w.len() >= 2, "{w:?}");
+    assert!(
+        w.iter()
+            .all(|x| x["zeta"].is_number() && x["delta_max_m"].is_number()),
+        "{w:?}"
+    );
+    assert!(
+        stdout.contains("[monitor] t =") && stdout.contains("ζ(10 s)") || stdout.contains("ζ(2 s)"),
+        "{stdout}"
+    );
     for m in [
         "wake_lateness",
         "period",
