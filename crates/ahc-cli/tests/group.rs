@@ -187,7 +187,7 @@ fn realtime_run_records_every_topic_and_a_complete_folder() {
         "{w:?}"
     );
     assert!(
-        stdout.contains("[monitor] t =") && stdout.contains("ζ(10 s)") || stdout.contains("ζ(2 s)"),
+        stdout.contains("[monitor] t =") && stdout.contains("ζ(2 s)"),
         "{stdout}"
     );
     for m in [
