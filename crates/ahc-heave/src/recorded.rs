@@ -8,7 +8,7 @@ pub enum RecordingFormat {
     /// NMEA 0183 lines, each optionally preceded by an ISO-8601 receive time stamp and a space
     /// (`2014-08-01T00:00:00.951000Z $PSXN,23,roll,pitch,heading,heave*hh`). Heave in metres,
     /// **positive down** (Seapath). Lines without a time stamp are taken at `untimed_rate_hz`.
-    /// Every sentence's checksum is verified; other sentences are ignored.
+    /// Parsed by `ahc-mru`: every checksum verified, ranges checked; other sentences ignored.
     NmeaPsxn23 { untimed_rate_hz: f64 },
     /// `time_s,heave_m` per line, positive up; an optional header line; `#` comments.
     Csv,
@@ -63,20 +63,21 @@ impl Recording {
                     if !(untimed_rate_hz.is_finite() && untimed_rate_hz > 0.0) {
                         return Err(RecordingError::BadRate);
                     }
-                    match parse_nmea_line(line) {
-                        NmeaLine::Heave { t, down_m } => {
+                    // The MRU crate's parser: checksum verified, ranges checked.
+                    match ahc_mru::parse_stamped(line) {
+                        Ok((t, ahc_mru::NmeaSentence::Psxn23(s))) => {
                             let t = t.unwrap_or_else(|| {
                                 untimed += 1;
                                 (untimed - 1) as f64 / untimed_rate_hz
                             });
-                            Some((t, -down_m))
+                            Some((t, s.heave_m))
                         }
-                        NmeaLine::Other => None,
-                        NmeaLine::BadChecksum => {
+                        Ok(_) => None,
+                        Err(e) if e.reject() == ahc_mru::Reject::Checksum => {
                             skipped.bad_checksum += 1;
                             None
                         }
-                        NmeaLine::Malformed => {
+                        Err(_) => {
                             skipped.malformed += 1;
                             None
                         }
@@ -133,47 +134,6 @@ impl Recording {
     }
 }
 
-enum NmeaLine {
-    Heave { t: Option<f64>, down_m: f64 },
-    Other,
-    BadChecksum,
-    Malformed,
-}
-
-fn parse_nmea_line(line: &str) -> NmeaLine {
-    let Some(dollar) = line.find('$') else {
-        return NmeaLine::Malformed;
-    };
-    let stamp = line[..dollar].trim();
-    let t = if stamp.is_empty() {
-        None
-    } else {
-        match parse_iso8601(stamp) {
-            Some(t) => Some(t),
-            None => return NmeaLine::Malformed,
-        }
-    };
-    let sentence = &line[dollar..];
-    let Some((body, cs)) = sentence[1..].split_once('*') else {
-        return NmeaLine::Malformed;
-    };
-    let Ok(cs) = u8::from_str_radix(cs.trim(), 16) else {
-        return NmeaLine::Malformed;
-    };
-    if body.bytes().fold(0u8, |a, b| a ^ b) != cs {
-        return NmeaLine::BadChecksum;
-    }
-    let mut fields = body.split(',');
-    if fields.next() != Some("PSXN") || fields.next() != Some("23") {
-        return NmeaLine::Other;
-    }
-    // roll, pitch, heading, heave
-    match fields.nth(3).and_then(|h| h.parse::<f64>().ok()) {
-        Some(down_m) if down_m.is_finite() => NmeaLine::Heave { t, down_m },
-        _ => NmeaLine::Malformed,
-    }
-}
-
 fn parse_csv_line(line: &str) -> Option<(f64, f64)> {
     let mut it = line.split([',', ';', '\t']).map(str::trim);
     let t = it.next()?.parse::<f64>().ok()?;
@@ -181,36 +141,7 @@ fn parse_csv_line(line: &str) -> Option<(f64, f64)> {
     (t.is_finite() && h.is_finite()).then_some((t, h))
 }
 
-/// Seconds since 1970 of `YYYY-MM-DDTHH:MM:SS[.fff…][Z]` (UTC).
-fn parse_iso8601(s: &str) -> Option<f64> {
-    let s = s.strip_suffix('Z').unwrap_or(s);
-    let (date, time) = s.split_once('T')?;
-    let mut d = date.split('-').map(|x| x.parse::<i64>().ok());
-    let (y, mo, da) = (d.next()??, d.next()??, d.next()??);
-    let mut tm = time.split(':');
-    let hh = tm.next()?.parse::<i64>().ok()?;
-    let mm = tm.next()?.parse::<i64>().ok()?;
-    let ss = tm.next()?.parse::<f64>().ok()?;
-    if !(1..=12).contains(&mo)
-        || !(1..=31).contains(&da)
-        || hh > 23
-        || mm > 59
-        || !(0.0..61.0).contains(&ss)
-    {
-        return None;
-    }
-    // Days from civil (H. Hinnant's algorithm).
-    let y = if mo <= 2 { y - 1 } else { y };
-    let era = y.div_euclid(400);
-    let yoe = y - era * 400;
-    let mp = (mo + 9) % 12;
-    let doy = (153 * mp + 2) / 5 + da - 1;
-    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-    let days = era * 146_097 + doe - 719_468;
-    Some(days as f64 * 86_400.0 + (hh * 3600 + mm * 60) as f64 + ss)
-}
-
 #[cfg(test)]
 pub(crate) fn iso(s: &str) -> Option<f64> {
-    parse_iso8601(s)
+    ahc_mru::parse_iso8601(s)
 }
