@@ -176,7 +176,10 @@ fn main() -> Result<()> {
                     .flatten()
                     .max()
                     .unwrap_or(0);
-                if ctx.mode == Mode::Realtime && newest > k + 200 {
+                // Realtime: give up on a row once the streams are 200 ticks past it, or once they
+                // have gone quiet (the end of the run: no newer sample will come to fill it).
+                let quiet = now_ns().saturating_sub(last_activity) > 200_000_000;
+                if ctx.mode == Mode::Realtime && (newest > k + 200 || (quiet && newest >= k)) {
                     missing_rows += 1;
                     k += 1;
                     continue;
@@ -328,6 +331,24 @@ fn main() -> Result<()> {
                     t_ns: now_ns(),
                 },
             );
+        }
+        // Realtime: the peers ran to the planned end (the plant's last sample is there) and went
+        // quiet; ticks at the very end that an overrun skipped are missing rows, not a lost run.
+        let quiet = now_ns().saturating_sub(last_activity) > 200_000_000;
+        if ctx.mode == Mode::Realtime
+            && quiet
+            && k < ctx.ticks
+            && rp
+                .newest
+                .is_some_and(|n| n + ahc_ipc::LOCKSTEP_WINDOW >= ctx.ticks)
+            && [rh.newest, rp.newest]
+                .into_iter()
+                .flatten()
+                .max()
+                .is_some_and(|n| n < k)
+        {
+            missing_rows += ctx.ticks - k;
+            k = ctx.ticks;
         }
         let done = k >= ctx.ticks && (rp.get(ctx.ticks).is_some() || ctx.mode == Mode::Realtime);
         if done || ctx.stop.is_set() || now_ns().saturating_sub(last_activity) > idle_limit_ns {
