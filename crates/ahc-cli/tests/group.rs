@@ -86,14 +86,13 @@ fn json(p: &Path) -> serde_json::Value {
     .unwrap()
 }
 
-fn lockstep_equals_sim(scenario: &str, duration_s: f64) {
-    let dir = tmp(&format!("ls-{scenario}"));
-    let run = run_file(&dir, scenario, duration_s, "lockstep");
+/// `ahc run RUN --out OUT`, which must succeed (its output shown if it does not).
+fn run_ok(run: &Path, out: &Path) {
     let o = ahc()
         .arg("run")
-        .arg(&run)
+        .arg(run)
         .arg("--out")
-        .arg(dir.join("group"))
+        .arg(out)
         .output()
         .unwrap();
     assert!(
@@ -102,6 +101,12 @@ fn lockstep_equals_sim(scenario: &str, duration_s: f64) {
         String::from_utf8_lossy(&o.stdout),
         String::from_utf8_lossy(&o.stderr)
     );
+}
+
+fn lockstep_equals_sim(scenario: &str, duration_s: f64) {
+    let dir = tmp(&format!("ls-{scenario}"));
+    let run = run_file(&dir, scenario, duration_s, "lockstep");
+    run_ok(&run, &dir.join("group"));
     let o = ahc()
         .args([
             "sim",
@@ -319,19 +324,7 @@ fn sigkill_of_a_process_brings_the_safe_state_and_stops_the_group() {
     // And the next run starts cleanly, with no manual cleanup.
     let dir = tmp("after-kill");
     let run = run_file(&dir, "sine", 12.0, "lockstep");
-    let o = ahc()
-        .arg("run")
-        .arg(&run)
-        .arg("--out")
-        .arg(dir.join("out"))
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
+    run_ok(&run, &dir.join("out"));
 }
 
 #[test]
@@ -427,19 +420,7 @@ fn swap_figures(scenario: &str, duration_s: f64, t1: f64, t2: f64) -> Vec<(f64, 
         duration_s,
         &[(t1, "pid-overshoot"), (t2, "adrc")],
     );
-    let o = ahc()
-        .arg("run")
-        .arg(&run)
-        .arg("--out")
-        .arg(dir.join("swap"))
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
+    run_ok(&run, &dir.join("swap"));
     for c in ["adrc", "pid-overshoot"] {
         let o = ahc()
             .args([
