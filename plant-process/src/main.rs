@@ -116,7 +116,12 @@ fn main() -> Result<()> {
                     (true, false) => {
                         episodes += 1;
                         if episodes <= 5 {
-                            ctx.say(format!("tick {k}: command stale for {age} ticks or asking for the brake: brake applied, valve neutral"));
+                            let why = if age >= stale_ticks {
+                                format!("command stale for {age} ticks")
+                            } else {
+                                "the controller asks for the brake (its safe state)".to_string()
+                            };
+                            ctx.say(format!("tick {k}: {why}: brake applied, valve neutral"));
                         }
                     }
                     (false, true) if episodes <= 5 => {
