@@ -92,7 +92,7 @@ fn main() -> Result<()> {
         group.subscriber(&ts)?,
     );
     let progress = group.publisher(&gs)?;
-    let t0 = ctx.handshake(
+    ctx.handshake(
         || connected(&hs) && connected(&ps) && connected(&cs) && connected(&ts) && connected(&gs),
         || {
             [
@@ -488,7 +488,6 @@ fn main() -> Result<()> {
         )
         .as_bytes(),
     )?;
-    let _ = t0;
     if !complete {
         ctx.say(format!(
             "run incomplete: {k} of {} ticks recorded",

@@ -14,6 +14,8 @@ use ahc_plant::{Plant, PlantInput, PlantState};
 use ahc_rt::{Periodic, now_ns};
 use anyhow::Result;
 use clap::Parser;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(Parser)]
 #[command(name = "plant-process", about = "AHC: the simulated winch")]
@@ -81,7 +83,6 @@ fn main() -> Result<()> {
 
     let mut x = plant.equilibrium();
     let mut stale = 0u32;
-    let (mut braked, mut episodes) = (false, 0u32);
     let i_eq = plant.equilibrium_current_a();
     send(&publ, sample(&plant, &x, 0, 0, false, 0));
     let mut last_cmd: Option<ValveCommand> = None;
@@ -90,6 +91,22 @@ fn main() -> Result<()> {
     match ctx.mode {
         Mode::Realtime => {
             let mut clock = Periodic::new(t0, TICK_NS, u64::from(ctx.run.phases_us[2]) * 1000);
+            // Brake transitions are printed by a reporter thread, not from this loop.
+            let episode = Arc::new(ahc_node::Episode::default());
+            let reporter_done = Arc::new(AtomicBool::new(false));
+            let reporter = ahc_node::report_episodes(
+                "plant-process",
+                episode.clone(),
+                reporter_done.clone(),
+                |cause| {
+                    if cause == 1 {
+                        "command missing or stale: brake applied, valve neutral"
+                    } else {
+                        "the controller asks for the brake (its safe state): brake applied, valve neutral"
+                    }
+                },
+                "fresh commands again: brake released",
+            );
             while !ctx.stop.is_set() {
                 let wake = clock.wait();
                 let k = wake.k;
@@ -112,24 +129,7 @@ fn main() -> Result<()> {
                 // Age in ticks of the newest good command; none yet counts from the start.
                 let age = last_cmd.map_or(k + 1, |c| k.saturating_sub(c.seq));
                 let brake = age >= stale_ticks || last_cmd.is_some_and(|c| c.brake_request != 0);
-                match (brake, braked) {
-                    (true, false) => {
-                        episodes += 1;
-                        if episodes <= 5 {
-                            let why = if age >= stale_ticks {
-                                format!("command stale for {age} ticks")
-                            } else {
-                                "the controller asks for the brake (its safe state)".to_string()
-                            };
-                            ctx.say(format!("tick {k}: {why}: brake applied, valve neutral"));
-                        }
-                    }
-                    (false, true) if episodes <= 5 => {
-                        ctx.say(format!("tick {k}: fresh commands again: brake released"))
-                    }
-                    _ => {}
-                }
-                braked = brake;
+                episode.set(brake, k, if age >= stale_ticks { 1 } else { 2 });
                 // Until the first command arrives, hold the current that holds the load.
                 let fresh = if brake {
                     None
@@ -150,6 +150,8 @@ fn main() -> Result<()> {
                 };
                 send(&publ, sample(&plant, &x, k + 1, s2a, brake, stale));
             }
+            reporter_done.store(true, Ordering::Relaxed);
+            let _ = reporter.join();
         }
         Mode::Lockstep => {
             for k in 0..ctx.ticks {

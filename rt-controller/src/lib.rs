@@ -127,9 +127,6 @@ pub struct ControllerNode {
     pub shared: Arc<Shared>,
     /// Safe state now (valve neutral, brake requested); counters reported in telemetry.
     pub safe_state: bool,
-    /// First tick of the first safe state, and how many ticks were spent in it.
-    pub safe_since: Option<u64>,
-    pub safe_ticks: u64,
     pub rejected_nonfinite: u64,
     pub stale_inputs: u64,
     changes: u64,
@@ -201,8 +198,6 @@ impl ControllerNode {
             spent: Vec::with_capacity(n),
             shared: Arc::new(Shared::default()),
             safe_state: false,
-            safe_since: None,
-            safe_ticks: 0,
             rejected_nonfinite: 0,
             stale_inputs: 0,
             changes: 0,
@@ -245,7 +240,7 @@ impl ControllerNode {
         );
         if ha >= self.stale_ticks || pa >= self.stale_ticks {
             self.stale_inputs += 1;
-            self.enter_safe_state(k);
+            self.enter_safe_state();
             self.compute_and_publish(k, None, None, t);
         } else if let (Some(h), Some(p)) = (self.last_heave, self.last_plant) {
             if h.seq != k || p.seq != k {
@@ -271,7 +266,7 @@ impl ControllerNode {
         let (h, p) = match (h, p) {
             (Ok(h), Ok(p)) => (h, p),
             (Err(e), _) | (_, Err(e)) => {
-                self.enter_safe_state(k);
+                self.enter_safe_state();
                 self.compute_and_publish(k, None, None, TickTiming::default());
                 return Err(e);
             }
@@ -286,7 +281,7 @@ impl ControllerNode {
             (Some(_), Some(_)) => {}
             _ => {
                 self.rejected_nonfinite += 1;
-                self.enter_safe_state(k);
+                self.enter_safe_state();
             }
         }
         self.compute_and_publish(k, h, p, TickTiming::default());
@@ -342,9 +337,8 @@ impl ControllerNode {
         self.safe_state = false;
     }
 
-    fn enter_safe_state(&mut self, k: u64) {
+    fn enter_safe_state(&mut self) {
         self.safe_state = true;
-        self.safe_since.get_or_insert(k);
     }
 
     /// The next change due: the schedule's (by tick) first, else one from the mailbox.
@@ -389,9 +383,6 @@ impl ControllerNode {
         t: TickTiming,
     ) {
         let now = if t.wake_ns == 0 { now_ns() } else { t.wake_ns };
-        if self.safe_state {
-            self.safe_ticks += 1;
-        }
         let mut cmd = ValveCommand {
             seq: k,
             brake_request: 1,
@@ -428,7 +419,7 @@ impl ControllerNode {
                     };
                 } else {
                     self.rejected_nonfinite += 1;
-                    self.enter_safe_state(k);
+                    self.enter_safe_state();
                 }
             }
             (true, _, _) => {

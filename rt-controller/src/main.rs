@@ -107,8 +107,16 @@ fn main() -> Result<()> {
     match ctx.mode {
         Mode::Realtime => {
             let mut clock = Periodic::new(t0, TICK_NS, u64::from(ctx.run.phases_us[1]) * 1000);
-            let mut reported = false;
-            let mut episodes = 0u64;
+            // Safe-state transitions are printed by a reporter thread, not from this loop.
+            let episode = Arc::new(ahc_node::Episode::default());
+            let reporter_done = Arc::new(AtomicBool::new(false));
+            let reporter = ahc_node::report_episodes(
+                "rt-controller",
+                episode.clone(),
+                reporter_done.clone(),
+                |_| "an input is missing or stale: safe state (valve neutral, brake requested)",
+                "inputs fresh again: controller resumed from the current measurements",
+            );
             while !ctx.stop.is_set() {
                 let w = clock.wait();
                 if w.k >= ctx.ticks {
@@ -123,19 +131,10 @@ fn main() -> Result<()> {
                         overruns: w.overruns,
                     },
                 );
-                if node.safe_state && !reported {
-                    reported = true;
-                    episodes += 1;
-                    if episodes <= 5 {
-                        ctx.say(format!("tick {}: an input is missing or stale: safe state (valve neutral, brake requested)", w.k));
-                    }
-                } else if !node.safe_state && reported {
-                    reported = false;
-                    if episodes <= 5 {
-                        ctx.say(format!("tick {}: inputs fresh again: controller resumed from the current measurements", w.k));
-                    }
-                }
+                episode.set(node.safe_state, w.k, 0);
             }
+            reporter_done.store(true, Ordering::Relaxed);
+            let _ = reporter.join();
         }
         Mode::Lockstep => {
             for k in 0..ctx.ticks {

@@ -283,3 +283,53 @@ pub fn assert_refuses_bad_config(bin: &str, config_dir: &std::path::Path) {
         String::from_utf8_lossy(&o.stdout)
     );
 }
+
+/// A real-time loop's on/off condition (safe state, brake), set with atomics only and reported in
+/// words by [`report_episodes`] from an ordinary thread: no I/O on the 1 kHz path.
+#[derive(Debug, Default)]
+pub struct Episode {
+    on: std::sync::atomic::AtomicBool,
+    tick: std::sync::atomic::AtomicU64,
+    cause: std::sync::atomic::AtomicU32,
+}
+
+impl Episode {
+    /// Records the condition at tick `k` (`cause` picks the message when it comes on).
+    #[inline]
+    pub fn set(&self, on: bool, k: u64, cause: u32) {
+        use std::sync::atomic::Ordering::{Relaxed, Release};
+        if self.on.load(Relaxed) != on {
+            self.tick.store(k, Relaxed);
+            self.cause.store(cause, Relaxed);
+            self.on.store(on, Release);
+        }
+    }
+}
+
+/// Prints the first five episodes of `e` (polled every 5 ms; one shorter than that may go unseen
+/// here, the monitor's record counts them all) until `done` is set.
+pub fn report_episodes(
+    name: &'static str,
+    e: std::sync::Arc<Episode>,
+    done: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    on: fn(u32) -> &'static str,
+    off: &'static str,
+) -> std::thread::JoinHandle<()> {
+    use std::sync::atomic::Ordering::{Acquire, Relaxed};
+    std::thread::spawn(move || {
+        let (mut last, mut episodes) = (false, 0u32);
+        while !done.load(Relaxed) {
+            let now = e.on.load(Acquire);
+            if now != last {
+                last = now;
+                episodes += u32::from(now);
+                if episodes <= 5 {
+                    let t = e.tick.load(Relaxed);
+                    let msg = if now { on(e.cause.load(Relaxed)) } else { off };
+                    eprintln!("{name}: tick {t}: {msg}");
+                }
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+    })
+}
