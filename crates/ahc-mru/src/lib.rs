@@ -4,19 +4,74 @@
 //! own convention.
 
 mod nmea;
+pub mod signal;
 mod tss1;
 
-pub use nmea::{NmeaError, NmeaSentence, Psxn20, Psxn23, parse_iso8601, parse_nmea, parse_stamped};
+pub use nmea::{
+    NmeaError, NmeaSentence, Psxn20, Psxn23, format_psxn23, parse_iso8601, parse_nmea,
+    parse_stamped,
+};
 pub use tss1::{Tss1, Tss1Error, Tss1Status, format_tss1, parse_tss1};
 
 /// Why a telegram was dropped, as counted by kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u8)]
 pub enum Reject {
+    /// Not a telegram of the expected format (layout, length, characters, time stamp).
     Malformed,
+    /// NMEA checksum wrong.
     Checksum,
+    /// A field outside what the format or the unit allows.
     OutOfRange,
+    /// NaN or infinity.
     NotFinite,
-    Unsupported,
+    /// The unit says its heave is invalid (`$PSXN,20` height quality 2).
+    StatusInvalid,
+    /// A jump beyond what the vessel can do between two telegrams.
+    Outlier,
+    /// Time stamp before the previous telegram's.
+    TimeBackwards,
+    /// The same telegram again, closer than the minimum interval.
+    Duplicate,
+    /// A different telegram closer than the minimum interval.
+    Burst,
+    /// Input longer than any telegram (a line of more than 512 bytes).
+    Oversized,
+}
+
+impl Reject {
+    pub const ALL: [Reject; 10] = [
+        Reject::Malformed,
+        Reject::Checksum,
+        Reject::OutOfRange,
+        Reject::NotFinite,
+        Reject::StatusInvalid,
+        Reject::Outlier,
+        Reject::TimeBackwards,
+        Reject::Duplicate,
+        Reject::Burst,
+        Reject::Oversized,
+    ];
+
+    /// Position in [`Reject::ALL`], for counters kept in an array.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Reject::Malformed => "malformed",
+            Reject::Checksum => "checksum",
+            Reject::OutOfRange => "out-of-range",
+            Reject::NotFinite => "not-finite",
+            Reject::StatusInvalid => "status-invalid",
+            Reject::Outlier => "outlier",
+            Reject::TimeBackwards => "time-backwards",
+            Reject::Duplicate => "duplicate",
+            Reject::Burst => "burst",
+            Reject::Oversized => "oversized",
+        }
+    }
 }
 
 /// Largest heave any unit reports that this system accepts, m (the Seapath record's peak is 3.5 m;

@@ -39,6 +39,8 @@ pub enum NmeaError {
     Checksum { got: u8, expected: u8 },
     #[error("NMEA: {0} out of range")]
     OutOfRange(&'static str),
+    #[error("NMEA: {0} is not a finite number")]
+    NotFinite(&'static str),
     #[error("NMEA: time stamp unreadable")]
     TimeStamp,
 }
@@ -49,6 +51,7 @@ impl NmeaError {
             NmeaError::Malformed(_) | NmeaError::TimeStamp => Reject::Malformed,
             NmeaError::Checksum { .. } => Reject::Checksum,
             NmeaError::OutOfRange(_) => Reject::OutOfRange,
+            NmeaError::NotFinite(_) => Reject::NotFinite,
         }
     }
 }
@@ -82,7 +85,7 @@ pub fn parse_nmea(sentence: &str) -> Result<NmeaSentence, NmeaError> {
         if x.is_finite() {
             Ok(x)
         } else {
-            Err(NmeaError::OutOfRange(what))
+            Err(NmeaError::NotFinite(what))
         }
     };
     match f.next() {
@@ -178,4 +181,19 @@ pub fn parse_iso8601(s: &str) -> Option<f64> {
     let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
     let days = era * 146_097 + doe - 719_468;
     Some(days as f64 * 86_400.0 + (hh * 3600 + mm * 60) as f64 + ss)
+}
+
+/// Formats a `$PSXN,23` sentence with its checksum (for `ahc mru-sim` and tests); `heave_m` positive
+/// up, written positive down as the sentence has it.
+pub fn format_psxn23(roll_deg: f64, pitch_deg: f64, heading_deg: f64, heave_m: f64) -> String {
+    // `+ 0.0` turns a negative zero into a positive one ("-0.00" is valid but looks like an error).
+    let body = format!(
+        "PSXN,23,{:.2},{:.2},{:.2},{:.2}",
+        roll_deg + 0.0,
+        pitch_deg + 0.0,
+        heading_deg + 0.0,
+        -heave_m + 0.0
+    );
+    let cs = body.bytes().fold(0u8, |a, b| a ^ b);
+    format!("${body}*{cs:02X}\r\n")
 }

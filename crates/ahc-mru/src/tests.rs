@@ -123,7 +123,7 @@ fn nmea_errors_by_kind() {
     );
     assert_eq!(
         parse_nmea(&with_cs("PSXN,23,0.5,0.1,200.0,NaN")),
-        Err(NmeaError::OutOfRange("heave"))
+        Err(NmeaError::NotFinite("heave"))
     );
     assert_eq!(
         parse_nmea(&with_cs("PSXN,20,1,0,3,0")),
@@ -170,6 +170,330 @@ proptest! {
         v[i] = b;
         if let Ok(t) = parse_tss1(&v) {
             prop_assert!(t.heave_m.abs() <= 99.99 && t.roll_deg.abs() <= 99.99 && t.pitch_deg.abs() <= 99.99);
+        }
+    }
+}
+
+mod signal {
+    use crate::Reject;
+    use crate::signal::*;
+    use crate::{Tss1, Tss1Status, format_psxn23, format_tss1};
+
+    pub fn limits() -> Limits {
+        Limits {
+            max_rate_m_s: 4.0,
+            max_acc_m_s2: 9.81,
+            margin_m: 0.03,
+            min_interval_s: 0.002,
+            reacquire_s: 0.5,
+        }
+    }
+
+    pub fn cfg() -> ResampleConfig {
+        ResampleConfig {
+            tick_s: 0.001,
+            holdback_s: 0.06,
+            cutoff_hz: 2.0,
+            lead_s: 0.0,
+            degraded_after_s: 0.15,
+            timeout_s: 0.5,
+        }
+    }
+
+    pub fn tss1(heave_m: f64, settled: bool) -> String {
+        format_tss1(&Tss1 {
+            horizontal_acc_m_s2: 0.0,
+            vertical_acc_m_s2: 0.0,
+            heave_m,
+            status: Tss1Status {
+                aiding: b'F',
+                settled,
+            },
+            roll_deg: 0.0,
+            pitch_deg: 0.0,
+        })
+    }
+
+    #[test]
+    fn decoder_signs_status_and_quality_sentences() {
+        let mut d = Decoder::new(Format::Auto);
+        assert_eq!(
+            d.decode(b":000064 -0003U 0007 -0056\r\n"),
+            Ok(Decoded::Heave {
+                heave_m: -0.03,
+                degraded: false,
+                stamp_s: None
+            })
+        );
+        assert_eq!(
+            d.decode(tss1(0.25, false).as_bytes()),
+            Ok(Decoded::Heave {
+                heave_m: 0.25,
+                degraded: true,
+                stamp_s: None
+            })
+        );
+        // NMEA: positive down on the wire, positive up out of the decoder.
+        let s = format_psxn23(0.5, -1.0, 218.0, 0.42);
+        assert!(s.starts_with("$PSXN,23,0.50,-1.00,218.00,-0.42*"));
+        assert_eq!(
+            d.decode(s.as_bytes()),
+            Ok(Decoded::Heave {
+                heave_m: 0.42,
+                degraded: false,
+                stamp_s: None
+            })
+        );
+        let q = |h: u8| {
+            let body = format!("PSXN,20,0,{h},0,0");
+            format!("${body}*{:02X}", body.bytes().fold(0u8, |a, b| a ^ b))
+        };
+        assert_eq!(d.decode(q(1).as_bytes()), Ok(Decoded::NoHeave));
+        assert!(matches!(
+            d.decode(s.as_bytes()),
+            Ok(Decoded::Heave { degraded: true, .. })
+        ));
+        assert_eq!(d.decode(q(2).as_bytes()), Ok(Decoded::NoHeave));
+        assert_eq!(d.decode(s.as_bytes()), Err(Reject::StatusInvalid));
+        assert_eq!(d.decode(q(0).as_bytes()), Ok(Decoded::NoHeave));
+        assert!(matches!(
+            d.decode(s.as_bytes()),
+            Ok(Decoded::Heave {
+                degraded: false,
+                ..
+            })
+        ));
+        // A TSS1-only source refuses NMEA and vice versa.
+        assert_eq!(
+            Decoder::new(Format::Tss1).decode(s.as_bytes()),
+            Err(Reject::Malformed)
+        );
+        assert_eq!(
+            Decoder::new(Format::Nmea).decode(tss1(0.1, true).as_bytes()),
+            Err(Reject::Malformed)
+        );
+        assert_eq!(d.decode(b"  \r\n"), Ok(Decoded::NoHeave));
+    }
+
+    #[test]
+    fn validator_rejects_by_kind() {
+        let mut v = Validator::new(limits());
+        assert_eq!(v.check(0.0, f64::NAN, 1), Err(Reject::NotFinite));
+        assert_eq!(v.check(0.0, 60.0, 1), Err(Reject::OutOfRange));
+        assert_eq!(v.check(1.0, 0.10, 1), Ok(()));
+        assert_eq!(v.check(0.99, 0.10, 2), Err(Reject::TimeBackwards));
+        assert_eq!(v.check(1.001, 0.10, 1), Err(Reject::Duplicate));
+        assert_eq!(v.check(1.001, 0.11, 2), Err(Reject::Burst));
+        // 50 ms later: 4 m/s · 0.05 + 9.81 · 0.05² / 2 + 0.03 = 0.242 m allowed.
+        assert_eq!(v.check(1.05, 0.10 + 0.25, 3), Err(Reject::Outlier));
+        assert_eq!(v.check(1.05, 0.10 + 0.23, 3), Ok(()));
+        // A long gap: the next value starts afresh, whatever it is.
+        assert_eq!(v.check(2.0, 5.0, 4), Ok(()));
+        // The same bytes at a normal interval are a normal telegram (a still sea repeats itself).
+        assert_eq!(v.check(2.05, 5.0, 4), Ok(()));
+        assert_eq!(hash_bytes(b" abc\r\n"), hash_bytes(b"abc"));
+    }
+
+    /// The published signal is the source delayed by `delay_s`: measured by the lag that best aligns
+    /// them, on a 20 Hz sine of 8 s period (well below the 2 Hz corner).
+    #[test]
+    fn resampled_signal_lags_by_the_stated_delay() {
+        let c = cfg();
+        let mut r = Resampler::new(c);
+        let src = |t: f64| 0.5 * (2.0 * std::f64::consts::PI * t / 8.0).sin();
+        let mut out = Vec::new();
+        for k in 0..40_000 {
+            let t = k as f64 * 1e-3;
+            if k % 50 == 0 {
+                r.push(Fix {
+                    t_s: t,
+                    heave_m: src(t),
+                    degraded: false,
+                });
+            }
+            out.push(r.sample(t));
+        }
+        let err = |lag: f64| {
+            (10_000..40_000)
+                .map(|k| (out[k].heave_m - src(k as f64 * 1e-3 - lag)).abs())
+                .fold(0.0, f64::max)
+        };
+        let best = (0..400)
+            .map(|i| i as f64 * 1e-3)
+            .min_by(|a, b| err(*a).total_cmp(&err(*b)))
+            .unwrap();
+        assert!(
+            (best - c.delay_s()).abs() <= 0.002,
+            "best lag {best} s, stated {} s",
+            c.delay_s()
+        );
+        // At that delay the residual is the filter's amplitude droop and the interpolation's
+        // chord error: under 1 mm of a 0.5 m wave.
+        assert!(err(c.delay_s()) < 1e-3, "{}", err(c.delay_s()));
+        // Rate and acceleration are the derivatives of the same delayed signal.
+        let w = 2.0 * std::f64::consts::PI / 8.0;
+        let k = 30_000;
+        let t = k as f64 * 1e-3 - c.delay_s();
+        assert!((out[k].rate_m_s - 0.5 * w * (w * t).cos()).abs() < 2e-3);
+        assert!((out[k].acc_m_s2 + 0.5 * w * w * (w * t).sin()).abs() < 5e-3);
+        assert!(
+            out[10_000..]
+                .iter()
+                .all(|s| s.quality == SignalQuality::Good)
+        );
+    }
+
+    #[test]
+    fn lead_takes_back_delay() {
+        let c = ResampleConfig {
+            lead_s: 0.1,
+            ..cfg()
+        };
+        let mut r = Resampler::new(c);
+        let src = |t: f64| 0.5 * (2.0 * std::f64::consts::PI * t / 8.0).sin();
+        let mut worst: f64 = 0.0;
+        for k in 0..30_000 {
+            let t = k as f64 * 1e-3;
+            if k % 50 == 0 {
+                r.push(Fix {
+                    t_s: t,
+                    heave_m: src(t),
+                    degraded: false,
+                });
+            }
+            let s = r.sample(t);
+            if k > 10_000 {
+                worst = worst.max((s.heave_m - src(t - c.delay_s())).abs());
+            }
+        }
+        assert!(
+            (c.delay_s() - 0.0725).abs() < 1e-3 && worst < 2e-3,
+            "{worst}"
+        );
+    }
+
+    #[test]
+    fn quality_degrades_then_goes_invalid_and_recovers() {
+        let c = cfg();
+        let mut r = Resampler::new(c);
+        assert_eq!(r.sample(0.0).quality, SignalQuality::Invalid);
+        let mut q = Vec::new();
+        for k in 0..3000u32 {
+            let t = f64::from(k) * 1e-3;
+            // Fixes every 50 ms until 1.0 s, none until 2.0 s, then again.
+            if k % 50 == 0 && !(1001..2000).contains(&k) {
+                r.push(Fix {
+                    t_s: t,
+                    heave_m: 0.2,
+                    degraded: false,
+                });
+            }
+            q.push(r.sample(t));
+        }
+        let at = |ms: usize| q[ms].quality;
+        // Settling after acquisition: holdback + 4 filter delays = 0.51 s.
+        assert_eq!(at(500), SignalQuality::Degraded);
+        assert_eq!(at(520), SignalQuality::Good);
+        assert_eq!(at(1149), SignalQuality::Good);
+        assert_eq!(at(1152), SignalQuality::Degraded);
+        assert_eq!(at(1499), SignalQuality::Degraded);
+        assert_eq!(at(1502), SignalQuality::Invalid);
+        assert_eq!(at(1999), SignalQuality::Invalid);
+        // Held, not dropped: the last value stays while degraded.
+        assert!((q[1400].heave_m - 0.2).abs() < 1e-9);
+        assert_eq!(at(2000), SignalQuality::Degraded);
+        assert_eq!(at(2999), SignalQuality::Good);
+        // A flagged fix degrades the samples interpolated from it.
+        r.push(Fix {
+            t_s: 3.0,
+            heave_m: 0.2,
+            degraded: true,
+        });
+        for k in 3000..3100 {
+            r.sample(f64::from(k) * 1e-3);
+        }
+        assert_eq!(r.sample(3.1).quality, SignalQuality::Degraded);
+    }
+
+    #[test]
+    fn conditioning() {
+        let c = Conditioning {
+            scale: 0.5,
+            invert: true,
+            offset_m: 0.1,
+        };
+        assert!((c.apply(2.0) - (-0.9)).abs() < 1e-12);
+        assert_eq!(Conditioning::IDENTITY.apply(1.5), 1.5);
+    }
+}
+
+mod signal_props {
+    use super::signal::{cfg, limits, tss1};
+    use crate::signal::*;
+    use proptest::prelude::*;
+
+    /// Decodes, validates and resamples a 20 Hz TSS1 stream; returns the 1 kHz heave.
+    fn run(lines: &[Vec<u8>]) -> Vec<f64> {
+        let (mut d, mut v, mut r) = (
+            Decoder::new(Format::Tss1),
+            Validator::new(limits()),
+            Resampler::new(cfg()),
+        );
+        let mut out = Vec::with_capacity(lines.len() * 50);
+        for (i, line) in lines.iter().enumerate() {
+            let t = i as f64 * 0.05;
+            if let Ok(Decoded::Heave {
+                heave_m, degraded, ..
+            }) = d.decode(line)
+                && v.check(t, heave_m, hash_bytes(line)).is_ok()
+            {
+                r.push(Fix {
+                    t_s: t,
+                    heave_m,
+                    degraded,
+                });
+            }
+            for j in 0..50 {
+                out.push(r.sample(t + j as f64 * 1e-3).heave_m);
+            }
+        }
+        out
+    }
+
+    fn clean() -> Vec<Vec<u8>> {
+        (0..400)
+            .map(|i| {
+                let t = i as f64 * 0.05;
+                tss1(0.5 * (2.0 * std::f64::consts::PI * t / 8.0).sin(), true).into_bytes()
+            })
+            .collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+        #[test]
+        fn arbitrary_bytes_never_panic_the_decoder(bytes in proptest::collection::vec(any::<u8>(), 0..80)) {
+            let _ = Decoder::new(Format::Auto).decode(&bytes);
+            let _ = Decoder::new(Format::Nmea).decode(&bytes);
+            let _ = Decoder::new(Format::Tss1).decode(&bytes);
+        }
+
+        /// TSS1 has no checksum, so a corrupted digit can pass the parser. What the outlier check
+        /// lets through is bounded by the vessel's limits (24 cm in 50 ms); after the filter one
+        /// corrupted telegram in ten moves the published heave by less than 6 cm, and the
+        /// published signal never leaves the source's range by more than that.
+        #[test]
+        fn corrupted_tss1_stream_is_detected_or_bounded(
+            hits in proptest::collection::vec((0usize..400, 0usize..25, any::<u8>()), 1..40)
+        ) {
+            let good = clean();
+            let mut bad = good.clone();
+            for &(line, byte, value) in &hits {
+                bad[line][byte] = value;
+            }
+            let (a, b) = (run(&good), run(&bad));
+            let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+            prop_assert!(worst < 0.06, "worst deviation {worst} m");
         }
     }
 }
