@@ -40,6 +40,8 @@ struct Ring<T> {
 }
 
 const RING: usize = 4096;
+/// Safe-state episodes listed in the summary (the first ones; the count of ticks is separate).
+const MAX_EPISODES: usize = 100;
 
 impl<T: Copy + HasSeq> Ring<T> {
     fn new() -> Self {
@@ -92,7 +94,7 @@ fn main() -> Result<()> {
         group.subscriber(&ts)?,
     );
     let progress = group.publisher(&gs)?;
-    ctx.handshake(
+    let t0_ns = ctx.handshake(
         || connected(&hs) && connected(&ps) && connected(&cs) && connected(&ts) && connected(&gs),
         || {
             [
@@ -133,8 +135,14 @@ fn main() -> Result<()> {
     let (mut valve_peak, mut saturated) = (0.0f64, 0u64);
     let (mut over_500us, mut missing_rows) = (0u64, 0u64);
     let mut last_tel: Option<Telemetry> = None;
+    // Ticks by heave quality (good, degraded, invalid), the first invalid one, the last sample.
+    let mut heave_quality = [0u64; 3];
+    let mut heave_invalid_tick: Option<u64> = None;
+    let mut heave_usable_last: Option<u64> = None;
+    let mut last_heave: Option<HeaveSample> = None;
     let mut plant_brake_tick: Option<u64> = None;
     let mut controller_safe_tick: Option<u64> = None;
+    let mut safe_episodes: Vec<[Option<u64>; 2]> = Vec::with_capacity(MAX_EPISODES);
     // Controller changes as the telemetry reports them, and ζ / Δmax per controller segment.
     let names: Vec<String> = run.bank.iter().map(|c| c.name.clone()).collect();
     let name = |i: u32| {
@@ -202,6 +210,15 @@ fn main() -> Result<()> {
             };
             trace.row(&row)?;
             acc.push(row.t_s, row.heave_m, row.load_m);
+            let q = (h.quality as usize).min(2);
+            heave_quality[q] += 1;
+            if q == 2 && heave_invalid_tick.is_none() {
+                heave_invalid_tick = Some(k);
+            }
+            if q != 2 {
+                heave_usable_last = Some(k);
+            }
+            last_heave = Some(h);
             if t.changes > changes_seen {
                 changes_seen = t.changes;
                 let kind = if t.last_change_kind == ahc_msg::ChangeKind::Retune as u32 {
@@ -303,6 +320,17 @@ fn main() -> Result<()> {
             }
             if t.safe_state != 0 && controller_safe_tick.is_none() {
                 controller_safe_tick = Some(k);
+            }
+            // Safe-state episodes of the recorded rows: [first tick, first tick out of it).
+            let was = last_tel.is_some_and(|l| l.safe_state != 0);
+            if t.safe_state != 0 && !was && safe_episodes.len() < MAX_EPISODES {
+                safe_episodes.push([Some(k), None]);
+            } else if t.safe_state == 0
+                && was
+                && let Some(e) = safe_episodes.last_mut()
+                && e[1].is_none()
+            {
+                e[1] = Some(k);
             }
             last_tel = Some(t);
             k += 1;
@@ -428,10 +456,21 @@ fn main() -> Result<()> {
         "rows_missing": missing_rows,
         "samples_received": { "heave": rh.received, "plant": rp.received, "command": rc.received, "telemetry": rt.received },
         "controller_safe_state_tick": controller_safe_tick,
+        "t0_ns": t0_ns,
+        "controller_safe_state_episodes": safe_episodes,
         "plant_brake_tick": plant_brake_tick,
         "stale_inputs": tel.stale_inputs,
         "rejected_nonfinite": tel.rejected_nonfinite,
         "plant_stale_commands": end_plant.map_or(0, |p| p.stale_commands),
+        "heave": {
+            "ticks_good": heave_quality[0],
+            "ticks_degraded": heave_quality[1],
+            "ticks_invalid": heave_quality[2],
+            "first_invalid_tick": heave_invalid_tick,
+            "last_usable_tick": heave_usable_last,
+            "delay_s": last_heave.map_or(0.0, |h| h.delay_s),
+            "telegrams_rejected": last_heave.map_or(0, |h| h.rejected),
+        },
     }));
     if ctx.mode == Mode::Realtime {
         for m in &mut metrics {

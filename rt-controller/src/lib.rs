@@ -218,11 +218,12 @@ impl ControllerNode {
     #[inline]
     pub fn tick_realtime(&mut self, k: u64, t: TickTiming) {
         if let Some(h) = latest(&self.heave) {
-            if h.is_finite() {
-                self.last_heave = Some(h);
-            } else {
+            if !h.is_finite() {
                 self.rejected_nonfinite += 1;
+            } else if h.is_usable() {
+                self.last_heave = Some(h);
             }
+            // An invalid heave (the MRU went quiet) is a missing one: it ages into the safe state.
         }
         if let Some(p) = latest(&self.plant) {
             if p.is_finite() {
@@ -271,7 +272,8 @@ impl ControllerNode {
                 return Err(e);
             }
         };
-        let (h, p) = (h.is_finite().then_some(h), p.is_finite().then_some(p));
+        let nonfinite = !h.is_finite() || !p.is_finite();
+        let (h, p) = (h.is_usable().then_some(h), p.is_finite().then_some(p));
         if let Some(p) = p {
             self.prev_plant = self.last_plant;
             self.last_plant = Some(p);
@@ -280,7 +282,7 @@ impl ControllerNode {
             (Some(h), Some(p)) if self.safe_state => self.resume(&h, &p),
             (Some(_), Some(_)) => {}
             _ => {
-                self.rejected_nonfinite += 1;
+                self.rejected_nonfinite += u64::from(nonfinite);
                 self.enter_safe_state();
             }
         }

@@ -3,6 +3,7 @@
 mod bench;
 mod bench_transport;
 mod ctl;
+mod mru_sim;
 mod paper;
 mod run;
 mod sim;
@@ -29,6 +30,8 @@ enum Cmd {
     Run(run::RunArgs),
     /// Inspect and change the controllers of a running group: list, status, switch, set.
     Ctl(ctl::CtlArgs),
+    /// A stand-in motion reference unit: a scenario or a recording as TSS1 or NMEA over UDP.
+    MruSim(mru_sim::MruSimArgs),
     /// Latency and jitter of the 1 kHz loop against this machine's own floor, in one run.
     Bench(bench::BenchArgs),
     /// (internal) The echoing end of `ahc bench`'s transport part.
@@ -42,6 +45,7 @@ fn main() -> std::process::ExitCode {
         Cmd::Sim(args) => sim::main(args),
         Cmd::Run(args) => run::main(args),
         Cmd::Ctl(args) => ctl::main(args),
+        Cmd::MruSim(args) => mru_sim::main(args),
         Cmd::Bench(args) => bench::main(args),
         Cmd::BenchPong(args) => bench_transport::pong(args),
     };

@@ -52,6 +52,7 @@ pub fn main(args: RunArgs) -> Result<()> {
         Some("lockstep") => Mode::Lockstep,
         Some(m) => bail!("--mode {m}: must be \"realtime\" or \"lockstep\""),
     };
+    run.check_mode(mode)?;
     let prefix = args.prefix.clone().unwrap_or_else(|| {
         if run.prefix.is_empty() {
             format!("ahc-{}", std::process::id())

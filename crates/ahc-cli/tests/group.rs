@@ -396,13 +396,17 @@ fn swap_run(dir: &Path, scenario: &str, duration_s: f64, schedule: &[(f64, &str)
 }
 
 fn load_column(trace: &Path) -> Vec<f64> {
+    column(trace, "load_m")
+}
+
+fn column(trace: &Path, name: &str) -> Vec<f64> {
     let t = std::fs::read_to_string(trace).unwrap();
     let mut lines = t.lines();
     let i = lines
         .next()
         .unwrap()
         .split(',')
-        .position(|h| h == "load_m")
+        .position(|h| h == name)
         .unwrap();
     lines
         .map(|l| l.split(',').nth(i).unwrap().parse().unwrap())
@@ -608,4 +612,146 @@ fn ahc_ctl_switches_a_running_group() {
     // With no group running, ctl says so instead of hanging.
     let (ok, text) = ctl(&["status"]);
     assert!(!ok && text.contains("no AHC group with prefix"), "{text}");
+}
+
+/// The MRU chain end to end: `ahc mru-sim` streams the sine as TSS1 at 20 Hz over UDP on loopback
+/// (every 50th telegram corrupted) into the feeder of a running group. The published 1 kHz heave
+/// is the sent one delayed by the stated filter delay; the corrupted telegrams are counted and
+/// never reach the record; the winch holds its brake until the first telegrams and goes back to
+/// it once the sender stops, within the timeout and the controller's stale limit.
+#[test]
+fn mru_sim_over_udp_drives_the_group_and_its_loss_brings_the_safe_state() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tmp("mru-udp");
+    let c = cfg_dir();
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let scen = dir.join("mru-short.toml");
+    std::fs::write(
+        &scen,
+        "duration_s = 12.0\neval_start_s = 1.0\n[heave]\nkind = \"still\"\n",
+    )
+    .unwrap();
+    let run = dir.join("run.toml");
+    std::fs::write(
+        &run,
+        format!(
+            "base = \"{0}/mru-udp.toml\"\nscenario = \"{1}\"\ncontroller = \"{0}/controllers/adrc.toml\"\ncontrollers = []\nplant = \"{0}/plant.toml\"\nduration_s = 12.0\n[mru]\nbind = \"127.0.0.1:{port}\"\nformat = \"tss1\"\n",
+            c.display(),
+            scen.display()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let mut group = ahc()
+        .arg("run")
+        .arg(&run)
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(group.stdout.take().unwrap()).lines();
+    for l in lines.by_ref() {
+        if l.unwrap().contains("all four connected") {
+            break;
+        }
+    }
+    std::thread::spawn(move || for _ in lines {});
+    std::thread::sleep(Duration::from_millis(1000));
+    let sim = ahc()
+        .args(["mru-sim", "--scenario"])
+        .arg(c.join("scenarios/sine.toml"))
+        .args(["--rate", "20", "--duration", "6", "--corrupt-every", "50"])
+        .args(["--to", &format!("127.0.0.1:{port}")])
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&sim.stderr).to_string();
+    assert!(sim.status.success(), "{said}");
+    let sim_t0: u64 = said
+        .split("clock start ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no clock start in {said}"));
+    assert!(group.wait().unwrap().success());
+
+    let s = json(&out.join("summary.json"));
+    let g = &s["group"];
+    let t0 = g["t0_ns"].as_u64().unwrap();
+    let delay = g["heave"]["delay_s"].as_f64().unwrap();
+    assert!((delay - (0.06 + 2f64.sqrt() / (4.0 * std::f64::consts::PI))).abs() < 1e-9);
+    // 120 telegrams sent, every 50th corrupted in its metre digit: 2 outliers dropped.
+    assert_eq!(g["heave"]["telegrams_rejected"], 2, "{g}");
+
+    // What was sent, on the group's clock: the sine at 20 Hz from sim_t0, rounded to TSS1's cm.
+    let w = 2.0 * std::f64::consts::PI / 10.0;
+    let offset_s = (sim_t0 as f64 - t0 as f64) * 1e-9;
+    let sent = |t: f64| 0.5 * (w * (t - offset_s)).sin();
+    // (Rows are by time: a stalled VM can cost the record a row, so index by t_s, not by row.)
+    let trace = out.join("trace.csv");
+    let (ts, heave) = (column(&trace, "t_s"), column(&trace, "heave_m"));
+    // Compare from 1 s after the first telegram to the last one; find the lag that fits best.
+    let ks: Vec<usize> = (0..heave.len())
+        .filter(|&i| (1.0 + delay..5.95).contains(&(ts[i] - offset_s)))
+        .collect();
+    assert!(ks.len() > 3500, "{} ticks to compare", ks.len());
+    let err = |lag: f64| {
+        ks.iter()
+            .map(|&i| (heave[i] - sent(ts[i] - lag)).abs())
+            .fold(0.0, f64::max)
+    };
+    // The lag is fitted by the RMS error (the max is dominated by TSS1's ±5 mm rounding).
+    let rms = |lag: f64| {
+        ks.iter()
+            .map(|&i| (heave[i] - sent(ts[i] - lag)).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let best = (0..400)
+        .map(|i| i as f64 * 1e-3)
+        .min_by(|a, b| rms(*a).total_cmp(&rms(*b)))
+        .unwrap();
+    eprintln!(
+        "MRU over UDP: best-fitting lag {best:.3} s (stated {delay:.3} s), max error at the stated delay {:.4} m",
+        err(delay)
+    );
+    assert!(
+        (best - delay).abs() <= 0.005,
+        "best-fitting lag {best} s, stated delay {delay} s"
+    );
+    // TSS1's 1 cm resolution and the receive-time stamping, filtered: within 1 cm.
+    assert!(
+        err(delay) < 0.01,
+        "max error {} m at the stated delay",
+        err(delay)
+    );
+
+    // The loss: the last telegram went out at 5.95 s; invalid 0.5 s later (a few ms of slack for
+    // the feeder's phase), then the controller's safe state within its 3 stale ticks (+1).
+    let last_sent = ((offset_s + 5.95) * 1000.0) as u64;
+    let usable_end = g["heave"]["last_usable_tick"].as_u64().unwrap() + 1;
+    assert!(
+        usable_end >= last_sent + 495 && usable_end <= last_sent + 520,
+        "heave invalid at tick {usable_end}, last telegram at tick {last_sent}"
+    );
+    let eps = g["controller_safe_state_episodes"].as_array().unwrap();
+    let last = eps.last().unwrap();
+    let safe_from = last[0].as_u64().unwrap();
+    assert!(
+        safe_from >= usable_end && safe_from <= usable_end + 4 && last[1].is_null(),
+        "safe state {eps:?}, heave invalid from {usable_end}"
+    );
+    // Before the first telegram the winch held its brake; it left it once the signal was valid.
+    let first = &eps[0];
+    let first_sent = (offset_s * 1000.0) as u64;
+    assert!(first[0].as_u64().unwrap() <= 5, "{eps:?}");
+    let released = first[1].as_u64().unwrap();
+    assert!(
+        released >= first_sent && released <= first_sent + 100,
+        "brake released at tick {released}, first telegram at {first_sent}"
+    );
 }

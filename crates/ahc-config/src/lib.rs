@@ -5,7 +5,10 @@
 //! Layout of a configuration folder (the repository's `config/`):
 //! `plant.toml`, `controllers/<name>.toml`, `scenarios/<name>.toml`, `data/` (recordings).
 
+mod mru;
 pub mod raw;
+
+pub use mru::{MruConfig, MruSource};
 
 use ahc_control::{
     AdrcConfig, Cascade, Compensation, ControlError, Controller, PidConfig, StabilityPolicy,
@@ -59,6 +62,51 @@ pub fn parse_file<T: serde::de::DeserializeOwned>(file: &Path) -> Result<T, Conf
         file: file.to_path_buf(),
         message: e.to_string().trim_end().replace('\n', "\n    "),
     })
+}
+
+/// A run file as a TOML table, with `base = "other.toml"` resolved: the base file's table (itself
+/// possibly based on another, up to 4 deep) with this file's keys laid over it, table by table.
+/// The base is looked up beside the file; paths inside it are read relative to the derived file's
+/// folder, so keep run files together in one folder.
+fn run_table(file: &Path, depth: usize) -> Result<toml::Table, ConfigError> {
+    let text = std::fs::read_to_string(file).map_err(|source| ConfigError::Read {
+        file: file.to_path_buf(),
+        source,
+    })?;
+    let mut t: toml::Table = toml::from_str(&text).map_err(|e| ConfigError::Parse {
+        file: file.to_path_buf(),
+        message: e.to_string().trim_end().replace('\n', "\n    "),
+    })?;
+    let Some(base) = t.remove("base") else {
+        return Ok(t);
+    };
+    let Some(name) = base.as_str() else {
+        return Err(invalid(file, "base", "must be a file name (a string)"));
+    };
+    if depth >= 4 {
+        return Err(invalid(
+            file,
+            "base",
+            "more than 4 levels of base files (a cycle?)",
+        ));
+    }
+    let mut merged = run_table(
+        &file.parent().unwrap_or(Path::new(".")).join(name),
+        depth + 1,
+    )?;
+    overlay(&mut merged, t);
+    Ok(merged)
+}
+
+fn overlay(base: &mut toml::Table, top: toml::Table) {
+    for (k, v) in top {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => overlay(b, t),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
 }
 
 /// A configuration folder.
@@ -469,6 +517,24 @@ pub struct RunConfig {
     pub peers_rt: raw::ControllerRt,
     /// Phases within the tick, µs: feeder, controller, plant.
     pub phases_us: [u32; 3],
+    /// `Some`: heave from a motion reference unit (`[mru]`), not the scenario's generator.
+    pub mru: Option<MruConfig>,
+}
+
+impl RunConfig {
+    /// A live MRU source (UDP, stdin) runs on the wall clock only.
+    pub fn check_mode(&self, mode: Mode) -> Result<(), ConfigError> {
+        match &self.mru {
+            Some(m) if mode == Mode::Lockstep && !matches!(m.source, MruSource::File { .. }) => {
+                Err(invalid(
+                    &self.file,
+                    "mru.source",
+                    "a live source (udp, stdin) needs mode = \"realtime\"",
+                ))
+            }
+            _ => Ok(()),
+        }
+    }
 }
 
 impl Clone for raw::ControllerRt {
@@ -498,7 +564,13 @@ pub struct ScheduledChange {
 /// Loads a run file and everything it names (scenario, controller, plant, recordings), validating
 /// all of it: a process calls this before it touches shared memory.
 pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
-    let r: raw::RunFile = parse_file(file)?;
+    let merged = run_table(file, 0)?;
+    let r: raw::RunFile = merged
+        .try_into()
+        .map_err(|e: toml::de::Error| ConfigError::Parse {
+            file: file.to_path_buf(),
+            message: e.to_string().trim_end().replace('\n', "\n    "),
+        })?;
     let dir = ConfigDir::new(file.parent().unwrap_or(Path::new(".")));
     // Names resolve in the folders beside the run file; paths are relative to the run file.
     let here = |p: PathBuf| {
@@ -703,7 +775,13 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
     {
         return Err(invalid(file, "prefix", "letters, digits, '-' and '_' only"));
     }
-    Ok(RunConfig {
+    let mut live = false;
+    let mru = r
+        .mru
+        .as_ref()
+        .map(|m| mru::load_mru(file, m, tick_s, &mut live))
+        .transpose()?;
+    let run = RunConfig {
         file: file.to_path_buf(),
         dir,
         scenario,
@@ -720,7 +798,10 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
         controller_rt: r.controller_rt,
         peers_rt: r.peers_rt,
         phases_us: [ph.feeder, ph.controller, ph.plant],
-    })
+        mru,
+    };
+    run.check_mode(run.mode)?;
+    Ok(run)
 }
 
 #[cfg(test)]

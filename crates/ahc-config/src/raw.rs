@@ -247,6 +247,66 @@ pub struct RunFile {
     pub controller_rt: ControllerRt,
     pub peers_rt: ControllerRt,
     pub phases_us: Phases,
+    /// Heave from a motion reference unit instead of the scenario's generator.
+    pub mru: Option<Mru>,
+}
+
+/// `[mru]` of a run file: where mru-feeder reads telegrams, and its signal path.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mru {
+    /// `udp`, `file` or `stdin`.
+    pub source: MruSource,
+    /// `tss1`, `nmea` or `auto`.
+    pub format: MruFormat,
+    /// UDP: `address:port` to bind, e.g. `0.0.0.0:5602`.
+    pub bind: Option<String>,
+    /// File: the recording, relative to the run file's folder.
+    pub file: Option<String>,
+    /// File: rate of lines without a time stamp, Hz.
+    pub rate_hz: Option<f64>,
+    /// File: scale so that the largest |heave| of the record is this, m (instead of `scale`).
+    pub target_max_m: Option<f64>,
+    pub scale: Option<f64>,
+    pub invert: Option<bool>,
+    /// m
+    pub offset_m: Option<f64>,
+    /// s
+    pub holdback_s: Option<f64>,
+    /// Hz
+    pub cutoff_hz: Option<f64>,
+    /// s
+    pub lead_s: Option<f64>,
+    /// s
+    pub degraded_after_s: Option<f64>,
+    /// s
+    pub timeout_s: Option<f64>,
+    /// m/s
+    pub max_rate_m_s: Option<f64>,
+    /// m/s²
+    pub max_acc_m_s2: Option<f64>,
+    /// m
+    pub margin_m: Option<f64>,
+    /// s
+    pub min_interval_s: Option<f64>,
+    /// s
+    pub log_interval_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MruSource {
+    Udp,
+    File,
+    Stdin,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MruFormat {
+    Tss1,
+    Nmea,
+    Auto,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]

@@ -4,6 +4,7 @@
 //! own convention.
 
 mod nmea;
+mod replay;
 pub mod signal;
 mod tss1;
 
@@ -11,6 +12,7 @@ pub use nmea::{
     NmeaError, NmeaSentence, Psxn20, Psxn23, format_psxn23, parse_iso8601, parse_nmea,
     parse_stamped,
 };
+pub use replay::{Replay, ReplayError, ReplayLine, prepare_replay};
 pub use tss1::{Tss1, Tss1Error, Tss1Status, format_tss1, parse_tss1};
 
 /// Why a telegram was dropped, as counted by kind.

@@ -497,3 +497,34 @@ mod signal_props {
         }
     }
 }
+
+#[test]
+fn seapath_replay_times_and_peak() {
+    let r = prepare_replay(SEAPATH, crate::signal::Format::Nmea, 10.0).unwrap();
+    let heave: Vec<_> = r
+        .lines
+        .iter()
+        .filter(|l| matches!(l.decoded, Ok(crate::signal::Decoded::Heave { .. })))
+        .collect();
+    assert_eq!(heave.len(), 714);
+    assert_eq!(heave[0].t_s, 0.0);
+    // 12 minutes at about 1 Hz, times increasing.
+    assert!(
+        r.duration_s > 700.0 && r.duration_s < 730.0,
+        "{}",
+        r.duration_s
+    );
+    assert!(heave.windows(2).all(|w| w[1].t_s > w[0].t_s));
+    assert!(r.peak_m > 2.0 && r.peak_m < 5.0, "{}", r.peak_m);
+    // Untimed TSS1 lines at the given rate; a bad stamp is a malformed line, kept.
+    let text = ":000064 -0003U 0007 -0056\n:000064 -0004U 0007 -0056\nxx\n2014-13-01T00:00:00Z :000064 -0003U 0007 -0056\n";
+    let r = prepare_replay(text, crate::signal::Format::Tss1, 20.0).unwrap();
+    assert_eq!(r.lines.len(), 4);
+    assert!((r.lines[1].t_s - 0.05).abs() < 1e-12);
+    assert_eq!(r.lines[2].decoded, Err(Reject::Malformed));
+    assert_eq!(r.lines[3].decoded, Err(Reject::Malformed));
+    assert_eq!(
+        prepare_replay("junk\n", crate::signal::Format::Auto, 1.0),
+        Err(ReplayError::NoHeave)
+    );
+}

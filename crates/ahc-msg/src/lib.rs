@@ -12,7 +12,7 @@ use iceoryx2::prelude::*;
 
 /// Topic `heave`, from mru-feeder: the ship's heave at tick `seq`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::HeaveSample.v1")]
+#[type_name("ahc::HeaveSample.v2")]
 #[repr(C)]
 pub struct HeaveSample {
     pub seq: u64,
@@ -23,7 +23,14 @@ pub struct HeaveSample {
     pub heave_acc_m_s2: f64,
     /// Heave acceleration at mid-tick that reaches the load (simulated plant only), m/s².
     pub load_acc_mid_m_s2: f64,
-    /// [`Quality`] as u32.
+    /// How far `heave_m` lags the ship, s: the feeder's filter chain for an MRU source
+    /// (holdback + low-pass group delay − lead, see `ahc_mru::signal`); 0 for generated heave.
+    pub delay_s: f64,
+    /// Time since the newest accepted MRU telegram, s (0 for generated heave).
+    pub telegram_age_s: f64,
+    /// Telegrams the feeder has dropped so far, all kinds (its log and summary give them by kind).
+    pub rejected: u64,
+    /// [`Quality`] as u32. `Invalid` must be treated as a missing sample.
     pub quality: u32,
     pub _pad: u32,
 }
@@ -147,6 +154,11 @@ pub struct Progress {
 }
 
 impl HeaveSample {
+    /// Finite and not flagged invalid by the feeder: fit to control from.
+    pub fn is_usable(&self) -> bool {
+        self.is_finite() && self.quality != Quality::Invalid as u32
+    }
+
     pub fn is_finite(&self) -> bool {
         [
             self.heave_m,

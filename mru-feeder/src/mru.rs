@@ -1,0 +1,391 @@
+//! Heave from a motion reference unit: the receiver thread (UDP datagrams or stdin lines), the
+//! replay of a recording, and the 1 kHz side that turns accepted fixes into samples.
+//!
+//! One telegram's way: received (receiver thread, `t_rx` = CLOCK_MONOTONIC at `recv`) → split
+//! into lines → [`Decoder`] (format, checksum, ranges, unit status) → time-stamped (the last line
+//! of a datagram at `t_rx`, earlier ones one estimated telegram interval apart before it) →
+//! [`Validator`] (time order, duplicates, bursts, physical jumps) → [`Conditioning`] → a [`Fix`]
+//! in a wait-free ring (rtrb) → the 1 kHz loop's [`Resampler`] (holdback interpolation,
+//! Butterworth low-pass, quality) → `HeaveSample`. A dropped telegram is counted by kind in
+//! [`Counters`] (atomics); [`report`] logs the counts once per kind per interval.
+
+use ahc_config::{MruConfig, MruSource};
+use ahc_mru::signal::{
+    Conditioning, Decoded, Decoder, Fix, Resampled, Resampler, SignalQuality, Validator, hash_bytes,
+};
+use ahc_mru::{Reject, Replay};
+use std::io::BufRead;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering::Relaxed};
+
+/// Longest line taken as a telegram, bytes.
+const MAX_LINE: usize = 512;
+/// Capacity of the receiver → loop ring: 1 s of 200 Hz telegrams plus margin.
+const QUEUE: usize = 1024;
+
+/// Dropped telegrams by kind, accepted ones, and the signal's quality (for the reporter).
+#[derive(Debug, Default)]
+pub struct Counters {
+    by_kind: [AtomicU64; Reject::ALL.len()],
+    pub accepted: AtomicU64,
+    /// Fixes lost because the ring to the loop was full (the loop stalled for a second).
+    pub queue_full: AtomicU64,
+    /// [`SignalQuality`] as u32: 0 good, 1 degraded, 2 invalid; `u32::MAX` before the first tick.
+    pub quality: AtomicU32,
+}
+
+impl Counters {
+    pub fn new() -> Self {
+        let c = Self::default();
+        c.quality.store(u32::MAX, Relaxed);
+        c
+    }
+
+    #[inline]
+    pub fn count(&self, r: Reject) {
+        self.by_kind[r.index()].fetch_add(1, Relaxed);
+    }
+
+    pub fn snapshot(&self) -> [u64; Reject::ALL.len()] {
+        std::array::from_fn(|i| self.by_kind[i].load(Relaxed))
+    }
+
+    #[inline]
+    pub fn total(&self) -> u64 {
+        self.by_kind.iter().map(|c| c.load(Relaxed)).sum()
+    }
+}
+
+/// Decode → validate → condition, for one telegram stamped `t_s`.
+struct Intake {
+    decoder: Decoder,
+    validator: Validator,
+    conditioning: Conditioning,
+    counters: Arc<Counters>,
+}
+
+impl Intake {
+    fn new(cfg: &MruConfig, counters: Arc<Counters>) -> Self {
+        Self {
+            decoder: Decoder::new(cfg.format),
+            validator: Validator::new(cfg.limits),
+            conditioning: cfg.conditioning,
+            counters,
+        }
+    }
+
+    /// A decoded telegram (`decoded` from [`Decoder::decode`] or a prepared replay line).
+    fn accept(&mut self, t_s: f64, hash: u64, decoded: Result<Decoded, Reject>) -> Option<Fix> {
+        let r = decoded.and_then(|d| match d {
+            Decoded::Heave {
+                heave_m, degraded, ..
+            } => self
+                .validator
+                .check(t_s, heave_m, hash)
+                .map(|()| Some((heave_m, degraded))),
+            Decoded::NoHeave => Ok(None),
+        });
+        match r {
+            Ok(Some((h, degraded))) => {
+                self.counters.accepted.fetch_add(1, Relaxed);
+                Some(Fix {
+                    t_s,
+                    heave_m: self.conditioning.apply(h),
+                    degraded,
+                })
+            }
+            Ok(None) => None,
+            Err(why) => {
+                self.counters.count(why);
+                None
+            }
+        }
+    }
+
+    fn line(&mut self, t_s: f64, line: &[u8]) -> Option<Fix> {
+        if line.len() > MAX_LINE {
+            self.counters.count(Reject::Oversized);
+            return None;
+        }
+        let d = self.decoder.decode(line);
+        self.accept(t_s, hash_bytes(line), d)
+    }
+}
+
+/// Splits a datagram into its telegrams: lines ended by LF (CR LF); blank ones skipped.
+fn telegrams(buf: &[u8]) -> impl Iterator<Item = &[u8]> {
+    buf.split(|&b| b == b'\n')
+        .filter(|l| !l.iter().all(|b| b.is_ascii_whitespace()))
+}
+
+/// Where the 1 kHz loop gets its fixes.
+enum Feed {
+    /// From a receiver thread.
+    Live(rtrb::Consumer<Fix>),
+    /// From a recording, released when the tick's time reaches a line's.
+    Replay {
+        replay: Arc<Replay>,
+        next: usize,
+        intake: Box<Intake>,
+    },
+}
+
+/// The 1 kHz side of the MRU source.
+pub struct MruHeave {
+    feed: Feed,
+    resampler: Resampler,
+    pub counters: Arc<Counters>,
+    /// Published with every sample, s.
+    pub delay_s: f64,
+}
+
+impl MruHeave {
+    /// Sets up the source; a live one starts its receiver thread (stamping relative to `t0_ns`).
+    /// Every allocation happens here, none in [`MruHeave::tick`].
+    pub fn start(
+        cfg: &MruConfig,
+        t0_ns: u64,
+        stop: ahc_rt::StopFlag,
+        launcher_stop: Arc<AtomicBool>,
+    ) -> std::io::Result<Self> {
+        let counters = Arc::new(Counters::new());
+        let intake = Intake::new(cfg, counters.clone());
+        let feed = match &cfg.source {
+            MruSource::File { replay, .. } => Feed::Replay {
+                replay: replay.clone(),
+                next: 0,
+                intake: Box::new(intake),
+            },
+            MruSource::Udp(addr) => {
+                let sock = std::net::UdpSocket::bind(addr)?;
+                sock.set_read_timeout(Some(std::time::Duration::from_millis(100)))?;
+                let (tx, rx) = rtrb::RingBuffer::new(QUEUE);
+                std::thread::Builder::new()
+                    .name("mru-udp".into())
+                    .spawn(move || receive_udp(sock, t0_ns, intake, tx, stop))?;
+                Feed::Live(rx)
+            }
+            MruSource::Stdin => {
+                let (tx, rx) = rtrb::RingBuffer::new(QUEUE);
+                std::thread::Builder::new()
+                    .name("mru-stdin".into())
+                    .spawn(move || receive_stdin(t0_ns, intake, tx, launcher_stop))?;
+                Feed::Live(rx)
+            }
+        };
+        Ok(Self {
+            feed,
+            resampler: Resampler::new(cfg.resample),
+            counters,
+            delay_s: cfg.resample.delay_s(),
+        })
+    }
+
+    /// Tick at `t_s` after t_0: takes in what has arrived, returns the sample. No allocation, no
+    /// lock, no system call: the deadline of the feeder's 1 kHz phase holds.
+    #[inline]
+    pub fn tick(&mut self, t_s: f64) -> Resampled {
+        match &mut self.feed {
+            Feed::Live(rx) => {
+                while let Ok(f) = rx.pop() {
+                    self.resampler.push(f);
+                }
+            }
+            Feed::Replay {
+                replay,
+                next,
+                intake,
+            } => {
+                while let Some(l) = replay.lines.get(*next)
+                    && l.t_s <= t_s
+                {
+                    *next += 1;
+                    if let Some(f) = intake.accept(l.t_s, l.hash, l.decoded) {
+                        self.resampler.push(f);
+                    }
+                }
+            }
+        }
+        let s = self.resampler.sample(t_s);
+        self.counters.quality.store(
+            match s.quality {
+                SignalQuality::Good => 0,
+                SignalQuality::Degraded => 1,
+                SignalQuality::Invalid => 2,
+            },
+            Relaxed,
+        );
+        s
+    }
+}
+
+fn since_t0(t0_ns: u64) -> f64 {
+    (ahc_rt::now_ns() as i64 - t0_ns as i64) as f64 * 1e-9
+}
+
+/// Hands a fix to the loop; a full ring (the loop has not run for a second) loses it, counted.
+fn hand_over(tx: &mut rtrb::Producer<Fix>, f: Fix, c: &Counters) {
+    if tx.push(f).is_err() {
+        c.queue_full.fetch_add(1, Relaxed);
+    }
+}
+
+fn receive_udp(
+    sock: std::net::UdpSocket,
+    t0_ns: u64,
+    mut intake: Intake,
+    mut tx: rtrb::Producer<Fix>,
+    stop: ahc_rt::StopFlag,
+) {
+    let mut buf = [0u8; 65_536];
+    let mut last_rx: Option<f64> = None;
+    // Estimated telegram interval, s, for spacing the telegrams of one datagram.
+    let mut interval = 0.05;
+    let counters = intake.counters.clone();
+    while !stop.is_set() {
+        let n = match sock.recv(&mut buf) {
+            Ok(n) => n,
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                ) =>
+            {
+                continue;
+            }
+            Err(_) => {
+                intake.counters.count(Reject::Malformed);
+                continue;
+            }
+        };
+        let t_rx = since_t0(t0_ns);
+        let lines: Vec<&[u8]> = telegrams(&buf[..n]).collect();
+        let count = lines.len().max(1);
+        if let Some(prev) = last_rx {
+            let per = (t_rx - prev) / count as f64;
+            interval = (0.9 * interval + 0.1 * per).clamp(1e-3, 1.0);
+        }
+        last_rx = Some(t_rx);
+        for (j, line) in lines.iter().enumerate() {
+            let t = t_rx - (count - 1 - j) as f64 * interval;
+            if let Some(f) = intake.line(t, line) {
+                hand_over(&mut tx, f, &counters);
+            }
+        }
+    }
+}
+
+/// Lines of the launcher's standard input (forwarded after START), until it says `STOP`.
+fn receive_stdin(
+    t0_ns: u64,
+    mut intake: Intake,
+    mut tx: rtrb::Producer<Fix>,
+    launcher_stop: Arc<AtomicBool>,
+) {
+    let counters = intake.counters.clone();
+    let mut line = Vec::with_capacity(MAX_LINE);
+    let mut stdin = std::io::stdin().lock();
+    loop {
+        line.clear();
+        match stdin.read_until(b'\n', &mut line) {
+            Ok(0) | Err(_) => break,
+            Ok(_) => {}
+        }
+        if line.trim_ascii() == b"STOP" {
+            break;
+        }
+        if let Some(f) = intake.line(since_t0(t0_ns), &line) {
+            hand_over(&mut tx, f, &counters);
+        }
+    }
+    launcher_stop.store(true, Relaxed);
+}
+
+/// Logs, every `interval_s`, the kinds of bad input seen since the last report (one line, each
+/// kind once), and each change of the signal's quality (polled every 20 ms), until `done`.
+pub fn report(
+    counters: Arc<Counters>,
+    interval_s: f64,
+    timeout_s: f64,
+    done: Arc<AtomicBool>,
+) -> std::thread::JoinHandle<()> {
+    std::thread::spawn(move || {
+        let mut last = counters.snapshot();
+        let mut last_full = 0;
+        let mut last_q = u32::MAX;
+        let mut next = std::time::Instant::now() + std::time::Duration::from_secs_f64(interval_s);
+        while !done.load(Relaxed) {
+            let q = counters.quality.load(Relaxed);
+            if q != last_q && q != u32::MAX {
+                let what = match q {
+                    0 => "good".to_string(),
+                    1 => "degraded (held, settling or flagged by the unit)".to_string(),
+                    _ => format!(
+                        "INVALID: no usable telegram for {timeout_s} s; the controller treats heave as missing"
+                    ),
+                };
+                eprintln!("mru-feeder: heave signal {what}");
+                last_q = q;
+            }
+            if std::time::Instant::now() >= next {
+                next += std::time::Duration::from_secs_f64(interval_s);
+                let now = counters.snapshot();
+                let parts: Vec<String> = Reject::ALL
+                    .iter()
+                    .filter(|r| now[r.index()] > last[r.index()])
+                    .map(|r| format!("{} {}", now[r.index()] - last[r.index()], r.name()))
+                    .collect();
+                let full = counters.queue_full.load(Relaxed);
+                if !parts.is_empty() || full > last_full {
+                    eprintln!(
+                        "mru-feeder: dropped in the last {interval_s} s: {}{} (total {})",
+                        parts.join(", "),
+                        if full > last_full {
+                            format!(", {} lost to a full queue", full - last_full)
+                        } else {
+                            String::new()
+                        },
+                        counters.total()
+                    );
+                }
+                last = now;
+                last_full = full;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+    })
+}
+
+/// The counts by kind, for the closing line.
+pub fn totals(c: &Counters) -> String {
+    let s = c.snapshot();
+    let parts: Vec<String> = Reject::ALL
+        .iter()
+        .filter(|r| s[r.index()] > 0)
+        .map(|r| format!("{} {}", s[r.index()], r.name()))
+        .collect();
+    format!(
+        "{} telegrams accepted, {} dropped{}",
+        c.accepted.load(Relaxed),
+        c.total(),
+        if parts.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", parts.join(", "))
+        }
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn datagrams_split_into_telegrams() {
+        let d = b":000064 -0003U 0007 -0056\r\n:000064 -0004U 0007 -0056\r\n\r\n";
+        let t: Vec<_> = telegrams(d).collect();
+        assert_eq!(t.len(), 2);
+        assert_eq!(t[1], b":000064 -0004U 0007 -0056\r");
+        assert_eq!(telegrams(b"$PSXN,23,0,0,0,0*00").count(), 1);
+    }
+}
