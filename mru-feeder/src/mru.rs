@@ -380,6 +380,84 @@ pub fn totals(c: &Counters) -> String {
 mod tests {
     use super::*;
 
+    fn cfg(format: ahc_mru::signal::Format) -> MruConfig {
+        MruConfig {
+            source: MruSource::Stdin,
+            format,
+            conditioning: Conditioning {
+                scale: 2.0,
+                invert: true,
+                offset_m: 0.0,
+            },
+            limits: MruConfig::DEFAULT_LIMITS,
+            resample: MruConfig::DEFAULT_RESAMPLE,
+            log_interval_s: 5.0,
+        }
+    }
+
+    fn nmea(body: &str) -> String {
+        format!("${body}*{:02X}", body.bytes().fold(0u8, |a, b| a ^ b))
+    }
+
+    /// Each kind of bad input is dropped and counted under its own name; good lines pass,
+    /// conditioned (here ×2 and inverted).
+    #[test]
+    fn intake_counts_bad_input_by_kind() {
+        let c = Arc::new(Counters::new());
+        let mut i = Intake::new(&cfg(ahc_mru::signal::Format::Auto), c.clone());
+        let good = ahc_mru::format_psxn23(0.0, 0.0, 0.0, 0.10);
+        let f = i.line(0.00, good.as_bytes()).unwrap();
+        assert!((f.heave_m + 0.20).abs() < 1e-12 && !f.degraded);
+        let cases: [(f64, String, Reject); 8] = [
+            (
+                0.05,
+                "$PSXN,23,0.00,0.00,0.00,-0.10*00".into(),
+                Reject::Checksum,
+            ),
+            (0.10, "garbage".into(), Reject::Malformed),
+            (0.15, nmea("PSXN,23,0,0,0,NaN"), Reject::NotFinite),
+            (0.20, nmea("PSXN,23,0,0,0,70.0"), Reject::OutOfRange),
+            (0.25, nmea("PSXN,23,0,0,0,-1.5"), Reject::Outlier),
+            (0.0005, good.clone(), Reject::Duplicate),
+            (0.051, "x".repeat(600), Reject::Oversized),
+            (0.30, ":000064 -0003X 0007 -0056".into(), Reject::Malformed),
+        ];
+        for (t, line, why) in &cases {
+            let before = c.snapshot()[why.index()];
+            assert_eq!(i.line(*t, line.as_bytes()), None, "{line}");
+            assert_eq!(
+                c.snapshot()[why.index()],
+                before + 1,
+                "{line}: {}",
+                why.name()
+            );
+        }
+        assert!(i.line(0.301, good.as_bytes()).is_some());
+        assert_eq!(i.line(0.302, good.as_bytes()), None); // duplicate
+        assert_eq!(i.line(0.3025, nmea("PSXN,23,0,0,0,-0.12").as_bytes()), None); // burst
+        assert_eq!(i.line(0.25, good.as_bytes()), None); // time backwards
+        i.line(0.35, nmea("PSXN,20,0,2,0,0").as_bytes());
+        assert_eq!(i.line(0.40, good.as_bytes()), None); // the unit says invalid
+        let n = c.snapshot();
+        for r in [
+            Reject::Checksum,
+            Reject::NotFinite,
+            Reject::OutOfRange,
+            Reject::Outlier,
+            Reject::Oversized,
+            Reject::Burst,
+            Reject::TimeBackwards,
+            Reject::StatusInvalid,
+        ] {
+            assert_eq!(n[r.index()], 1, "{}", r.name());
+        }
+        assert_eq!(n[Reject::Malformed.index()], 2);
+        assert_eq!(n[Reject::Duplicate.index()], 2);
+        assert_eq!(c.accepted.load(Relaxed), 2);
+        assert_eq!(c.total(), 12);
+        assert!(totals(&c).contains("2 telegrams accepted, 12 dropped"));
+    }
+
     #[test]
     fn datagrams_split_into_telegrams() {
         let d = b":000064 -0003U 0007 -0056\r\n:000064 -0004U 0007 -0056\r\n\r\n";

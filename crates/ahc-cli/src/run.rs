@@ -6,7 +6,7 @@ use std::io::{BufRead, BufReader, Write};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, ExitStatus, Stdio};
-use std::sync::mpsc;
+use std::sync::{Arc, Mutex, mpsc};
 use std::time::{Duration, Instant};
 
 #[derive(clap::Args)]
@@ -30,7 +30,8 @@ const PROCESSES: [&str; 4] = ["monitor", "plant-process", "rt-controller", "mru-
 struct Proc {
     name: &'static str,
     child: Child,
-    stdin: Option<ChildStdin>,
+    /// Shared with the stdin forwarder when the feeder reads telegrams from it.
+    stdin: Option<Arc<Mutex<ChildStdin>>>,
     status: Option<ExitStatus>,
 }
 
@@ -154,7 +155,7 @@ pub fn main(args: RunArgs) -> Result<()> {
         println!("ahc run: started {name} (pid {})", child.id());
         procs.push(Proc {
             name,
-            stdin: child.stdin.take(),
+            stdin: child.stdin.take().map(|s| Arc::new(Mutex::new(s))),
             child,
             status: None,
         });
@@ -187,9 +188,22 @@ pub fn main(args: RunArgs) -> Result<()> {
     }
     let t0 = ahc_rt::now_ns() + 100_000_000;
     for p in &mut procs {
-        if let Some(s) = &mut p.stdin {
-            let _ = writeln!(s, "START {t0}").and_then(|_| s.flush());
+        if let Some(s) = &p.stdin {
+            say(s, &format!("START {t0}"));
         }
+    }
+    if matches!(
+        run.mru.as_ref().map(|m| &m.source),
+        Some(ahc_config::MruSource::Stdin)
+    ) && let Some(feeder) = procs.iter().find(|p| p.name == "mru-feeder")
+        && let Some(s) = feeder.stdin.clone()
+    {
+        // `[mru] source = "stdin"`: this terminal's (or pipe's) lines go to the feeder as they come.
+        std::thread::spawn(move || {
+            for line in std::io::stdin().lock().lines().map_while(Result::ok) {
+                say(&s, &line);
+            }
+        });
     }
     println!("ahc run: all four connected; running (Ctrl-C stops)");
 
@@ -213,8 +227,8 @@ pub fn main(args: RunArgs) -> Result<()> {
         if procs[0].status.is_some_and(|s| s.success()) {
             // The monitor has written the run folder: release the others.
             for p in &mut procs {
-                if let Some(mut s) = p.stdin.take() {
-                    let _ = writeln!(s, "STOP");
+                if let Some(s) = p.stdin.take() {
+                    say(&s, "STOP");
                 }
             }
         }
@@ -247,6 +261,14 @@ pub fn main(args: RunArgs) -> Result<()> {
         None if signalled => bail!("interrupted"),
         None if procs.iter().all(|p| p.status.is_some_and(|s| s.success())) => Ok(()),
         None => bail!("a process of the group failed (see above)"),
+    }
+}
+
+/// One line to a child's stdin (the handshake, STOP, forwarded telegrams); a child that is gone
+/// is noticed by its exit status, not here.
+fn say(s: &Mutex<ChildStdin>, line: &str) {
+    if let Ok(mut s) = s.lock() {
+        let _ = writeln!(s, "{line}").and_then(|_| s.flush());
     }
 }
 

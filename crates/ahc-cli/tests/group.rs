@@ -755,3 +755,46 @@ fn mru_sim_over_udp_drives_the_group_and_its_loss_brings_the_safe_state() {
         "brake released at tick {released}, first telegram at {first_sent}"
     );
 }
+
+/// The Seapath record through the MRU chain (file replay, lockstep), scaled and unscaled: every
+/// telegram accepted, the signal usable from the first tick, and the unscaled sea (more than the
+/// winch can follow) saturates without a safe state or a divergence.
+#[test]
+fn seapath_record_replayed_through_the_mru_chain() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tmp("mru-seapath");
+    let c = cfg_dir();
+    let mut figures = Vec::new();
+    for name in ["mru-seapath", "mru-seapath-unscaled"] {
+        let run = dir.join(format!("{name}.toml"));
+        std::fs::write(
+            &run,
+            format!(
+                "base = \"{0}/{name}.toml\"\nscenario = \"{0}/scenarios/mru.toml\"\ncontroller = \"{0}/controllers/adrc.toml\"\ncontrollers = []\nplant = \"{0}/plant.toml\"\nduration_s = 150.0\nmode = \"lockstep\"\n[mru]\nfile = \"{0}/data/NBP1406_seap-2014-08-01.nmea\"\n",
+                c.display()
+            ),
+        )
+        .unwrap();
+        let out = dir.join(name);
+        run_ok(&run, &out);
+        let s = json(&out.join("summary.json"));
+        let g = &s["group"];
+        assert_eq!(g["heave"]["telegrams_rejected"], 0, "{name}: {g}");
+        assert_eq!(g["heave"]["ticks_invalid"], 0, "{name}");
+        assert!(g["controller_safe_state_tick"].is_null(), "{name}: {g}");
+        assert!(g["plant_brake_tick"].is_null(), "{name}");
+        figures.push((
+            s["zeta"].as_f64().unwrap(),
+            s["delta_max_m"].as_f64().unwrap(),
+            s["heave_peak_m"].as_f64().unwrap(),
+        ));
+    }
+    let (scaled, unscaled) = (figures[0], figures[1]);
+    // Scaled: the record's peak (0.374 m) may fall after these 150 s; heave stays within it.
+    assert!(scaled.2 <= 0.374 + 1e-3, "{scaled:?}");
+    assert!(scaled.0 > 0.9 && scaled.1 < 0.05, "{scaled:?}");
+    // Unscaled: far worse, but bounded by the heave itself (no divergence).
+    assert!(unscaled.2 > 2.0, "{unscaled:?}");
+    assert!(unscaled.0 > 0.0 && unscaled.0 < scaled.0, "{unscaled:?}");
+    assert!(unscaled.1 < unscaled.2 + 0.5, "{unscaled:?}");
+}

@@ -227,3 +227,66 @@ fn default_run_loads() {
     let msg = load_run(&p, 1e-3).unwrap_err().to_string();
     assert!(msg.contains("phases_us: must be ordered"), "{msg}");
 }
+
+/// Every run file shipped in config/ loads; the MRU ones carry what their comments say.
+#[test]
+fn shipped_run_files_load_with_their_mru_sections() {
+    let root = config().root;
+    let load = |n: &str| load_run(&root.join(n), 1e-3).unwrap_or_else(|e| panic!("{n}: {e}"));
+    assert!(load("default.toml").mru.is_none());
+    let udp = load("mru-udp.toml").mru.unwrap();
+    assert!(matches!(udp.source, MruSource::Udp(a) if a.port() == 5602));
+    assert_eq!(udp.resample, MruConfig::DEFAULT_RESAMPLE);
+    assert_eq!(udp.limits, MruConfig::DEFAULT_LIMITS);
+    assert!(matches!(
+        load("mru-stdin.toml").mru.unwrap().source,
+        MruSource::Stdin
+    ));
+    let scaled = load("mru-seapath.toml").mru.unwrap();
+    let MruSource::File { replay, .. } = &scaled.source else {
+        panic!("not a file source")
+    };
+    assert!((scaled.conditioning.scale * replay.peak_m - 0.374).abs() < 1e-12);
+    assert_eq!(
+        load("mru-seapath-unscaled.toml")
+            .mru
+            .unwrap()
+            .conditioning
+            .scale,
+        1.0
+    );
+    // A live source cannot run in lockstep; a file can.
+    let run = load("mru-udp.toml");
+    assert!(
+        run.check_mode(Mode::Lockstep)
+            .unwrap_err()
+            .to_string()
+            .contains("mru.source")
+    );
+    assert!(load("mru-seapath.toml").check_mode(Mode::Lockstep).is_ok());
+}
+
+/// `base = "…"` lays a file over another, table by table.
+#[test]
+fn run_file_base_overlays_tables() {
+    let root = config().root;
+    let p = root.join("..").join("target").join("base-test.toml");
+    let _ = std::fs::create_dir_all(p.parent().unwrap());
+    let cfg = root.display().to_string();
+    std::fs::write(
+        &p,
+        format!(
+            "base = \"{cfg}/default.toml\"\nscenario = \"{cfg}/scenarios/sine.toml\"\ncontroller = \"{cfg}/controllers/adrc.toml\"\ncontrollers = []\nplant = \"{cfg}/plant.toml\"\nstale_ticks = 5\n[controller_rt]\nfifo_priority = 60\n"
+        ),
+    )
+    .unwrap();
+    let run = load_run(&p, 1e-3).unwrap();
+    assert_eq!(run.stale_ticks, 5);
+    assert_eq!(run.controller_rt.fifo_priority, Some(60));
+    // Keys of the table not overridden come from the base.
+    assert_eq!(run.controller_rt.core, Some(1));
+    assert_eq!(run.scenario.name, "sine");
+    std::fs::write(&p, "base = \"base-test.toml\"\n").unwrap();
+    let msg = load_run(&p, 1e-3).unwrap_err().to_string();
+    assert!(msg.contains("base: more than 4 levels"), "{msg}");
+}

@@ -1,0 +1,99 @@
+//! The signal path allocates nothing per telegram or per tick: decoding (TSS1 and NMEA, good and
+//! bad lines), validating, and the resampler's push and sample, counted with a global allocator
+//! that counts. (mru-feeder's 1 kHz loop runs `Resampler` and, for a recording, `Validator`.)
+
+use ahc_mru::signal::{
+    Conditioning, Decoded, Decoder, Fix, Format, Limits, ResampleConfig, Resampler, Validator,
+    hash_bytes,
+};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicU64 = AtomicU64::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static A: Counting = Counting;
+
+#[test]
+fn signal_path_allocates_nothing() {
+    let lines: Vec<Vec<u8>> = (0..2000)
+        .map(|i| {
+            let h = 0.5 * (i as f64 * 0.05).sin();
+            match i % 5 {
+                0 => ahc_mru::format_psxn23(0.1, 0.2, 200.0, h).into_bytes(),
+                1 => b"$PSXN,20,1,0,0,0*3E".to_vec(),
+                2 => b"$PSXN,23,0.58,-1.09,218.83,0.78*00".to_vec(), // bad checksum
+                3 => b":00FFFF  0123g-0001  00X0\r\n".to_vec(),      // bad layout
+                _ => ahc_mru::format_tss1(&ahc_mru::Tss1 {
+                    horizontal_acc_m_s2: 0.0,
+                    vertical_acc_m_s2: 0.0,
+                    heave_m: h,
+                    status: ahc_mru::Tss1Status {
+                        aiding: b'F',
+                        settled: true,
+                    },
+                    roll_deg: 0.0,
+                    pitch_deg: 0.0,
+                })
+                .into_bytes(),
+            }
+        })
+        .collect();
+    let mut dec = Decoder::new(Format::Auto);
+    let mut val = Validator::new(Limits {
+        max_rate_m_s: 4.0,
+        max_acc_m_s2: 9.81,
+        margin_m: 0.03,
+        min_interval_s: 0.002,
+        reacquire_s: 0.5,
+    });
+    let mut res = Resampler::new(ResampleConfig {
+        tick_s: 1e-3,
+        holdback_s: 0.06,
+        cutoff_hz: 2.0,
+        lead_s: 0.0,
+        degraded_after_s: 0.15,
+        timeout_s: 0.5,
+    });
+    let cond = Conditioning::IDENTITY;
+    let mut out = 0.0;
+    let before = ALLOCS.load(Ordering::Relaxed);
+    for (i, line) in lines.iter().enumerate() {
+        let t = i as f64 * 0.01;
+        if let Ok(Decoded::Heave {
+            heave_m, degraded, ..
+        }) = dec.decode(line)
+            && val.check(t, heave_m, hash_bytes(line)).is_ok()
+        {
+            res.push(Fix {
+                t_s: t,
+                heave_m: cond.apply(heave_m),
+                degraded,
+            });
+        }
+        for j in 0..10 {
+            out += res.sample(t + j as f64 * 1e-3).heave_m;
+        }
+    }
+    let allocs = ALLOCS.load(Ordering::Relaxed) - before;
+    assert!(out.is_finite());
+    assert_eq!(
+        allocs, 0,
+        "{allocs} allocations in 2000 telegrams and 20000 ticks"
+    );
+}
