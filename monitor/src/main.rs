@@ -79,6 +79,7 @@ fn main() -> Result<()> {
     let run = &ctx.run;
     std::fs::create_dir_all(&ctx.out).with_context(|| format!("creating {}", ctx.out.display()))?;
 
+    let creating = ctx.watchdog("creating the iceoryx2 node and services");
     let group = Group::join(&ctx.prefix, "monitor")?;
     let (hs, ps, cs, ts, gs) = (
         group.service::<HeaveSample>()?,
@@ -94,6 +95,7 @@ fn main() -> Result<()> {
         group.subscriber(&ts)?,
     );
     let progress = group.publisher(&gs)?;
+    drop(creating);
     let t0_ns = ctx.handshake(
         || connected(&hs) && connected(&ps) && connected(&cs) && connected(&ts) && connected(&gs),
         || {

@@ -83,12 +83,14 @@ fn main() -> Result<()> {
         Some(_) => None,
     };
 
+    let creating = ctx.watchdog("creating the iceoryx2 node and services");
     let group = Group::join(&ctx.prefix, "mru-feeder")?;
     let svc = group.service::<HeaveSample>()?;
     let prog_svc = group.service::<Progress>()?;
     let publ = group.publisher(&svc)?;
     let progress = group.subscriber(&prog_svc)?;
     let rt = ctx.apply_rt(&ctx.run.peers_rt);
+    drop(creating);
     let t0 = ctx.handshake(
         || connected(&svc) && connected(&prog_svc),
         || format!("{}; {}", describe(&svc), describe(&prog_svc)),

@@ -59,6 +59,7 @@ fn main() -> Result<()> {
     let plant = ctx.run.plant.clone();
     let stale_ticks = u64::from(ctx.run.stale_ticks);
 
+    let creating = ctx.watchdog("creating the iceoryx2 node and services");
     let group = Group::join(&ctx.prefix, "plant-process")?;
     let (plant_svc, cmd_svc, heave_svc) = (
         group.service::<PlantSample>()?,
@@ -69,6 +70,7 @@ fn main() -> Result<()> {
     let cmd = group.subscriber(&cmd_svc)?;
     let heave = group.subscriber(&heave_svc)?;
     let rt = ctx.apply_rt(&ctx.run.peers_rt);
+    drop(creating);
     let t0 = ctx.handshake(
         || connected(&plant_svc) && connected(&cmd_svc) && connected(&heave_svc),
         || {

@@ -37,6 +37,7 @@ fn main() -> Result<()> {
         ctx.say(format!("controller '{name}' left out of the bank: {why}"));
     }
 
+    let creating = ctx.watchdog("creating the iceoryx2 node and services");
     let group = Group::join(&ctx.prefix, "rt-controller")?;
     let (hs, ps, cs, ts) = (
         group.service::<HeaveSample>()?,
@@ -91,6 +92,7 @@ fn main() -> Result<()> {
             })?
     };
 
+    drop(creating);
     let t0 = ctx.handshake(
         || connected(&hs) && connected(&ps) && connected(&cs) && connected(&ts),
         || {

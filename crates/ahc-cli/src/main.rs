@@ -3,6 +3,7 @@
 mod bench;
 mod bench_transport;
 mod ctl;
+mod doctor;
 mod mru_sim;
 mod paper;
 mod run;
@@ -30,6 +31,11 @@ enum Cmd {
     Run(run::RunArgs),
     /// Inspect and change the controllers of a running group: list, status, switch, set.
     Ctl(ctl::CtlArgs),
+    /// Checks this machine for the 1 kHz group (SCHED_FIFO, memlock, /dev/shm, RT throttling,
+    /// stale iceoryx2 resources) and says what to fix.
+    Doctor(doctor::DoctorArgs),
+    /// Removes what killed groups left behind in iceoryx2's folders.
+    Clean(doctor::CleanArgs),
     /// A stand-in motion reference unit: a scenario or a recording as TSS1 or NMEA over UDP.
     MruSim(mru_sim::MruSimArgs),
     /// Latency and jitter of the 1 kHz loop against this machine's own floor, in one run.
@@ -46,6 +52,8 @@ fn main() -> std::process::ExitCode {
         Cmd::Run(args) => run::main(args),
         Cmd::Ctl(args) => ctl::main(args),
         Cmd::MruSim(args) => mru_sim::main(args),
+        Cmd::Doctor(args) => doctor::doctor(args),
+        Cmd::Clean(args) => doctor::clean(args),
         Cmd::Bench(args) => bench::main(args),
         Cmd::BenchPong(args) => bench_transport::pong(args),
     };

@@ -76,16 +76,13 @@ pub fn main(args: RunArgs) -> Result<()> {
             );
         }
     }
-    // A previous group killed mid-run leaves its nodes behind: clean them before creating ours.
-    let (cleaned, failed) = ahc_ipc::cleanup_dead_nodes();
-    if cleaned + failed > 0 {
+    // A previous group killed mid-run leaves its nodes (and, if killed while creating a service,
+    // an unfinished service description) behind: remove them before creating ours.
+    let left = ahc_ipc::scan_leftovers(true);
+    if !left.is_empty() {
         println!(
-            "ahc run: removed the resources of {cleaned} dead iceoryx2 node(s){}",
-            if failed > 0 {
-                format!(", {failed} could not be cleaned")
-            } else {
-                String::new()
-            }
+            "ahc run: {}",
+            crate::doctor::describe_leftovers(&left, true)
         );
     }
     let _ = std::fs::remove_file(out.join("summary.json"));

@@ -179,3 +179,38 @@ fn bump_test_runs_open_loop() {
         .collect();
     assert!(last[4] > 0.0 && last[8] < 0.0, "{last:?}");
 }
+
+/// A service description left unfinished by a process killed while creating it (iceoryx2 then
+/// refuses that service for good): `ahc doctor` reports it by name, `ahc clean` removes it.
+#[test]
+fn doctor_reports_and_clean_removes_an_unfinished_service() {
+    let dir = std::path::Path::new("/tmp/iceoryx2/services");
+    std::fs::create_dir_all(dir).unwrap();
+    let name = format!("ahc-leftover-test-{}/heave", std::process::id());
+    let f = dir.join(format!(
+        "iox2_{:040x}.service",
+        0xdead_0000_0000_u64 + u64::from(std::process::id())
+    ));
+    std::fs::write(
+        &f,
+        format!("service_hash = \"x\"\nservice_name = \"{name}\"\n"),
+    )
+    .unwrap();
+    // Old enough to be a leftover, not a creation in progress.
+    let st = Command::new("touch")
+        .args(["-d", "1 minute ago"])
+        .arg(&f)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let o = ahc().arg("doctor").output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(
+        text.contains("unfinished service description") && text.contains(&name),
+        "{text}"
+    );
+    let o = ahc().arg("clean").output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(o.status.success() && text.contains(&name), "{text}");
+    assert!(!f.exists());
+}

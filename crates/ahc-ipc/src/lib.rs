@@ -280,3 +280,110 @@ pub fn running_groups() -> Vec<String> {
     out.dedup();
     out
 }
+
+/// Leftovers of killed processes that iceoryx2's own dead-node cleanup does not remove.
+#[derive(Debug, Default, Clone, PartialEq)]
+pub struct Leftovers {
+    /// Dead nodes whose resources were removed, and those that could not be (lock held).
+    pub dead_nodes_cleaned: usize,
+    pub dead_nodes_failed: usize,
+    /// Service descriptions that were never finished (a process killed while creating the
+    /// service: iceoryx2 then refuses the service for good, `HangsInCreation`), with the service
+    /// name when the file has one.
+    pub unfinished_services: Vec<(std::path::PathBuf, Option<String>)>,
+    /// Empty iceoryx2 files in the shared-memory folder (one made every later node creation hang
+    /// in dead-node cleanup on this VM).
+    pub empty_files: Vec<std::path::PathBuf>,
+    /// Services of groups (`ahc-<pid>/…`) whose launcher is no longer running.
+    pub orphaned_groups: Vec<String>,
+}
+
+impl Leftovers {
+    pub fn is_empty(&self) -> bool {
+        self.dead_nodes_cleaned + self.dead_nodes_failed == 0
+            && self.unfinished_services.is_empty()
+            && self.empty_files.is_empty()
+            && self.orphaned_groups.is_empty()
+    }
+}
+
+/// A file this old cannot still be in the middle of its creation (which takes milliseconds).
+const LEFTOVER_AGE: Duration = Duration::from_secs(5);
+
+/// Finds (and with `remove`, removes) the leftovers of killed groups: dead nodes (bounded wait
+/// for their locks), unfinished service descriptions, empty iceoryx2 files, services of groups
+/// whose launcher is gone. Only files older than 5 s are touched, so a group starting right now
+/// is safe. Never blocks for more than about a second per dead node.
+pub fn scan_leftovers(remove: bool) -> Leftovers {
+    set_log_level_from_env_or(LogLevel::Error);
+    let mut out = Leftovers::default();
+    if remove {
+        (out.dead_nodes_cleaned, out.dead_nodes_failed) = cleanup_dead_nodes();
+    } else {
+        let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+            if let NodeState::Dead(_) = state {
+                out.dead_nodes_failed += 1;
+            }
+            CallbackProgression::Continue
+        });
+    }
+    let global = &Config::global_config().global;
+    let prefix = global.prefix.to_string();
+    let old = |m: &std::fs::Metadata| {
+        m.modified().ok().and_then(|t| t.elapsed().ok()) >= Some(LEFTOVER_AGE)
+    };
+    let service_dir = std::path::PathBuf::from(global.service_dir().to_string());
+    for e in std::fs::read_dir(&service_dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+    {
+        let path = e.path();
+        let Ok(meta) = e.metadata() else { continue };
+        // A finished description is made read-only; one still writable (or empty) is unfinished.
+        if !meta.is_file() || !old(&meta) || (meta.permissions().readonly() && meta.len() > 0) {
+            continue;
+        }
+        let name = std::fs::read_to_string(&path).ok().and_then(|t| {
+            t.lines()
+                .find_map(|l| l.strip_prefix("service_name = "))
+                .map(|n| n.trim_matches('"').to_string())
+        });
+        if remove {
+            let _ = std::fs::remove_file(&path);
+        }
+        out.unfinished_services.push((path, name));
+    }
+    for dir in ["/dev/shm", &global.root_path().to_string()] {
+        for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+            let path = e.path();
+            let Ok(meta) = e.metadata() else { continue };
+            let ours = e.file_name().to_string_lossy().starts_with(&prefix);
+            if ours && meta.is_file() && meta.len() == 0 && old(&meta) {
+                if remove {
+                    let _ = std::fs::remove_file(&path);
+                }
+                out.empty_files.push(path);
+            }
+        }
+    }
+    // Groups named after their launcher's pid whose launcher is gone (their nodes are dead and were
+    // cleaned above, so their services are normally gone too; any left are listed here).
+    let mut groups = Vec::new();
+    let _ = ipc::Service::list(Config::global_config(), |s| {
+        let name = s.static_details.name().as_str().to_string();
+        if let Some((prefix, _)) = name.split_once('/')
+            && let Some(pid) = prefix
+                .strip_prefix("ahc-")
+                .and_then(|p| p.parse::<u32>().ok())
+            && !std::path::Path::new(&format!("/proc/{pid}")).exists()
+        {
+            groups.push(prefix.to_string());
+        }
+        CallbackProgression::Continue
+    });
+    groups.sort();
+    groups.dedup();
+    out.orphaned_groups = groups;
+    out
+}

@@ -157,10 +157,33 @@ impl Context {
         Some(st)
     }
 
+    /// Guards a step that iceoryx2 can get stuck in (node creation waiting on a dead node's lock,
+    /// a service another process left half-created): if the guard is not dropped within
+    /// `connect_timeout_s`, the process says what it was doing and exits with status 3 instead
+    /// of hanging. The launcher reports the exit.
+    pub fn watchdog(&self, what: &'static str) -> Watchdog {
+        let (tx, rx) = std::sync::mpsc::channel::<()>();
+        let name = self.name;
+        let timeout = std::time::Duration::from_secs_f64(self.run.connect_timeout_s);
+        std::thread::spawn(move || {
+            if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(timeout) {
+                eprintln!(
+                    "{name}: {what} did not finish within {:.0} s: iceoryx2 is stuck on a leftover of a killed process; run `ahc clean` (or `ahc doctor`) and start again",
+                    timeout.as_secs_f64()
+                );
+                std::process::exit(3);
+            }
+        });
+        Watchdog(tx)
+    }
+
     pub fn say(&self, msg: impl std::fmt::Display) {
         eprintln!("{}: {msg}", self.name);
     }
 }
+
+/// See [`Context::watchdog`]; dropping it disarms it.
+pub struct Watchdog(#[allow(dead_code)] std::sync::mpsc::Sender<()>);
 
 /// Why a lockstep wait ended without the sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
