@@ -40,8 +40,10 @@ struct Ring<T> {
 }
 
 const RING: usize = 4096;
-/// Safe-state episodes listed in the summary (the first ones; the count of ticks is separate).
+/// Safe-state and brake episodes listed in the summary (the first ones; the count is separate).
 const MAX_EPISODES: usize = 100;
+/// The record on disk is at most this old: trace rows flushed and `status.json` rewritten, ns.
+const FLUSH_NS: u64 = 1_000_000_000;
 
 impl<T: Copy + HasSeq> Ring<T> {
     fn new() -> Self {
@@ -60,16 +62,45 @@ impl<T: Copy + HasSeq> Ring<T> {
     fn get(&self, k: u64) -> Option<T> {
         self.slots[(k as usize) % RING].filter(|v| v.seq() == k)
     }
-    fn drain(&mut self, sub: &ahc_ipc::Sub<T>) -> bool
+    /// Takes every sample waiting on `sub`, each also shown to `see` (in arrival order).
+    fn drain(&mut self, sub: &ahc_ipc::Sub<T>, mut see: impl FnMut(&T)) -> bool
     where
         T: ahc_ipc::Topic,
     {
         let mut any = false;
         while let Some(v) = ahc_ipc::next(sub) {
+            see(&v);
             self.put(v);
             any = true;
         }
         any
+    }
+}
+
+/// On/off episodes of a flag carried by every sample of a topic (the controller's safe state, the
+/// plant's brake): `[first tick on, first tick off again]`, the first [`MAX_EPISODES`] of them.
+#[derive(Default)]
+struct Episodes {
+    list: Vec<[Option<u64>; 2]>,
+    on: bool,
+    count: u64,
+}
+
+impl Episodes {
+    fn see(&mut self, on: bool, seq: u64) {
+        if on && !self.on {
+            self.count += 1;
+            if self.list.len() < MAX_EPISODES {
+                self.list.push([Some(seq), None]);
+            }
+        } else if !on
+            && self.on
+            && let Some(e) = self.list.last_mut()
+            && e[1].is_none()
+        {
+            e[1] = Some(seq);
+        }
+        self.on = on;
     }
 }
 
@@ -144,7 +175,8 @@ fn main() -> Result<()> {
     let mut last_heave: Option<HeaveSample> = None;
     let mut plant_brake_tick: Option<u64> = None;
     let mut controller_safe_tick: Option<u64> = None;
-    let mut safe_episodes: Vec<[Option<u64>; 2]> = Vec::with_capacity(MAX_EPISODES);
+    let (mut safe_eps, mut brake_eps) = (Episodes::default(), Episodes::default());
+    let mut next_flush = now_ns() + FLUSH_NS;
     // Controller changes as the telemetry reports them, and ζ / Δmax per controller segment.
     let names: Vec<String> = run.bank.iter().map(|c| c.name.clone()).collect();
     let name = |i: u32| {
@@ -171,7 +203,10 @@ fn main() -> Result<()> {
     let idle_limit_ns: u64 = 2_000_000_000;
 
     loop {
-        let got = rh.drain(&h_sub) | rp.drain(&p_sub) | rc.drain(&c_sub) | rt.drain(&t_sub);
+        let got = rh.drain(&h_sub, |_| {})
+            | rp.drain(&p_sub, |p| brake_eps.see(p.brake != 0, p.seq))
+            | rc.drain(&c_sub, |_| {})
+            | rt.drain(&t_sub, |t| safe_eps.see(t.safe_state != 0, t.seq));
         if got {
             last_activity = now_ns();
         }
@@ -323,17 +358,6 @@ fn main() -> Result<()> {
             if t.safe_state != 0 && controller_safe_tick.is_none() {
                 controller_safe_tick = Some(k);
             }
-            // Safe-state episodes of the recorded rows: [first tick, first tick out of it).
-            let was = last_tel.is_some_and(|l| l.safe_state != 0);
-            if t.safe_state != 0 && !was && safe_episodes.len() < MAX_EPISODES {
-                safe_episodes.push([Some(k), None]);
-            } else if t.safe_state == 0
-                && was
-                && let Some(e) = safe_episodes.last_mut()
-                && e[1].is_none()
-            {
-                e[1] = Some(k);
-            }
             last_tel = Some(t);
             k += 1;
             advanced = true;
@@ -353,11 +377,31 @@ fn main() -> Result<()> {
         {
             controller_safe_tick = Some(n);
         }
-        if advanced && ctx.mode == Mode::Lockstep {
+        if now_ns() >= next_flush {
+            // A SIGKILL of anyone, this process included, loses at most the last second.
+            next_flush = now_ns() + FLUSH_NS;
+            trace.flush()?;
+            let status = serde_json::json!({
+                "complete": false,
+                "state": "running",
+                "ticks_planned": ctx.ticks,
+                "rows_recorded": k - missing_rows,
+                "rows_missing": missing_rows,
+                "t_s": k as f64 * TICK_S,
+                "last_window": windows.last(),
+                "controller_safe_state_episodes": safe_eps.list,
+                "plant_brake_episodes": brake_eps.list,
+                "last_seq": { "heave": rh.newest, "plant": rp.newest, "command": rc.newest, "telemetry": rt.newest },
+            });
+            write_atomic(&ctx.out.join("status.json"), status.to_string().as_bytes())?;
+        }
+        // Every 10 ms in realtime, every row in lockstep: the feeder's back-pressure there, the
+        // launcher's heartbeat of this process.
+        if advanced || ctx.mode == Mode::Realtime {
             send(
                 &progress,
                 Progress {
-                    seq: k - 1,
+                    seq: k.saturating_sub(1),
                     t_ns: now_ns(),
                 },
             );
@@ -459,7 +503,11 @@ fn main() -> Result<()> {
         "samples_received": { "heave": rh.received, "plant": rp.received, "command": rc.received, "telemetry": rt.received },
         "controller_safe_state_tick": controller_safe_tick,
         "t0_ns": t0_ns,
-        "controller_safe_state_episodes": safe_episodes,
+        "controller_safe_state_episodes": safe_eps.list,
+        "controller_safe_state_episode_count": safe_eps.count,
+        "plant_brake_episodes": brake_eps.list,
+        "plant_brake_episode_count": brake_eps.count,
+        "last_seq": { "heave": rh.newest, "plant": rp.newest, "command": rc.newest, "telemetry": rt.newest },
         "plant_brake_tick": plant_brake_tick,
         "stale_inputs": tel.stale_inputs,
         "rejected_nonfinite": tel.rejected_nonfinite,
@@ -489,6 +537,12 @@ fn main() -> Result<()> {
         }
     }
     json.write(&ctx.out)?;
+    write_atomic(
+        &ctx.out.join("status.json"),
+        serde_json::json!({ "complete": complete, "state": "finished" })
+            .to_string()
+            .as_bytes(),
+    )?;
     let title = format!(
         "{} — {} ({}): ζ = {:.2} %, Δmax = {:.3} m",
         run.scenario.name,

@@ -169,6 +169,14 @@ fn main() -> Result<()> {
     }
     if let Source::Mru(m) = &source {
         ctx.say(mru::totals(&m.counters));
+        // Written then renamed, like every file of the run folder.
+        let (tmp, dst) = (ctx.out.join("mru.json.tmp"), ctx.out.join("mru.json"));
+        if let Err(e) = std::fs::create_dir_all(&ctx.out)
+            .and_then(|_| std::fs::write(&tmp, mru::totals_json(&m.counters, m.delay_s)))
+            .and_then(|_| std::fs::rename(&tmp, &dst))
+        {
+            ctx.say(format!("{}: {e}", dst.display()));
+        }
     }
     if matches!(
         ctx.run.mru.as_ref().map(|m| &m.source),

@@ -356,6 +356,22 @@ pub fn report(
     })
 }
 
+/// The counts by kind as JSON (`mru.json` in the run folder).
+pub fn totals_json(c: &Counters, delay_s: f64) -> String {
+    let s = c.snapshot();
+    let kinds: Vec<String> = Reject::ALL
+        .iter()
+        .map(|r| format!("\"{}\": {}", r.name(), s[r.index()]))
+        .collect();
+    format!(
+        "{{\n  \"accepted\": {},\n  \"dropped\": {},\n  \"dropped_by_kind\": {{ {} }},\n  \"lost_to_full_queue\": {},\n  \"delay_s\": {delay_s}\n}}\n",
+        c.accepted.load(Relaxed),
+        c.total(),
+        kinds.join(", "),
+        c.queue_full.load(Relaxed)
+    )
+}
+
 /// The counts by kind, for the closing line.
 pub fn totals(c: &Counters) -> String {
     let s = c.snapshot();

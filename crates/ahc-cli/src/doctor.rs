@@ -64,8 +64,7 @@ pub fn clean(_: CleanArgs) -> Result<()> {
     println!("ahc clean: {}", describe_leftovers(&l, true));
     if l.dead_nodes_failed > 0 || !l.orphaned_groups.is_empty() {
         println!(
-            "  what is left belongs to processes that may still be running (see `ahc doctor`); stop them, or remove the files in {} by hand",
-            "/tmp/iceoryx2 and /dev/shm (iox2_*)"
+            "  what is left belongs to processes that may still be running (see `ahc doctor`); stop them, or remove the files in /tmp/iceoryx2 and /dev/shm (iox2_*) by hand"
         );
     }
     Ok(())
@@ -171,7 +170,7 @@ pub fn doctor(_: DoctorArgs) -> Result<()> {
     let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
     // SAFETY: statvfs fills the struct; the path is a valid C string.
     let ok = unsafe { libc::statvfs(c"/dev/shm".as_ptr(), &mut st) } == 0;
-    let free_mib = st.f_bavail as u64 * st.f_frsize as u64 >> 20;
+    let free_mib = (st.f_bavail as u64 * st.f_frsize as u64) >> 20;
     failed |= if !ok {
         line(
             Verdict::Fail,

@@ -203,6 +203,8 @@ pub fn main(args: RunArgs) -> Result<()> {
         });
     }
     println!("ahc run: all four connected; running (Ctrl-C stops)");
+    let ticks = (run.scenario.duration_s / crate::sim::TICK_S).round() as u64;
+    let mut heartbeat = Heartbeat::new(&prefix, t0, run.heartbeat_timeout_s, ticks)?;
 
     let mut failure: Option<String> = None;
     let mut signalled = false;
@@ -219,6 +221,14 @@ pub fn main(args: RunArgs) -> Result<()> {
         }
         if let Some(f) = poll_children(&mut procs) {
             failure = Some(f);
+            break;
+        }
+        if !signalled && let Some((i, f)) = heartbeat.check(&procs) {
+            // A hung process cannot stop itself cleanly: end it, so that it does not wake up and
+            // publish stale ticks into the record; the others stop normally below.
+            // SAFETY: plain syscall on our own child.
+            unsafe { libc::kill(procs[i].child.id() as i32, libc::SIGKILL) };
+            failure = Some(format!("{f}; killed it"));
             break;
         }
         if procs[0].status.is_some_and(|s| s.success()) {
@@ -245,6 +255,13 @@ pub fn main(args: RunArgs) -> Result<()> {
         let s = p.status.map_or("?".into(), describe_status);
         println!("ahc run: {} {s}", p.name);
     }
+    if procs[0].status.is_some_and(|s| !s.success()) {
+        // The monitor died: keep what it had flushed (at most a second old), marked incomplete.
+        match salvage_record(&out, failure.as_deref().unwrap_or("the monitor failed")) {
+            Ok(msg) => println!("ahc run: {msg}"),
+            Err(e) => println!("ahc run: the record could not be salvaged: {e:#}"),
+        }
+    }
     let summary_path = out.join("summary.json");
     match std::fs::read_to_string(&summary_path) {
         Ok(text) => print_headline(&text, &out),
@@ -259,6 +276,122 @@ pub fn main(args: RunArgs) -> Result<()> {
         None if procs.iter().all(|p| p.status.is_some_and(|s| s.success())) => Ok(()),
         None => bail!("a process of the group failed (see above)"),
     }
+}
+
+/// Liveness of the four processes through iceoryx2: each publishes on its topic at least every
+/// 10 ms while it runs (heave, plant, telemetry: every tick; the monitor's progress: every drain).
+/// One that publishes nothing for `heartbeat_timeout_s` is hung (stopped by a signal, stuck in a
+/// loop or a lock), which its exit status would never show. The peers' own stale-sample checks
+/// bring the safe state within 3 ticks; this tells the operator which process and stops the group.
+struct Heartbeat {
+    _group: ahc_ipc::Group,
+    heave: ahc_ipc::Sub<ahc_msg::HeaveSample>,
+    plant: ahc_ipc::Sub<ahc_msg::PlantSample>,
+    telemetry: ahc_ipc::Sub<ahc_msg::Telemetry>,
+    progress: ahc_ipc::Sub<ahc_msg::Progress>,
+    /// Per process (in `PROCESSES` order): last time something came, ns; its newest seq.
+    seen: [(u64, u64); 4],
+    timeout_ns: u64,
+    ticks: u64,
+}
+
+impl Heartbeat {
+    fn new(prefix: &str, t0: u64, timeout_s: f64, ticks: u64) -> Result<Self> {
+        let g = ahc_ipc::Group::join(prefix, "ahc-run")?;
+        let sub_heave = g.subscriber(&g.service::<ahc_msg::HeaveSample>()?)?;
+        let sub_plant = g.subscriber(&g.service::<ahc_msg::PlantSample>()?)?;
+        let sub_tel = g.subscriber(&g.service::<ahc_msg::Telemetry>()?)?;
+        let sub_prog = g.subscriber(&g.service::<ahc_msg::Progress>()?)?;
+        // Nothing is due before t_0; allow the start a second more.
+        let start = t0 + 1_000_000_000;
+        Ok(Self {
+            _group: g,
+            heave: sub_heave,
+            plant: sub_plant,
+            telemetry: sub_tel,
+            progress: sub_prog,
+            seen: [(start, 0); 4],
+            timeout_ns: (timeout_s * 1e9) as u64,
+            ticks,
+        })
+    }
+
+    /// The first process found hung, if any: its index and a description.
+    fn check(&mut self, procs: &[Proc]) -> Option<(usize, String)> {
+        let now = ahc_rt::now_ns();
+        let newest = [
+            ahc_ipc::latest(&self.progress).map(|p| p.seq),
+            ahc_ipc::latest(&self.plant).map(|p| p.seq),
+            ahc_ipc::latest(&self.telemetry).map(|t| t.seq),
+            ahc_ipc::latest(&self.heave).map(|h| h.seq),
+        ];
+        for (i, n) in newest.into_iter().enumerate() {
+            if let Some(seq) = n {
+                self.seen[i] = (now.max(self.seen[i].0), seq);
+            }
+            let (t, seq) = self.seen[i];
+            // Near the planned end a process stops publishing by design.
+            let finished = seq + 100 >= self.ticks;
+            if procs[i].status.is_none() && !finished && now > t + self.timeout_ns {
+                let pid = procs[i].child.id();
+                let state = std::fs::read_to_string(format!("/proc/{pid}/stat"))
+                    .ok()
+                    .and_then(|s| {
+                        s.rsplit_once(')')
+                            .and_then(|(_, r)| r.split_whitespace().next().map(str::to_string))
+                    })
+                    .map(|c| match c.as_str() {
+                        "T" | "t" => "stopped by a signal".to_string(),
+                        "D" => "in uninterruptible sleep".into(),
+                        "R" => "running but not publishing".into(),
+                        other => format!("state {other}"),
+                    })
+                    .unwrap_or_else(|| "state unknown".into());
+                return Some((
+                    i,
+                    format!(
+                        "{} (pid {pid}) has published nothing for {:.2} s (heartbeat timeout; {state}): hung",
+                        procs[i].name,
+                        (now - t) as f64 * 1e-9
+                    ),
+                ));
+            }
+        }
+        None
+    }
+}
+
+/// After the monitor's death: `trace.csv.tmp` (whole rows, flushed every second) becomes
+/// `trace.csv`, and `summary.json` is written from the monitor's last `status.json`, with
+/// `complete: false` and why the run ended. Both by write-then-rename.
+fn salvage_record(out: &Path, why: &str) -> Result<String> {
+    let tmp = out.join("trace.csv.tmp");
+    let rows = if tmp.exists() {
+        let text = std::fs::read_to_string(&tmp)?;
+        std::fs::rename(&tmp, out.join("trace.csv"))?;
+        text.lines().count().saturating_sub(1)
+    } else {
+        0
+    };
+    let mut status: serde_json::Value = std::fs::read_to_string(out.join("status.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_else(|| serde_json::json!({}));
+    let t_s = status.get("t_s").and_then(|v| v.as_f64()).unwrap_or(0.0);
+    let group = serde_json::json!({
+        "complete": false,
+        "ended": why,
+        "rows_in_trace": rows,
+        "last_status": status.take(),
+    });
+    let summary = serde_json::json!({ "duration_s": t_s, "group": group });
+    ahc_report::write_atomic(
+        &out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    Ok(format!(
+        "record salvaged: {rows} rows in trace.csv (up to t = {t_s:.1} s), summary.json marked incomplete"
+    ))
 }
 
 /// One line to a child's stdin (the handshake, STOP, forwarded telegrams); a child that is gone
@@ -324,6 +457,8 @@ fn stop_group(pgid: i32, procs: &mut [Proc]) {
         p.stdin.take();
     }
     signal_group(pgid, libc::SIGTERM);
+    // A process stopped by SIGSTOP acts on the SIGTERM only once continued.
+    signal_group(pgid, libc::SIGCONT);
     let t = Instant::now();
     while t.elapsed() < Duration::from_secs(3) {
         let _ = poll_children(procs);
@@ -354,11 +489,12 @@ fn print_headline(text: &str, out: &Path) {
             f("/delta_max_m").unwrap_or(f64::NAN),
             f("/duration_s").unwrap_or(0.0)
         ),
-        None => println!(
+        None if f("/duration_s").unwrap_or(0.0) < f("/eval_start_s").unwrap_or(0.0) => println!(
             "  ζ and Δmax: none, the run ended ({:.1} s) before the evaluation window (from {} s)",
             f("/duration_s").unwrap_or(0.0),
             f("/eval_start_s").unwrap_or(0.0)
         ),
+        None => println!("  ζ and Δmax: none (no evaluated samples: see summary.json)"),
     }
     if v.get("timing").is_some() {
         println!(
@@ -376,7 +512,12 @@ fn print_headline(text: &str, out: &Path) {
         );
     }
     if let Some(g) = v.get("group") {
-        if g.get("complete") == Some(&serde_json::Value::Bool(false)) {
+        if let Some(why) = g.get("ended").and_then(|e| e.as_str()) {
+            println!(
+                "  INCOMPLETE run ({why}): {} rows kept in trace.csv",
+                g["rows_in_trace"]
+            );
+        } else if g.get("complete") == Some(&serde_json::Value::Bool(false)) {
             println!(
                 "  INCOMPLETE run: {} of {} ticks recorded",
                 g["rows_recorded"], g["ticks_planned"]

@@ -2,106 +2,16 @@
 //! Realtime tests check that things flowed and were recorded, never how fast (timing is for
 //! `ahc bench`). Tests here run one at a time: two realtime groups would share the pinned core.
 
+mod common;
+
+use common::*;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
-
-fn cfg_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../config"))
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ahc-group-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// A run file in `dir` for `scenario` (name in config/ or a path), `duration_s`, `mode`.
-fn run_file(dir: &Path, scenario: &str, duration_s: f64, mode: &str) -> PathBuf {
-    let c = cfg_dir();
-    let scen = if scenario.ends_with(".toml") {
-        scenario.to_string()
-    } else {
-        format!("{}/scenarios/{scenario}.toml", c.display())
-    };
-    let text = std::fs::read_to_string(c.join("default.toml"))
-        .unwrap()
-        .replace("scenario = \"seapath\"", &format!("scenario = \"{scen}\""))
-        .replace(
-            "controller = \"adrc\"",
-            &format!("controller = \"{}/controllers/adrc.toml\"", c.display()),
-        )
-        .replace(
-            "plant = \"plant.toml\"",
-            &format!("plant = \"{}/plant.toml\"", c.display()),
-        )
-        .replace(
-            "duration_s = 60.0 ",
-            &format!("duration_s = {duration_s:?} "),
-        )
-        .replace("mode = \"realtime\"", &format!("mode = \"{mode}\""))
-        .replace(
-            "\"adrc\", \"adrc-start\"",
-            &format!(
-                "\"{0}/controllers/adrc.toml\", \"{0}/controllers/adrc-start.toml\"",
-                c.display()
-            ),
-        )
-        .replace(
-            "\"pid-no-overshoot\", \"pid-overshoot\"",
-            &format!(
-                "\"{0}/controllers/pid-no-overshoot.toml\", \"{0}/controllers/pid-overshoot.toml\"",
-                c.display()
-            ),
-        )
-        .replace(
-            "\"adrc-paper-table3\"",
-            &format!("\"{}/controllers/adrc-paper-table3.toml\"", c.display()),
-        );
-    let p = dir.join("run.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-/// A short sine whose evaluation starts at 1 s, for realtime runs of a few seconds.
-fn short_sine(dir: &Path) -> String {
-    let p = dir.join("short-sine.toml");
-    std::fs::write(&p, "description = \"sine for short tests\"\nduration_s = 10.0\neval_start_s = 1.0\n[heave]\nkind = \"sine\"\namplitude_m = 0.5\nperiod_s = 10.0\n").unwrap();
-    p.display().to_string()
-}
-
-fn ahc() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_ahc"))
-}
-
-fn json(p: &Path) -> serde_json::Value {
-    serde_json::from_str(
-        &std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())),
-    )
-    .unwrap()
-}
-
-/// `ahc run RUN --out OUT`, which must succeed (its output shown if it does not).
-fn run_ok(run: &Path, out: &Path) {
-    let o = ahc()
-        .arg("run")
-        .arg(run)
-        .arg("--out")
-        .arg(out)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
 
 fn lockstep_equals_sim(scenario: &str, duration_s: f64) {
     let dir = tmp(&format!("ls-{scenario}"));
@@ -237,66 +147,14 @@ fn realtime_run_records_every_topic_and_a_complete_folder() {
 fn kill_during_run(victim: &str) -> (bool, String, Option<serde_json::Value>) {
     let dir = tmp(&format!("kill-{victim}"));
     let run = run_file(&dir, &short_sine(&dir), 8.0, "realtime");
-    let out = dir.join("out");
-    let mut child = ahc()
-        .arg("run")
-        .arg(&run)
-        .arg("--out")
-        .arg(&out)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let stdout = BufReader::new(child.stdout.take().unwrap());
-    let mut text = String::new();
-    let mut pid: Option<i32> = None;
-    let mut running_since: Option<Instant> = None;
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        for l in stdout.lines().map_while(Result::ok) {
-            if tx.send(l).is_err() {
-                return;
-            }
-        }
-    });
-    let t0 = Instant::now();
-    loop {
-        match rx.recv_timeout(Duration::from_millis(10)) {
-            Ok(l) => {
-                if let Some(rest) = l.strip_prefix(&format!("ahc run: started {victim} (pid ")) {
-                    pid = rest.trim_end_matches(')').parse().ok();
-                }
-                if l.contains("all four connected") {
-                    running_since = Some(Instant::now());
-                }
-                text.push_str(&l);
-                text.push('\n');
-            }
-            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => break,
-            Err(_) => {}
-        }
-        if let (Some(p), Some(t)) = (pid, running_since)
-            && t.elapsed() > Duration::from_millis(1500)
-        {
-            // SAFETY: plain syscall on a child of the launcher we started.
-            unsafe { libc_kill(p, 9) };
-            pid = None;
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(30),
-            "the launcher did not stop:\n{text}"
-        );
-    }
-    let status = child.wait().unwrap();
-    let summary = std::fs::read_to_string(out.join("summary.json"))
-        .ok()
-        .map(|t| serde_json::from_str(&t).unwrap());
-    (status.success(), text, summary)
-}
-
-unsafe extern "C" {
-    #[link_name = "kill"]
-    fn libc_kill(pid: i32, sig: i32) -> i32;
+    let r = signal_during_run(
+        &run,
+        &dir.join("out"),
+        victim,
+        9,
+        Duration::from_millis(1500),
+    );
+    (r.ok, r.text, r.summary)
 }
 
 #[test]
@@ -684,8 +542,11 @@ fn mru_sim_over_udp_drives_the_group_and_its_loss_brings_the_safe_state() {
     let t0 = g["t0_ns"].as_u64().unwrap();
     let delay = g["heave"]["delay_s"].as_f64().unwrap();
     assert!((delay - (0.06 + 2f64.sqrt() / (4.0 * std::f64::consts::PI))).abs() < 1e-9);
-    // 120 telegrams sent, every 50th corrupted in its metre digit: 2 outliers dropped.
-    assert_eq!(g["heave"]["telegrams_rejected"], 2, "{g}");
+    // 120 telegrams sent, every 50th corrupted in its metre digit: 2 outliers dropped. (A
+    // loaded machine can bunch datagrams up; those are counted as bursts, not here.)
+    let m = json(&out.join("mru.json"));
+    assert_eq!(m["dropped_by_kind"]["outlier"], 2, "{m}");
+    assert_eq!(g["heave"]["telegrams_rejected"], m["dropped"], "{m}");
 
     // What was sent, on the group's clock: the sine at 20 Hz from sim_t0, rounded to TSS1's cm.
     let w = 2.0 * std::f64::consts::PI / 10.0;

@@ -512,6 +512,8 @@ pub struct RunConfig {
     pub out: PathBuf,
     pub stale_ticks: u32,
     pub connect_timeout_s: f64,
+    /// s; see `raw::RunFile::heartbeat_timeout_s`.
+    pub heartbeat_timeout_s: f64,
     pub controller_rt: raw::ControllerRt,
     /// Real-time settings of mru-feeder and plant-process.
     pub peers_rt: raw::ControllerRt,
@@ -735,6 +737,20 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
             "must be a finite number > 0",
         ));
     }
+    let stale_s = f64::from(r.stale_ticks) * tick_s;
+    if !(r.heartbeat_timeout_s.is_finite()
+        && r.heartbeat_timeout_s > stale_s
+        && r.heartbeat_timeout_s <= 60.0)
+    {
+        return Err(invalid(
+            file,
+            "heartbeat_timeout_s",
+            format!(
+                "must be longer than stale_ticks ({stale_s} s: the peers' own detection comes first) and at most 60 s (got {})",
+                r.heartbeat_timeout_s
+            ),
+        ));
+    }
     for (table, rt) in [
         ("controller_rt", &r.controller_rt),
         ("peers_rt", &r.peers_rt),
@@ -795,6 +811,7 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
         out: PathBuf::from(r.out),
         stale_ticks: r.stale_ticks,
         connect_timeout_s: r.connect_timeout_s,
+        heartbeat_timeout_s: r.heartbeat_timeout_s,
         controller_rt: r.controller_rt,
         peers_rt: r.peers_rt,
         phases_us: [ph.feeder, ph.controller, ph.plant],

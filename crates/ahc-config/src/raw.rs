@@ -244,6 +244,8 @@ pub struct RunFile {
     pub out: String,
     pub stale_ticks: u32,
     pub connect_timeout_s: f64,
+    /// A process that publishes nothing for this long is hung (the launcher stops the group), s.
+    pub heartbeat_timeout_s: f64,
     pub controller_rt: ControllerRt,
     pub peers_rt: ControllerRt,
     pub phases_us: Phases,

@@ -84,23 +84,35 @@ pub struct TraceWriter {
     out: std::io::BufWriter<std::fs::File>,
     tmp: PathBuf,
     path: PathBuf,
+    /// One row, formatted here first, so that the file only ever receives whole rows.
+    line: String,
 }
 
 impl TraceWriter {
+    /// Rows go to `trace.csv.tmp` until [`TraceWriter::finish`] renames it `trace.csv`; the
+    /// temporary file holds whole rows only (each row is one write into the buffer, and the
+    /// buffer is written out between rows), so a record cut short by a kill ends at a row.
     pub fn create(dir: &Path) -> Result<Self, ReportError> {
         let path = dir.join("trace.csv");
         let tmp = dir.join("trace.csv.tmp");
         let f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
         let mut out = std::io::BufWriter::with_capacity(1 << 20, f);
         writeln!(out, "{}", TraceRow::CSV_HEADER).map_err(io(&tmp))?;
-        Ok(Self { out, tmp, path })
+        Ok(Self {
+            out,
+            tmp,
+            path,
+            line: String::with_capacity(512),
+        })
     }
 
     /// One row. Full precision (the shortest form that reads back to the same f64; `{:?}` switches
     /// to an exponent for tiny and huge values), so traces can be compared bit for bit.
     pub fn row(&mut self, r: &TraceRow) -> Result<(), ReportError> {
-        writeln!(
-            self.out,
+        use std::fmt::Write as _;
+        self.line.clear();
+        let _ = writeln!(
+            self.line,
             "{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
             r.t_s,
             r.heave_m,
@@ -114,8 +126,15 @@ impl TraceWriter {
             r.winch_speed_ref_rad_s,
             r.piston_ref_m,
             r.hydraulic_power_w
-        )
-        .map_err(io(&self.tmp))
+        );
+        self.out
+            .write_all(self.line.as_bytes())
+            .map_err(io(&self.tmp))
+    }
+
+    /// Writes the buffered rows out (whole rows: see [`TraceWriter::create`]).
+    pub fn flush(&mut self) -> Result<(), ReportError> {
+        self.out.flush().map_err(io(&self.tmp))
     }
 
     pub fn finish(mut self) -> Result<PathBuf, ReportError> {
