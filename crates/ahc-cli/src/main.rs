@@ -18,8 +18,12 @@ use clap::{Parser, Subcommand};
     about = "Active heave compensation winch: simulation and tools (Li et al. 2024)"
 )]
 struct Cli {
+    /// Print a built-in default configuration file and exit: `run` (config/default.toml) or
+    /// `plant` (config/plant.toml), without their comments.
+    #[arg(long, value_name = "FILE", num_args = 0..=1, default_missing_value = "run")]
+    print_default_config: Option<String>,
     #[command(subcommand)]
-    cmd: Cmd,
+    cmd: Option<Cmd>,
 }
 
 #[derive(Subcommand)]
@@ -47,7 +51,23 @@ enum Cmd {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    let result = match cli.cmd {
+    if let Some(which) = cli.print_default_config {
+        let file = match which.as_str() {
+            "run" => ahc_config::DefaultFile::Run,
+            "plant" => ahc_config::DefaultFile::Plant,
+            other => {
+                eprintln!("ahc: --print-default-config {other}: must be run or plant");
+                return std::process::ExitCode::FAILURE;
+            }
+        };
+        print!("{}", ahc_config::default_toml(file));
+        return std::process::ExitCode::SUCCESS;
+    }
+    let Some(cmd) = cli.cmd else {
+        eprintln!("ahc: give a command (ahc --help lists them)");
+        return std::process::ExitCode::FAILURE;
+    };
+    let result = match cmd {
         Cmd::Sim(args) => sim::main(args),
         Cmd::Run(args) => run::main(args),
         Cmd::Ctl(args) => ctl::main(args),

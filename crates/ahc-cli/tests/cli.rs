@@ -214,3 +214,29 @@ fn doctor_reports_and_clean_removes_an_unfinished_service() {
     assert!(o.status.success() && text.contains(&name), "{text}");
     assert!(!f.exists());
 }
+
+/// `--print-default-config` of every binary prints the committed config/default.toml (values; the
+/// file adds comments), and `ahc --print-default-config plant` config/plant.toml.
+#[test]
+fn every_binary_prints_the_committed_default_config() {
+    let bin = std::path::Path::new(env!("CARGO_BIN_EXE_ahc")).parent().unwrap();
+    let cfg = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config");
+    let table = |text: &str| -> toml::Table { toml::from_str(text).unwrap() };
+    let committed = table(&std::fs::read_to_string(cfg.join("default.toml")).unwrap());
+    for name in ["ahc", "mru-feeder", "rt-controller", "plant-process", "monitor"] {
+        let o = Command::new(bin.join(name))
+            .arg("--print-default-config")
+            .output()
+            .unwrap_or_else(|e| panic!("{name}: {e} (build the workspace first)"));
+        assert!(o.status.success(), "{name}");
+        assert_eq!(table(&String::from_utf8_lossy(&o.stdout)), committed, "{name}");
+    }
+    let o = ahc()
+        .args(["--print-default-config", "plant"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        table(&String::from_utf8_lossy(&o.stdout)),
+        table(&std::fs::read_to_string(cfg.join("plant.toml")).unwrap())
+    );
+}

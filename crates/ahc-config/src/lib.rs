@@ -5,9 +5,11 @@
 //! Layout of a configuration folder (the repository's `config/`):
 //! `plant.toml`, `controllers/<name>.toml`, `scenarios/<name>.toml`, `data/` (recordings).
 
+mod defaults;
 mod mru;
 pub mod raw;
 
+pub use defaults::{DefaultFile, default_plant, default_run, default_toml};
 pub use mru::{MruConfig, MruSource};
 
 use ahc_control::{

@@ -1,10 +1,10 @@
 //! The configuration files as they are written: serde structs, unknown keys refused. Units are
 //! those of the validated types (SI unless the key's comment says otherwise).
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// `plant.toml`. Keys are the symbols of the paper.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Plant {
     /// m³/rev
@@ -55,16 +55,18 @@ pub struct Plant {
     pub valve: Valve,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Valve {
     pub model: ValveKind,
     /// rad/s (second order only)
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub omega_n: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub zeta: Option<f64>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ValveKind {
     Proportional,
@@ -225,7 +227,7 @@ pub struct Bump {
 }
 
 /// A run of the process group (`config/default.toml`).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunFile {
     pub scenario: String,
@@ -234,9 +236,10 @@ pub struct RunFile {
     #[serde(default)]
     pub controllers: Vec<String>,
     /// Scripted switches and retunes.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub schedule: Vec<ScheduleEntry>,
     pub plant: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub duration_s: Option<f64>,
     pub mode: Mode,
     #[serde(default)]
@@ -250,11 +253,12 @@ pub struct RunFile {
     pub peers_rt: ControllerRt,
     pub phases_us: Phases,
     /// Heave from a motion reference unit instead of the scenario's generator.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub mru: Option<Mru>,
 }
 
 /// `[mru]` of a run file: where mru-feeder reads telegrams, and its signal path.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Mru {
     /// `udp`, `file` or `stdin`.
@@ -262,40 +266,57 @@ pub struct Mru {
     /// `tss1`, `nmea` or `auto`.
     pub format: MruFormat,
     /// UDP: `address:port` to bind, e.g. `0.0.0.0:5602`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub bind: Option<String>,
     /// File: the recording, relative to the run file's folder.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub file: Option<String>,
     /// File: rate of lines without a time stamp, Hz.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub rate_hz: Option<f64>,
     /// File: scale so that the largest |heave| of the record is this, m (instead of `scale`).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub target_max_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub scale: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub invert: Option<bool>,
     /// m
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub offset_m: Option<f64>,
     /// s
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub holdback_s: Option<f64>,
     /// Hz
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub cutoff_hz: Option<f64>,
     /// s
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub lead_s: Option<f64>,
     /// s
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub degraded_after_s: Option<f64>,
     /// s
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub timeout_s: Option<f64>,
     /// m/s
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub max_rate_m_s: Option<f64>,
     /// m/s²
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub max_acc_m_s2: Option<f64>,
     /// m
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub margin_m: Option<f64>,
     /// s
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub min_interval_s: Option<f64>,
     /// s
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub log_interval_s: Option<f64>,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum MruSource {
     Udp,
@@ -303,7 +324,7 @@ pub enum MruSource {
     Stdin,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum MruFormat {
     Tss1,
@@ -311,24 +332,27 @@ pub enum MruFormat {
     Auto,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Mode {
     Realtime,
     Lockstep,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerRt {
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub core: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub fifo_priority: Option<u8>,
     pub lock_memory: bool,
     pub dma_latency: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub timer_slack_ns: Option<u64>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Phases {
     pub feeder: u32,
@@ -336,14 +360,17 @@ pub struct Phases {
     pub plant: u32,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScheduleEntry {
     /// s from the start of the run.
     pub at_s: f64,
     /// Controller to switch to…
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub switch: Option<String>,
     /// …or `NAME.loop.param` to set to `value`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub set: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub value: Option<f64>,
 }

@@ -290,3 +290,21 @@ fn run_file_base_overlays_tables() {
     let msg = load_run(&p, 1e-3).unwrap_err().to_string();
     assert!(msg.contains("base: more than 4 levels"), "{msg}");
 }
+
+/// The committed config/default.toml and config/plant.toml hold exactly the built-in defaults
+/// (`--print-default-config`): same keys, same values, comments aside.
+#[test]
+fn committed_defaults_equal_the_built_in_ones() {
+    for (which, file) in [
+        (DefaultFile::Run, "default.toml"),
+        (DefaultFile::Plant, "plant.toml"),
+    ] {
+        let committed: toml::Table =
+            toml::from_str(&std::fs::read_to_string(config().root.join(file)).unwrap()).unwrap();
+        let printed: toml::Table = toml::from_str(&default_toml(which)).unwrap();
+        assert_eq!(committed, printed, "{file}");
+    }
+    // And what is printed loads as it is.
+    let p = write("printed-plant.toml", &default_toml(DefaultFile::Plant));
+    assert_eq!(load_plant(&p).unwrap().params(), &PlantParams::table2());
+}

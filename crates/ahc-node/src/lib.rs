@@ -33,6 +33,9 @@ pub struct ProcessArgs {
     /// Start on our own as soon as the group is connected (no launcher handshake).
     #[arg(long)]
     pub standalone: bool,
+    /// Print the built-in default run file (= config/default.toml without comments) and exit.
+    #[arg(long)]
+    pub print_default_config: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -67,6 +70,10 @@ pub struct Context {
 impl Context {
     /// Loads and validates everything; no shared memory is touched yet.
     pub fn new(name: &'static str, args: &ProcessArgs) -> Result<Self, NodeError> {
+        if args.print_default_config {
+            print!("{}", ahc_config::default_toml(ahc_config::DefaultFile::Run));
+            std::process::exit(0);
+        }
         if !args.standalone {
             ahc_rt::die_with_parent(args.parent_pid)
                 .map_err(|e| NodeError::Launcher(e.to_string()))?;
