@@ -219,17 +219,29 @@ fn doctor_reports_and_clean_removes_an_unfinished_service() {
 /// file adds comments), and `ahc --print-default-config plant` config/plant.toml.
 #[test]
 fn every_binary_prints_the_committed_default_config() {
-    let bin = std::path::Path::new(env!("CARGO_BIN_EXE_ahc")).parent().unwrap();
+    let bin = std::path::Path::new(env!("CARGO_BIN_EXE_ahc"))
+        .parent()
+        .unwrap();
     let cfg = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config");
     let table = |text: &str| -> toml::Table { toml::from_str(text).unwrap() };
     let committed = table(&std::fs::read_to_string(cfg.join("default.toml")).unwrap());
-    for name in ["ahc", "mru-feeder", "rt-controller", "plant-process", "monitor"] {
+    for name in [
+        "ahc",
+        "mru-feeder",
+        "rt-controller",
+        "plant-process",
+        "monitor",
+    ] {
         let o = Command::new(bin.join(name))
             .arg("--print-default-config")
             .output()
             .unwrap_or_else(|e| panic!("{name}: {e} (build the workspace first)"));
         assert!(o.status.success(), "{name}");
-        assert_eq!(table(&String::from_utf8_lossy(&o.stdout)), committed, "{name}");
+        assert_eq!(
+            table(&String::from_utf8_lossy(&o.stdout)),
+            committed,
+            "{name}"
+        );
     }
     let o = ahc()
         .args(["--print-default-config", "plant"])
@@ -239,4 +251,84 @@ fn every_binary_prints_the_committed_default_config() {
         table(&String::from_utf8_lossy(&o.stdout)),
         table(&std::fs::read_to_string(cfg.join("plant.toml")).unwrap())
     );
+}
+
+/// Every file of tests/bad-config/ is refused by `ahc run` with a message naming the file, the key
+/// and the reason (its `# expect:` line), before any process is started or any iceoryx2 resource
+/// of the group exists; the processes themselves refuse it the same way.
+#[test]
+fn bad_config_corpus_is_refused_before_shared_memory() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad-config");
+    let mut cases: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.extension().is_some_and(|x| x == "toml")
+                && !p.file_name().unwrap().to_string_lossy().starts_with('_')
+        })
+        .collect();
+    cases.sort();
+    assert!(cases.len() >= 30, "{} cases", cases.len());
+    let bin = std::path::Path::new(env!("CARGO_BIN_EXE_ahc"))
+        .parent()
+        .unwrap();
+    let mut failures = Vec::new();
+    for (i, case) in cases.iter().enumerate() {
+        let text = std::fs::read_to_string(case).unwrap();
+        let expect = text
+            .lines()
+            .next()
+            .and_then(|l| l.strip_prefix("# expect: "))
+            .unwrap_or_else(|| panic!("{}: no '# expect:' line", case.display()))
+            .to_string();
+        let prefix = format!("ahc-badcfg-{}-{i}", std::process::id());
+        let o = ahc()
+            .arg("run")
+            .arg(case)
+            .args(["--prefix", &prefix])
+            .output()
+            .unwrap();
+        let (out, err) = (
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr),
+        );
+        let stem = case.file_stem().unwrap().to_string_lossy().to_string();
+        // The file named: the case, the broken piece it uses, or the folder a name was looked in.
+        let names_file = err.contains(".toml") || err.contains("/scenarios");
+        if o.status.success() || !err.contains(&expect) || out.contains("started") || !names_file {
+            failures.push(format!(
+                "{stem}: expected a refusal containing {expect:?}\n  stdout: {out}\n  stderr: {err}"
+            ));
+        }
+        // Each process binary refuses it too, before it creates its node (every fourth case).
+        if i % 4 == 0 {
+            for p in ["mru-feeder", "rt-controller", "plant-process", "monitor"] {
+                let o = Command::new(bin.join(p))
+                    .arg("--config")
+                    .arg(case)
+                    .args(["--prefix", &prefix, "--standalone"])
+                    .output()
+                    .unwrap();
+                let err = String::from_utf8_lossy(&o.stderr);
+                if o.status.success() || !err.contains(&expect) {
+                    failures.push(format!("{p} on {stem}: {err}"));
+                }
+            }
+        }
+    }
+    // No service of any of these groups was ever created.
+    for e in std::fs::read_dir("/tmp/iceoryx2/services")
+        .into_iter()
+        .flatten()
+        .flatten()
+    {
+        let t = std::fs::read_to_string(e.path()).unwrap_or_default();
+        assert!(
+            !t.contains(&format!("ahc-badcfg-{}-", std::process::id())),
+            "{}: a service of a refused group exists",
+            e.path().display()
+        );
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
 }

@@ -17,9 +17,15 @@ pub fn default_run() -> raw::RunFile {
     raw::RunFile {
         scenario: "seapath".into(),
         controller: "adrc".into(),
-        controllers: ["adrc", "adrc-start", "pid-no-overshoot", "pid-overshoot", "adrc-paper-table3"]
-            .map(String::from)
-            .to_vec(),
+        controllers: [
+            "adrc",
+            "adrc-start",
+            "pid-no-overshoot",
+            "pid-overshoot",
+            "adrc-paper-table3",
+        ]
+        .map(String::from)
+        .to_vec(),
         schedule: Vec::new(),
         plant: "plant.toml".into(),
         duration_s: Some(60.0),

@@ -23,12 +23,8 @@ use std::path::{Path, PathBuf};
 /// Why a configuration was refused.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    #[error("{file}: cannot read: {source}")]
-    Read {
-        file: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    #[error("{file}: cannot read: {err}")]
+    Read { file: PathBuf, err: std::io::Error },
     #[error("{file}: {message}")]
     Parse { file: PathBuf, message: String },
     #[error("{file}: {key}: {reason}")]
@@ -56,9 +52,9 @@ fn invalid(file: &Path, key: impl Into<String>, reason: impl Into<String>) -> Co
 
 /// Reads and parses a TOML file into its raw form.
 pub fn parse_file<T: serde::de::DeserializeOwned>(file: &Path) -> Result<T, ConfigError> {
-    let text = std::fs::read_to_string(file).map_err(|source| ConfigError::Read {
+    let text = std::fs::read_to_string(file).map_err(|err| ConfigError::Read {
         file: file.to_path_buf(),
-        source,
+        err,
     })?;
     toml::from_str(&text).map_err(|e| ConfigError::Parse {
         file: file.to_path_buf(),
@@ -71,9 +67,9 @@ pub fn parse_file<T: serde::de::DeserializeOwned>(file: &Path) -> Result<T, Conf
 /// The base is looked up beside the file; paths inside it are read relative to the derived file's
 /// folder, so keep run files together in one folder.
 fn run_table(file: &Path, depth: usize) -> Result<toml::Table, ConfigError> {
-    let text = std::fs::read_to_string(file).map_err(|source| ConfigError::Read {
+    let text = std::fs::read_to_string(file).map_err(|err| ConfigError::Read {
         file: file.to_path_buf(),
-        source,
+        err,
     })?;
     let mut t: toml::Table = toml::from_str(&text).map_err(|e| ConfigError::Parse {
         file: file.to_path_buf(),
@@ -398,7 +394,8 @@ pub fn load_scenario(file: &Path, tick_s: f64) -> Result<Scenario, ConfigError> 
         }
     };
     let mut step_at_s = None;
-    let spec = match r.heave {
+    let heave = raw::Heave::from_table(&r.heave).map_err(|e| invalid(file, "heave", e))?;
+    let spec = match heave {
         raw::Heave::Still => HeaveSpec::Still,
         raw::Heave::Step { amplitude_m, at_s } => {
             step_at_s = Some(non_neg("heave.at_s", at_s)?);

@@ -170,18 +170,78 @@ pub struct Scenario {
     pub scale: Option<f64>,
     /// m
     pub target_max_m: Option<f64>,
-    pub heave: Heave,
+    /// Read as a table first, then by its `kind` (see [`Heave::from_table`]).
+    pub heave: toml::Table,
     pub bump: Option<Bump>,
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+/// `[heave]` of a scenario, by its `kind`.
+#[derive(Debug)]
 pub enum Heave {
     Still,
     Step { amplitude_m: f64, at_s: f64 },
     Sine { amplitude_m: f64, period_s: f64 },
     Jonswap(Jonswap),
     Recorded(Recorded),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StepFields {
+    amplitude_m: f64,
+    at_s: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SineFields {
+    amplitude_m: f64,
+    period_s: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NoFields {}
+
+impl Heave {
+    /// In two steps, so that an error names the key (`in amplitude_m`): serde's internally
+    /// tagged enums lose it.
+    pub fn from_table(t: &toml::Table) -> Result<Self, String> {
+        let mut t = t.clone();
+        let kind = match t.remove("kind") {
+            Some(toml::Value::String(k)) => k,
+            Some(_) => return Err("kind: must be a string".into()),
+            None => return Err("kind: missing (still, step, sine, jonswap or recorded)".into()),
+        };
+        let e = |e: toml::de::Error| e.to_string().trim_end().replace('\n', " ");
+        Ok(match kind.as_str() {
+            "still" => {
+                let _: NoFields = t.try_into().map_err(e)?;
+                Heave::Still
+            }
+            "step" => {
+                let f: StepFields = t.try_into().map_err(e)?;
+                Heave::Step {
+                    amplitude_m: f.amplitude_m,
+                    at_s: f.at_s,
+                }
+            }
+            "sine" => {
+                let f: SineFields = t.try_into().map_err(e)?;
+                Heave::Sine {
+                    amplitude_m: f.amplitude_m,
+                    period_s: f.period_s,
+                }
+            }
+            "jonswap" => Heave::Jonswap(t.try_into().map_err(e)?),
+            "recorded" => Heave::Recorded(t.try_into().map_err(e)?),
+            other => {
+                return Err(format!(
+                    "kind: unknown '{other}' (still, step, sine, jonswap or recorded)"
+                ));
+            }
+        })
+    }
 }
 
 #[derive(Debug, Deserialize)]
