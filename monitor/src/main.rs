@@ -511,6 +511,9 @@ fn main() -> Result<()> {
         "plant_brake_tick": plant_brake_tick,
         "stale_inputs": tel.stale_inputs,
         "rejected_nonfinite": tel.rejected_nonfinite,
+        "rejected_absurd": tel.rejected_absurd,
+        "rejected_time": tel.rejected_time,
+        "plant_rejected_commands": end_plant.map_or(0, |p| p.rejected_commands),
         "plant_stale_commands": end_plant.map_or(0, |p| p.stale_commands),
         "heave": {
             "ticks_good": heave_quality[0],

@@ -32,7 +32,7 @@ fn sample(
     seq: u64,
     s2a_ns: u64,
     brake: bool,
-    stale: u32,
+    (stale, rejected): (u32, u32),
 ) -> PlantSample {
     let y = plant.outputs(x);
     PlantSample {
@@ -50,6 +50,8 @@ fn sample(
         s2a_ns,
         brake: u32::from(brake),
         stale_commands: stale,
+        rejected_commands: rejected,
+        _pad: 0,
     }
 }
 
@@ -85,8 +87,13 @@ fn main() -> Result<()> {
 
     let mut x = plant.equilibrium();
     let mut stale = 0u32;
+    let mut rejected = 0u32;
+    let plausible = {
+        let p = plant.params();
+        ahc_msg::Plausible::for_plant(p.x_gmax_m, p.omega_max_rad_s(), p.i_max_a)
+    };
     let i_eq = plant.equilibrium_current_a();
-    send(&publ, sample(&plant, &x, 0, 0, false, 0));
+    send(&publ, sample(&plant, &x, 0, 0, false, (0, 0)));
     let mut last_cmd: Option<ValveCommand> = None;
     let mut last_acc = 0.0;
 
@@ -120,10 +127,16 @@ fn main() -> Result<()> {
                 {
                     last_acc = h.load_acc_mid_m_s2;
                 }
-                if let Some(c) = latest(&cmd)
-                    && c.is_finite()
-                {
-                    last_cmd = Some(c);
+                // A refused command (non-finite, absurd, stale time stamp) is a missing one.
+                if let Some(c) = latest(&cmd) {
+                    let max_age = stale_ticks * TICK_NS;
+                    match c
+                        .check(&plausible)
+                        .and_then(|()| ahc_msg::check_time(c.t_ns, wake.now_ns, max_age))
+                    {
+                        Ok(()) => last_cmd = Some(c),
+                        Err(_) => rejected += 1,
+                    }
                 }
                 if last_cmd.is_none_or(|c| c.seq != k) {
                     stale += 1;
@@ -150,7 +163,10 @@ fn main() -> Result<()> {
                     }
                     _ => 0,
                 };
-                send(&publ, sample(&plant, &x, k + 1, s2a, brake, stale));
+                send(
+                    &publ,
+                    sample(&plant, &x, k + 1, s2a, brake, (stale, rejected)),
+                );
             }
             reporter_done.store(true, Ordering::Relaxed);
             let _ = reporter.join();
@@ -174,11 +190,16 @@ fn main() -> Result<()> {
                             brake: true,
                         };
                         plant.step(&mut x, &input, TICK_S, SUBSTEPS);
-                        send(&publ, sample(&plant, &x, k + 1, 0, true, stale + 1));
+                        send(
+                            &publ,
+                            sample(&plant, &x, k + 1, 0, true, (stale + 1, rejected)),
+                        );
                         break;
                     }
                 };
-                let brake = !c.is_finite() || c.brake_request != 0 || !h.is_finite();
+                let refused = c.check(&plausible).is_err();
+                rejected += u32::from(refused);
+                let brake = refused || c.brake_request != 0 || !h.is_finite();
                 let input = PlantInput {
                     valve_a: if brake { 0.0 } else { c.valve_a },
                     heave_acc_m_s2: if h.is_finite() {
@@ -189,7 +210,10 @@ fn main() -> Result<()> {
                     brake,
                 };
                 plant.step(&mut x, &input, TICK_S, SUBSTEPS);
-                send(&publ, sample(&plant, &x, k + 1, 0, brake, stale));
+                send(
+                    &publ,
+                    sample(&plant, &x, k + 1, 0, brake, (stale, rejected)),
+                );
             }
         }
     }

@@ -20,7 +20,10 @@
 
 use ahc_control::{ControlInputs, ControlOutputs, Controller, ControllerState, OperatingPoint};
 use ahc_ipc::{Pub, Sub, latest, send};
-use ahc_msg::{ChangeKind, HeaveSample, PlantSample, Requester, Telemetry, ValveCommand};
+use ahc_msg::{
+    ChangeKind, HeaveSample, PlantSample, Plausible, Refusal, Requester, Telemetry, ValveCommand,
+    check_time,
+};
 use ahc_node::{LOCKSTEP_TIMEOUT_NS, WaitEnd, wait_seq};
 use ahc_rt::{StopFlag, now_ns};
 
@@ -128,7 +131,10 @@ pub struct ControllerNode {
     /// Safe state now (valve neutral, brake requested); counters reported in telemetry.
     pub safe_state: bool,
     pub rejected_nonfinite: u64,
+    pub rejected_absurd: u64,
+    pub rejected_time: u64,
     pub stale_inputs: u64,
+    plausible: Plausible,
     changes: u64,
     last_change: (u64, u32, f64, ChangeKind, Requester),
 }
@@ -199,9 +205,49 @@ impl ControllerNode {
             shared: Arc::new(Shared::default()),
             safe_state: false,
             rejected_nonfinite: 0,
+            rejected_absurd: 0,
+            rejected_time: 0,
             stale_inputs: 0,
+            // Table 2's plant; `with_plausible` sets the run's.
+            plausible: Plausible::for_plant(0.010, 69.534, 0.010),
             changes: 0,
             last_change: (0, 0, 0.0, ChangeKind::None, Requester::Schedule),
+        }
+    }
+
+    /// The bounds beyond which an input is a fault (see [`Plausible`]).
+    pub fn with_plausible(mut self, p: Plausible) -> Self {
+        self.plausible = p;
+        self
+    }
+
+    /// Counts a refused input.
+    #[inline]
+    fn refused(&mut self, r: Refusal) {
+        match r {
+            Refusal::NonFinite => self.rejected_nonfinite += 1,
+            Refusal::Absurd => self.rejected_absurd += 1,
+            Refusal::StaleTime => self.rejected_time += 1,
+        }
+    }
+
+    /// A realtime sample's values and time stamp (none checked before the first wake-up time).
+    #[inline]
+    fn admit(&mut self, values: Result<(), Refusal>, t_ns: u64, wake_ns: u64) -> bool {
+        let max_age = self.stale_ticks * ahc_node::TICK_NS;
+        let r = values.and_then(|()| {
+            if wake_ns > 0 {
+                check_time(t_ns, wake_ns, max_age)
+            } else {
+                Ok(())
+            }
+        });
+        match r {
+            Ok(()) => true,
+            Err(why) => {
+                self.refused(why);
+                false
+            }
         }
     }
 
@@ -217,21 +263,19 @@ impl ControllerNode {
     /// Realtime: one tick `k` at its wake-up; inputs are the freshest samples.
     #[inline]
     pub fn tick_realtime(&mut self, k: u64, t: TickTiming) {
-        if let Some(h) = latest(&self.heave) {
-            if !h.is_finite() {
-                self.rejected_nonfinite += 1;
-            } else if h.is_usable() {
-                self.last_heave = Some(h);
-            }
-            // An invalid heave (the MRU went quiet) is a missing one: it ages into the safe state.
+        // A refused sample is a missing one: the last good one ages into the safe state. So is a
+        // heave the feeder marks invalid (the MRU went quiet).
+        if let Some(h) = latest(&self.heave)
+            && self.admit(h.check(&self.plausible), h.t_ns, t.wake_ns)
+            && h.is_usable()
+        {
+            self.last_heave = Some(h);
         }
-        if let Some(p) = latest(&self.plant) {
-            if p.is_finite() {
-                self.prev_plant = self.last_plant;
-                self.last_plant = Some(p);
-            } else {
-                self.rejected_nonfinite += 1;
-            }
+        if let Some(p) = latest(&self.plant)
+            && self.admit(p.check(&self.plausible), p.t_ns, t.wake_ns)
+        {
+            self.prev_plant = self.last_plant;
+            self.last_plant = Some(p);
         }
         // Age in ticks of the newest good sample; a sample never received counts from the start.
         let age = |s: Option<u64>| s.map_or(k + 1, |seq| k.saturating_sub(seq));
@@ -272,8 +316,17 @@ impl ControllerNode {
                 return Err(e);
             }
         };
-        let nonfinite = !h.is_finite() || !p.is_finite();
-        let (h, p) = (h.is_usable().then_some(h), p.is_finite().then_some(p));
+        // Virtual time: values checked, time stamps not.
+        let (hc, pc) = (h.check(&self.plausible), p.check(&self.plausible));
+        for r in [hc, pc] {
+            if let Err(why) = r {
+                self.refused(why);
+            }
+        }
+        let (h, p) = (
+            (hc.is_ok() && h.is_usable()).then_some(h),
+            pc.is_ok().then_some(p),
+        );
         if let Some(p) = p {
             self.prev_plant = self.last_plant;
             self.last_plant = Some(p);
@@ -281,10 +334,7 @@ impl ControllerNode {
         match (h, p) {
             (Some(h), Some(p)) if self.safe_state => self.resume(&h, &p),
             (Some(_), Some(_)) => {}
-            _ => {
-                self.rejected_nonfinite += u64::from(nonfinite);
-                self.enter_safe_state();
-            }
+            _ => self.enter_safe_state(),
         }
         self.compute_and_publish(k, h, p, TickTiming::default());
         Ok(())
@@ -597,6 +647,8 @@ impl ControllerNode {
                 plant_age_ns: p.map_or(0, |p| woke.saturating_sub(p.t_ns)),
                 overruns: t.overruns,
                 rejected_nonfinite: self.rejected_nonfinite,
+                rejected_absurd: self.rejected_absurd,
+                rejected_time: self.rejected_time,
                 stale_inputs: self.stale_inputs,
                 winch_speed_ref_rad_s: cmd.winch_speed_ref_rad_s,
                 piston_ref_m: cmd.piston_ref_m,

@@ -71,6 +71,10 @@ fn main() -> Result<()> {
         ctx.run.plant.rope_ratio(),
         schedule,
     )
+    .with_plausible({
+        let p = ctx.run.plant.params();
+        ahc_msg::Plausible::for_plant(p.x_gmax_m, p.omega_max_rad_s(), p.i_max_a)
+    })
     .with_mailbox(mb);
 
     let ctl_stop = Arc::new(AtomicBool::new(false));

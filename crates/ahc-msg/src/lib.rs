@@ -46,7 +46,7 @@ pub enum Quality {
 
 /// Topic `plant`, from plant-process (or the winch's hardware I/O): the sensors at tick `seq`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::PlantSample.v1")]
+#[type_name("ahc::PlantSample.v2")]
 #[repr(C)]
 pub struct PlantSample {
     pub seq: u64,
@@ -68,6 +68,9 @@ pub struct PlantSample {
     pub brake: u32,
     /// Ticks for which the command was missing or stale, cumulative.
     pub stale_commands: u32,
+    /// Commands refused (non-finite, absurd or stale time stamp), cumulative.
+    pub rejected_commands: u32,
+    pub _pad: u32,
 }
 
 /// Topic `command`, from rt-controller: the valve command for tick `seq`.
@@ -91,7 +94,7 @@ pub struct ValveCommand {
 
 /// Topic `telemetry`, from rt-controller, one per tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::ControllerTelemetry.v2")]
+#[type_name("ahc::ControllerTelemetry.v3")]
 #[repr(C)]
 pub struct Telemetry {
     pub seq: u64,
@@ -109,6 +112,10 @@ pub struct Telemetry {
     pub overruns: u64,
     /// Samples refused for a non-finite value, cumulative.
     pub rejected_nonfinite: u64,
+    /// Samples refused for a value no real sensor gives ([`Plausible`]), cumulative.
+    pub rejected_absurd: u64,
+    /// Samples refused for a time stamp too old or in the future, cumulative (realtime).
+    pub rejected_time: u64,
     /// Ticks on which an input was missing or stale, cumulative.
     pub stale_inputs: u64,
     /// Loop set-points.
@@ -153,7 +160,78 @@ pub struct Progress {
     pub t_ns: u64,
 }
 
+/// Why an input sample was refused (it is then treated as missing).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Refusal {
+    NonFinite,
+    /// Finite, but beyond what the sensor or actuator can report ([`Plausible`]).
+    Absurd,
+    /// Published too long ago for its tick, or in the future.
+    StaleTime,
+}
+
+/// Bounds beyond which a finite value is a fault, not a measurement (each several times what the
+/// system can do, so that no real reading is refused).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plausible {
+    /// m, m/s, m/s²: heave of any vessel.
+    pub heave_m: f64,
+    pub heave_rate_m_s: f64,
+    pub heave_acc_m_s2: f64,
+    /// m: twice the piston's stroke.
+    pub piston_m: f64,
+    /// rad/s: twice the winch's maximum speed.
+    pub winch_speed_rad_s: f64,
+    /// m: payout either way.
+    pub payout_m: f64,
+    /// A: ten times the valve's rated current.
+    pub valve_a: f64,
+}
+
+impl Plausible {
+    /// For a plant with stroke `x_gmax_m`, top winch speed `omega_max_rad_s` and rated valve
+    /// current `i_max_a`.
+    pub fn for_plant(x_gmax_m: f64, omega_max_rad_s: f64, i_max_a: f64) -> Self {
+        Self {
+            heave_m: 50.0,
+            heave_rate_m_s: 20.0,
+            heave_acc_m_s2: 100.0,
+            piston_m: 2.0 * x_gmax_m,
+            winch_speed_rad_s: 2.0 * omega_max_rad_s,
+            payout_m: 1000.0,
+            valve_a: 10.0 * i_max_a,
+        }
+    }
+}
+
+/// A realtime sample's time stamp against the reader's clock: at most `max_age_ns` old, and not
+/// more than a tick in the future (CLOCK_MONOTONIC is shared by the processes of one machine).
+#[inline]
+pub fn check_time(t_ns: u64, now_ns: u64, max_age_ns: u64) -> Result<(), Refusal> {
+    if t_ns > now_ns + 1_000_000 || now_ns.saturating_sub(t_ns) > max_age_ns {
+        Err(Refusal::StaleTime)
+    } else {
+        Ok(())
+    }
+}
+
 impl HeaveSample {
+    /// Non-finite or absurd values refused (quality is the controller's business).
+    #[inline]
+    pub fn check(&self, p: &Plausible) -> Result<(), Refusal> {
+        if !self.is_finite() {
+            Err(Refusal::NonFinite)
+        } else if self.heave_m.abs() > p.heave_m
+            || self.heave_rate_m_s.abs() > p.heave_rate_m_s
+            || self.heave_acc_m_s2.abs() > p.heave_acc_m_s2
+            || self.load_acc_mid_m_s2.abs() > p.heave_acc_m_s2
+        {
+            Err(Refusal::Absurd)
+        } else {
+            Ok(())
+        }
+    }
+
     /// Finite and not flagged invalid by the feeder: fit to control from.
     pub fn is_usable(&self) -> bool {
         self.is_finite() && self.quality != Quality::Invalid as u32
@@ -172,6 +250,22 @@ impl HeaveSample {
 }
 
 impl PlantSample {
+    #[inline]
+    pub fn check(&self, p: &Plausible) -> Result<(), Refusal> {
+        if !self.is_finite() {
+            Err(Refusal::NonFinite)
+        } else if self.piston_m.abs() > p.piston_m
+            || self.winch_speed_rad_s.abs() > p.winch_speed_rad_s
+            || self.payout_m.abs() > p.payout_m
+            || self.pressure_pa < -1e6
+            || self.tension_n < -1e3
+        {
+            Err(Refusal::Absurd)
+        } else {
+            Ok(())
+        }
+    }
+
     pub fn is_finite(&self) -> bool {
         [
             self.piston_m,
@@ -188,6 +282,17 @@ impl PlantSample {
 impl ValveCommand {
     pub fn is_finite(&self) -> bool {
         self.valve_a.is_finite()
+    }
+
+    #[inline]
+    pub fn check(&self, p: &Plausible) -> Result<(), Refusal> {
+        if !self.is_finite() {
+            Err(Refusal::NonFinite)
+        } else if self.valve_a.abs() > p.valve_a {
+            Err(Refusal::Absurd)
+        } else {
+            Ok(())
+        }
     }
 }
 
@@ -290,5 +395,71 @@ impl CtlResponse {
     pub fn text(&self) -> &str {
         core::str::from_utf8(&self.text[..(self.text_len as usize).min(CTL_REPLY_TEXT)])
             .unwrap_or("")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const P: Plausible = Plausible {
+        heave_m: 50.0,
+        heave_rate_m_s: 20.0,
+        heave_acc_m_s2: 100.0,
+        piston_m: 0.02,
+        winch_speed_rad_s: 140.0,
+        payout_m: 1000.0,
+        valve_a: 0.1,
+    };
+
+    #[test]
+    fn every_bad_value_on_every_topic_is_refused_by_kind() {
+        let h = HeaveSample::default();
+        assert_eq!(h.check(&P), Ok(()));
+        for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for f in 0..4 {
+                let mut b = h;
+                *[
+                    &mut b.heave_m,
+                    &mut b.heave_rate_m_s,
+                    &mut b.heave_acc_m_s2,
+                    &mut b.load_acc_mid_m_s2,
+                ][f] = v;
+                assert_eq!(b.check(&P), Err(Refusal::NonFinite));
+            }
+            let p = PlantSample {
+                pressure_pa: v,
+                ..Default::default()
+            };
+            assert_eq!(p.check(&P), Err(Refusal::NonFinite));
+            let c = ValveCommand {
+                valve_a: v,
+                ..Default::default()
+            };
+            assert_eq!(c.check(&P), Err(Refusal::NonFinite));
+        }
+        let absurd_heave = HeaveSample { heave_m: 1e6, ..h };
+        assert_eq!(absurd_heave.check(&P), Err(Refusal::Absurd));
+        let absurd_plant = PlantSample {
+            winch_speed_rad_s: -1e4,
+            ..Default::default()
+        };
+        assert_eq!(absurd_plant.check(&P), Err(Refusal::Absurd));
+        let absurd_cmd = ValveCommand {
+            valve_a: 5.0,
+            ..Default::default()
+        };
+        assert_eq!(absurd_cmd.check(&P), Err(Refusal::Absurd));
+        assert_eq!(check_time(1_000, 2_000, 3_000_000), Ok(()));
+        assert_eq!(
+            check_time(0, 10_000_000, 3_000_000),
+            Err(Refusal::StaleTime)
+        );
+        assert_eq!(
+            check_time(20_000_000, 10_000_000, 3_000_000),
+            Err(Refusal::StaleTime)
+        );
+        let p = Plausible::for_plant(0.01, 69.5, 0.01);
+        assert!((p.piston_m - 0.02).abs() < 1e-15 && (p.valve_a - 0.1).abs() < 1e-15);
     }
 }
