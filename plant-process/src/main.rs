@@ -93,7 +93,9 @@ fn main() -> Result<()> {
         ahc_msg::Plausible::for_plant(p.x_gmax_m, p.omega_max_rad_s(), p.i_max_a)
     };
     let i_eq = plant.equilibrium_current_a();
-    send(&publ, sample(&plant, &x, 0, 0, false, (0, 0)));
+    if !ctx.restarted {
+        send(&publ, sample(&plant, &x, 0, 0, false, (0, 0)));
+    }
     let mut last_cmd: Option<ValveCommand> = None;
     let mut last_acc = 0.0;
 

@@ -76,6 +76,9 @@ fn main() -> Result<()> {
         ahc_msg::Plausible::for_plant(p.x_gmax_m, p.omega_max_rad_s(), p.i_max_a)
     })
     .with_mailbox(mb);
+    // Restarted into a running group: the winch is on its brake and not at the start's operating
+    // point; start in the safe state, so that the first fresh inputs prime the controller there.
+    node.safe_state = ctx.restarted;
 
     let ctl_stop = Arc::new(AtomicBool::new(false));
     let control = {

@@ -29,10 +29,83 @@ const PROCESSES: [&str; 4] = ["monitor", "plant-process", "rt-controller", "mru-
 
 struct Proc {
     name: &'static str,
+    /// Restarts so far, when the next is due, and whether a restarted one still owes its READY.
+    restarts: u32,
+    restart_at: Option<Instant>,
+    awaiting_ready: bool,
     child: Child,
     /// Shared with the stdin forwarder when the feeder reads telegrams from it.
     stdin: Option<Arc<Mutex<ChildStdin>>>,
     status: Option<ExitStatus>,
+}
+
+/// Starts the processes of the group (and restarts them) with the same arguments.
+struct Spawner {
+    bin_dir: PathBuf,
+    cfg: PathBuf,
+    prefix: String,
+    mode: Mode,
+    out: PathBuf,
+    tx: mpsc::Sender<Line>,
+}
+
+impl Spawner {
+    fn spawn(&self, i: usize, name: &'static str, pgid: i32, restarted: bool) -> Result<Proc> {
+        let mut cmd = Command::new(self.bin_dir.join(name));
+        cmd.arg("--config")
+            .arg(&self.cfg)
+            .args([
+                "--prefix",
+                &self.prefix,
+                "--mode",
+                if self.mode == Mode::Realtime {
+                    "realtime"
+                } else {
+                    "lockstep"
+                },
+            ])
+            .arg("--out")
+            .arg(&self.out)
+            .args(["--parent-pid", &std::process::id().to_string()])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .process_group(pgid);
+        if restarted {
+            cmd.arg("--restarted");
+        }
+        let mut child = cmd.spawn().with_context(|| format!("starting {name}"))?;
+        let stdout = child.stdout.take().expect("piped");
+        let tx = self.tx.clone();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines() {
+                let Ok(line) = line else { break };
+                let msg = if line == "READY" {
+                    Line::Ready(i)
+                } else {
+                    Line::Text(i, line)
+                };
+                if tx.send(msg).is_err() {
+                    return;
+                }
+            }
+            let _ = tx.send(Line::Closed);
+        });
+        println!(
+            "ahc run: {} {name} (pid {})",
+            if restarted { "restarted" } else { "started" },
+            child.id()
+        );
+        Ok(Proc {
+            name,
+            restarts: 0,
+            restart_at: None,
+            awaiting_ready: restarted,
+            stdin: child.stdin.take().map(|s| Arc::new(Mutex::new(s))),
+            child,
+            status: None,
+        })
+    }
 }
 
 enum Line {
@@ -102,60 +175,27 @@ pub fn main(args: RunArgs) -> Result<()> {
     let (tx, rx) = mpsc::channel();
     let mut procs: Vec<Proc> = Vec::new();
     let mut pgid: i32 = 0;
+    let spawner = Spawner {
+        bin_dir: bin_dir.clone(),
+        cfg: cfg_abs.clone(),
+        prefix: prefix.clone(),
+        mode,
+        out: out.clone(),
+        tx: tx.clone(),
+    };
     for (i, name) in PROCESSES.iter().enumerate() {
-        let mut cmd = Command::new(bin_dir.join(name));
-        cmd.arg("--config")
-            .arg(&cfg_abs)
-            .args([
-                "--prefix",
-                &prefix,
-                "--mode",
-                if mode == Mode::Realtime {
-                    "realtime"
-                } else {
-                    "lockstep"
-                },
-            ])
-            .arg("--out")
-            .arg(&out)
-            .args(["--parent-pid", &std::process::id().to_string()])
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .process_group(pgid);
-        let mut child = match cmd.spawn() {
-            Ok(c) => c,
+        match spawner.spawn(i, name, pgid, false) {
+            Ok(p) => {
+                if pgid == 0 {
+                    pgid = p.child.id() as i32;
+                }
+                procs.push(p);
+            }
             Err(e) => {
                 stop_group(pgid, &mut procs);
-                bail!("starting {name}: {e}");
+                return Err(e);
             }
-        };
-        if pgid == 0 {
-            pgid = child.id() as i32;
         }
-        let stdout = child.stdout.take().expect("piped");
-        let tx = tx.clone();
-        std::thread::spawn(move || {
-            for line in BufReader::new(stdout).lines() {
-                let Ok(line) = line else { break };
-                let msg = if line == "READY" {
-                    Line::Ready(i)
-                } else {
-                    Line::Text(i, line)
-                };
-                if tx.send(msg).is_err() {
-                    return;
-                }
-            }
-            let _ = tx.send(Line::Closed);
-        });
-        println!("ahc run: started {name} (pid {})", child.id());
-        procs.push(Proc {
-            name,
-            stdin: child.stdin.take().map(|s| Arc::new(Mutex::new(s))),
-            child,
-            status: None,
-        });
     }
 
     // Wait until every process has its services connected.
@@ -205,30 +245,95 @@ pub fn main(args: RunArgs) -> Result<()> {
     println!("ahc run: all four connected; running (Ctrl-C stops)");
     let ticks = (run.scenario.duration_s / crate::sim::TICK_S).round() as u64;
     let mut heartbeat = Heartbeat::new(&prefix, t0, run.heartbeat_timeout_s, ticks)?;
+    // A restarted process may take this long to create its node and join, ns.
+    let restart_grace_ns = ((run.connect_timeout_s + 1.0) * 1e9) as u64;
 
     let mut failure: Option<String> = None;
     let mut signalled = false;
+    let mut restarts_done = 0u32;
     loop {
         while let Ok(l) = rx.try_recv() {
-            if let Line::Text(i, t) = l {
-                println!("[{}] {t}", PROCESSES[i]);
+            match l {
+                Line::Text(i, t) => println!("[{}] {t}", PROCESSES[i]),
+                Line::Ready(i) if procs[i].awaiting_ready => {
+                    // A restarted process joins the running group on the original clock.
+                    procs[i].awaiting_ready = false;
+                    if let Some(s) = &procs[i].stdin {
+                        say(s, &format!("START {t0}"));
+                    }
+                    heartbeat.grace(i, ahc_rt::now_ns() + 1_000_000_000);
+                    println!("ahc run: {} is back in the group", PROCESSES[i]);
+                }
+                _ => {}
             }
+        }
+        // Restarts that are due.
+        for i in 0..procs.len() {
+            if procs[i].restart_at.is_some_and(|t| Instant::now() >= t)
+                && !signalled
+                && procs[0].status.is_none()
+            {
+                let (restarts, name) = (procs[i].restarts, procs[i].name);
+                match spawner.spawn(i, name, pgid, true) {
+                    Ok(mut p) => {
+                        p.restarts = restarts;
+                        heartbeat.grace(i, ahc_rt::now_ns() + restart_grace_ns);
+                        procs[i] = p;
+                    }
+                    Err(e) => {
+                        failure = Some(format!("{e:#}"));
+                        break;
+                    }
+                }
+            }
+        }
+        if failure.is_some() {
+            break;
         }
         if stop.is_set() && !signalled {
             signalled = true;
             println!("ahc run: interrupted: stopping the group");
             signal_group(pgid, libc::SIGTERM);
         }
-        if let Some(f) = poll_children(&mut procs) {
-            failure = Some(f);
-            break;
-        }
-        if !signalled && let Some((i, f)) = heartbeat.check(&procs) {
+        // A death (or a hang, which is ended here) goes by the process's supervision policy.
+        let mut lost = poll_children_all(&mut procs);
+        if lost.is_empty()
+            && !signalled
+            && let Some((i, f)) = heartbeat.check(&procs)
+        {
             // A hung process cannot stop itself cleanly: end it, so that it does not wake up and
-            // publish stale ticks into the record; the others stop normally below.
+            // publish stale ticks into the record.
             // SAFETY: plain syscall on our own child.
             unsafe { libc::kill(procs[i].child.id() as i32, libc::SIGKILL) };
-            failure = Some(format!("{f}; killed it"));
+            procs[i].status = procs[i].child.wait().ok();
+            lost.push((i, format!("{f}; killed it")));
+        }
+        let running = !signalled && procs[0].status.is_none();
+        for (i, f) in lost {
+            match run.supervision_of(PROCESSES[i]) {
+                ahc_config::Supervision::Restart {
+                    max_restarts,
+                    backoff_s,
+                } if running && procs[i].restarts < max_restarts => {
+                    let wait = backoff_s * f64::from(1u32 << procs[i].restarts.min(16));
+                    procs[i].restarts += 1;
+                    restarts_done += 1;
+                    procs[i].restart_at = Some(Instant::now() + Duration::from_secs_f64(wait));
+                    heartbeat.grace(i, ahc_rt::now_ns() + (wait * 1e9) as u64 + restart_grace_ns);
+                    println!(
+                        "ahc run: {f}: restarting it in {wait:.2} s (restart {} of {max_restarts}); the others hold their safe state",
+                        procs[i].restarts
+                    );
+                }
+                ahc_config::Supervision::Restart { max_restarts, .. } if running => {
+                    failure.get_or_insert(format!("{f}, after {max_restarts} restart(s)"));
+                }
+                _ => {
+                    failure.get_or_insert(f);
+                }
+            }
+        }
+        if failure.is_some() {
             break;
         }
         if procs[0].status.is_some_and(|s| s.success()) {
@@ -253,7 +358,15 @@ pub fn main(args: RunArgs) -> Result<()> {
     }
     for p in &procs {
         let s = p.status.map_or("?".into(), describe_status);
-        println!("ahc run: {} {s}", p.name);
+        let r = if p.restarts > 0 {
+            format!(" (restarted {} time(s))", p.restarts)
+        } else {
+            String::new()
+        };
+        println!("ahc run: {} {s}{r}", p.name);
+    }
+    if restarts_done > 0 {
+        println!("ahc run: {restarts_done} restart(s) during the run");
     }
     if procs[0].status.is_some_and(|s| !s.success()) {
         // The monitor died: keep what it had flushed (at most a second old), marked incomplete.
@@ -314,6 +427,11 @@ impl Heartbeat {
             timeout_ns: (timeout_s * 1e9) as u64,
             ticks,
         })
+    }
+
+    /// No heartbeat is expected from process `i` before `until_ns` (it is being restarted).
+    fn grace(&mut self, i: usize, until_ns: u64) {
+        self.seen[i].0 = self.seen[i].0.max(until_ns);
     }
 
     /// The first process found hung, if any: its index and a description.
@@ -400,6 +518,25 @@ fn say(s: &Mutex<ChildStdin>, line: &str) {
     if let Ok(mut s) = s.lock() {
         let _ = writeln!(s, "{line}").and_then(|_| s.flush());
     }
+}
+
+/// Records exits; returns every abnormal one since the last call, with its index.
+fn poll_children_all(procs: &mut [Proc]) -> Vec<(usize, String)> {
+    let mut out = Vec::new();
+    for (i, p) in procs.iter_mut().enumerate() {
+        if p.status.is_none()
+            && let Ok(Some(s)) = p.child.try_wait()
+        {
+            p.status = Some(s);
+            if !s.success() {
+                out.push((
+                    i,
+                    format!("{} (pid {}) {}", p.name, p.child.id(), describe_status(s)),
+                ));
+            }
+        }
+    }
+    out
 }
 
 /// Records exits; returns a description of the first abnormal one.

@@ -214,3 +214,64 @@ fn sigstop_of_every_process_is_caught_by_the_heartbeat() {
     }
     eprintln!("SIGSTOP: {}", report.join("; "));
 }
+
+/// `[supervision.plant-process] policy = "restart"`: after a SIGKILL the launcher starts it again
+/// (after the back-off), the controller holds its safe state meanwhile and resumes without a
+/// bump once fresh plant samples come, and the run ends normally and complete.
+#[test]
+fn a_restarted_peer_rejoins_and_the_controller_resumes_bumplessly() {
+    let dir = tmp("restart");
+    let base = run_file(&dir, &short_sine(&dir), 8.0, "realtime");
+    let run = dir.join("restart.toml");
+    std::fs::write(
+        &run,
+        format!(
+            "base = \"{}\"\n[supervision.plant-process]\npolicy = \"restart\"\nmax_restarts = 2\nbackoff_s = 0.2\n",
+            base.display()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let r = signal_during_run(&run, &out, "plant-process", 9, Duration::from_millis(2000));
+    assert!(
+        r.ok,
+        "the run must end normally after the restart:\n{}",
+        r.text
+    );
+    for want in [
+        "plant-process (pid",
+        "restarting it in 0.20 s (restart 1 of 2)",
+        "restarted plant-process (pid",
+        "plant-process is back in the group",
+        "plant-process exited normally (restarted 1 time(s))",
+    ] {
+        assert!(r.text.contains(want), "missing {want:?}:\n{}", r.text);
+    }
+    let s = r.summary.unwrap();
+    let g = &s["group"];
+    assert_eq!(g["complete"], true, "{g}");
+    // The episode that began with the loss: within 3 ticks of it, and ended by the restart.
+    let eps = g["controller_safe_state_episodes"].as_array().unwrap();
+    let long = eps
+        .iter()
+        .filter_map(|e| Some((e[0].as_u64()?, e[1].as_u64()?)))
+        .max_by_key(|(a, b)| b - a)
+        .unwrap();
+    assert!(long.1 - long.0 > 200, "no outage episode: {eps:?}");
+    // Bumpless: the first commands after the resume stay near the neutral valve (5 % of I_max).
+    let trace = out.join("trace.csv");
+    let (ts, valve) = (column(&trace, "t_s"), column(&trace, "valve_a"));
+    let after: Vec<f64> = ts
+        .iter()
+        .zip(&valve)
+        .filter(|(t, _)| {
+            let k = (**t * 1000.0).round() as u64;
+            (long.1..long.1 + 5).contains(&k)
+        })
+        .map(|(_, v)| v.abs())
+        .collect();
+    assert!(
+        !after.is_empty() && after.iter().all(|&v| v < 0.05 * 0.010),
+        "valve after the resume: {after:?}"
+    );
+}

@@ -257,20 +257,6 @@ fn load_column(trace: &Path) -> Vec<f64> {
     column(trace, "load_m")
 }
 
-fn column(trace: &Path, name: &str) -> Vec<f64> {
-    let t = std::fs::read_to_string(trace).unwrap();
-    let mut lines = t.lines();
-    let i = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .position(|h| h == name)
-        .unwrap();
-    lines
-        .map(|l| l.split(',').nth(i).unwrap().parse().unwrap())
-        .collect()
-}
-
 /// ADRC -> PID -> ADRC in lockstep: each swap's valve step beyond what the outgoing controller would
 /// have commanded, and the load error the swap adds in the two seconds after it over the envelope of
 /// the two runs without a swap (ADRC only, PID only). Returns (bump A, extra m) per swap.

@@ -520,11 +520,44 @@ pub struct RunConfig {
     pub phases_us: [u32; 3],
     /// `Some`: heave from a motion reference unit (`[mru]`), not the scenario's generator.
     pub mru: Option<MruConfig>,
+    /// What the launcher does when a process dies or hangs, by process name (absent: stop the
+    /// group).
+    pub supervision: std::collections::BTreeMap<String, Supervision>,
+}
+
+/// The launcher's policy for one process.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Supervision {
+    /// Stop the whole group (the survivors are in their safe state by then).
+    StopGroup,
+    /// Start it again, at most `max_restarts` times over the run, after `backoff_s` (doubled for
+    /// each further restart); the survivors hold their safe state meanwhile.
+    Restart { max_restarts: u32, backoff_s: f64 },
 }
 
 impl RunConfig {
-    /// A live MRU source (UDP, stdin) runs on the wall clock only.
+    /// The policy for process `name`.
+    pub fn supervision_of(&self, name: &str) -> Supervision {
+        self.supervision
+            .get(name)
+            .copied()
+            .unwrap_or(Supervision::StopGroup)
+    }
+
+    /// A live MRU source (UDP, stdin) and restarts run on the wall clock only.
     pub fn check_mode(&self, mode: Mode) -> Result<(), ConfigError> {
+        if mode == Mode::Lockstep
+            && let Some((name, _)) = self
+                .supervision
+                .iter()
+                .find(|(_, s)| matches!(s, Supervision::Restart { .. }))
+        {
+            return Err(invalid(
+                &self.file,
+                format!("supervision.{name}.policy"),
+                "restart needs mode = \"realtime\" (in lockstep every tick waits for every process)",
+            ));
+        }
         match &self.mru {
             Some(m) if mode == Mode::Lockstep && !matches!(m.source, MruSource::File { .. }) => {
                 Err(invalid(
@@ -790,6 +823,55 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
     {
         return Err(invalid(file, "prefix", "letters, digits, '-' and '_' only"));
     }
+    let mut supervision = std::collections::BTreeMap::new();
+    for (name, sv) in &r.supervision {
+        let key = |k: &str| format!("supervision.{name}.{k}");
+        let policy = match sv.policy {
+            raw::SupervisePolicy::StopGroup => {
+                if sv.max_restarts.is_some() || sv.backoff_s.is_some() {
+                    return Err(invalid(
+                        file,
+                        key("policy"),
+                        "max_restarts and backoff_s apply to policy = \"restart\" only",
+                    ));
+                }
+                Supervision::StopGroup
+            }
+            raw::SupervisePolicy::Restart => {
+                if name == "monitor" {
+                    return Err(invalid(
+                        file,
+                        key("policy"),
+                        "the monitor holds the run's record and cannot be restarted; use stop-group",
+                    ));
+                }
+                let max_restarts = sv.max_restarts.unwrap_or(3);
+                if !(1..=100).contains(&max_restarts) {
+                    return Err(invalid(file, key("max_restarts"), "must be in 1..=100"));
+                }
+                let backoff_s = sv.backoff_s.unwrap_or(0.2);
+                if !(backoff_s.is_finite() && backoff_s > 0.0 && backoff_s <= 60.0) {
+                    return Err(invalid(
+                        file,
+                        key("backoff_s"),
+                        format!("must be a number of seconds in (0, 60] (got {backoff_s})"),
+                    ));
+                }
+                Supervision::Restart {
+                    max_restarts,
+                    backoff_s,
+                }
+            }
+        };
+        if !["mru-feeder", "rt-controller", "plant-process", "monitor"].contains(&name.as_str()) {
+            return Err(invalid(
+                file,
+                format!("supervision.{name}"),
+                "not a process of the group (mru-feeder, rt-controller, plant-process, monitor)",
+            ));
+        }
+        supervision.insert(name.clone(), policy);
+    }
     let mut live = false;
     let mru = r
         .mru
@@ -815,6 +897,7 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
         peers_rt: r.peers_rt,
         phases_us: [ph.feeder, ph.controller, ph.plant],
         mru,
+        supervision,
     };
     run.check_mode(run.mode)?;
     Ok(run)

@@ -312,9 +312,34 @@ pub struct RunFile {
     pub controller_rt: ControllerRt,
     pub peers_rt: ControllerRt,
     pub phases_us: Phases,
+    /// Per process (`mru-feeder`, `rt-controller`, `plant-process`): what the launcher does when
+    /// it dies or hangs. Not given: `stop-group`.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub supervision: std::collections::BTreeMap<String, Supervise>,
     /// Heave from a motion reference unit instead of the scenario's generator.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mru: Option<Mru>,
+}
+
+/// `[supervision.<process>]`.
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Supervise {
+    /// `stop-group` or `restart`.
+    pub policy: SupervisePolicy,
+    /// Restarts allowed over the run (restart only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_restarts: Option<u32>,
+    /// Wait before the first restart, doubled for each further one, s (restart only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub backoff_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SupervisePolicy {
+    StopGroup,
+    Restart,
 }
 
 /// `[mru]` of a run file: where mru-feeder reads telegrams, and its signal path.

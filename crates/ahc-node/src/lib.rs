@@ -33,6 +33,9 @@ pub struct ProcessArgs {
     /// Start on our own as soon as the group is connected (no launcher handshake).
     #[arg(long)]
     pub standalone: bool,
+    /// Started again by the launcher after a failure, into a running group (t_0 in the past).
+    #[arg(long)]
+    pub restarted: bool,
     /// Print the built-in default run file (= config/default.toml without comments) and exit.
     #[arg(long)]
     pub print_default_config: bool,
@@ -65,6 +68,8 @@ pub struct Context {
     pub standalone: bool,
     /// Number of ticks in the run.
     pub ticks: u64,
+    /// Started again into a running group (`--restarted`).
+    pub restarted: bool,
 }
 
 impl Context {
@@ -104,6 +109,7 @@ impl Context {
             stop,
             standalone: args.standalone,
             ticks,
+            restarted: args.restarted,
         })
     }
 

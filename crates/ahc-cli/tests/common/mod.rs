@@ -99,6 +99,21 @@ pub fn run_ok(run: &Path, out: &Path) {
     );
 }
 
+/// A column of a trace.csv by its header name.
+pub fn column(trace: &Path, name: &str) -> Vec<f64> {
+    let t = std::fs::read_to_string(trace).unwrap();
+    let mut lines = t.lines();
+    let i = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|h| h == name)
+        .unwrap();
+    lines
+        .map(|l| l.split(',').nth(i).unwrap().parse().unwrap())
+        .collect()
+}
+
 /// What [`signal_during_run`] saw.
 pub struct Signalled {
     pub ok: bool,
