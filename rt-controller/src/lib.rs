@@ -384,7 +384,11 @@ impl ControllerNode {
             winch_speed_ref_rad_s: p.winch_speed_rad_s,
             piston_ref_m: p.piston_m,
         };
-        let op = self.operating_point(h, p, outputs);
+        let mut op = self.operating_point(h, p, outputs);
+        // The brake has just held the drum: the last two samples' difference is the brake's stop,
+        // not a motion to follow (priming the ESOs with it made the winch run away in a soak).
+        op.rates.winch_speed_rad_s = 0.0;
+        op.rates.piston_m = 0.0;
         self.bank[self.active].prime(&mut self.state, &op);
         self.safe_state = false;
     }

@@ -308,11 +308,11 @@ impl Leftovers {
 }
 
 /// A file this old cannot still be in the middle of its creation (which takes milliseconds).
-const LEFTOVER_AGE: Duration = Duration::from_secs(5);
+const LEFTOVER_AGE: Duration = Duration::from_secs(1);
 
 /// Finds (and with `remove`, removes) the leftovers of killed groups: dead nodes (bounded wait
 /// for their locks), unfinished service descriptions, empty iceoryx2 files, services of groups
-/// whose launcher is gone. Only files older than 5 s are touched, so a group starting right now
+/// whose launcher is gone. Only files older than 1 s are touched, so a group starting right now
 /// is safe. Never blocks for more than about a second per dead node.
 pub fn scan_leftovers(remove: bool) -> Leftovers {
     set_log_level_from_env_or(LogLevel::Error);
