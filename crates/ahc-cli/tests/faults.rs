@@ -9,7 +9,11 @@
 mod common;
 
 use common::*;
+use std::sync::Mutex;
 use std::time::Duration;
+
+/// One realtime group at a time: two would share the pinned CPUs and disturb each other's timing.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 const VICTIMS: [&str; 4] = ["mru-feeder", "rt-controller", "plant-process", "monitor"];
 
@@ -47,6 +51,7 @@ impl Lcg {
 
 #[test]
 fn sigkill_rounds_of_every_process() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let rounds: usize = std::env::var("AHC_KILL_ROUNDS")
         .ok()
         .and_then(|v| v.parse().ok())
@@ -159,6 +164,7 @@ fn sigkill_rounds_of_every_process() {
 
 #[test]
 fn sigstop_of_every_process_is_caught_by_the_heartbeat() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let dir = tmp("sigstop");
     let run = run_file(&dir, &short_sine(&dir), 8.0, "realtime");
     let mut report = Vec::new();
@@ -220,6 +226,7 @@ fn sigstop_of_every_process_is_caught_by_the_heartbeat() {
 /// bump once fresh plant samples come, and the run ends normally and complete.
 #[test]
 fn a_restarted_peer_rejoins_and_the_controller_resumes_bumplessly() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let dir = tmp("restart");
     let base = run_file(&dir, &short_sine(&dir), 8.0, "realtime");
     let run = dir.join("restart.toml");
