@@ -878,6 +878,18 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
         .as_ref()
         .map(|m| mru::load_mru(file, m, tick_s, &mut live))
         .transpose()?;
+    if matches!(mru.as_ref().map(|m| &m.source), Some(MruSource::Stdin))
+        && matches!(
+            supervision.get("mru-feeder"),
+            Some(Supervision::Restart { .. })
+        )
+    {
+        return Err(invalid(
+            file,
+            "supervision.mru-feeder.policy",
+            "a feeder reading the launcher's stdin cannot be restarted (its pipe goes with it)",
+        ));
+    }
     let run = RunConfig {
         file: file.to_path_buf(),
         dir,
