@@ -30,13 +30,20 @@ rss() { # name -> VmRSS in kB of the newest process of that name
 
 ./target/release/ahc run "$RUN" --out "$OUT" > "$OUT/soak-stdout.txt" 2>&1 &
 LAUNCHER=$!
-sleep 30
+T0=$(date +%s)
 declare -A START END
-for p in mru-feeder rt-controller plant-process monitor; do START[$p]=$(rss "$p"); done
-# Sample again 20 s before the end (the processes exit at the end).
-sleep $((DURATION - 50 > 0 ? DURATION - 50 : 1))
-for p in mru-feeder rt-controller plant-process monitor; do END[$p]=$(rss "$p"); done
+sample() { for p in mru-feeder rt-controller plant-process monitor; do eval "$1[$p]=$(rss "$p")"; done; }
+sleep 30
+sample START
+echo "resident memory at 30 s (kB): $(for p in "${!START[@]}"; do printf '%s %s  ' "$p" "${START[$p]}"; done)"
+# Sample again 20 s before the end (the processes exit at the end). Short sleeps: one long sleep
+# was once cut short here, which ended the script while the run went on.
+while kill -0 "$LAUNCHER" 2>/dev/null && [ $(( $(date +%s) - T0 )) -lt $((DURATION - 20)) ]; do
+  sleep 5
+done
+sample END
 wait "$LAUNCHER" || true
+[ -f "$OUT/summary.json" ] || { echo "soak: no summary.json (the run failed: see $OUT/soak-stdout.txt)"; exit 1; }
 
 {
   echo "soak: $DURATION s realtime, $(date -u +%FT%TZ), $(uname -r), $(nproc) CPUs"
@@ -49,7 +56,8 @@ print(f"zeta {100*s['zeta']:.2f} %, delta_max {s['delta_max_m']*1000:.1f} mm")
 print(f"ticks planned {g['ticks_planned']}, recorded {g['rows_recorded']}, missing {g['rows_missing']}, complete {g['complete']}")
 print(f"overruns {t.get('overruns')}, wake-ups > 500 us {t.get('wakeups_over_500us')}")
 print(f"wake lateness p50 {w.get('p50_us')} us, p99 {w.get('p99_us')} us, p99.9 {w.get('p99_9_us')} us, max {w.get('max_us')} us")
-print(f"stale inputs {g['stale_inputs']}, controller safe-state episodes {len(g['controller_safe_state_episodes'])}, plant stale commands {g['plant_stale_commands']}")
+print(f"stale inputs {g['stale_inputs']}, controller safe-state episodes {g.get('controller_safe_state_episode_count')}, plant brake episodes {g.get('plant_brake_episode_count')}, plant stale commands {g['plant_stale_commands']}")
+print(f"refused inputs: non-finite {g.get('rejected_nonfinite')}, absurd {g.get('rejected_absurd')}, stale time stamp {g.get('rejected_time')}, plant commands {g.get('plant_rejected_commands')}")
 PY
   echo "resident memory (kB) at 30 s -> 20 s before the end:"
   for p in mru-feeder rt-controller plant-process monitor; do

@@ -42,6 +42,8 @@ struct Ring<T> {
 const RING: usize = 4096;
 /// Safe-state and brake episodes listed in the summary (the first ones; the count is separate).
 const MAX_EPISODES: usize = 100;
+/// Points per curve kept for the plot (60 000: a 10-minute run at every 10th tick).
+const PLOT_POINTS: usize = 60_000;
 /// The record on disk is at most this old: trace rows flushed and `status.json` rewritten, ns.
 const FLUSH_NS: u64 = 1_000_000_000;
 
@@ -155,7 +157,12 @@ fn main() -> Result<()> {
     let mut acc = CompensationAccumulator::new(run.scenario.eval_start_s);
     let step_at = run.scenario.step_at_s;
     let (mut st_t, mut st_y) = (Vec::new(), Vec::new());
-    let (mut plot_h, mut plot_p, mut plot_l) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut plot_h, mut plot_p, mut plot_l) = (
+        Vec::with_capacity(PLOT_POINTS),
+        Vec::with_capacity(PLOT_POINTS),
+        Vec::with_capacity(PLOT_POINTS),
+    );
+    let mut plot_stride = 10u64;
     let mut metrics = [
         Metric::new("wake_lateness"),
         Metric::new("period"),
@@ -197,7 +204,9 @@ fn main() -> Result<()> {
     let mut seconds: std::collections::VecDeque<(f64, f64, f64)> =
         std::collections::VecDeque::with_capacity(WINDOW_S + 1);
     let (mut sec_l2, mut sec_h2, mut sec_max) = (0.0f64, 0.0f64, 0.0f64);
-    let mut windows: Vec<serde_json::Value> = Vec::new();
+    // (t_end_s, window_s, ζ, Δmax m) per second; JSON only when written.
+    let mut windows: Vec<(f64, usize, f64, f64)> = Vec::new();
+    let window_json = |w: &(f64, usize, f64, f64)| serde_json::json!({ "t_end_s": w.0, "window_s": w.1, "zeta": w.2, "delta_max_m": w.3 });
     let mut k = 0u64;
     let mut last_activity = now_ns();
     let idle_limit_ns: u64 = 2_000_000_000;
@@ -304,7 +313,7 @@ fn main() -> Result<()> {
                     f64::NAN
                 };
                 let t_end = (k + 1) as f64 * TICK_S;
-                windows.push(serde_json::json!({ "t_end_s": t_end, "window_s": seconds.len(), "zeta": zeta, "delta_max_m": mx }));
+                windows.push((t_end, seconds.len(), zeta, mx));
                 if ctx.mode == Mode::Realtime {
                     let late = &metrics[0].total;
                     println!(
@@ -323,10 +332,22 @@ fn main() -> Result<()> {
                 st_t.push(row.t_s);
                 st_y.push(row.payout_m);
             }
-            if k.is_multiple_of(10) {
+            if k.is_multiple_of(plot_stride) {
                 plot_h.push((row.t_s, row.heave_m));
                 plot_p.push((row.t_s, row.payout_m));
                 plot_l.push((row.t_s, row.load_m));
+                // Bounded memory over any run length (a soak grew 30 MB an hour with these
+                // unbounded): at the cap, keep every other point and sample half as often.
+                if plot_h.len() >= PLOT_POINTS {
+                    for v in [&mut plot_h, &mut plot_p, &mut plot_l] {
+                        let mut i = 0;
+                        v.retain(|_| {
+                            i += 1;
+                            i % 2 == 1
+                        });
+                    }
+                    plot_stride *= 2;
+                }
             }
             valve_peak = valve_peak.max(c.valve_a.abs());
             if c.valve_a.abs() >= i_max {
@@ -388,7 +409,7 @@ fn main() -> Result<()> {
                 "rows_recorded": k - missing_rows,
                 "rows_missing": missing_rows,
                 "t_s": k as f64 * TICK_S,
-                "last_window": windows.last(),
+                "last_window": windows.last().map(window_json),
                 "controller_safe_state_episodes": safe_eps.list,
                 "plant_brake_episodes": brake_eps.list,
                 "last_seq": { "heave": rh.newest, "plant": rp.newest, "command": rc.newest, "telemetry": rt.newest },
@@ -491,7 +512,7 @@ fn main() -> Result<()> {
         })
         .collect();
     json.group = Some(serde_json::json!({
-        "windows": windows,
+        "windows": windows.iter().map(window_json).collect::<Vec<_>>(),
         "events": events,
         "segments": seg_json,
         "mode": match ctx.mode { Mode::Realtime => "realtime", Mode::Lockstep => "lockstep" },
