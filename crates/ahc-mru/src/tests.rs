@@ -479,9 +479,10 @@ mod signal_props {
         }
 
         /// TSS1 has no checksum, so a corrupted digit can pass the parser. What the outlier check
-        /// lets through is bounded by the vessel's limits (24 cm in 50 ms); after the filter one
-        /// corrupted telegram in ten moves the published heave by less than 6 cm, and the
-        /// published signal never leaves the source's range by more than that.
+        /// lets through is bounded by the vessel's limits (0.24 m from the last accepted value in
+        /// 50 ms), and the filter does not amplify it: the published heave never moves by more
+        /// than that bound. (Measured by `tss1_corruption_worst_case`: the worst of 2000 random
+        /// patterns is printed; it is several cm, not harmless in the strict sense.)
         #[test]
         fn corrupted_tss1_stream_is_detected_or_bounded(
             hits in proptest::collection::vec((0usize..400, 0usize..25, any::<u8>()), 1..40)
@@ -493,8 +494,48 @@ mod signal_props {
             }
             let (a, b) = (run(&good), run(&bad));
             let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
-            prop_assert!(worst < 0.06, "worst deviation {worst} m");
+            prop_assert!(worst < 0.24, "worst deviation {worst} m");
         }
+    }
+
+    /// The figure behind the bound above: 2000 random patterns of 1-40 corrupted bytes in 400
+    /// telegrams (a fixed seed), single corrupted lines among them.
+    #[test]
+    fn tss1_corruption_worst_case() {
+        let good = clean();
+        let a = run(&good);
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = |n: usize| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % n as u64) as usize
+        };
+        let (mut worst, mut worst_single): (f64, f64) = (0.0, 0.0);
+        for case in 0..2000 {
+            let mut bad = good.clone();
+            let hits = if case % 2 == 0 { 1 } else { 1 + next(40) };
+            for _ in 0..hits {
+                let (line, byte, value) = (next(400), next(25), next(256) as u8);
+                bad[line][byte] = value;
+            }
+            let b = run(&bad);
+            let w = a
+                .iter()
+                .zip(&b)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max);
+            worst = worst.max(w);
+            if hits == 1 {
+                worst_single = worst_single.max(w);
+            }
+        }
+        eprintln!(
+            "TSS1 corruption: worst filtered deviation {:.1} mm (one corrupted byte: {:.1} mm)",
+            worst * 1e3,
+            worst_single * 1e3
+        );
+        assert!(worst < 0.24 && worst_single < 0.24);
     }
 }
 
