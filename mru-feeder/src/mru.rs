@@ -422,6 +422,8 @@ mod tests {
         let c = Arc::new(Counters::new());
         let mut i = Intake::new(&cfg(ahc_mru::signal::Format::Auto), c.clone());
         let good = ahc_mru::format_psxn23(0.0, 0.0, 0.0, 0.10);
+        // The first telegram waits for a second that agrees (counted as unconfirmed).
+        assert_eq!(i.line(-0.05, good.as_bytes()), None);
         let f = i.line(0.00, good.as_bytes()).unwrap();
         assert!((f.heave_m + 0.20).abs() < 1e-12 && !f.degraded);
         let cases: [(f64, String, Reject); 8] = [
@@ -470,8 +472,9 @@ mod tests {
         assert_eq!(n[Reject::Malformed.index()], 2);
         assert_eq!(n[Reject::Duplicate.index()], 2);
         assert_eq!(c.accepted.load(Relaxed), 2);
-        assert_eq!(c.total(), 12);
-        assert!(totals(&c).contains("2 telegrams accepted, 12 dropped"));
+        assert_eq!(n[Reject::Unconfirmed.index()], 1);
+        assert_eq!(c.total(), 13);
+        assert!(totals(&c).contains("2 telegrams accepted, 13 dropped"));
     }
 
     #[test]

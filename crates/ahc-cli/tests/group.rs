@@ -626,10 +626,20 @@ fn seapath_record_replayed_through_the_mru_chain() {
         run_ok(&run, &out);
         let s = json(&out.join("summary.json"));
         let g = &s["group"];
-        assert_eq!(g["heave"]["telegrams_rejected"], 0, "{name}: {g}");
-        assert_eq!(g["heave"]["ticks_invalid"], 0, "{name}");
-        assert!(g["controller_safe_state_tick"].is_null(), "{name}: {g}");
-        assert!(g["plant_brake_tick"].is_null(), "{name}");
+        // Nothing dropped but the first telegram, held back until the second (1 s later in
+        // this log) agreed with it; until then the heave is invalid and the winch braked.
+        let m = json(&out.join("mru.json"));
+        assert_eq!(m["dropped"], 1, "{name}: {m}");
+        assert_eq!(m["dropped_by_kind"]["unconfirmed"], 1, "{name}: {m}");
+        assert!(
+            g["heave"]["ticks_invalid"].as_u64().unwrap() <= 1100,
+            "{name}: {g}"
+        );
+        let eps = g["controller_safe_state_episodes"].as_array().unwrap();
+        assert!(
+            eps.len() == 1 && eps[0][0].as_u64() <= Some(3) && eps[0][1].as_u64() <= Some(1100),
+            "{name}: only the acquisition's safe state: {eps:?}"
+        );
         figures.push((
             s["zeta"].as_f64().unwrap(),
             s["delta_max_m"].as_f64().unwrap(),

@@ -39,10 +39,13 @@ pub enum Reject {
     Burst,
     /// Input longer than any telegram (a line of more than 512 bytes).
     Oversized,
+    /// The first telegram after a start or a gap, held back until the next one agrees with it
+    /// (not an error: one per acquisition; two or more when the first values disagree).
+    Unconfirmed,
 }
 
 impl Reject {
-    pub const ALL: [Reject; 10] = [
+    pub const ALL: [Reject; 11] = [
         Reject::Malformed,
         Reject::Checksum,
         Reject::OutOfRange,
@@ -53,6 +56,7 @@ impl Reject {
         Reject::Duplicate,
         Reject::Burst,
         Reject::Oversized,
+        Reject::Unconfirmed,
     ];
 
     /// Position in [`Reject::ALL`], for counters kept in an array.
@@ -72,6 +76,7 @@ impl Reject {
             Reject::Duplicate => "duplicate",
             Reject::Burst => "burst",
             Reject::Oversized => "oversized",
+            Reject::Unconfirmed => "unconfirmed",
         }
     }
 }

@@ -172,15 +172,28 @@ pub struct Validator {
     lim: Limits,
     /// Last accepted: time, raw heave, hash of its bytes.
     last: Option<(f64, f64, u64)>,
+    /// With no accepted reference: the telegram waiting for one that agrees with it.
+    candidate: Option<(f64, f64, u64)>,
 }
 
 impl Validator {
     pub fn new(lim: Limits) -> Self {
-        Self { lim, last: None }
+        Self {
+            lim,
+            last: None,
+            candidate: None,
+        }
+    }
+
+    fn bound(&self, dt: f64) -> f64 {
+        self.lim.max_rate_m_s * dt + 0.5 * self.lim.max_acc_m_s2 * dt * dt + self.lim.margin_m
     }
 
     /// Checks the raw value `heave_m` stamped `t_s`; `hash` identifies the telegram's bytes (see
-    /// [`hash_bytes`]). On success it becomes the reference of the next check.
+    /// [`hash_bytes`]). On success it becomes the reference of the next check. With no reference
+    /// (the start, or `reacquire_s` without an accepted value) a telegram is held back as a
+    /// candidate until the next one agrees with it: a single corrupted first value (TSS1 has no
+    /// checksum) cannot become the reference that every good value after it is judged against.
     pub fn check(&mut self, t_s: f64, heave_m: f64, hash: u64) -> Result<(), Reject> {
         if !heave_m.is_finite() || !t_s.is_finite() {
             return Err(Reject::NotFinite);
@@ -188,28 +201,37 @@ impl Validator {
         if heave_m.abs() > MAX_HEAVE_M {
             return Err(Reject::OutOfRange);
         }
-        if let Some((t0, h0, hash0)) = self.last {
-            let dt = t_s - t0;
-            if dt < 0.0 {
-                return Err(Reject::TimeBackwards);
+        let reference = match (self.last, self.candidate) {
+            (Some(l), _) if t_s - l.0 < self.lim.reacquire_s || t_s < l.0 => Some(l),
+            (_, Some(c)) if t_s - c.0 < self.lim.reacquire_s || t_s < c.0 => Some(c),
+            _ => None,
+        };
+        let Some((t0, h0, hash0)) = reference else {
+            self.last = None;
+            self.candidate = Some((t_s, heave_m, hash));
+            return Err(Reject::Unconfirmed);
+        };
+        let dt = t_s - t0;
+        if dt < 0.0 {
+            return Err(Reject::TimeBackwards);
+        }
+        if dt < self.lim.min_interval_s {
+            return Err(if hash == hash0 {
+                Reject::Duplicate
+            } else {
+                Reject::Burst
+            });
+        }
+        if (heave_m - h0).abs() > self.bound(dt) {
+            if self.last.is_none() {
+                // The candidate and this one disagree: this one is the next candidate.
+                self.candidate = Some((t_s, heave_m, hash));
+                return Err(Reject::Unconfirmed);
             }
-            if dt < self.lim.min_interval_s {
-                return Err(if hash == hash0 {
-                    Reject::Duplicate
-                } else {
-                    Reject::Burst
-                });
-            }
-            if dt < self.lim.reacquire_s {
-                let bound = self.lim.max_rate_m_s * dt
-                    + 0.5 * self.lim.max_acc_m_s2 * dt * dt
-                    + self.lim.margin_m;
-                if (heave_m - h0).abs() > bound {
-                    return Err(Reject::Outlier);
-                }
-            }
+            return Err(Reject::Outlier);
         }
         self.last = Some((t_s, heave_m, hash));
+        self.candidate = None;
         Ok(())
     }
 }

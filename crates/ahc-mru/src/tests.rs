@@ -280,6 +280,8 @@ mod signal {
         let mut v = Validator::new(limits());
         assert_eq!(v.check(0.0, f64::NAN, 1), Err(Reject::NotFinite));
         assert_eq!(v.check(0.0, 60.0, 1), Err(Reject::OutOfRange));
+        // The first value waits for a second that agrees with it.
+        assert_eq!(v.check(0.95, 0.10, 0), Err(Reject::Unconfirmed));
         assert_eq!(v.check(1.0, 0.10, 1), Ok(()));
         assert_eq!(v.check(0.99, 0.10, 2), Err(Reject::TimeBackwards));
         assert_eq!(v.check(1.001, 0.10, 1), Err(Reject::Duplicate));
@@ -287,10 +289,13 @@ mod signal {
         // 50 ms later: 4 m/s · 0.05 + 9.81 · 0.05² / 2 + 0.03 = 0.242 m allowed.
         assert_eq!(v.check(1.05, 0.10 + 0.25, 3), Err(Reject::Outlier));
         assert_eq!(v.check(1.05, 0.10 + 0.23, 3), Ok(()));
-        // A long gap: the next value starts afresh, whatever it is.
-        assert_eq!(v.check(2.0, 5.0, 4), Ok(()));
+        // A long gap: the next value starts afresh (unconfirmed until one agrees with it); a
+        // corrupted first value is replaced by the next, which the one after confirms.
+        assert_eq!(v.check(2.0, 9.0, 4), Err(Reject::Unconfirmed));
+        assert_eq!(v.check(2.05, 5.0, 5), Err(Reject::Unconfirmed));
+        assert_eq!(v.check(2.10, 5.0, 5), Ok(()));
         // The same bytes at a normal interval are a normal telegram (a still sea repeats itself).
-        assert_eq!(v.check(2.05, 5.0, 4), Ok(()));
+        assert_eq!(v.check(2.15, 5.0, 5), Ok(()));
         assert_eq!(hash_bytes(b" abc\r\n"), hash_bytes(b"abc"));
     }
 
