@@ -3,40 +3,28 @@
 //! 3 ticks at 12 rad/s): the resume must not make the winch run away. The controller runs over real
 //! iceoryx2 services, the plant in this test (as plant-process would), heave from the sea scenario.
 
-use ahc_config::{ConfigDir, load_controller, load_plant, load_scenario};
-use ahc_control::StabilityPolicy;
-use ahc_ipc::{Group, send};
-use ahc_msg::{HeaveSample, PlantSample, Telemetry, ValveCommand};
+mod common;
+
+use ahc_config::load_scenario;
+use ahc_ipc::send;
+use ahc_msg::{HeaveSample, PlantSample, ValveCommand};
 use ahc_plant::PlantInput;
-use rt_controller::{ControllerNode, Ports, TickTiming};
+use rt_controller::{ControllerNode, TickTiming};
 
 #[test]
 fn a_dropout_at_speed_does_not_make_the_winch_run_away() {
-    let cfg = ConfigDir::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config"));
-    let plant = load_plant(&cfg.plant_file()).unwrap();
-    let adrc = load_controller(
-        &cfg.resolve("controllers", "adrc").unwrap(),
-        StabilityPolicy::Refuse,
-    )
-    .unwrap()
-    .controller;
+    let cfg = common::config();
+    let (plant, adrc) = (common::plant(), common::controller("adrc"));
     let sc = load_scenario(&cfg.resolve("scenarios", "sea").unwrap(), 1e-3).unwrap();
     let mut heave = ahc_heave::HeaveGenerator::new(&sc.heave).unwrap();
-    let g = Group::join(&format!("ahc-dropout-{}", std::process::id()), "dropout").unwrap();
-    let (hs, ps, cs, ts) = (
-        g.service::<HeaveSample>().unwrap(),
-        g.service::<PlantSample>().unwrap(),
-        g.service::<ValveCommand>().unwrap(),
-        g.service::<Telemetry>().unwrap(),
-    );
-    let (heave_pub, plant_pub) = (g.publisher(&hs).unwrap(), g.publisher(&ps).unwrap());
-    let (cmd_sub, _tel_sub) = (g.subscriber(&cs).unwrap(), g.subscriber(&ts).unwrap());
-    let ports = Ports {
-        heave: g.subscriber(&hs).unwrap(),
-        plant: g.subscriber(&ps).unwrap(),
-        cmd: g.publisher(&cs).unwrap(),
-        tel: g.publisher(&ts).unwrap(),
-    };
+    let (rig, ports) = common::rig("dropout");
+    let common::Rig {
+        group: _node,
+        heave_pub,
+        plant_pub,
+        cmd_sub,
+        tel_sub: _tel_sub,
+    } = rig;
     let start = ahc_sim::equilibrium_operating_point(&plant);
     let mut node = ControllerNode::new(vec![adrc], &start, ports, 3, 0, plant.rope_ratio(), vec![]);
     let mut x = plant.equilibrium();

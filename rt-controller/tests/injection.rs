@@ -3,41 +3,23 @@
 //! command stays finite and within ±I_max, each refusal is counted by kind in the telemetry, a
 //! run of refused samples brings the safe state within the stale limit, and good samples end it.
 
-use ahc_config::{ConfigDir, load_controller, load_plant};
-use ahc_control::StabilityPolicy;
-use ahc_ipc::{Group, send};
-use ahc_msg::{HeaveSample, PlantSample, Plausible, Telemetry, ValveCommand};
-use rt_controller::{ControllerNode, Ports, TickTiming};
+mod common;
+
+use ahc_ipc::send;
+use ahc_msg::{HeaveSample, PlantSample, Plausible, Telemetry};
+use rt_controller::{ControllerNode, TickTiming};
 
 #[test]
 fn bad_inputs_never_reach_the_valve_and_are_counted() {
-    let cfg = ConfigDir::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config"));
-    let plant = load_plant(&cfg.plant_file()).unwrap();
-    let adrc = load_controller(
-        &cfg.resolve("controllers", "adrc").unwrap(),
-        StabilityPolicy::Refuse,
-    )
-    .unwrap()
-    .controller;
-    let g = Group::join(
-        &format!("ahc-inject-{}", std::process::id()),
-        "injection-test",
-    )
-    .unwrap();
-    let (hs, ps, cs, ts) = (
-        g.service::<HeaveSample>().unwrap(),
-        g.service::<PlantSample>().unwrap(),
-        g.service::<ValveCommand>().unwrap(),
-        g.service::<Telemetry>().unwrap(),
-    );
-    let (heave_pub, plant_pub) = (g.publisher(&hs).unwrap(), g.publisher(&ps).unwrap());
-    let (cmd_sub, tel_sub) = (g.subscriber(&cs).unwrap(), g.subscriber(&ts).unwrap());
-    let ports = Ports {
-        heave: g.subscriber(&hs).unwrap(),
-        plant: g.subscriber(&ps).unwrap(),
-        cmd: g.publisher(&cs).unwrap(),
-        tel: g.publisher(&ts).unwrap(),
-    };
+    let (plant, adrc) = (common::plant(), common::controller("adrc"));
+    let (rig, ports) = common::rig("inject");
+    let common::Rig {
+        group: _node,
+        heave_pub,
+        plant_pub,
+        cmd_sub,
+        tel_sub,
+    } = rig;
     let p = plant.params();
     let i_max = p.i_max_a;
     let start = ahc_sim::equilibrium_operating_point(&plant);

@@ -9,11 +9,11 @@
 //! pins that down exactly: allocations == samples sent, all of one size, nothing left live, so any
 //! allocation our code adds fails it.
 
-use ahc_config::{ConfigDir, load_controller, load_plant};
-use ahc_control::StabilityPolicy;
-use ahc_ipc::{Group, send};
-use ahc_msg::{HeaveSample, PlantSample, Requester, Telemetry, ValveCommand};
-use rt_controller::{Change, ControllerNode, Ports, TickTiming, mailbox};
+mod common;
+
+use ahc_ipc::send;
+use ahc_msg::{HeaveSample, PlantSample, Requester};
+use rt_controller::{Change, ControllerNode, TickTiming, mailbox};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -48,36 +48,19 @@ static A: Counting = Counting;
 
 #[test]
 fn controller_tick_allocates_nothing_of_its_own() {
-    let cfg = ConfigDir::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config"));
-    let plant = load_plant(&cfg.plant_file()).unwrap();
-    let load = |n: &str| {
-        load_controller(
-            &cfg.resolve("controllers", n).unwrap(),
-            StabilityPolicy::Refuse,
-        )
-        .unwrap()
-        .controller
-    };
-    let (adrc, pid) = (load("adrc"), load("pid-overshoot"));
-    let g = Group::join(
-        &format!("ahc-noalloc-{}", std::process::id()),
-        "no-alloc-test",
-    )
-    .unwrap();
-    let (hs, ps, cs, ts) = (
-        g.service::<HeaveSample>().unwrap(),
-        g.service::<PlantSample>().unwrap(),
-        g.service::<ValveCommand>().unwrap(),
-        g.service::<Telemetry>().unwrap(),
+    let plant = common::plant();
+    let (adrc, pid) = (
+        common::controller("adrc"),
+        common::controller("pid-overshoot"),
     );
-    let (heave_pub, plant_pub) = (g.publisher(&hs).unwrap(), g.publisher(&ps).unwrap());
-    let (cmd_sub, tel_sub) = (g.subscriber(&cs).unwrap(), g.subscriber(&ts).unwrap());
-    let ports = Ports {
-        heave: g.subscriber(&hs).unwrap(),
-        plant: g.subscriber(&ps).unwrap(),
-        cmd: g.publisher(&cs).unwrap(),
-        tel: g.publisher(&ts).unwrap(),
-    };
+    let (rig, ports) = common::rig("noalloc");
+    let common::Rig {
+        group: _node,
+        heave_pub,
+        plant_pub,
+        cmd_sub,
+        tel_sub,
+    } = rig;
     let (mb, mut end) = mailbox();
     let start = ahc_sim::equilibrium_operating_point(&plant);
     let mut node = ControllerNode::new(
