@@ -243,6 +243,7 @@ fn main() -> Result<()> {
             let row = TraceRow {
                 t_s: k as f64 * TICK_S,
                 heave_m: h.heave_m,
+                heave_measured_m: h.heave_m,
                 load_m: h.heave_m - p.payout_m,
                 payout_m: p.payout_m,
                 piston_m: p.piston_m,
@@ -467,6 +468,10 @@ fn main() -> Result<()> {
     let rows = k - missing_rows;
     let summary = Summary {
         compensation: acc.finish(),
+        compensation_measured: None,
+        heave_estimate: None,
+        heave_predicted: None,
+        safe_state_ticks: 0,
         step: step_at.and_then(|at| step_info(&st_t, &st_y, at, 0.05)),
         energy_motor_j: end_plant.map_or(0.0, |p| p.energy_motor_j),
         energy_recovered_j: end_plant.map_or(0.0, |p| p.energy_pump_j),
@@ -484,6 +489,11 @@ fn main() -> Result<()> {
         &summary,
         wall,
     );
+    if run.mru.is_some() {
+        // Heave from a unit: the group knows only the heave the controller got (the record of a
+        // replayed file is not yet published as truth), so the true score is unknown.
+        json = json.without_truth();
+    }
     let tel = last_tel.unwrap_or_default();
     if ctx.mode == Mode::Realtime {
         let mut timing = serde_json::Map::new();
@@ -576,8 +586,8 @@ fn main() -> Result<()> {
         } else {
             "ahc run, lockstep"
         },
-        100.0 * json.zeta,
-        json.delta_max_m
+        100.0 * json.zeta.unwrap_or(json.zeta_measured),
+        json.delta_max_m.unwrap_or(json.delta_max_measured_m)
     );
     let mut markers: Vec<(f64, String)> = events
         .iter()

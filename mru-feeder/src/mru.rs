@@ -10,106 +10,20 @@
 //! [`Counters`] (atomics); [`report`] logs the counts once per kind per interval.
 
 use ahc_config::{MruConfig, MruSource};
-use ahc_mru::signal::{
-    Conditioning, Decoded, Decoder, Fix, Resampled, Resampler, SignalQuality, Validator, hash_bytes,
-};
+use ahc_mru::chain::Estimator;
+pub use ahc_mru::intake::Counters;
+use ahc_mru::intake::{Intake, MAX_LINE};
+use ahc_mru::signal::{Fix, Resampled, SignalQuality};
 use ahc_mru::{Reject, Replay};
 use std::io::BufRead;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering::Relaxed};
+use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
 
-/// Longest line taken as a telegram, bytes.
-const MAX_LINE: usize = 512;
 /// Capacity of the receiver → loop ring: 1 s of 200 Hz telegrams plus margin.
 const QUEUE: usize = 1024;
 
-/// Dropped telegrams by kind, accepted ones, and the signal's quality (for the reporter).
-#[derive(Debug, Default)]
-pub struct Counters {
-    by_kind: [AtomicU64; Reject::ALL.len()],
-    pub accepted: AtomicU64,
-    /// Fixes lost because the ring to the loop was full (the loop stalled for a second).
-    pub queue_full: AtomicU64,
-    /// [`SignalQuality`] as u32: 0 good, 1 degraded, 2 invalid; `u32::MAX` before the first tick.
-    pub quality: AtomicU32,
-}
-
-impl Counters {
-    pub fn new() -> Self {
-        let c = Self::default();
-        c.quality.store(u32::MAX, Relaxed);
-        c
-    }
-
-    #[inline]
-    pub fn count(&self, r: Reject) {
-        self.by_kind[r.index()].fetch_add(1, Relaxed);
-    }
-
-    pub fn snapshot(&self) -> [u64; Reject::ALL.len()] {
-        std::array::from_fn(|i| self.by_kind[i].load(Relaxed))
-    }
-
-    #[inline]
-    pub fn total(&self) -> u64 {
-        self.by_kind.iter().map(|c| c.load(Relaxed)).sum()
-    }
-}
-
-/// Decode → validate → condition, for one telegram stamped `t_s`.
-struct Intake {
-    decoder: Decoder,
-    validator: Validator,
-    conditioning: Conditioning,
-    counters: Arc<Counters>,
-}
-
-impl Intake {
-    fn new(cfg: &MruConfig, counters: Arc<Counters>) -> Self {
-        Self {
-            decoder: Decoder::new(cfg.format),
-            validator: Validator::new(cfg.limits),
-            conditioning: cfg.conditioning,
-            counters,
-        }
-    }
-
-    /// A decoded telegram (`decoded` from [`Decoder::decode`] or a prepared replay line).
-    fn accept(&mut self, t_s: f64, hash: u64, decoded: Result<Decoded, Reject>) -> Option<Fix> {
-        let r = decoded.and_then(|d| match d {
-            Decoded::Heave {
-                heave_m, degraded, ..
-            } => self
-                .validator
-                .check(t_s, heave_m, hash)
-                .map(|()| Some((heave_m, degraded))),
-            Decoded::NoHeave => Ok(None),
-        });
-        match r {
-            Ok(Some((h, degraded))) => {
-                self.counters.accepted.fetch_add(1, Relaxed);
-                Some(Fix {
-                    t_s,
-                    heave_m: self.conditioning.apply(h),
-                    degraded,
-                })
-            }
-            Ok(None) => None,
-            Err(why) => {
-                self.counters.count(why);
-                None
-            }
-        }
-    }
-
-    fn line(&mut self, t_s: f64, line: &[u8]) -> Option<Fix> {
-        if line.len() > MAX_LINE {
-            self.counters.count(Reject::Oversized);
-            return None;
-        }
-        let d = self.decoder.decode(line);
-        self.accept(t_s, hash_bytes(line), d)
-    }
+fn intake(cfg: &MruConfig, counters: Arc<Counters>) -> Intake {
+    Intake::new(cfg.format, cfg.limits, cfg.conditioning, counters)
 }
 
 /// Splits a datagram into its telegrams: lines ended by LF (CR LF); blank ones skipped.
@@ -133,7 +47,7 @@ enum Feed {
 /// The 1 kHz side of the MRU source.
 pub struct MruHeave {
     feed: Feed,
-    resampler: Resampler,
+    estimator: Estimator,
     pub counters: Arc<Counters>,
     /// Published with every sample, s.
     pub delay_s: f64,
@@ -149,7 +63,7 @@ impl MruHeave {
         launcher_stop: Arc<AtomicBool>,
     ) -> std::io::Result<Self> {
         let counters = Arc::new(Counters::new());
-        let intake = Intake::new(cfg, counters.clone());
+        let intake = intake(cfg, counters.clone());
         let feed = match &cfg.source {
             MruSource::File { replay, .. } => Feed::Replay {
                 replay: replay.clone(),
@@ -175,9 +89,9 @@ impl MruHeave {
         };
         Ok(Self {
             feed,
-            resampler: Resampler::new(cfg.resample),
+            estimator: Estimator::new(&cfg.estimator),
             counters,
-            delay_s: cfg.resample.delay_s(),
+            delay_s: cfg.estimator.delay_s(),
         })
     }
 
@@ -188,7 +102,7 @@ impl MruHeave {
         match &mut self.feed {
             Feed::Live(rx) => {
                 while let Ok(f) = rx.pop() {
-                    self.resampler.push(f);
+                    self.estimator.push(f);
                 }
             }
             Feed::Replay {
@@ -201,12 +115,12 @@ impl MruHeave {
                 {
                     *next += 1;
                     if let Some(f) = intake.accept(l.t_s, l.hash, l.decoded) {
-                        self.resampler.push(f);
+                        self.estimator.push(f);
                     }
                 }
             }
         }
-        let s = self.resampler.sample(t_s);
+        let s = self.estimator.sample(t_s);
         self.counters.quality.store(
             match s.quality {
                 SignalQuality::Good => 0,
@@ -400,13 +314,14 @@ mod tests {
         MruConfig {
             source: MruSource::Stdin,
             format,
-            conditioning: Conditioning {
+            conditioning: ahc_mru::signal::Conditioning {
                 scale: 2.0,
                 invert: true,
                 offset_m: 0.0,
             },
             limits: MruConfig::DEFAULT_LIMITS,
             resample: MruConfig::DEFAULT_RESAMPLE,
+            estimator: ahc_mru::chain::EstimatorConfig::Lowpass(MruConfig::DEFAULT_RESAMPLE),
             log_interval_s: 5.0,
         }
     }
@@ -420,7 +335,7 @@ mod tests {
     #[test]
     fn intake_counts_bad_input_by_kind() {
         let c = Arc::new(Counters::new());
-        let mut i = Intake::new(&cfg(ahc_mru::signal::Format::Auto), c.clone());
+        let mut i = intake(&cfg(ahc_mru::signal::Format::Auto), c.clone());
         let good = ahc_mru::format_psxn23(0.0, 0.0, 0.0, 0.10);
         // The first telegram waits for a second that agrees (counted as unconfirmed).
         assert_eq!(i.line(-0.05, good.as_bytes()), None);

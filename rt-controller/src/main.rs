@@ -17,7 +17,9 @@ use ahc_node::{Context, ProcessArgs, TICK_NS};
 use ahc_rt::Periodic;
 use anyhow::Result;
 use clap::Parser;
-use rt_controller::{Change, ControlEnd, ControllerNode, Ports, Shared, TickTiming, mailbox};
+use rt_controller::{
+    Change, ControlEnd, ControllerNode, Ports, Scheduled, Shared, TaskConfig, TickTiming, mailbox,
+};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -59,16 +61,22 @@ fn main() -> Result<()> {
         .run
         .schedule
         .iter()
-        .map(|s| (s.tick, s.target, s.replacement.clone()))
+        .map(|s| Scheduled {
+            tick: s.tick,
+            target: s.target,
+            replacement: s.replacement.clone(),
+        })
         .collect();
     let (mb, end) = mailbox();
     let mut node = ControllerNode::new(
         bank.clone(),
         &start,
         ports,
-        ctx.run.stale_ticks,
+        TaskConfig {
+            stale_ticks: u64::from(ctx.run.stale_ticks),
+            rope_ratio: ctx.run.plant.rope_ratio(),
+        },
         rt_flags,
-        ctx.run.plant.rope_ratio(),
         schedule,
     )
     .with_plausible({
@@ -78,7 +86,9 @@ fn main() -> Result<()> {
     .with_mailbox(mb);
     // Restarted into a running group: the winch is on its brake and not at the start's operating
     // point; start in the safe state, so that the first fresh inputs prime the controller there.
-    node.safe_state = ctx.restarted;
+    if ctx.restarted {
+        node.task.start_safe();
+    }
 
     let ctl_stop = Arc::new(AtomicBool::new(false));
     let control = {
@@ -140,7 +150,7 @@ fn main() -> Result<()> {
                         overruns: w.overruns,
                     },
                 );
-                episode.set(node.safe_state, w.k, 0);
+                episode.set(node.safe_state(), w.k, 0);
             }
             reporter_done.store(true, Ordering::Relaxed);
             let _ = reporter.join();

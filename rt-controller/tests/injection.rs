@@ -7,7 +7,7 @@ mod common;
 
 use ahc_ipc::send;
 use ahc_msg::{HeaveSample, PlantSample, Plausible, Telemetry};
-use rt_controller::{ControllerNode, TickTiming};
+use rt_controller::{ControllerNode, TaskConfig, TickTiming};
 
 #[test]
 fn bad_inputs_never_reach_the_valve_and_are_counted() {
@@ -23,8 +23,18 @@ fn bad_inputs_never_reach_the_valve_and_are_counted() {
     let p = plant.params();
     let i_max = p.i_max_a;
     let start = ahc_sim::equilibrium_operating_point(&plant);
-    let mut node = ControllerNode::new(vec![adrc], &start, ports, 3, 0, plant.rope_ratio(), vec![])
-        .with_plausible(Plausible::for_plant(p.x_gmax_m, p.omega_max_rad_s(), i_max));
+    let mut node = ControllerNode::new(
+        vec![adrc],
+        &start,
+        ports,
+        TaskConfig {
+            stale_ticks: 3,
+            rope_ratio: plant.rope_ratio(),
+        },
+        0,
+        vec![],
+    )
+    .with_plausible(Plausible::for_plant(p.x_gmax_m, p.omega_max_rad_s(), i_max));
     let eq = plant.outputs(&plant.equilibrium());
     let good_heave = |k: u64, now: u64| HeaveSample {
         seq: k,
@@ -63,7 +73,7 @@ fn bad_inputs_never_reach_the_valve_and_are_counted() {
         while let Ok(Some(t)) = tel_sub.receive() {
             *tel = *t;
         }
-        node.safe_state
+        node.safe_state()
     };
     let mut k = 0;
     for _ in 0..200 {
@@ -77,7 +87,7 @@ fn bad_inputs_never_reach_the_valve_and_are_counted() {
         );
         k += 1;
     }
-    assert!(!node.safe_state);
+    assert!(!node.safe_state());
     // Each injection lasts 10 ticks: past the 3-tick stale limit, so the safe state must come,
     // and the good samples after it must end it.
     type Inject = (&'static str, fn(&mut HeaveSample, &mut PlantSample, u64));
@@ -137,7 +147,7 @@ fn bad_inputs_never_reach_the_valve_and_are_counted() {
             k += 1;
         }
         assert!(
-            !node.safe_state,
+            !node.safe_state(),
             "{what}: good samples must end the safe state"
         );
     }

@@ -13,7 +13,7 @@ mod common;
 
 use ahc_ipc::send;
 use ahc_msg::{HeaveSample, PlantSample, Requester};
-use rt_controller::{Change, ControllerNode, TickTiming, mailbox};
+use rt_controller::{Change, ControllerNode, TaskConfig, TickTiming, mailbox};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -67,9 +67,11 @@ fn controller_tick_allocates_nothing_of_its_own() {
         vec![adrc.clone(), pid.clone()],
         &start,
         ports,
-        3,
+        TaskConfig {
+            stale_ticks: 3,
+            rope_ratio: plant.rope_ratio(),
+        },
         0,
-        plant.rope_ratio(),
         vec![],
     )
     .with_mailbox(mb);
@@ -157,7 +159,7 @@ fn controller_tick_allocates_nothing_of_its_own() {
         braked,
         "the lost plant samples must have brought the safe state"
     );
-    assert!(!node.safe_state, "and the fresh ones must have ended it");
+    assert!(!node.safe_state(), "and the fresh ones must have ended it");
 
     // Lockstep ticks.
     let stop = ahc_rt::StopFlag::install().unwrap();

@@ -92,6 +92,7 @@ fn main() {
                                 payout_m: x,
                                 winch_speed_rad_s: x,
                                 piston_m: 0.006 + x,
+                                ..Default::default()
                             }),
                         ));
                     }
@@ -110,6 +111,8 @@ fn main() {
             eval_start_s: sea.eval_start_s,
             step_at_s: None,
             substeps: 10,
+            measurement: None,
+            stale_ticks: 3,
         };
         let full = median(
             (0..REPS)

@@ -31,6 +31,7 @@ fn ticks(c: &mut Criterion) {
                         payout_m: x,
                         winch_speed_rad_s: x,
                         piston_m: 0.006 + x,
+                        ..Default::default()
                     }),
                 ))
             })

@@ -371,6 +371,8 @@ fn compute(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value)> 
                     &mut st,
                     std::hint::black_box(&ahc_control::ControlInputs {
                         heave_m: x,
+                        heave_rate_m_s: 0.0,
+                        heave_acc_m_s2: 0.0,
                         payout_m: x,
                         winch_speed_rad_s: x,
                         piston_m: 0.006 + x,
@@ -421,6 +423,8 @@ fn compute(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value)> 
         eval_start_s: sea.eval_start_s,
         step_at_s: None,
         substeps: 10,
+        measurement: None,
+        stale_ticks: 3,
     };
     let t0 = Instant::now();
     ahc_sim::simulate(&run, 600.0, |_| {})?;

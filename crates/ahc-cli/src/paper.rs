@@ -100,12 +100,12 @@ pub fn run(cfg: &ConfigDir, args: &SimArgs, out: &Path) -> Result<()> {
             if is_step {
                 "-".into()
             } else {
-                f(Some(s.zeta), 100.0, 2)
+                f(s.zeta, 100.0, 2)
             },
             if is_step {
                 "-".into()
             } else {
-                f(Some(s.delta_max_m), 1.0, 4)
+                f(s.delta_max_m, 1.0, 4)
             },
             f(s.rise_time_s, 1.0, 3),
             f(s.peak_time_s, 1.0, 3),

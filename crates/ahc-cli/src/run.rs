@@ -626,6 +626,12 @@ fn print_headline(text: &str, out: &Path) {
             f("/delta_max_m").unwrap_or(f64::NAN),
             f("/duration_s").unwrap_or(0.0)
         ),
+        None if v.get("truth_known").and_then(|t| t.as_bool()) == Some(false) => println!(
+            "  ζ against the true heave: unknown (heave from a unit: the group has only what it measured); against the measured heave ζ = {:.2} %, Δmax = {:.4} m over {:.1} s",
+            100.0 * f("/zeta_measured").unwrap_or(f64::NAN),
+            f("/delta_max_measured_m").unwrap_or(f64::NAN),
+            f("/duration_s").unwrap_or(0.0)
+        ),
         None if f("/duration_s").unwrap_or(0.0) < f("/eval_start_s").unwrap_or(0.0) => println!(
             "  ζ and Δmax: none, the run ended ({:.1} s) before the evaluation window (from {} s)",
             f("/duration_s").unwrap_or(0.0),

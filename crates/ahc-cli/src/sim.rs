@@ -149,6 +149,8 @@ impl Case {
             eval_start_s: sc.eval_start_s,
             step_at_s: sc.step_at_s,
             substeps,
+            measurement: sc.measurement,
+            stale_ticks: 3,
         };
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         let mut trace = TraceWriter::create(out)?;
@@ -189,7 +191,7 @@ impl Case {
                 out.join("trace.csv").display()
             )
         })?;
-        let json = SummaryJson::new(
+        let mut json = SummaryJson::new(
             &sc.name,
             self.controller_label(),
             sc.duration_s,
@@ -197,17 +199,71 @@ impl Case {
             &summary,
             wall,
         );
+        if let (Some(m), Some(e)) = (&sc.measurement, &summary.heave_estimate) {
+            let predict_s = self
+                .controller
+                .as_ref()
+                .map_or(0.0, |c| c.controller.predict_s());
+            json.heave_estimate = Some(ahc_report::EstimateJson::new(
+                m.receiver.estimator.name(),
+                e,
+                predict_s,
+                summary.heave_predicted.as_ref(),
+            ));
+        }
         json.write(out)?;
         let title = format!(
             "{} — {}: ζ = {:.2} %, Δmax = {:.3} m",
             sc.name,
             self.controller_label(),
-            100.0 * json.zeta,
-            json.delta_max_m
+            100.0 * summary.compensation.zeta,
+            summary.compensation.delta_max_m
         );
         let svg = ahc_report::fig8_svg(&title, &heave, &payout, &load, sc.eval_start_s, &[]);
         ahc_report::write_atomic(&out.join("plot.svg"), svg.as_bytes())?;
         Ok(json)
+    }
+}
+
+/// ζ and Δmax against the true heave, and, where the controller saw a measured one, against that.
+pub fn print_scores(s: &SummaryJson) {
+    match (s.zeta, s.delta_max_m) {
+        (Some(z), Some(d)) => {
+            println!(
+                "  compensation rate zeta   {:.2} %   (against the true heave, from t = {} s)",
+                100.0 * z,
+                s.eval_start_s
+            );
+            println!("  max load error Δmax      {d:.4} m");
+        }
+        _ => println!("  compensation rate zeta   unknown: no true heave on a live unit"),
+    }
+    if let Some(e) = &s.heave_estimate {
+        println!(
+            "  against the measured heave: zeta {:.2} %, Δmax {:.4} m",
+            100.0 * s.zeta_measured,
+            s.delta_max_measured_m
+        );
+        println!(
+            "  heave estimate ({}): rms error {:.1} mm, lag {:.1} ms{}",
+            e.estimator,
+            1e3 * e.rms_error_m,
+            1e3 * e.lag_s,
+            match e.predicted_rms_error_m {
+                Some(p) => format!(
+                    "; predicted {:.0} ms ahead: rms error {:.1} mm",
+                    1e3 * e.predict_s,
+                    1e3 * p
+                ),
+                None => String::new(),
+            }
+        );
+    } else if !s.truth_known {
+        println!(
+            "  against the measured heave: zeta {:.2} %, Δmax {:.4} m",
+            100.0 * s.zeta_measured,
+            s.delta_max_measured_m
+        );
     }
 }
 
@@ -221,12 +277,7 @@ pub fn print_summary(s: &SummaryJson, out: &Path) {
         "{} with {}: {:.0} s simulated in {:.2} s ({:.0}x real time)",
         s.scenario, s.controller, s.duration_s, s.wall_time_s, s.realtime_factor
     );
-    println!(
-        "  compensation rate zeta   {:.2} %   (from t = {} s)",
-        100.0 * s.zeta,
-        s.eval_start_s
-    );
-    println!("  max load error Δmax      {:.4} m", s.delta_max_m);
+    print_scores(s);
     if let (Some(r), Some(p), Some(o), Some(st)) =
         (s.rise_time_s, s.peak_time_s, s.overshoot, s.settling_time_s)
     {

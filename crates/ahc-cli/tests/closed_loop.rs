@@ -26,6 +26,8 @@ fn run_with(scenario: &str, controller: &str, policy: StabilityPolicy) -> Result
         eval_start_s: sc.eval_start_s,
         step_at_s: sc.step_at_s,
         substeps: 10,
+        measurement: sc.measurement,
+        stale_ticks: 3,
     };
     simulate(&run, sc.duration_s, |_| {}).map_err(|e| e.to_string())
 }
@@ -146,4 +148,116 @@ fn the_secondary_unit_recovers_energy_on_a_sea() {
 fn simulation_is_deterministic() {
     let (a, b) = (run("sea", "adrc"), run("sea", "adrc"));
     assert_eq!(a, b);
+}
+
+/// ζ against the true heave with the realistic unit of the `*-mru` scenarios (20 Hz TSS1 with
+/// acceleration, 10 ms latency, 1 cm and 0.01 m/s² of noise). Measured on this project's machine
+/// (sim, deterministic): sine-mru 98.05 % / adrc-ff 99.1 %, sea-mru 95.16 % / 97.23 %, seapath-mru
+/// 96.01 % / 97.3 %; ideal sensing 98.56 / 96.70 / 98.73 % for the plain ADRC. The 96 % and
+/// 98 % on the sea are not met: the estimate's own error (2.9 mm RMS, the limit of fusing 1 cm
+/// fixes with 0.01 m/s² accelerations at 20 Hz) is 2.2 % of the sea's 0.13 m RMS heave, and the
+/// loop follows it, since it lies in the wave band.
+#[test]
+fn realistic_unit_scores_against_the_truth() {
+    for (scenario, plain_min, ff_min) in [
+        ("sine-mru", 0.978, 0.988),
+        ("sea-mru", 0.948, 0.970),
+        ("seapath-mru", 0.957, 0.970),
+    ] {
+        let plain = run(scenario, "adrc");
+        let ff = run(scenario, "adrc-ff");
+        let (zp, zf) = (plain.compensation.zeta, ff.compensation.zeta);
+        assert!(zp >= plain_min, "{scenario}: adrc zeta {zp}");
+        assert!(zf >= ff_min, "{scenario}: adrc-ff zeta {zf}");
+        // The measured figure flatters: the controller follows its own noise, which is not heave.
+        let measured = plain.compensation_measured.unwrap().zeta;
+        assert!(
+            measured > zp,
+            "{scenario}: measured {measured} <= truth {zp}"
+        );
+        let e = plain.heave_estimate.unwrap();
+        assert!(
+            e.lag_s.abs() <= 0.005,
+            "{scenario}: estimate lag {}",
+            e.lag_s
+        );
+        assert!(
+            e.rms_error_m < 0.004,
+            "{scenario}: estimate rms {}",
+            e.rms_error_m
+        );
+    }
+}
+
+/// The zero-lag estimator against today's interpolate-late-and-low-pass path on the same unit:
+/// the 183 ms lag of the latter costs the sea ten points.
+#[test]
+fn kalman_beats_the_lowpass_path() {
+    let c = cfg();
+    let plant = load_plant(&c.plant_file()).unwrap();
+    let mut sc = load_scenario(&c.resolve("scenarios", "sea-mru").unwrap(), 1e-3).unwrap();
+    let ctl = load_controller(
+        &c.resolve("controllers", "adrc").unwrap(),
+        StabilityPolicy::Refuse,
+    )
+    .unwrap();
+    let mut m = sc.measurement.unwrap();
+    m.receiver.estimator =
+        ahc_mru::chain::EstimatorConfig::Lowpass(ahc_config::MruConfig::DEFAULT_RESAMPLE);
+    sc.measurement = Some(m);
+    let run = Run {
+        plant,
+        drive: Drive::Closed(ctl.controller),
+        heave: sc.heave.clone(),
+        eval_start_s: sc.eval_start_s,
+        step_at_s: None,
+        substeps: 10,
+        measurement: sc.measurement,
+        stale_ticks: 3,
+    };
+    let lowpass = simulate(&run, sc.duration_s, |_| {}).unwrap();
+    let kalman = self::run("sea-mru", "adrc");
+    let (zl, zk) = (lowpass.compensation.zeta, kalman.compensation.zeta);
+    let lag = lowpass.heave_estimate.unwrap().lag_s;
+    assert!((lag - 0.183).abs() < 0.01, "lowpass lag {lag}");
+    assert!(zk > zl + 0.05, "kalman {zk} lowpass {zl}");
+}
+
+/// Feedforward works for PID too (`kff` = 1 / rope ratio, 139 rad/m, in the outer loop), and is a
+/// retunable parameter: 0 gives back the plain PID exactly.
+#[test]
+fn pid_feedforward_helps_and_retunes_to_the_plain_pid() {
+    let c = cfg();
+    let plant = load_plant(&c.plant_file()).unwrap();
+    let sc = load_scenario(&c.resolve("scenarios", "sea").unwrap(), 1e-3).unwrap();
+    let pid = load_controller(
+        &c.resolve("controllers", "pid-overshoot").unwrap(),
+        StabilityPolicy::Refuse,
+    )
+    .unwrap()
+    .controller;
+    let with_ff = pid
+        .with_param("outer.kff", 1.0 / plant.rope_ratio())
+        .unwrap();
+    let back = with_ff.with_param("outer.kff", 0.0).unwrap();
+    assert_eq!(back, pid);
+    assert!(
+        pid.with_param("middle.kff", 1.0).is_err(),
+        "only the outer loop feeds forward"
+    );
+    let score = |ctl: &ahc_control::Controller| {
+        let run = Run {
+            plant: plant.clone(),
+            drive: Drive::Closed(ctl.clone()),
+            heave: sc.heave.clone(),
+            eval_start_s: sc.eval_start_s,
+            step_at_s: None,
+            substeps: 10,
+            measurement: None,
+            stale_ticks: 3,
+        };
+        simulate(&run, 120.0, |_| {}).unwrap().compensation.zeta
+    };
+    let (z0, z1) = (score(&pid), score(&with_ff));
+    assert!(z1 > z0 + 0.01, "pid {z0} with feedforward {z1}");
 }

@@ -527,7 +527,8 @@ fn mru_sim_over_udp_drives_the_group_and_its_loss_brings_the_safe_state() {
     let g = &s["group"];
     let t0 = g["t0_ns"].as_u64().unwrap();
     let delay = g["heave"]["delay_s"].as_f64().unwrap();
-    assert!((delay - (0.06 + 2f64.sqrt() / (4.0 * std::f64::consts::PI))).abs() < 1e-9);
+    // The default estimator, the Kalman filter, states no delay: it estimates the heave now.
+    assert_eq!(delay, 0.0);
     // 120 telegrams sent, every 50th corrupted in its metre digit: 2 outliers dropped. (A
     // loaded machine can bunch datagrams up; those are counted as bursts, not here.)
     let m = json(&out.join("mru.json"));
@@ -641,8 +642,9 @@ fn seapath_record_replayed_through_the_mru_chain() {
             "{name}: only the acquisition's safe state: {eps:?}"
         );
         figures.push((
-            s["zeta"].as_f64().unwrap(),
-            s["delta_max_m"].as_f64().unwrap(),
+            // Against the heave the controller got: the group has no true heave for a unit.
+            s["zeta_measured"].as_f64().unwrap(),
+            s["delta_max_measured_m"].as_f64().unwrap(),
             s["heave_peak_m"].as_f64().unwrap(),
         ));
     }

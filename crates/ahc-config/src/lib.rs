@@ -13,8 +13,8 @@ pub use defaults::{DefaultFile, default_plant, default_run, default_toml};
 pub use mru::{MruConfig, MruSource};
 
 use ahc_control::{
-    AdrcConfig, Cascade, Compensation, ControlError, Controller, PidConfig, StabilityPolicy,
-    bandwidth_gains,
+    AdrcConfig, Cascade, Compensation, ControlError, Controller, PidConfig, Shaping,
+    StabilityPolicy, bandwidth_gains,
 };
 use ahc_heave::{HeaveConfig, HeaveSpec, JonswapSpec, Recording, RecordingFormat, Scale};
 use ahc_plant::{Plant, PlantParams, ValveModel};
@@ -290,6 +290,10 @@ pub fn load_controller(
                     c: l.c,
                     limit: l.limit,
                     compensation,
+                    shaping: Shaping {
+                        predict_s: l.predict_s,
+                        ff: l.ff,
+                    },
                 })
             };
             let cfg = Cascade {
@@ -311,6 +315,10 @@ pub fn load_controller(
                 kd: l.kd,
                 tf: l.tf,
                 limit: l.limit,
+                shaping: Shaping {
+                    predict_s: l.predict_s,
+                    ff: l.kff,
+                },
             };
             let cfg = Cascade {
                 outer: mk(&p.outer),
@@ -339,6 +347,9 @@ pub struct Scenario {
     pub bump: Option<(f64, f64)>,
     /// Step time for the step-response figures (a step scenario).
     pub step_at_s: Option<f64>,
+    /// `[mru_model]`: the unit that measures the true heave, and the receiver set up for it
+    /// (`None`: ideal sensing, the controller gets the true heave).
+    pub measurement: Option<ahc_mru::chain::Measurement>,
 }
 
 /// Loads and validates a scenario file, reading a recording it names relative to the file's folder.
@@ -477,6 +488,12 @@ pub fn load_scenario(file: &Path, tick_s: f64) -> Result<Scenario, ConfigError> 
             None => invalid(file, "heave", msg),
         }
     })?;
+    let measurement = r
+        .mru_model
+        .as_ref()
+        .map(|m| mru::load_mru_model(file, m, tick_s))
+        .transpose()?
+        .map(|(model, receiver)| ahc_mru::chain::Measurement { model, receiver });
     Ok(Scenario {
         name,
         description: r.description,
@@ -485,6 +502,7 @@ pub fn load_scenario(file: &Path, tick_s: f64) -> Result<Scenario, ConfigError> 
         heave,
         bump,
         step_at_s,
+        measurement,
     })
 }
 

@@ -1,6 +1,9 @@
 //! `[mru]` of a run file, validated into the settings of mru-feeder's signal path.
 
 use crate::{ConfigError, invalid, raw};
+use ahc_mru::chain::{EstimatorConfig, ReceiverConfig};
+use ahc_mru::estimate::KalmanConfig;
+use ahc_mru::model::{ModelFormat, MruModelConfig};
 use ahc_mru::signal::{Conditioning, Format, Limits, ResampleConfig};
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
@@ -28,7 +31,10 @@ pub struct MruConfig {
     pub format: Format,
     pub conditioning: Conditioning,
     pub limits: Limits,
+    /// The low-pass path's settings (used when `estimator` is `Lowpass`).
     pub resample: ResampleConfig,
+    /// The estimator that turns the fixes into a 1 kHz signal (default: the Kalman filter).
+    pub estimator: EstimatorConfig,
     /// Bad input is logged at most once per kind in this interval, s.
     pub log_interval_s: f64,
 }
@@ -220,6 +226,146 @@ pub(crate) fn load_mru(
         },
         limits,
         resample,
+        estimator: estimator_config(
+            file,
+            "mru",
+            m.estimator,
+            KalmanConfig {
+                latency_s: m.latency_s.unwrap_or(0.0),
+                jerk_psd: m.jerk_psd.unwrap_or(KalmanConfig::DEFAULT.jerk_psd),
+                heave_noise_m: m
+                    .heave_noise_m
+                    .unwrap_or(KalmanConfig::DEFAULT.heave_noise_m),
+                acc_noise_m_s2: m
+                    .acc_noise_m_s2
+                    .unwrap_or(KalmanConfig::DEFAULT.acc_noise_m_s2),
+                ..KalmanConfig::DEFAULT
+            },
+            resample,
+        )?,
         log_interval_s: pos("log_interval_s", m.log_interval_s, 5.0)?,
     })
+}
+
+/// The estimator of a signal path: `estimator` (default `kalman`) with its settings; `lowpass`
+/// takes `resample` as it is.
+pub(crate) fn estimator_config(
+    file: &Path,
+    table: &str,
+    kind: Option<raw::EstimatorKind>,
+    unit: KalmanConfig,
+    resample: ResampleConfig,
+) -> Result<EstimatorConfig, ConfigError> {
+    let key = |k: &str| format!("{table}.{k}");
+    let check = |k: &str, v: f64, ok: bool, what: &str| {
+        if v.is_finite() && ok {
+            Ok(())
+        } else {
+            Err(invalid(file, key(k), format!("must be {what} (got {v})")))
+        }
+    };
+    check(
+        "latency_s",
+        unit.latency_s,
+        (0.0..=1.0).contains(&unit.latency_s),
+        "in [0, 1] s",
+    )?;
+    check(
+        "jerk_psd",
+        unit.jerk_psd,
+        unit.jerk_psd > 0.0 && unit.jerk_psd <= 1e4,
+        "in (0, 1e4] m²/s⁵",
+    )?;
+    check(
+        "heave_noise_m",
+        unit.heave_noise_m,
+        (0.0..=1.0).contains(&unit.heave_noise_m),
+        "in [0, 1] m",
+    )?;
+    check(
+        "acc_noise_m_s2",
+        unit.acc_noise_m_s2,
+        (0.0..=10.0).contains(&unit.acc_noise_m_s2),
+        "in [0, 10] m/s²",
+    )?;
+    Ok(match kind.unwrap_or(raw::EstimatorKind::Kalman) {
+        raw::EstimatorKind::Kalman => EstimatorConfig::Kalman(KalmanConfig {
+            degraded_after_s: resample.degraded_after_s,
+            timeout_s: resample.timeout_s,
+            ..unit
+        }),
+        raw::EstimatorKind::Lowpass => EstimatorConfig::Lowpass(resample),
+    })
+}
+
+/// `[mru_model]` of a scenario, validated: the modelled unit and the receiver set up for it (the
+/// estimator is told the unit's latency and noise, as its data sheet would).
+pub(crate) fn load_mru_model(
+    file: &Path,
+    m: &raw::MruModel,
+    tick_s: f64,
+) -> Result<(MruModelConfig, ReceiverConfig), ConfigError> {
+    let key = |k: &str| format!("mru_model.{k}");
+    let range = |k: &str, v: f64, lo: f64, hi: f64| {
+        if v.is_finite() && v >= lo && v <= hi {
+            Ok(v)
+        } else {
+            Err(invalid(
+                file,
+                key(k),
+                format!("must be in [{lo}, {hi}] (got {v})"),
+            ))
+        }
+    };
+    range("rate_hz", m.rate_hz, 0.1, 1000.0)?;
+    let model = MruModelConfig {
+        format: match m.format {
+            raw::MruModelFormat::Tss1 => ModelFormat::Tss1,
+            raw::MruModelFormat::Nmea => ModelFormat::Nmea,
+        },
+        rate_hz: m.rate_hz,
+        latency_s: range("latency_s", m.latency_s, 0.0, 0.25)?,
+        heave_noise_m: range("heave_noise_m", m.heave_noise_m, 0.0, 1.0)?,
+        acc_noise_m_s2: range("acc_noise_m_s2", m.acc_noise_m_s2, 0.0, 10.0)?,
+        bias_m: range("bias_m", m.bias_m, 0.0, 1.0)?,
+        bias_tau_s: range("bias_tau_s", m.bias_tau_s.unwrap_or(60.0), 1.0, 1e5)?,
+        drop_prob: range("drop_prob", m.drop_prob, 0.0, 0.5)?,
+        burst_len: m.burst_len.unwrap_or(1).clamp(1, 1000),
+        seed: m.seed,
+    };
+    // The receiver: the validator's defaults; a low-pass path holds back at least one interval.
+    let period = 1.0 / m.rate_hz;
+    let d = MruConfig::DEFAULT_RESAMPLE;
+    let resample = ResampleConfig {
+        tick_s,
+        holdback_s: d.holdback_s.max(1.1 * period),
+        degraded_after_s: d.degraded_after_s.max(1.5 * period),
+        timeout_s: d.timeout_s.max(3.0 * period),
+        ..d
+    };
+    let unit = KalmanConfig {
+        latency_s: model.latency_s,
+        jerk_psd: m.jerk_psd.unwrap_or(KalmanConfig::DEFAULT.jerk_psd),
+        // A noiseless model still sends 1 cm steps: the filter adds the quantisation itself.
+        heave_noise_m: model.heave_noise_m,
+        acc_noise_m_s2: match model.format {
+            ModelFormat::Tss1 => model.acc_noise_m_s2.max(1e-3),
+            ModelFormat::Nmea => 0.0,
+        },
+        ..KalmanConfig::DEFAULT
+    };
+    let estimator = estimator_config(file, "mru_model", m.estimator, unit, resample)?;
+    let receiver = ReceiverConfig {
+        format: match model.format {
+            ModelFormat::Tss1 => Format::Tss1,
+            ModelFormat::Nmea => Format::Nmea,
+        },
+        limits: Limits {
+            reacquire_s: resample.timeout_s,
+            ..MruConfig::DEFAULT_LIMITS
+        },
+        conditioning: Conditioning::IDENTITY,
+        estimator,
+    };
+    Ok((model, receiver))
 }

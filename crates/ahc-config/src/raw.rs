@@ -123,6 +123,12 @@ pub struct AdrcLoop {
     pub h1: f64,
     pub c: f64,
     pub limit: f64,
+    /// s: prediction horizon of the heave (outer loop only; default 0).
+    #[serde(default)]
+    pub predict_s: f64,
+    /// Weight in [0, 1] of the heave feedforward (outer loop only; default 0).
+    #[serde(default)]
+    pub ff: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -147,6 +153,12 @@ pub struct PidLoop {
     #[serde(default = "default_tf")]
     pub tf: f64,
     pub limit: f64,
+    /// s: prediction horizon of the heave (outer loop only; default 0).
+    #[serde(default)]
+    pub predict_s: f64,
+    /// Feedforward gain on the heave rate, (rad/s)/(m/s) (outer loop only; default 0).
+    #[serde(default)]
+    pub kff: f64,
 }
 
 fn default_tf() -> f64 {
@@ -173,6 +185,7 @@ pub struct Scenario {
     /// Read as a table first, then by its `kind` (see [`Heave::from_table`]).
     pub heave: toml::Table,
     pub bump: Option<Bump>,
+    pub mru_model: Option<MruModel>,
 }
 
 /// `[heave]` of a scenario, by its `kind`.
@@ -399,6 +412,61 @@ pub struct Mru {
     /// s
     #[serde(skip_serializing_if = "Option::is_none")]
     pub log_interval_s: Option<f64>,
+    /// `kalman` (default: zero lag) or `lowpass` (interpolate `holdback_s` late, low-pass).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimator: Option<EstimatorKind>,
+    /// s: the unit's latency, from its data sheet (the Kalman filter applies each fix at its time).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub latency_s: Option<f64>,
+    /// m²/s⁵: the Kalman filter's jerk power spectral density.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jerk_psd: Option<f64>,
+    /// m: the unit's heave noise (1σ).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub heave_noise_m: Option<f64>,
+    /// m/s²: the unit's acceleration noise (1σ).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub acc_noise_m_s2: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EstimatorKind {
+    Kalman,
+    Lowpass,
+}
+
+/// `[mru_model]` of a scenario: the motion reference unit that measures the true heave, and the
+/// estimator the receiving software runs for it (`ahc_mru::model`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MruModel {
+    /// `tss1` (with its acceleration field) or `nmea` (`$PSXN,23`).
+    pub format: MruModelFormat,
+    pub rate_hz: f64,
+    #[serde(default)]
+    pub latency_s: f64,
+    #[serde(default)]
+    pub heave_noise_m: f64,
+    #[serde(default)]
+    pub acc_noise_m_s2: f64,
+    #[serde(default)]
+    pub bias_m: f64,
+    pub bias_tau_s: Option<f64>,
+    #[serde(default)]
+    pub drop_prob: f64,
+    pub burst_len: Option<u32>,
+    #[serde(default)]
+    pub seed: u64,
+    pub estimator: Option<EstimatorKind>,
+    pub jerk_psd: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MruModelFormat {
+    Tss1,
+    Nmea,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]

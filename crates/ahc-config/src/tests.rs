@@ -59,7 +59,8 @@ fn unknown_names_list_what_exists() {
         .unwrap_err()
         .to_string();
     assert!(
-        msg.contains("no controller named 'nope'") && msg.contains("adrc, adrc-paper-table3"),
+        msg.contains("no controller named 'nope'")
+            && msg.contains("adrc, adrc-ff, adrc-paper-table3"),
         "{msg}"
     );
 }

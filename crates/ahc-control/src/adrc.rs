@@ -2,7 +2,7 @@
 //! (eq. 15), nonlinear state error feedback (eq. 19) and disturbance compensation (eq. 20).
 
 use crate::han::{Fal, fhan};
-use crate::{Loop, ParamError, check_finite, check_positive};
+use crate::{Loop, ParamError, Reference, Shaping, check_finite, check_positive};
 
 /// Which of the two forms of eq. 20 closes the loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -44,6 +44,8 @@ pub struct AdrcConfig {
     pub limit: f64,
     /// Form of eq. 20.
     pub compensation: Compensation,
+    /// Prediction and feedforward of the reference (outer loop only; `Shaping::NONE` elsewhere).
+    pub shaping: Shaping,
 }
 
 /// Gao's bandwidth parameterisation (eq. 18): β01 = 3ω, β02 = 3ω², β03 = ω³, for an observer whose
@@ -94,6 +96,7 @@ impl AdrcConfig {
         for (name, v) in fields {
             check_positive(name, v)?;
         }
+        self.shaping.check("ff", 1.0)?;
         for (name, v) in [("alpha1", self.alpha1), ("alpha2", self.alpha2)] {
             if v > 1.0 {
                 return Err(ParamError::OutOfRange {
@@ -146,6 +149,8 @@ pub struct AdrcState {
     pub z3: f64,
     /// The output last applied (after saturation), which the ESO sees on the next tick.
     pub u: f64,
+    /// The shaped (predicted) reference of this tick, for the feedforward path.
+    pub rf: Reference,
 }
 
 impl Adrc {
@@ -162,13 +167,23 @@ impl Adrc {
         &self.cfg
     }
 
-    /// Control law before saturation from the current TD and ESO states: eqs. 19-20.
+    /// Control law before saturation from the current TD and ESO states: eqs. 19-20, with the
+    /// feedforward of `reference.rs` by weight `w = shaping.ff` (w = 0: the paper's law).
     #[inline]
     fn law(&self, st: &AdrcState) -> (f64, f64) {
         let c = &self.cfg;
-        let e1 = st.r1 - st.z1;
-        let e2 = st.r2 - st.z2;
-        let u0 = -fhan(e1, c.c * e2, c.nlsef_r, c.h1);
+        let w = c.shaping.ff;
+        let (r1, r2) = if w == 0.0 {
+            (st.r1, st.r2)
+        } else {
+            (
+                st.r1 + w * (st.rf.r - st.r1),
+                st.r2 + w * (st.rf.r_dot - st.r2),
+            )
+        };
+        let e1 = r1 - st.z1;
+        let e2 = r2 - st.z2;
+        let u0 = -fhan(e1, c.c * e2, c.nlsef_r, c.h1) + w * st.rf.r_ddot;
         let u = match c.compensation {
             Compensation::Han => (u0 - st.z3) / c.b0,
             Compensation::Printed => u0 - st.z3 / c.b0,
@@ -181,9 +196,11 @@ impl Loop for Adrc {
     type State = AdrcState;
 
     #[inline]
-    fn process(&self, st: &mut AdrcState, r: f64, y: f64) -> f64 {
+    fn process(&self, st: &mut AdrcState, r: Reference, y: f64) -> f64 {
         let c = &self.cfg;
         let h = c.h;
+        st.rf = r.predicted(c.shaping.predict_s);
+        let r = st.rf.r;
         // Eq. 12: tracking differentiator.
         let fh = fhan(st.r1 - r, st.r2, c.td_r, c.td_h0);
         st.r1 += h * st.r2;
@@ -208,9 +225,15 @@ impl Loop for Adrc {
         // I_max at the valve after the two inner loops). Solving eq. 13 for fhan = 0 with x2 = v gives
         // the lag at which a TD tracking a reference moving at v is undisturbed:
         // x1 = -(v|v| / (2 r_TD) + 1.5 h0 v). Prime it there.
-        let v = p.r_dot;
         let c = &self.cfg;
-        st.r1 = p.r - (v * v.abs() / (2.0 * c.td_r) + 1.5 * c.td_h0 * v);
+        st.rf = Reference {
+            r: p.r,
+            r_dot: p.r_dot,
+            r_ddot: p.r_ddot,
+        }
+        .predicted(c.shaping.predict_s);
+        let v = st.rf.r_dot;
+        st.r1 = st.rf.r - (v * v.abs() / (2.0 * c.td_r) + 1.5 * c.td_h0 * v);
         st.r2 = v;
         st.z1 = p.y;
         st.z2 = p.y_dot;
@@ -234,6 +257,7 @@ impl Loop for Adrc {
 pub struct Prime {
     pub r: f64,
     pub r_dot: f64,
+    pub r_ddot: f64,
     pub y: f64,
     pub y_dot: f64,
     pub u: f64,

@@ -22,15 +22,18 @@
 mod adrc;
 pub mod han;
 mod pid;
+mod reference;
 
 pub use adrc::{Adrc, AdrcConfig, AdrcState, Compensation, Prime, bandwidth_gains};
 pub use pid::{Pid, PidConfig, PidState};
+pub use reference::{Reference, Shaping};
 
 /// One loop of a cascade: a SISO controller with a saturated output.
 pub trait Loop {
     type State: Copy + Default + core::fmt::Debug;
-    /// One control period: reference `r`, measurement `y`, returns the applied (saturated) output.
-    fn process(&self, st: &mut Self::State, r: f64, y: f64) -> f64;
+    /// One control period: reference `r` (with its rate and acceleration where the loop's
+    /// [`Shaping`] uses them), measurement `y`; returns the applied (saturated) output.
+    fn process(&self, st: &mut Self::State, r: Reference, y: f64) -> f64;
     /// Sets the state so that the loop continues from `p.u` at the current operating point
     /// (bumpless start, and the exact equilibrium at the start of a run).
     fn prime(&self, st: &mut Self::State, p: &Prime);
@@ -156,8 +159,11 @@ impl<L> Cascade<L> {
 /// What every controller reads each tick. SI units, signs as in the crate docs.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControlInputs {
-    /// Measured ship heave, m, positive up.
+    /// Ship heave as the controller knows it (the heave estimate), m, positive up.
     pub heave_m: f64,
+    /// Its rate, m/s, and acceleration, m/s² (used by an outer loop that predicts or feeds forward).
+    pub heave_rate_m_s: f64,
+    pub heave_acc_m_s2: f64,
     /// Load payout below its initial ship-relative position, m, positive paying out.
     pub payout_m: f64,
     /// Winch (motor shaft) speed, rad/s, positive hauling in.
@@ -191,14 +197,21 @@ impl<L: Loop> Cascade<L> {
     /// One tick of the cascade, outer to inner.
     #[inline]
     pub fn process(&self, st: &mut Cascade<L::State>, inp: &ControlInputs) -> ControlOutputs {
-        let payout_speed = self.outer.process(&mut st.outer, inp.heave_m, inp.payout_m);
+        let heave = Reference {
+            r: inp.heave_m,
+            r_dot: inp.heave_rate_m_s,
+            r_ddot: inp.heave_acc_m_s2,
+        };
+        let payout_speed = self.outer.process(&mut st.outer, heave, inp.payout_m);
         let winch_speed_ref_rad_s = -payout_speed;
-        let piston_ref_m =
-            self.middle
-                .process(&mut st.middle, winch_speed_ref_rad_s, inp.winch_speed_rad_s);
+        let piston_ref_m = self.middle.process(
+            &mut st.middle,
+            Reference::at(winch_speed_ref_rad_s),
+            inp.winch_speed_rad_s,
+        );
         let valve_a = self
             .inner
-            .process(&mut st.inner, piston_ref_m, inp.piston_m);
+            .process(&mut st.inner, Reference::at(piston_ref_m), inp.piston_m);
         ControlOutputs {
             valve_a,
             winch_speed_ref_rad_s,
@@ -214,6 +227,7 @@ impl<L: Loop> Cascade<L> {
             &Prime {
                 r: i.heave_m,
                 r_dot: r.heave_m,
+                r_ddot: r.heave_rate_m_s,
                 y: i.payout_m,
                 y_dot: r.payout_m,
                 u: -o.winch_speed_ref_rad_s,
@@ -226,6 +240,7 @@ impl<L: Loop> Cascade<L> {
             &Prime {
                 r: o.winch_speed_ref_rad_s,
                 r_dot: r.winch_speed_rad_s,
+                r_ddot: 0.0,
                 y: i.winch_speed_rad_s,
                 y_dot: r.winch_speed_rad_s,
                 u: o.piston_ref_m,
@@ -236,6 +251,7 @@ impl<L: Loop> Cascade<L> {
             &Prime {
                 r: o.piston_ref_m,
                 r_dot: r.piston_m,
+                r_ddot: 0.0,
                 y: i.piston_m,
                 y_dot: r.piston_m,
                 u: o.valve_a,
@@ -279,6 +295,7 @@ impl Controller {
             .try_map(|c| Adrc::new(*c))
             .map_err(|(loop_name, source)| ControlError::Param { loop_name, source })?;
         check_periods(cfg.as_array().map(|c| c.h))?;
+        check_outer_only(cfg.as_array().map(|c| c.shaping), "ff")?;
         if policy == StabilityPolicy::Refuse {
             for (loop_name, c) in LOOP_NAMES.iter().zip(cfg.as_array()) {
                 let spectral_radius = c.eso_spectral_radius();
@@ -300,6 +317,7 @@ impl Controller {
             .try_map(|c| Pid::new(*c))
             .map_err(|(loop_name, source)| ControlError::Param { loop_name, source })?;
         check_periods(cfg.as_array().map(|c| c.h))?;
+        check_outer_only(cfg.as_array().map(|c| c.shaping), "kff")?;
         Ok(Self::Pid(loops))
     }
 
@@ -316,6 +334,14 @@ impl Controller {
         match self {
             Self::Adrc(c) => c.outer.config().h,
             Self::Pid(c) => c.outer.config().h,
+        }
+    }
+
+    /// The outer loop's prediction horizon, s (0: none).
+    pub fn predict_s(&self) -> f64 {
+        match self {
+            Self::Adrc(c) => c.outer.config().shaping.predict_s,
+            Self::Pid(c) => c.outer.config().shaping.predict_s,
         }
     }
 
@@ -375,8 +401,8 @@ pub enum RetuneError {
 }
 
 /// The parameters [`Controller::with_param`] knows, as the TOML keys of the controller files.
-pub const ADRC_PARAMS: &str = "td_r, td_h0, eso_bandwidth, beta01, beta02, beta03, alpha1, alpha2, delta, b0, nlsef_r, h1, c, limit";
-pub const PID_PARAMS: &str = "kp, ki, kd, tf, limit";
+pub const ADRC_PARAMS: &str = "td_r, td_h0, eso_bandwidth, beta01, beta02, beta03, alpha1, alpha2, delta, b0, nlsef_r, h1, c, limit, predict_s, ff";
+pub const PID_PARAMS: &str = "kp, ki, kd, tf, limit, predict_s, kff";
 
 impl Controller {
     /// A copy of this controller with one parameter changed (`path` = `<loop>.<param>`, the keys of
@@ -409,6 +435,8 @@ impl Controller {
                     "h1" => l.h1 = value,
                     "c" => l.c = value,
                     "limit" => l.limit = value,
+                    "predict_s" => l.shaping.predict_s = value,
+                    "ff" => l.shaping.ff = value,
                     "eso_bandwidth" => {
                         if !value.is_finite() {
                             return Err(ControlError::Param {
@@ -439,6 +467,8 @@ impl Controller {
                     "kd" => l.kd = value,
                     "tf" => l.tf = value,
                     "limit" => l.limit = value,
+                    "predict_s" => l.shaping.predict_s = value,
+                    "kff" => l.shaping.ff = value,
                     _ => {
                         return Err(RetuneError::UnknownParam {
                             kind: "pid",
@@ -462,7 +492,7 @@ impl Controller {
                     let l = l.config();
                     let _ = writeln!(
                         s,
-                        "  {n}: td_r {} td_h0 {} beta01 {} beta02 {} beta03 {} delta {} b0 {} nlsef_r {} h1 {} c {} limit {} (ESO radius {:.3})",
+                        "  {n}: td_r {} td_h0 {} beta01 {} beta02 {} beta03 {} delta {} b0 {} nlsef_r {} h1 {} c {} limit {} predict_s {} ff {} (ESO radius {:.3})",
                         l.td_r,
                         l.td_h0,
                         l.beta01,
@@ -474,6 +504,8 @@ impl Controller {
                         l.h1,
                         l.c,
                         l.limit,
+                        l.shaping.predict_s,
+                        l.shaping.ff,
                         l.eso_spectral_radius()
                     );
                 }
@@ -483,14 +515,33 @@ impl Controller {
                     let l = l.config();
                     let _ = writeln!(
                         s,
-                        "  {n}: kp {} ki {} kd {} tf {} limit {}",
-                        l.kp, l.ki, l.kd, l.tf, l.limit
+                        "  {n}: kp {} ki {} kd {} tf {} limit {} predict_s {} kff {}",
+                        l.kp, l.ki, l.kd, l.tf, l.limit, l.shaping.predict_s, l.shaping.ff
                     );
                 }
             }
         }
         s
     }
+}
+
+/// Only the outer loop has a reference with derivatives (the heave): the inner two shape nothing.
+fn check_outer_only(s: [Shaping; 3], ff_name: &'static str) -> Result<(), ControlError> {
+    for (loop_name, si) in LOOP_NAMES.iter().zip(s).skip(1) {
+        for (field, value) in [("predict_s", si.predict_s), (ff_name, si.ff)] {
+            if value != 0.0 {
+                return Err(ControlError::Param {
+                    loop_name,
+                    source: ParamError::OutOfRange {
+                        field,
+                        value,
+                        range: "0 (only the outer loop predicts or feeds forward)",
+                    },
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 fn check_periods(h: [f64; 3]) -> Result<(), ControlError> {

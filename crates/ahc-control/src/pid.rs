@@ -1,7 +1,9 @@
 //! PID loop with a filtered derivative on the measurement and conditional-integration anti-windup.
 
 use crate::adrc::Prime;
-use crate::{Loop, ParamError, check_finite, check_non_negative, check_positive};
+use crate::{
+    Loop, ParamError, Reference, Shaping, check_finite, check_non_negative, check_positive,
+};
 
 /// PID parameters. `e = r - y`; `u = kp e + ki ∫e dt - kd (filtered dy/dt)`, saturated to ±limit.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -18,11 +20,16 @@ pub struct PidConfig {
     pub tf: f64,
     /// Symmetric output limit, [u].
     pub limit: f64,
+    /// Prediction, and feedforward `kff` of the reference rate, [u]/([y]/s) (outer loop only).
+    pub shaping: Shaping,
 }
 
 /// Time constant with which a loop without integral action (`ki = 0`) lets go of the bias that a
 /// bumpless start gave it (see [`Loop::prime`]), s. Without it the bias would stay for ever.
 pub const TRANSFER_BIAS_BLEED_S: f64 = 0.5;
+
+/// Largest feedforward gain accepted, [u]/([y]/s) (the outer loop's 1/rope ratio is ≈ 200 rad/m).
+pub const MAX_KFF: f64 = 1e4;
 
 /// A validated PID loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,6 +62,7 @@ impl Pid {
         ] {
             check_finite(name, v)?;
         }
+        cfg.shaping.check("kff", MAX_KFF)?;
         check_positive("h", cfg.h)?;
         check_positive("limit", cfg.limit)?;
         for (name, v) in [
@@ -77,14 +85,15 @@ impl Loop for Pid {
     type State = PidState;
 
     #[inline]
-    fn process(&self, st: &mut PidState, r: f64, y: f64) -> f64 {
+    fn process(&self, st: &mut PidState, r: Reference, y: f64) -> f64 {
         let c = &self.cfg;
-        let e = r - y;
+        let rf = r.predicted(c.shaping.predict_s);
+        let e = rf.r - y;
         // Backward-Euler filtered derivative of -y.
         let a = c.tf / (c.tf + c.h);
         st.derivative = a * st.derivative - c.kd / (c.tf + c.h) * (y - st.y_prev);
         st.y_prev = y;
-        let unsat = c.kp * e + st.integral + st.derivative;
+        let unsat = c.kp * e + st.integral + st.derivative + c.shaping.ff * rf.r_dot;
         let u = unsat.clamp(-c.limit, c.limit);
         // Anti-windup: integrate only while the output is not pushed further into saturation.
         let winding = (unsat > c.limit && e > 0.0) || (unsat < -c.limit && e < 0.0);
@@ -104,7 +113,13 @@ impl Loop for Pid {
         st.y_prev = p.y;
         st.derivative = -c.kd * p.y_dot;
         // Back-calculate the integrator so that the first output equals the output being replaced.
-        st.integral = st.u - c.kp * (p.r - p.y) - st.derivative;
+        let rf = Reference {
+            r: p.r,
+            r_dot: p.r_dot,
+            r_ddot: p.r_ddot,
+        }
+        .predicted(c.shaping.predict_s);
+        st.integral = st.u - c.kp * (rf.r - p.y) - st.derivative - c.shaping.ff * rf.r_dot;
     }
 
     fn output(&self, st: &PidState) -> f64 {

@@ -128,6 +128,7 @@ pub(crate) fn tuned() -> Cascade<AdrcConfig> {
         c: 1.0,
         limit,
         compensation: Compensation::Han,
+        shaping: Shaping::NONE,
     };
     Cascade {
         outer: l(
@@ -247,6 +248,7 @@ fn pid(kp: f64, ki: f64, limit: f64) -> PidConfig {
         kd: 0.0,
         tf: 0.01,
         limit,
+        shaping: Shaping::NONE,
     }
 }
 
@@ -255,11 +257,11 @@ fn pid_anti_windup_stops_integrating_in_saturation() {
     let p = Pid::new(pid(1.0, 10.0, 1.0)).unwrap();
     let mut st = PidState::default();
     for _ in 0..10_000 {
-        assert_eq!(p.process(&mut st, 5.0, 0.0), 1.0);
+        assert_eq!(p.process(&mut st, Reference::at(5.0), 0.0), 1.0);
     }
     // The integrator has not run away: once the error reverses the output leaves saturation at once.
     assert!(st.integral < 0.01, "{}", st.integral);
-    assert!(p.process(&mut st, -0.5, 0.0) < 0.0);
+    assert!(p.process(&mut st, Reference::at(-0.5), 0.0) < 0.0);
 }
 
 #[test]
@@ -278,6 +280,7 @@ fn prime_continues_from_the_held_output() {
     let p = Prime {
         r: 0.003,
         r_dot: 0.0,
+        r_ddot: 0.0,
         y: 0.003,
         y_dot: 0.0,
         u: 0.004,
@@ -286,12 +289,12 @@ fn prime_continues_from_the_held_output() {
     let adrc = Adrc::new(c.inner).unwrap();
     let mut st = AdrcState::default();
     adrc.prime(&mut st, &p);
-    let u = adrc.process(&mut st, p.r, p.y);
+    let u = adrc.process(&mut st, Reference::at(p.r), p.y);
     assert!((u - p.u).abs() < 1e-12, "adrc {u}");
     let pid_loop = Pid::new(pid(5.0, 3.0, 0.01)).unwrap();
     let mut st = PidState::default();
     pid_loop.prime(&mut st, &p);
-    let u = pid_loop.process(&mut st, p.r, p.y);
+    let u = pid_loop.process(&mut st, Reference::at(p.r), p.y);
     assert!((u - p.u).abs() < 1e-12, "pid {u}");
 }
 
@@ -370,6 +373,7 @@ fn td_primed_on_a_moving_reference_does_not_brake() {
         &Prime {
             r: 0.2,
             r_dot: v,
+            r_ddot: 0.0,
             y: 0.2,
             y_dot: v,
             u: 10.0,

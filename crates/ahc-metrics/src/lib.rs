@@ -230,3 +230,97 @@ mod tests {
         assert!(step_info(&t, &vec![0.0; t.len()], 0.0, 0.05).is_none());
     }
 }
+
+/// How well a heave estimate follows the true heave: RMS error, and the lag that best aligns the
+/// two (positive: the estimate is late) with the RMS error at that lag.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EstimateStats {
+    pub rms_error_m: f64,
+    pub max_error_m: f64,
+    pub lag_s: f64,
+    pub rms_error_at_lag_m: f64,
+    pub samples: u64,
+}
+
+/// Lags searched by [`EstimateAccumulator`], in ticks: from `-LEAD` (early) to `LAG` (late).
+const LEAD: usize = 100;
+const LAG: usize = 400;
+const SPAN: usize = LEAD + LAG + 1;
+
+/// Accumulates [`EstimateStats`] tick by tick from `eval_start_s` on; the lag is searched over
+/// −100 ms … +400 ms in one-tick steps (fixed memory, no allocation per sample).
+#[derive(Debug, Clone)]
+pub struct EstimateAccumulator {
+    eval_start_s: f64,
+    tick_s: f64,
+    truth: Box<[f64; SPAN]>,
+    est: Box<[f64; SPAN]>,
+    /// Samples pushed in the window so far.
+    n: usize,
+    sum_err2: Box<[f64; SPAN]>,
+    counted: u64,
+    sum2: f64,
+    max_err: f64,
+}
+
+impl EstimateAccumulator {
+    pub fn new(eval_start_s: f64, tick_s: f64) -> Self {
+        Self {
+            eval_start_s,
+            tick_s,
+            truth: Box::new([0.0; SPAN]),
+            est: Box::new([0.0; SPAN]),
+            n: 0,
+            sum_err2: Box::new([0.0; SPAN]),
+            counted: 0,
+            sum2: 0.0,
+            max_err: 0.0,
+        }
+    }
+
+    /// One tick: the true heave and its estimate, m.
+    pub fn push(&mut self, t_s: f64, truth_m: f64, estimate_m: f64) {
+        if t_s < self.eval_start_s {
+            return;
+        }
+        let e = estimate_m - truth_m;
+        self.sum2 += e * e;
+        self.max_err = self.max_err.max(e.abs());
+        let i = self.n % SPAN;
+        self.truth[i] = truth_m;
+        self.est[i] = estimate_m;
+        self.n += 1;
+        if self.n < SPAN {
+            return;
+        }
+        // The estimate LEAD ticks back (c = now - LEAD) against the truth at every lag around it:
+        // lag = j - LEAD ticks compares it with the truth at c - lag = now - j (all in the ring).
+        let now = self.n - 1;
+        let e_i = self.est[(now - LEAD) % SPAN];
+        for (j, s) in self.sum_err2.iter_mut().enumerate() {
+            let d = e_i - self.truth[(now - j) % SPAN];
+            *s += d * d;
+        }
+        self.counted += 1;
+    }
+
+    pub fn finish(&self) -> EstimateStats {
+        let n = (self.n as f64).max(1.0);
+        let c = (self.counted as f64).max(1.0);
+        let (j, best) =
+            self.sum_err2
+                .iter()
+                .enumerate()
+                .fold(
+                    (LEAD, f64::INFINITY),
+                    |b, (j, &s)| if s < b.1 { (j, s) } else { b },
+                );
+        EstimateStats {
+            rms_error_m: (self.sum2 / n).sqrt(),
+            max_error_m: self.max_err,
+            lag_s: (j as f64 - LEAD as f64) * self.tick_s,
+            rms_error_at_lag_m: (best / c).sqrt(),
+            samples: self.n as u64,
+        }
+    }
+}

@@ -3,6 +3,10 @@
 //! with proptest). Units: SI, heave positive **up** in every parsed value, whatever the telegram's
 //! own convention.
 
+pub mod chain;
+pub mod estimate;
+pub mod intake;
+pub mod model;
 mod nmea;
 mod replay;
 pub mod signal;

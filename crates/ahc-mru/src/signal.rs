@@ -40,6 +40,8 @@ pub enum Decoded {
     /// `$PSXN,20` height quality 1); the line's own time stamp if it had one, s since 1970.
     Heave {
         heave_m: f64,
+        /// The unit's vertical acceleration, m/s² positive up (TSS1 carries it; NMEA does not).
+        acc_m_s2: Option<f64>,
         degraded: bool,
         stamp_s: Option<f64>,
     },
@@ -78,6 +80,7 @@ impl Decoder {
             let t = parse_tss1(trimmed).map_err(|e| e.reject())?;
             return Ok(Decoded::Heave {
                 heave_m: t.heave_m,
+                acc_m_s2: Some(t.vertical_acc_m_s2),
                 degraded: !t.status.settled,
                 stamp_s: None,
             });
@@ -88,6 +91,7 @@ impl Decoder {
                 2 => Err(Reject::StatusInvalid),
                 q => Ok(Decoded::Heave {
                     heave_m: s.heave_m,
+                    acc_m_s2: None,
                     degraded: q == 1,
                     stamp_s,
                 }),
@@ -120,6 +124,8 @@ fn trim(mut b: &[u8]) -> &[u8] {
 pub struct Fix {
     pub t_s: f64,
     pub heave_m: f64,
+    /// Vertical acceleration, m/s² positive up, where the telegram carries it.
+    pub acc_m_s2: Option<f64>,
     /// Flagged by the unit as reduced quality.
     pub degraded: bool,
 }
@@ -159,8 +165,13 @@ impl Conditioning {
 
     #[inline]
     pub fn apply(&self, raw_m: f64) -> f64 {
-        let s = if self.invert { -self.scale } else { self.scale };
-        s * raw_m + self.offset_m
+        self.gain() * raw_m + self.offset_m
+    }
+
+    /// The signed scale alone (for rates and accelerations, which take no offset).
+    #[inline]
+    pub fn gain(&self) -> f64 {
+        if self.invert { -self.scale } else { self.scale }
     }
 }
 

@@ -221,6 +221,7 @@ mod signal {
             d.decode(b":000064 -0003U 0007 -0056\r\n"),
             Ok(Decoded::Heave {
                 heave_m: -0.03,
+                acc_m_s2: Some(100.0 * 0.0625e-2),
                 degraded: false,
                 stamp_s: None
             })
@@ -229,6 +230,7 @@ mod signal {
             d.decode(tss1(0.25, false).as_bytes()),
             Ok(Decoded::Heave {
                 heave_m: 0.25,
+                acc_m_s2: Some(0.0),
                 degraded: true,
                 stamp_s: None
             })
@@ -240,6 +242,7 @@ mod signal {
             d.decode(s.as_bytes()),
             Ok(Decoded::Heave {
                 heave_m: 0.42,
+                acc_m_s2: None,
                 degraded: false,
                 stamp_s: None
             })
@@ -312,6 +315,7 @@ mod signal {
             if k % 50 == 0 {
                 r.push(Fix {
                     t_s: t,
+                    acc_m_s2: None,
                     heave_m: src(t),
                     degraded: false,
                 });
@@ -362,6 +366,7 @@ mod signal {
             if k % 50 == 0 {
                 r.push(Fix {
                     t_s: t,
+                    acc_m_s2: None,
                     heave_m: src(t),
                     degraded: false,
                 });
@@ -389,6 +394,7 @@ mod signal {
             if k % 50 == 0 && !(1001..2000).contains(&k) {
                 r.push(Fix {
                     t_s: t,
+                    acc_m_s2: None,
                     heave_m: 0.2,
                     degraded: false,
                 });
@@ -411,6 +417,7 @@ mod signal {
         // A flagged fix degrades the samples interpolated from it.
         r.push(Fix {
             t_s: 3.0,
+            acc_m_s2: None,
             heave_m: 0.2,
             degraded: true,
         });
@@ -454,6 +461,7 @@ mod signal_props {
             {
                 r.push(Fix {
                     t_s: t,
+                    acc_m_s2: None,
                     heave_m,
                     degraded,
                 });

@@ -95,6 +95,7 @@ fn signal_path_allocates_nothing() {
             res.push(Fix {
                 t_s: t,
                 heave_m: cond.apply(heave_m),
+                acc_m_s2: None,
                 degraded,
             });
         }
@@ -109,4 +110,46 @@ fn signal_path_allocates_nothing() {
         allocs, 0,
         "{allocs} allocations in 2000 telegrams and 20000 ticks"
     );
+}
+
+/// The modelled unit and its chain (model → telegram bytes → intake → Kalman filter), as the sim
+/// and the feeder run it every tick, allocate nothing either.
+#[test]
+fn modelled_unit_and_kalman_allocate_nothing() {
+    use ahc_mru::chain::{EstimatorConfig, ModelledUnit, ReceiverConfig};
+    use ahc_mru::estimate::KalmanConfig;
+    use ahc_mru::model::MruModelConfig;
+    let rx = ReceiverConfig {
+        format: Format::Tss1,
+        limits: Limits {
+            max_rate_m_s: 4.0,
+            max_acc_m_s2: 9.81,
+            margin_m: 0.03,
+            min_interval_s: 0.002,
+            reacquire_s: 0.5,
+        },
+        conditioning: Conditioning::IDENTITY,
+        estimator: EstimatorConfig::Kalman(KalmanConfig::DEFAULT),
+    };
+    let model = MruModelConfig {
+        drop_prob: 0.05,
+        burst_len: 4,
+        bias_m: 0.01,
+        ..MruModelConfig::TYPICAL
+    };
+    let mut unit = ModelledUnit::new(model, &rx, 1e-3);
+    let mut out = 0.0;
+    let before = ALLOCS.load(Ordering::Relaxed);
+    COUNTING.with(|c| c.set(true));
+    for k in 0..20_000 {
+        let t = k as f64 * 1e-3;
+        out += unit
+            .tick(t, 0.5 * (0.6 * t).sin(), -0.18 * (0.6 * t).sin())
+            .heave_m;
+    }
+    COUNTING.with(|c| c.set(false));
+    let allocs = ALLOCS.load(Ordering::Relaxed) - before;
+    assert!(out.is_finite());
+    assert!(unit.counters().accepted.load(Ordering::Relaxed) > 300);
+    assert_eq!(allocs, 0, "{allocs} allocations in 20000 ticks");
 }

@@ -296,22 +296,8 @@ impl ValveCommand {
     }
 }
 
-/// What a controller change was.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum ChangeKind {
-    None = 0,
-    Switch = 1,
-    Retune = 2,
-}
-
-/// Who asked for a controller change.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum Requester {
-    Schedule = 1,
-    Operator = 2,
-}
+/// What a controller change was, and who asked for it (the controller task's own types).
+pub use ahc_task::{ChangeKind, Requester};
 
 /// Bytes of text in a control request or response.
 pub const CTL_TEXT: usize = 128;

@@ -113,7 +113,7 @@ impl TraceWriter {
         self.line.clear();
         let _ = writeln!(
             self.line,
-            "{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
+            "{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
             r.t_s,
             r.heave_m,
             r.load_m,
@@ -125,7 +125,8 @@ impl TraceWriter {
             r.payout_m,
             r.winch_speed_ref_rad_s,
             r.piston_ref_m,
-            r.hydraulic_power_w
+            r.hydraulic_power_w,
+            r.heave_measured_m
         );
         self.out
             .write_all(self.line.as_bytes())
@@ -152,10 +153,22 @@ pub struct SummaryJson {
     pub duration_s: f64,
     pub eval_start_s: f64,
     pub ticks: u64,
-    /// Compensation rate 1 - RMS(load)/RMS(heave) over the evaluation window (fraction).
-    pub zeta: f64,
-    /// Maximum |load position| over the evaluation window, m (eq. 22).
-    pub delta_max_m: f64,
+    /// Whether the ship's true heave is known (simulation, a modelled unit, a recording); with a
+    /// live unit on a vessel it is not, and `zeta` and `delta_max_m` are null.
+    pub truth_known: bool,
+    /// Compensation rate 1 - RMS(load)/RMS(heave) over the evaluation window (fraction), against
+    /// the *true* heave (the load's height in the earth frame).
+    pub zeta: Option<f64>,
+    /// Maximum |load position| over the evaluation window, m (eq. 22), against the true heave.
+    pub delta_max_m: Option<f64>,
+    /// The same ratio against the heave the controller got (what a vessel can compute).
+    pub zeta_measured: f64,
+    pub delta_max_measured_m: f64,
+    /// The heave estimate and the predicted heave against the truth (a modelled unit only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub heave_estimate: Option<EstimateJson>,
+    /// Ticks in the controller's safe state (valve neutral, brake).
+    pub safe_state_ticks: u64,
     pub rms_load_m: f64,
     pub rms_heave_m: f64,
     /// Largest |heave| over the evaluation window, m.
@@ -188,6 +201,40 @@ pub struct SummaryJson {
     pub group: Option<serde_json::Value>,
 }
 
+/// `heave_estimate` of `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct EstimateJson {
+    pub estimator: String,
+    /// RMS error of the estimate against the truth, m; its largest error, m.
+    pub rms_error_m: f64,
+    pub max_error_m: f64,
+    /// The lag that best aligns the estimate with the truth, s (positive: late).
+    pub lag_s: f64,
+    /// The heave predicted `predict_s` ahead against the truth at that time.
+    pub predict_s: f64,
+    pub predicted_rms_error_m: Option<f64>,
+    pub predicted_lag_s: Option<f64>,
+}
+
+impl EstimateJson {
+    pub fn new(
+        estimator: &str,
+        e: &ahc_metrics::EstimateStats,
+        predict_s: f64,
+        p: Option<&ahc_metrics::EstimateStats>,
+    ) -> Self {
+        Self {
+            estimator: estimator.into(),
+            rms_error_m: e.rms_error_m,
+            max_error_m: e.max_error_m,
+            lag_s: e.lag_s,
+            predict_s,
+            predicted_rms_error_m: p.map(|p| p.rms_error_m),
+            predicted_lag_s: p.map(|p| p.lag_s),
+        }
+    }
+}
+
 impl SummaryJson {
     pub fn new(
         scenario: &str,
@@ -204,8 +251,13 @@ impl SummaryJson {
             duration_s,
             eval_start_s,
             ticks: s.ticks,
-            zeta: c.zeta,
-            delta_max_m: c.delta_max_m,
+            truth_known: true,
+            zeta: Some(c.zeta),
+            delta_max_m: Some(c.delta_max_m),
+            zeta_measured: s.compensation_measured.unwrap_or(*c).zeta,
+            delta_max_measured_m: s.compensation_measured.unwrap_or(*c).delta_max_m,
+            heave_estimate: None,
+            safe_state_ticks: s.safe_state_ticks,
             rms_load_m: c.rms_load_m,
             rms_heave_m: c.rms_heave_m,
             heave_peak_m: c.heave_peak_m,
@@ -231,6 +283,14 @@ impl SummaryJson {
             timing: None,
             group: None,
         }
+    }
+
+    /// A run with no true heave (a live unit): the scores against it are unknown.
+    pub fn without_truth(mut self) -> Self {
+        self.truth_known = false;
+        self.zeta = None;
+        self.delta_max_m = None;
+        self
     }
 
     pub fn write(&self, dir: &Path) -> Result<PathBuf, ReportError> {

@@ -1,0 +1,130 @@
+//! The estimator of the signal path, chosen by configuration, and a modelled unit with its
+//! receiving chain: the true heave in, the heave the controller gets out.
+
+use crate::estimate::{Kalman, KalmanConfig};
+use crate::intake::{Counters, Intake};
+use crate::model::{MruModel, MruModelConfig};
+use crate::signal::{Conditioning, Fix, Format, Limits, ResampleConfig, Resampled, Resampler};
+use std::sync::Arc;
+
+/// Which estimator turns the fixes into a 1 kHz signal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EstimatorConfig {
+    /// Zero lag: the Kalman filter of [`crate::estimate`] (the default).
+    Kalman(KalmanConfig),
+    /// Interpolated `holdback_s` late and low-passed: delayed by
+    /// [`ResampleConfig::delay_s`].
+    Lowpass(ResampleConfig),
+}
+
+impl EstimatorConfig {
+    /// How far the published heave lags the ship by design, s (0 for the Kalman filter).
+    pub fn delay_s(&self) -> f64 {
+        match self {
+            Self::Kalman(_) => 0.0,
+            Self::Lowpass(r) => r.delay_s(),
+        }
+    }
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Kalman(_) => "kalman",
+            Self::Lowpass(_) => "lowpass",
+        }
+    }
+}
+
+/// An estimator (see [`EstimatorConfig`]). Unboxed: built once, no allocation per tick.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+pub enum Estimator {
+    Kalman(Kalman),
+    Lowpass(Resampler),
+}
+
+impl Estimator {
+    pub fn new(cfg: &EstimatorConfig) -> Self {
+        match cfg {
+            EstimatorConfig::Kalman(k) => Self::Kalman(Kalman::new(*k)),
+            EstimatorConfig::Lowpass(r) => Self::Lowpass(Resampler::new(*r)),
+        }
+    }
+
+    /// A validated, conditioned fix stamped with its arrival (times increasing).
+    #[inline]
+    pub fn push(&mut self, f: Fix) {
+        match self {
+            Self::Kalman(k) => k.push(f),
+            Self::Lowpass(r) => r.push(f),
+        }
+    }
+
+    /// The signal at tick time `t_s` (one call per tick, in order).
+    #[inline]
+    pub fn sample(&mut self, t_s: f64) -> Resampled {
+        match self {
+            Self::Kalman(k) => k.sample(t_s),
+            Self::Lowpass(r) => r.sample(t_s),
+        }
+    }
+}
+
+/// How the receiving software is set up: the telegram format, the validator's limits, the
+/// conditioning and the estimator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReceiverConfig {
+    pub format: Format,
+    pub limits: Limits,
+    pub conditioning: Conditioning,
+    pub estimator: EstimatorConfig,
+}
+
+/// A modelled unit and the receiving software set up for it: what stands between the ship's true
+/// heave and the controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    pub model: MruModelConfig,
+    pub receiver: ReceiverConfig,
+}
+
+/// A modelled unit and the receiving chain (the same intake and estimator as a live unit's).
+#[derive(Debug)]
+pub struct ModelledUnit {
+    model: MruModel,
+    intake: Intake,
+    estimator: Estimator,
+    tick_s: f64,
+}
+
+impl ModelledUnit {
+    pub fn new(model: MruModelConfig, rx: &ReceiverConfig, tick_s: f64) -> Self {
+        Self {
+            model: MruModel::new(model),
+            intake: Intake::new(
+                rx.format,
+                rx.limits,
+                rx.conditioning,
+                Arc::new(Counters::new()),
+            ),
+            estimator: Estimator::new(&rx.estimator),
+            tick_s,
+        }
+    }
+
+    pub fn counters(&self) -> &Arc<Counters> {
+        &self.intake.counters
+    }
+
+    /// The tick at `t_s`: the unit samples the true heave `pos_m` and acceleration `acc_m_s2`,
+    /// the telegrams that have arrived go through the intake, the estimator gives the signal.
+    #[inline]
+    pub fn tick(&mut self, t_s: f64, pos_m: f64, acc_m_s2: f64) -> Resampled {
+        self.model.observe(t_s, self.tick_s, pos_m, acc_m_s2);
+        while let Some(t) = self.model.arrived(t_s) {
+            if let Some(f) = self.intake.line(t.arrival_s, t.bytes()) {
+                self.estimator.push(f);
+            }
+        }
+        self.estimator.sample(t_s)
+    }
+}

@@ -1,0 +1,252 @@
+//! A model of a motion reference unit: what a real unit would send for a known (true) heave.
+//!
+//! Every `1/rate_hz` s the unit samples the ship's heave (and, for TSS1, its vertical
+//! acceleration), adds white noise and a slow bias, quantises the values as the telegram format
+//! has them (TSS1: 1 cm of heave, 0.0625 cm/s² of acceleration; NMEA `$PSXN,23`: 1 cm, no
+//! acceleration), and the telegram arrives `latency_s` later, or is lost (a loss starts a burst of
+//! `burst_len` lost telegrams with probability `drop_prob`). The telegrams are bytes, the same
+//! bytes a unit would put on the wire, so they go through the same decode → validate → estimate
+//! path as a live unit's. Seeded (ChaCha8): the same seed gives the same telegrams on every machine.
+//!
+//! No allocation after [`MruModel::new`]: the feeder runs it in its 1 kHz loop.
+
+use rand::{Rng, SeedableRng};
+
+/// Telegram format of the modelled unit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelFormat {
+    /// TSS1 with its vertical-acceleration field.
+    Tss1,
+    /// `$PSXN,23` (heave positive down on the wire, no acceleration).
+    Nmea,
+}
+
+/// The modelled unit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MruModelConfig {
+    pub format: ModelFormat,
+    /// Telegrams per second, Hz (10-200 for real units).
+    pub rate_hz: f64,
+    /// From the instant a value is measured to its arrival, s.
+    pub latency_s: f64,
+    /// Standard deviation of the white noise on heave, m.
+    pub heave_noise_m: f64,
+    /// Standard deviation of the white noise on the vertical acceleration, m/s².
+    pub acc_noise_m_s2: f64,
+    /// Standard deviation of a slow heave bias (first-order Gauss-Markov), m (0: none).
+    pub bias_m: f64,
+    /// Its correlation time, s.
+    pub bias_tau_s: f64,
+    /// Probability that a telegram starts a burst of losses.
+    pub drop_prob: f64,
+    /// Telegrams lost in a burst.
+    pub burst_len: u32,
+    pub seed: u64,
+}
+
+impl MruModelConfig {
+    /// The unit of the issue's `*-mru` scenarios: 20 Hz TSS1 with acceleration, 10 ms latency, 1 cm
+    /// of heave noise, 0.01 m/s² of acceleration noise, nothing lost.
+    pub const TYPICAL: Self = Self {
+        format: ModelFormat::Tss1,
+        rate_hz: 20.0,
+        latency_s: 0.010,
+        heave_noise_m: 0.01,
+        acc_noise_m_s2: 0.01,
+        bias_m: 0.0,
+        bias_tau_s: 60.0,
+        drop_prob: 0.0,
+        burst_len: 1,
+        seed: 1,
+    };
+}
+
+/// Longest telegram the model writes, bytes.
+pub const TELEGRAM_MAX: usize = 48;
+/// Telegrams in flight at once (latency × rate); 64 covers 200 Hz with 0.3 s of latency.
+const IN_FLIGHT: usize = 64;
+
+/// One telegram and its arrival time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Telegram {
+    /// s, on the caller's clock.
+    pub arrival_s: f64,
+    len: u8,
+    buf: [u8; TELEGRAM_MAX],
+}
+
+impl Telegram {
+    pub fn bytes(&self) -> &[u8] {
+        &self.buf[..usize::from(self.len)]
+    }
+}
+
+/// The model's state (see the module docs).
+#[derive(Debug, Clone)]
+pub struct MruModel {
+    cfg: MruModelConfig,
+    rng: rand_chacha::ChaCha8Rng,
+    /// Index of the next sample.
+    next: u64,
+    bias_m: f64,
+    burst_left: u32,
+    flight: [Telegram; IN_FLIGHT],
+    head: usize,
+    len: usize,
+    /// Telegrams lost because more than `IN_FLIGHT` were on their way.
+    pub overflowed: u64,
+}
+
+impl MruModel {
+    pub fn new(cfg: MruModelConfig) -> Self {
+        Self {
+            cfg,
+            rng: rand_chacha::ChaCha8Rng::seed_from_u64(cfg.seed),
+            next: 0,
+            bias_m: 0.0,
+            burst_left: 0,
+            flight: [Telegram {
+                arrival_s: 0.0,
+                len: 0,
+                buf: [0; TELEGRAM_MAX],
+            }; IN_FLIGHT],
+            head: 0,
+            len: 0,
+            overflowed: 0,
+        }
+    }
+
+    pub fn config(&self) -> &MruModelConfig {
+        &self.cfg
+    }
+
+    /// A standard normal deviate (Box-Muller; one of the pair is used, so the stream is simple).
+    fn normal(&mut self) -> f64 {
+        let u1: f64 = 1.0 - self.rng.random::<f64>();
+        let u2: f64 = self.rng.random::<f64>();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+
+    /// The tick at `t_s` (ticks of `tick_s`, in order): the unit samples the true heave `pos_m` and
+    /// acceleration `acc_m_s2` if a sample falls in [t_s, t_s + tick_s).
+    pub fn observe(&mut self, t_s: f64, tick_s: f64, pos_m: f64, acc_m_s2: f64) {
+        let period = 1.0 / self.cfg.rate_hz;
+        while (self.next as f64) * period < t_s + tick_s - 1e-9 {
+            self.next += 1;
+            self.advance_bias(period);
+            if self.lost() {
+                continue;
+            }
+            let heave = pos_m + self.bias_m + self.cfg.heave_noise_m * self.normal();
+            let acc = acc_m_s2 + self.cfg.acc_noise_m_s2 * self.normal();
+            let t = self.encode(t_s + self.cfg.latency_s, heave, acc);
+            self.enqueue(t);
+        }
+    }
+
+    fn advance_bias(&mut self, dt: f64) {
+        if self.cfg.bias_m > 0.0 {
+            let a = (-dt / self.cfg.bias_tau_s).exp();
+            let n = self.normal();
+            self.bias_m = a * self.bias_m + self.cfg.bias_m * (1.0 - a * a).sqrt() * n;
+        }
+    }
+
+    /// Whether this telegram is lost (a burst under way, or one starting).
+    fn lost(&mut self) -> bool {
+        if self.burst_left > 0 {
+            self.burst_left -= 1;
+            return true;
+        }
+        if self.cfg.drop_prob > 0.0 && self.rng.random::<f64>() < self.cfg.drop_prob {
+            self.burst_left = self.cfg.burst_len.saturating_sub(1);
+            return true;
+        }
+        false
+    }
+
+    fn enqueue(&mut self, t: Telegram) {
+        if self.len == IN_FLIGHT {
+            self.overflowed += 1;
+            return;
+        }
+        self.flight[(self.head + self.len) % IN_FLIGHT] = t;
+        self.len += 1;
+    }
+
+    /// The next telegram that has arrived by `t_s`, oldest first.
+    pub fn arrived(&mut self, t_s: f64) -> Option<Telegram> {
+        let t = self.flight[self.head];
+        (self.len > 0 && t.arrival_s <= t_s + 1e-9).then(|| {
+            self.head = (self.head + 1) % IN_FLIGHT;
+            self.len -= 1;
+            t
+        })
+    }
+
+    /// The telegram's bytes, quantised as the format has them.
+    fn encode(&self, arrival_s: f64, heave_m: f64, acc_m_s2: f64) -> Telegram {
+        let mut t = Telegram {
+            arrival_s,
+            len: 0,
+            buf: [0; TELEGRAM_MAX],
+        };
+        let mut w = Cursor {
+            buf: &mut t.buf,
+            len: 0,
+        };
+        match self.cfg.format {
+            ModelFormat::Tss1 => write_tss1(&mut w, heave_m, acc_m_s2),
+            ModelFormat::Nmea => write_psxn23(&mut w, heave_m),
+        }
+        t.len = w.len as u8;
+        t
+    }
+}
+
+/// A `fmt::Write` into a fixed buffer (what does not fit is cut; nothing here is that long).
+struct Cursor<'a> {
+    buf: &'a mut [u8; TELEGRAM_MAX],
+    len: usize,
+}
+
+impl core::fmt::Write for Cursor<'_> {
+    fn write_str(&mut self, s: &str) -> core::fmt::Result {
+        let n = s.len().min(TELEGRAM_MAX - self.len);
+        self.buf[self.len..self.len + n].copy_from_slice(&s.as_bytes()[..n]);
+        self.len += n;
+        Ok(())
+    }
+}
+
+/// `:aabbbb shhhhxsrrrr spppp` with the heave in cm and the vertical acceleration in 0.0625 cm/s²
+/// (the layout `crate::parse_tss1` reads; roll and pitch 0, status `F` settled).
+fn write_tss1(w: &mut Cursor, heave_m: f64, acc_m_s2: f64) {
+    use core::fmt::Write;
+    let v = (acc_m_s2 / 0.0625e-2).round().clamp(-32768.0, 32767.0) as i16 as u16;
+    let cm = (heave_m * 100.0).round().clamp(-9999.0, 9999.0) as i32;
+    let sign = if cm < 0 { '-' } else { ' ' };
+    let _ = write!(w, ":00{v:04X} {sign}{:04}F 0000  0000\r\n", cm.abs());
+}
+
+/// `$PSXN,23,0.00,0.00,0.00,<heave positive down, cm>*hh`.
+fn write_psxn23(w: &mut Cursor, heave_m: f64) {
+    use core::fmt::Write;
+    let cm = (-heave_m * 100.0).round() as i64;
+    let (sign, cm) = (if cm < 0 { "-" } else { "" }, cm.abs());
+    let mut body = [0u8; TELEGRAM_MAX];
+    let mut b = Cursor {
+        buf: &mut body,
+        len: 0,
+    };
+    let _ = write!(
+        b,
+        "PSXN,23,0.00,0.00,0.00,{sign}{}.{:02}",
+        cm / 100,
+        cm % 100
+    );
+    let n = b.len;
+    let cs = body[..n].iter().fold(0u8, |a, c| a ^ c);
+    let text = core::str::from_utf8(&body[..n]).unwrap_or("");
+    let _ = write!(w, "${text}*{cs:02X}\r\n");
+}

@@ -1,0 +1,569 @@
+//! The controller task: everything the controller does in one tick that does not depend on where
+//! its samples come from. `ahc sim` drives it with the plant's outputs in the same loop;
+//! rt-controller drives it with the freshest samples of its iceoryx2 topics (copper-rs's model: the
+//! same task code in simulation and in real time, only the clock and the transport differ).
+//!
+//! One tick, [`ControllerTask::tick`]`(k, heave, plant)`:
+//! 1. The samples handed in are the ones admitted this tick (the caller has checked their values
+//!    and, in real time, their time stamps; a refused or invalid sample is handed in as `None`).
+//! 2. **Staleness** (the one rule of the group, written here only): the newest good heave and
+//!    plant samples are `k - seq` ticks old; when either is `stale_ticks` or older, or none has
+//!    come yet after `stale_ticks` ticks, the task is in its safe state: valve neutral (0 A) and a
+//!    brake request. While both are fresh enough it runs on the newest ones.
+//! 3. **Resume**: leaving the safe state, the active controller is primed from the current
+//!    measurements (bumplessly, continuing from the neutral valve and the winch's current speed).
+//! 4. **Changes** (ros2_control style: prepared off this thread, applied at a tick boundary): a
+//!    switch to another controller of the bank, or its replacement by a retuned copy, arrives
+//!    ready-built from the prepared schedule or through a wait-free queue ([`Mailbox`]). The
+//!    incoming controller is primed from the current measurements and the outputs the outgoing
+//!    one applied last; the bump (incoming command minus what the outgoing controller would have
+//!    commanded, run on a copy of its state) is measured. Replaced controllers go back through the
+//!    queue, so nothing is freed here.
+//!
+//! Deadline: the whole tick is ≈ 0.2 µs of compute (see `ahc bench`); it allocates, locks and
+//! does I/O nothing (rt-controller's counting-allocator test).
+
+use ahc_control::{ControlInputs, ControlOutputs, Controller, ControllerState, OperatingPoint};
+
+/// The control period, s, and in ns: one tick constant for every process and the simulator.
+pub const TICK_S: f64 = 1e-3;
+pub const TICK_NS: u64 = 1_000_000;
+
+/// A heave sample fit to control from: m positive up, m/s, m/s².
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct HeaveIn {
+    /// The tick it belongs to.
+    pub seq: u64,
+    /// When it was published, ns on the caller's clock (0 in simulation); carried, not used.
+    pub t_ns: u64,
+    pub heave_m: f64,
+    pub rate_m_s: f64,
+    pub acc_m_s2: f64,
+}
+
+/// The winch's sensors at a tick: payout m (positive paying out), winch speed rad/s (positive
+/// hauling in), control piston m.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlantIn {
+    pub seq: u64,
+    /// As [`HeaveIn::t_ns`].
+    pub t_ns: u64,
+    pub payout_m: f64,
+    pub winch_speed_rad_s: f64,
+    pub piston_m: f64,
+}
+
+/// What the task commands for a tick.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Command {
+    pub seq: u64,
+    /// Servo-valve current, A (0 in the safe state).
+    pub valve_a: f64,
+    pub winch_speed_ref_rad_s: f64,
+    pub piston_ref_m: f64,
+    pub brake_request: bool,
+    /// The heave and plant samples the command was computed from (`None`: held or safe state).
+    pub from: Option<(HeaveIn, PlantIn)>,
+}
+
+/// A change, built off the real-time thread.
+#[derive(Debug)]
+pub struct Change {
+    /// Identifies the reply.
+    pub id: u64,
+    pub requester: Requester,
+    /// Index in the bank.
+    pub target: usize,
+    /// `Some`: replaces `bank[target]` (a retune); afterwards it holds the replaced controller.
+    pub replacement: Option<Controller>,
+}
+
+/// Who asked for a change.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[repr(u32)]
+pub enum Requester {
+    #[default]
+    Schedule = 1,
+    Operator = 2,
+}
+
+/// What a change was.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[repr(u32)]
+pub enum ChangeKind {
+    #[default]
+    None = 0,
+    Switch = 1,
+    Retune = 2,
+}
+
+/// The answer to a [`Change`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ack {
+    pub id: u64,
+    /// The tick at which it took effect.
+    pub tick: u64,
+    pub bump_a: f64,
+    /// Why it was not applied.
+    pub refused: Option<&'static str>,
+}
+
+/// The last change applied: tick, the controller it came from (for a retune, the one retuned),
+/// valve bump A, kind, requester.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LastChange {
+    pub tick: u64,
+    pub from: u32,
+    pub bump_a: f64,
+    pub kind: ChangeKind,
+    pub requester: Requester,
+}
+
+/// Capacity of the change queues (a burst of requests beyond it is refused by the control thread).
+pub const MAILBOX: usize = 16;
+
+/// The real-time end of the wait-free queues to the control thread.
+pub struct Mailbox {
+    pub changes: rtrb::Consumer<Box<Change>>,
+    pub returned: rtrb::Producer<Box<Change>>,
+    pub acks: rtrb::Producer<Ack>,
+}
+
+/// The control thread's end of the queues.
+pub struct ControlEnd {
+    pub changes: rtrb::Producer<Box<Change>>,
+    pub returned: rtrb::Consumer<Box<Change>>,
+    pub acks: rtrb::Consumer<Ack>,
+}
+
+/// Creates the queues: the real-time end and the control thread's end.
+pub fn mailbox() -> (Mailbox, ControlEnd) {
+    let (ctx, crx) = rtrb::RingBuffer::new(MAILBOX);
+    let (rtx, rrx) = rtrb::RingBuffer::new(MAILBOX);
+    let (atx, arx) = rtrb::RingBuffer::new(MAILBOX);
+    (
+        Mailbox {
+            changes: crx,
+            returned: rtx,
+            acks: atx,
+        },
+        ControlEnd {
+            changes: ctx,
+            returned: rrx,
+            acks: arx,
+        },
+    )
+}
+
+/// A scripted change: at tick `tick`, switch to `bank[target]` or replace it by `replacement`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scheduled {
+    pub tick: u64,
+    pub target: usize,
+    pub replacement: Option<Controller>,
+}
+
+/// Settings of the task.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskConfig {
+    /// A sample this many ticks old (or none after this many ticks) brings the safe state.
+    pub stale_ticks: u64,
+    /// m of rope per rad of motor: the payout rate a swap primes with is `-rope_ratio·ω`.
+    pub rope_ratio: f64,
+}
+
+/// Counters the task keeps (reported in telemetry and the summary).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TaskCounters {
+    /// Ticks at which a heave or plant sample of that tick was missing.
+    pub stale_inputs: u64,
+    /// Controller outputs that were not finite (the safe state was taken instead).
+    pub nonfinite_outputs: u64,
+    pub changes: u64,
+}
+
+/// The controller task (module docs).
+pub struct ControllerTask {
+    bank: Vec<Controller>,
+    active: usize,
+    state: ControllerState,
+    cfg: TaskConfig,
+    last_heave: Option<HeaveIn>,
+    last_plant: Option<PlantIn>,
+    /// The plant sample before `last_plant`, for the rates a swap primes with.
+    prev_plant: Option<PlantIn>,
+    safe_state: bool,
+    mailbox: Option<Mailbox>,
+    /// Prepared scripted changes by tick, consumed in order.
+    schedule: Vec<(u64, Option<Box<Change>>)>,
+    next_scheduled: usize,
+    /// Returned scripted changes (holding replaced controllers) live here until exit. Boxed on
+    /// purpose: the boxes are moved here as they are, freeing nothing on the real-time thread.
+    #[allow(clippy::vec_box)]
+    spent: Vec<Box<Change>>,
+    counters: TaskCounters,
+    last_change: LastChange,
+}
+
+impl ControllerTask {
+    /// `bank[0]` is active at the start, primed at `start`.
+    pub fn new(
+        bank: Vec<Controller>,
+        start: &OperatingPoint,
+        cfg: TaskConfig,
+        schedule: Vec<Scheduled>,
+    ) -> Self {
+        let mut state = ControllerState::default();
+        bank[0].prime(&mut state, start);
+        let n = schedule.len();
+        let schedule = schedule
+            .into_iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let c = Change {
+                    id: i as u64,
+                    requester: Requester::Schedule,
+                    target: s.target,
+                    replacement: s.replacement,
+                };
+                (s.tick, Some(Box::new(c)))
+            })
+            .collect();
+        Self {
+            bank,
+            active: 0,
+            state,
+            cfg,
+            last_heave: None,
+            last_plant: None,
+            prev_plant: None,
+            safe_state: false,
+            mailbox: None,
+            schedule,
+            next_scheduled: 0,
+            spent: Vec::with_capacity(n),
+            counters: TaskCounters::default(),
+            last_change: LastChange::default(),
+        }
+    }
+
+    pub fn with_mailbox(mut self, m: Mailbox) -> Self {
+        self.mailbox = Some(m);
+        self
+    }
+
+    /// Starts in the safe state (a process restarted into a running group: the winch is on its
+    /// brake, so the first fresh inputs prime the controller where it is).
+    pub fn start_safe(&mut self) {
+        self.safe_state = true;
+    }
+
+    pub fn active(&self) -> usize {
+        self.active
+    }
+
+    /// A peer is gone (lockstep: its sample will never come): the safe state, now.
+    pub fn fail_safe(&mut self, k: u64) -> Command {
+        self.safe_state = true;
+        safe_command(k)
+    }
+
+    pub fn safe_state(&self) -> bool {
+        self.safe_state
+    }
+
+    pub fn counters(&self) -> TaskCounters {
+        self.counters
+    }
+
+    pub fn last_change(&self) -> LastChange {
+        self.last_change
+    }
+
+    /// One tick `k` (module docs). `heave` and `plant` are the samples admitted this tick, if any.
+    #[inline]
+    pub fn tick(&mut self, k: u64, heave: Option<HeaveIn>, plant: Option<PlantIn>) -> Command {
+        if let Some(h) = heave {
+            self.last_heave = Some(h);
+        }
+        if let Some(p) = plant {
+            self.prev_plant = self.last_plant;
+            self.last_plant = Some(p);
+        }
+        if heave.is_none_or(|h| h.seq != k) || plant.is_none_or(|p| p.seq != k) {
+            self.counters.stale_inputs += 1;
+        }
+        // Age in ticks of the newest good sample; a sample never received counts from the start.
+        let age = |seq: Option<u64>| seq.map_or(k + 1, |s| k.saturating_sub(s));
+        let stale = age(self.last_heave.map(|h| h.seq)) >= self.cfg.stale_ticks
+            || age(self.last_plant.map(|p| p.seq)) >= self.cfg.stale_ticks;
+        let change = self.take_change(k);
+        if stale {
+            self.safe_state = true;
+        }
+        match (self.safe_state, self.last_heave, self.last_plant) {
+            (false, Some(h), Some(p)) => self.run(k, h, p, change),
+            (true, Some(h), Some(p)) if !stale => {
+                self.resume(&h, &p);
+                self.run(k, h, p, change)
+            }
+            (false, _, _) => self.hold(k, change),
+            (true, _, _) => self.safe(k, change),
+        }
+    }
+
+    /// Runs the active controller (applying a change first, if one is due).
+    #[inline]
+    fn run(&mut self, k: u64, h: HeaveIn, p: PlantIn, change: Option<Box<Change>>) -> Command {
+        let inputs = control_inputs(&h, &p);
+        let out = match change {
+            Some(c) => {
+                let (out, c, ack) = self.apply_change(k, c, &h, &p, &inputs);
+                self.give_back(c, ack);
+                out
+            }
+            None => self.bank[self.active].process(&mut self.state, &inputs),
+        };
+        if !out.valve_a.is_finite() {
+            self.counters.nonfinite_outputs += 1;
+            self.safe_state = true;
+            return safe_command(k);
+        }
+        Command {
+            seq: k,
+            valve_a: out.valve_a,
+            winch_speed_ref_rad_s: out.winch_speed_ref_rad_s,
+            piston_ref_m: out.piston_ref_m,
+            brake_request: false,
+            from: Some((h, p)),
+        }
+    }
+
+    /// No inputs yet, but not for long (start-up grace): holds the primed output.
+    fn hold(&mut self, k: u64, change: Option<Box<Change>>) -> Command {
+        if let Some(c) = change {
+            let (c, ack) = self.apply_without_inputs(k, c);
+            self.give_back(c, ack);
+        }
+        let out = self.bank[self.active].last_output(&self.state);
+        Command {
+            seq: k,
+            valve_a: out.valve_a,
+            winch_speed_ref_rad_s: out.winch_speed_ref_rad_s,
+            piston_ref_m: out.piston_ref_m,
+            brake_request: false,
+            from: None,
+        }
+    }
+
+    /// Safe state: a change still takes effect; the controller is primed when it resumes.
+    fn safe(&mut self, k: u64, change: Option<Box<Change>>) -> Command {
+        if let Some(c) = change {
+            let (c, ack) = self.apply_without_inputs(k, c);
+            self.give_back(c, ack);
+        }
+        safe_command(k)
+    }
+
+    fn operating_point(&self, h: &HeaveIn, p: &PlantIn, outputs: ControlOutputs) -> OperatingPoint {
+        OperatingPoint {
+            inputs: control_inputs(h, p),
+            rates: self.rates(h, p),
+            outputs,
+        }
+    }
+
+    /// Rates of the inputs at a swap: heave rate and acceleration from the heave sample, payout
+    /// rate from the drum speed, winch acceleration and piston velocity from the last two plant
+    /// samples (if consecutive).
+    fn rates(&self, h: &HeaveIn, p: &PlantIn) -> ControlInputs {
+        let (dw, dx) = match self.prev_plant {
+            Some(q) if q.seq + 1 == p.seq => (
+                p.winch_speed_rad_s - q.winch_speed_rad_s,
+                p.piston_m - q.piston_m,
+            ),
+            _ => (0.0, 0.0),
+        };
+        ControlInputs {
+            heave_m: h.rate_m_s,
+            heave_rate_m_s: h.acc_m_s2,
+            heave_acc_m_s2: 0.0,
+            payout_m: -self.cfg.rope_ratio * p.winch_speed_rad_s,
+            winch_speed_rad_s: dw / TICK_S,
+            piston_m: dx / TICK_S,
+        }
+    }
+
+    /// Leaves the safe state: primes the active controller at the measured operating point,
+    /// continuing from the neutral valve and the winch's current speed and piston position.
+    fn resume(&mut self, h: &HeaveIn, p: &PlantIn) {
+        let outputs = ControlOutputs {
+            valve_a: 0.0,
+            winch_speed_ref_rad_s: p.winch_speed_rad_s,
+            piston_ref_m: p.piston_m,
+        };
+        let mut op = self.operating_point(h, p, outputs);
+        // The brake has just held the drum: the last two samples' difference is the brake's stop,
+        // not a motion to follow (priming the ESOs with it made the winch run away in a soak).
+        op.rates.winch_speed_rad_s = 0.0;
+        op.rates.piston_m = 0.0;
+        self.bank[self.active].prime(&mut self.state, &op);
+        self.safe_state = false;
+    }
+
+    /// The next change due: the schedule's (by tick) first, else one from the mailbox.
+    #[inline]
+    fn take_change(&mut self, k: u64) -> Option<Box<Change>> {
+        if let Some((tick, slot)) = self.schedule.get_mut(self.next_scheduled)
+            && *tick <= k
+        {
+            self.next_scheduled += 1;
+            return slot.take();
+        }
+        self.mailbox.as_mut().and_then(|m| m.changes.pop().ok())
+    }
+
+    /// Hands a used change back (to the control thread, or keeps a scripted one until exit).
+    #[inline]
+    fn give_back(&mut self, c: Box<Change>, ack: Ack) {
+        if c.requester == Requester::Schedule {
+            // Capacity reserved at start: no allocation.
+            if self.spent.len() < self.spent.capacity() {
+                self.spent.push(c);
+            } else {
+                core::mem::forget(c);
+            }
+            return;
+        }
+        if let Some(m) = self.mailbox.as_mut() {
+            let _ = m.acks.push(ack);
+            if let Err(rtrb::PushError::Full(c)) = m.returned.push(c) {
+                // The control thread is not draining: keep the block rather than free it here.
+                core::mem::forget(c);
+            }
+        }
+    }
+
+    /// Checks a change and puts it in place (a switch of the active index, or the replacement
+    /// swapped into the bank; the change then holds what it replaced). `Err` says why not.
+    fn swap_in(&mut self, c: &mut Change) -> Result<(), &'static str> {
+        if c.target >= self.bank.len() {
+            return Err("no such controller");
+        }
+        match c.replacement.as_mut() {
+            Some(new) => core::mem::swap(&mut self.bank[c.target], new),
+            None if c.target == self.active => return Err("already active"),
+            None => self.active = c.target,
+        }
+        Ok(())
+    }
+
+    /// Records an applied change and answers it.
+    fn applied(&mut self, k: u64, c: &Change, from: usize, bump_a: f64) -> Ack {
+        let retune = c.replacement.is_some();
+        self.counters.changes += 1;
+        self.last_change = LastChange {
+            tick: k,
+            // For a retune `from` names the controller retuned.
+            from: if retune { c.target } else { from } as u32,
+            bump_a,
+            kind: if retune {
+                ChangeKind::Retune
+            } else {
+                ChangeKind::Switch
+            },
+            requester: c.requester,
+        };
+        Ack {
+            id: c.id,
+            tick: k,
+            bump_a,
+            refused: None,
+        }
+    }
+
+    fn refusal(c: &Change, k: u64, why: &'static str) -> Ack {
+        Ack {
+            id: c.id,
+            tick: k,
+            bump_a: 0.0,
+            refused: Some(why),
+        }
+    }
+
+    /// Applies a change at tick `k` with inputs: primes the incoming controller bumplessly and
+    /// measures the bump. Returns its first output, the change (holding what it replaced) and the ack.
+    fn apply_change(
+        &mut self,
+        k: u64,
+        mut c: Box<Change>,
+        h: &HeaveIn,
+        p: &PlantIn,
+        inputs: &ControlInputs,
+    ) -> (ControlOutputs, Box<Change>, Ack) {
+        let from = self.active;
+        // What the outgoing controller applied last, and would command now (on a copy of its state).
+        let applied = self.bank[from].last_output(&self.state);
+        let mut shadow = self.state;
+        let would = self.bank[from].process(&mut shadow, inputs);
+        if let Err(why) = self.swap_in(&mut c) {
+            let out = self.bank[from].process(&mut self.state, inputs);
+            let ack = Self::refusal(&c, k, why);
+            return (out, c, ack);
+        }
+        // (A retune of a controller that is not running needs no prime.)
+        let primed = c.target == self.active;
+        if primed {
+            let op = self.operating_point(h, p, applied);
+            self.bank[self.active].prime(&mut self.state, &op);
+        }
+        let out = self.bank[self.active].process(&mut self.state, inputs);
+        let bump_a = if primed {
+            out.valve_a - would.valve_a
+        } else {
+            0.0
+        };
+        let ack = self.applied(k, &c, from, bump_a);
+        (out, c, ack)
+    }
+
+    /// A change in the safe state or before the first inputs: takes effect, primed later.
+    fn apply_without_inputs(&mut self, k: u64, mut c: Box<Change>) -> (Box<Change>, Ack) {
+        let from = self.active;
+        let held = self.bank[from].last_output(&self.state);
+        if let Err(why) = self.swap_in(&mut c) {
+            let ack = Self::refusal(&c, k, why);
+            return (c, ack);
+        }
+        // Continue from what was held, at the operating point of the last good samples.
+        if let (Some(h), Some(p)) = (self.last_heave, self.last_plant) {
+            let op = self.operating_point(&h, &p, held);
+            self.bank[self.active].prime(&mut self.state, &op);
+        }
+        let ack = self.applied(k, &c, from, 0.0);
+        (c, ack)
+    }
+}
+
+/// The controller's inputs from a heave and a plant sample.
+#[inline]
+pub fn control_inputs(h: &HeaveIn, p: &PlantIn) -> ControlInputs {
+    ControlInputs {
+        heave_m: h.heave_m,
+        heave_rate_m_s: h.rate_m_s,
+        heave_acc_m_s2: h.acc_m_s2,
+        payout_m: p.payout_m,
+        winch_speed_rad_s: p.winch_speed_rad_s,
+        piston_m: p.piston_m,
+    }
+}
+
+/// Valve neutral, brake requested.
+#[inline]
+fn safe_command(k: u64) -> Command {
+    Command {
+        seq: k,
+        brake_request: true,
+        ..Default::default()
+    }
+}
