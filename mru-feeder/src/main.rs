@@ -104,12 +104,9 @@ fn main() -> Result<()> {
             let m = mru::MruHeave::start(cfg, t0, ctx.stop.clone(), launcher_stop.clone())
                 .context("starting the MRU source")?;
             ctx.say(format!(
-                "heave from {}; published {:.3} s behind the ship (holdback {} s + low-pass {:.3} s - lead {} s); invalid after {} s without a telegram",
+                "heave from {}; {}; invalid after {} s without a telegram",
                 describe_source(&cfg.source),
-                m.delay_s,
-                cfg.resample.holdback_s,
-                cfg.resample.filter_delay_s(),
-                cfg.resample.lead_s,
+                describe_estimator(&cfg.estimator),
                 cfg.resample.timeout_s
             ));
             let r = mru::report(
@@ -190,6 +187,23 @@ fn main() -> Result<()> {
         ctx.linger();
     }
     Ok(())
+}
+
+fn describe_estimator(e: &ahc_mru::chain::EstimatorConfig) -> String {
+    use ahc_mru::chain::EstimatorConfig;
+    match e {
+        EstimatorConfig::Kalman(k) => format!(
+            "Kalman estimate of the heave now (no stated delay; unit latency {} s compensated)",
+            k.latency_s
+        ),
+        EstimatorConfig::Lowpass(r) => format!(
+            "published {:.3} s behind the ship (holdback {} s + low-pass {:.3} s - lead {} s)",
+            r.delay_s(),
+            r.holdback_s,
+            r.filter_delay_s(),
+            r.lead_s
+        ),
+    }
 }
 
 fn describe_source(s: &ahc_config::MruSource) -> String {

@@ -9,7 +9,7 @@ use ahc_config::load_scenario;
 use ahc_ipc::send;
 use ahc_msg::{HeaveSample, PlantSample, ValveCommand};
 use ahc_plant::PlantInput;
-use rt_controller::{ControllerNode, TaskConfig, TickTiming};
+use rt_controller::TickTiming;
 
 #[test]
 fn a_dropout_at_speed_does_not_make_the_winch_run_away() {
@@ -25,18 +25,7 @@ fn a_dropout_at_speed_does_not_make_the_winch_run_away() {
         cmd_sub,
         tel_sub: _tel_sub,
     } = rig;
-    let start = ahc_sim::equilibrium_operating_point(&plant);
-    let mut node = ControllerNode::new(
-        vec![adrc],
-        &start,
-        ports,
-        TaskConfig {
-            stale_ticks: 3,
-            rope_ratio: plant.rope_ratio(),
-        },
-        0,
-        vec![],
-    );
+    let mut node = common::node(vec![adrc], &plant, ports);
     let mut x = plant.equilibrium();
     let omega_max = plant.params().omega_max_rad_s();
     let (mut dropouts, mut worst_speed, mut worst_load): (u32, f64, f64) = (0, 0.0, 0.0);

@@ -7,7 +7,7 @@ mod common;
 
 use ahc_ipc::send;
 use ahc_msg::{HeaveSample, PlantSample, Plausible, Telemetry};
-use rt_controller::{ControllerNode, TaskConfig, TickTiming};
+use rt_controller::{ControllerNode, TickTiming};
 
 #[test]
 fn bad_inputs_never_reach_the_valve_and_are_counted() {
@@ -22,19 +22,11 @@ fn bad_inputs_never_reach_the_valve_and_are_counted() {
     } = rig;
     let p = plant.params();
     let i_max = p.i_max_a;
-    let start = ahc_sim::equilibrium_operating_point(&plant);
-    let mut node = ControllerNode::new(
-        vec![adrc],
-        &start,
-        ports,
-        TaskConfig {
-            stale_ticks: 3,
-            rope_ratio: plant.rope_ratio(),
-        },
-        0,
-        vec![],
-    )
-    .with_plausible(Plausible::for_plant(p.x_gmax_m, p.omega_max_rad_s(), i_max));
+    let mut node = common::node(vec![adrc], &plant, ports).with_plausible(Plausible::for_plant(
+        p.x_gmax_m,
+        p.omega_max_rad_s(),
+        i_max,
+    ));
     let eq = plant.outputs(&plant.equilibrium());
     let good_heave = |k: u64, now: u64| HeaveSample {
         seq: k,

@@ -13,7 +13,7 @@ mod common;
 
 use ahc_ipc::send;
 use ahc_msg::{HeaveSample, PlantSample, Requester};
-use rt_controller::{Change, ControllerNode, TaskConfig, TickTiming, mailbox};
+use rt_controller::{Change, ControllerNode, TickTiming, mailbox};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -62,19 +62,7 @@ fn controller_tick_allocates_nothing_of_its_own() {
         tel_sub,
     } = rig;
     let (mb, mut end) = mailbox();
-    let start = ahc_sim::equilibrium_operating_point(&plant);
-    let mut node = ControllerNode::new(
-        vec![adrc.clone(), pid.clone()],
-        &start,
-        ports,
-        TaskConfig {
-            stale_ticks: 3,
-            rope_ratio: plant.rope_ratio(),
-        },
-        0,
-        vec![],
-    )
-    .with_mailbox(mb);
+    let mut node = common::node(vec![adrc.clone(), pid.clone()], &plant, ports).with_mailbox(mb);
     let eq = plant.outputs(&plant.equilibrium());
     let feed = |k: u64, with_plant: bool| {
         let x = (k as f64 * 1e-3).sin() * 0.01;

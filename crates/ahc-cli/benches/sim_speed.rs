@@ -112,7 +112,7 @@ fn main() {
             step_at_s: None,
             substeps: 10,
             measurement: None,
-            stale_ticks: 3,
+            stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
         };
         let full = median(
             (0..REPS)

@@ -424,7 +424,7 @@ fn compute(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value)> 
         step_at_s: None,
         substeps: 10,
         measurement: None,
-        stale_ticks: 3,
+        stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
     };
     let t0 = Instant::now();
     ahc_sim::simulate(&run, 600.0, |_| {})?;

@@ -11,7 +11,7 @@ use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 
 /// Control period of the whole system, s.
-pub const TICK_S: f64 = 1e-3;
+pub use ahc_task::TICK_S;
 
 #[derive(clap::Args)]
 pub struct SimArgs {
@@ -150,7 +150,7 @@ impl Case {
             step_at_s: sc.step_at_s,
             substeps,
             measurement: sc.measurement,
-            stale_ticks: 3,
+            stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
         };
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         let mut trace = TraceWriter::create(out)?;

@@ -27,7 +27,7 @@ fn run_with(scenario: &str, controller: &str, policy: StabilityPolicy) -> Result
         step_at_s: sc.step_at_s,
         substeps: 10,
         measurement: sc.measurement,
-        stale_ticks: 3,
+        stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
     };
     simulate(&run, sc.duration_s, |_| {}).map_err(|e| e.to_string())
 }
@@ -213,7 +213,7 @@ fn kalman_beats_the_lowpass_path() {
         step_at_s: None,
         substeps: 10,
         measurement: sc.measurement,
-        stale_ticks: 3,
+        stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
     };
     let lowpass = simulate(&run, sc.duration_s, |_| {}).unwrap();
     let kalman = self::run("sea-mru", "adrc");
@@ -254,10 +254,65 @@ fn pid_feedforward_helps_and_retunes_to_the_plain_pid() {
             step_at_s: None,
             substeps: 10,
             measurement: None,
-            stale_ticks: 3,
+            stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
         };
         simulate(&run, 120.0, |_| {}).unwrap().compensation.zeta
     };
     let (z0, z1) = (score(&pid), score(&with_ff));
     assert!(z1 > z0 + 0.01, "pid {z0} with feedforward {z1}");
+}
+
+/// `ahc sim` runs the controller task with a bank and a schedule, as rt-controller does: a switch
+/// scripted at 30 s leaves every row before it as the plain run's, changes the rows after it, and
+/// is bumpless (the valve steps by far less than 1 % of I_max at the switch).
+#[test]
+fn scheduled_switch_in_the_simulator() {
+    let c = cfg();
+    let plant = load_plant(&c.plant_file()).unwrap();
+    let sc = load_scenario(&c.resolve("scenarios", "sine").unwrap(), 1e-3).unwrap();
+    let load = |name: &str| {
+        load_controller(
+            &c.resolve("controllers", name).unwrap(),
+            StabilityPolicy::Refuse,
+        )
+        .unwrap()
+        .controller
+    };
+    let (adrc, pid) = (load("adrc"), load("pid-overshoot"));
+    let valves = |drive: Drive| {
+        let run = Run {
+            plant: plant.clone(),
+            drive,
+            heave: sc.heave.clone(),
+            eval_start_s: sc.eval_start_s,
+            step_at_s: None,
+            substeps: 10,
+            measurement: None,
+            stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+        };
+        let mut v = Vec::new();
+        simulate(&run, 40.0, |r| v.push(r.valve_a)).unwrap();
+        v
+    };
+    let plain = valves(Drive::Closed(adrc.clone()));
+    let switched = valves(Drive::Bank {
+        bank: vec![adrc, pid],
+        schedule: vec![ahc_task::Scheduled {
+            tick: 30_000,
+            target: 1,
+            replacement: None,
+        }],
+    });
+    assert_eq!(plain[..30_000], switched[..30_000]);
+    assert!(
+        plain[30_001..]
+            .iter()
+            .zip(&switched[30_001..])
+            .any(|(a, b)| a != b)
+    );
+    let bump = (switched[30_000] - switched[29_999]).abs();
+    assert!(
+        bump < 0.01 * plant.params().i_max_a,
+        "valve step {bump} A at the switch"
+    );
 }

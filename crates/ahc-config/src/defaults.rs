@@ -32,7 +32,7 @@ pub fn default_run() -> raw::RunFile {
         mode: raw::Mode::Realtime,
         prefix: String::new(),
         out: "runs/latest".into(),
-        stale_ticks: 3,
+        stale_ticks: ahc_task::DEFAULT_STALE_TICKS as u32,
         connect_timeout_s: 10.0,
         heartbeat_timeout_s: 0.5,
         controller_rt: rt(1, 80, true),

@@ -42,13 +42,7 @@ pub struct MruConfig {
 impl MruConfig {
     /// The documented defaults of every optional key (what `[mru]` with only `source` and
     /// `format` means).
-    pub const DEFAULT_LIMITS: Limits = Limits {
-        max_rate_m_s: 4.0,
-        max_acc_m_s2: 9.81,
-        margin_m: 0.03,
-        min_interval_s: 0.002,
-        reacquire_s: 0.5,
-    };
+    pub const DEFAULT_LIMITS: Limits = Limits::DEFAULT;
     pub const DEFAULT_RESAMPLE: ResampleConfig = ResampleConfig {
         tick_s: 0.001,
         holdback_s: 0.06,

@@ -146,6 +146,18 @@ pub struct Limits {
     pub reacquire_s: f64,
 }
 
+impl Limits {
+    /// A vessel's bounds (4 m/s, g), 3 cm for resolution and noise, 2 ms between telegrams, and
+    /// afresh after 0.5 s: the documented defaults of `[mru]`.
+    pub const DEFAULT: Self = Self {
+        max_rate_m_s: 4.0,
+        max_acc_m_s2: 9.81,
+        margin_m: 0.03,
+        min_interval_s: 0.002,
+        reacquire_s: 0.5,
+    };
+}
+
 /// Conditioning applied to every accepted value: `heave = scale · (±raw) + offset_m`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Conditioning {

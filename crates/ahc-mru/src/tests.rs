@@ -180,13 +180,7 @@ mod signal {
     use crate::{Tss1, Tss1Status, format_psxn23, format_tss1};
 
     pub fn limits() -> Limits {
-        Limits {
-            max_rate_m_s: 4.0,
-            max_acc_m_s2: 9.81,
-            margin_m: 0.03,
-            min_interval_s: 0.002,
-            reacquire_s: 0.5,
-        }
+        Limits::DEFAULT
     }
 
     pub fn cfg() -> ResampleConfig {

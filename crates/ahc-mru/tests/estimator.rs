@@ -8,23 +8,13 @@ use ahc_mru::signal::{Conditioning, Format, Limits, ResampleConfig, SignalQualit
 
 const TICK: f64 = 1e-3;
 
-fn limits() -> Limits {
-    Limits {
-        max_rate_m_s: 4.0,
-        max_acc_m_s2: 9.81,
-        margin_m: 0.03,
-        min_interval_s: 0.002,
-        reacquire_s: 0.5,
-    }
-}
-
 fn receiver(model: &MruModelConfig, estimator: EstimatorConfig) -> ReceiverConfig {
     ReceiverConfig {
         format: match model.format {
             ModelFormat::Tss1 => Format::Tss1,
             ModelFormat::Nmea => Format::Nmea,
         },
-        limits: limits(),
+        limits: Limits::DEFAULT,
         conditioning: Conditioning::IDENTITY,
         estimator,
     }

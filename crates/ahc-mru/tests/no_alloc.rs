@@ -66,13 +66,7 @@ fn signal_path_allocates_nothing() {
         })
         .collect();
     let mut dec = Decoder::new(Format::Auto);
-    let mut val = Validator::new(Limits {
-        max_rate_m_s: 4.0,
-        max_acc_m_s2: 9.81,
-        margin_m: 0.03,
-        min_interval_s: 0.002,
-        reacquire_s: 0.5,
-    });
+    let mut val = Validator::new(Limits::DEFAULT);
     let mut res = Resampler::new(ResampleConfig {
         tick_s: 1e-3,
         holdback_s: 0.06,
@@ -121,13 +115,7 @@ fn modelled_unit_and_kalman_allocate_nothing() {
     use ahc_mru::model::MruModelConfig;
     let rx = ReceiverConfig {
         format: Format::Tss1,
-        limits: Limits {
-            max_rate_m_s: 4.0,
-            max_acc_m_s2: 9.81,
-            margin_m: 0.03,
-            min_interval_s: 0.002,
-            reacquire_s: 0.5,
-        },
+        limits: Limits::DEFAULT,
         conditioning: Conditioning::IDENTITY,
         estimator: EstimatorConfig::Kalman(KalmanConfig::DEFAULT),
     };

@@ -9,8 +9,7 @@ use std::io::{BufRead, Write};
 use std::path::PathBuf;
 
 /// Control period, ns.
-pub const TICK_NS: u64 = 1_000_000;
-pub const TICK_S: f64 = 1e-3;
+pub use ahc_task::{TICK_NS, TICK_S};
 
 /// The arguments every process takes.
 #[derive(clap::Args, Debug, Clone)]

@@ -210,7 +210,7 @@ pub fn simulate(
 /// (One value per run: the size difference does not matter.)
 #[allow(clippy::large_enum_variant)]
 enum Driver {
-    Task(Box<ControllerTask>, Controller),
+    Task(Box<ControllerTask>),
     Bump { step_a: f64, at_s: f64, i_eq: f64 },
 }
 
@@ -227,22 +227,18 @@ impl Driver {
                 };
             }
         };
-        let first = bank[0].clone();
         let cfg = TaskConfig {
             stale_ticks: run.stale_ticks,
             rope_ratio: run.plant.rope_ratio(),
         };
         let start = equilibrium_operating_point(&run.plant);
-        Self::Task(
-            Box::new(ControllerTask::new(bank, &start, cfg, schedule)),
-            first,
-        )
+        Self::Task(Box::new(ControllerTask::new(bank, &start, cfg, schedule)))
     }
 
     /// The prediction horizon of the controller active at the start, s.
     fn predict_s(&self) -> f64 {
         match self {
-            Self::Task(_, c) => c.predict_s(),
+            Self::Task(t) => t.active_controller().predict_s(),
             Self::Bump { .. } => 0.0,
         }
     }
@@ -256,7 +252,7 @@ impl Driver {
         y: &ahc_plant::PlantOutputs,
     ) -> (ControlOutputs, bool) {
         match self {
-            Self::Task(task, _) => {
+            Self::Task(task) => {
                 let h = heave.map(|m| HeaveIn {
                     seq: k,
                     t_ns: 0,
@@ -292,7 +288,7 @@ impl Driver {
 
     fn divergence_hint(&self) -> String {
         match self {
-            Self::Task(_, c) => match c.eso_report() {
+            Self::Task(t) => match t.active_controller().eso_report() {
                 Some(r) if r.iter().any(|&v| v >= 1.0) => format!(
                     " (the controller's discrete ESO is unstable: spectral radii outer/middle/inner {:.2}/{:.2}/{:.2})",
                     r[0], r[1], r[2]
@@ -304,18 +300,38 @@ impl Driver {
     }
 }
 
+/// The heave the controller's outer loop predicts `predict_s` ahead (the same extrapolation,
+/// `Reference::predicted`), scored against the truth when the truth reaches that time.
+struct Predicted {
+    acc: EstimateAccumulator,
+    /// Predictions made in the last `horizon` ticks, oldest first.
+    pending: std::collections::VecDeque<f64>,
+    predict_s: f64,
+    horizon: usize,
+}
+
+impl Predicted {
+    fn push(&mut self, t_s: f64, truth_m: f64, measured: &ahc_heave::HeaveSample) {
+        let r = ahc_control::Reference {
+            r: measured.pos_m,
+            r_dot: measured.vel_m_s,
+            r_ddot: measured.acc_m_s2,
+        };
+        self.pending.push_back(r.predicted(self.predict_s).r);
+        if self.pending.len() > self.horizon
+            && let Some(p) = self.pending.pop_front()
+        {
+            self.acc.push(t_s, truth_m, p);
+        }
+    }
+}
+
 /// The run's figures, accumulated row by row.
 struct Recorder {
     truth: CompensationAccumulator,
     measured: Option<CompensationAccumulator>,
     estimate: Option<EstimateAccumulator>,
-    /// The heave predicted `predict_s` ahead, scored when the truth reaches that time.
-    predicted: Option<(
-        EstimateAccumulator,
-        std::collections::VecDeque<f64>,
-        f64,
-        usize,
-    )>,
+    predicted: Option<Predicted>,
     step_trace: Option<(Vec<f64>, Vec<f64>)>,
     valve_peak_a: f64,
     saturated: u64,
@@ -332,9 +348,11 @@ impl Recorder {
             truth: CompensationAccumulator::new(e0),
             measured: modelled.then(|| CompensationAccumulator::new(e0)),
             estimate: modelled.then(|| EstimateAccumulator::new(e0, h)),
-            predicted: (modelled && horizon > 0).then(|| {
-                let ring = std::collections::VecDeque::with_capacity(horizon + 1);
-                (EstimateAccumulator::new(e0, h), ring, predict_s, horizon)
+            predicted: (modelled && horizon > 0).then(|| Predicted {
+                acc: EstimateAccumulator::new(e0, h),
+                pending: std::collections::VecDeque::with_capacity(horizon + 1),
+                predict_s,
+                horizon,
             }),
             step_trace: run.step_at_s.map(|_| {
                 (
@@ -361,17 +379,8 @@ impl Recorder {
         if let Some(e) = &mut self.estimate {
             e.push(row.t_s, row.heave_m, row.heave_measured_m);
         }
-        if let Some((acc, ring, hz, ticks)) = &mut self.predicted {
-            let r = ahc_control::Reference {
-                r: measured.pos_m,
-                r_dot: measured.vel_m_s,
-                r_ddot: measured.acc_m_s2,
-            };
-            ring.push_back(r.predicted(*hz).r);
-            if ring.len() > *ticks {
-                let p = ring.pop_front().unwrap_or(0.0);
-                acc.push(row.t_s, row.heave_m, p);
-            }
+        if let Some(p) = &mut self.predicted {
+            p.push(row.t_s, row.heave_m, measured);
         }
         if let Some((t, p)) = &mut self.step_trace {
             t.push(row.t_s);
@@ -391,7 +400,7 @@ impl Recorder {
             compensation: self.truth.finish(),
             compensation_measured: self.measured.map(|m| m.finish()),
             heave_estimate: self.estimate.as_ref().map(|e| e.finish()),
-            heave_predicted: self.predicted.as_ref().map(|p| p.0.finish()),
+            heave_predicted: self.predicted.as_ref().map(|p| p.acc.finish()),
             safe_state_ticks: self.safe_ticks,
             step,
             energy_motor_j: x.e_motor_j,

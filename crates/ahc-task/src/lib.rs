@@ -29,6 +29,10 @@ use ahc_control::{ControlInputs, ControlOutputs, Controller, ControllerState, Op
 pub const TICK_S: f64 = 1e-3;
 pub const TICK_NS: u64 = 1_000_000;
 
+/// The staleness rule's default, ticks (`stale_ticks` of a run file): a sample this old, or none
+/// for this long, brings the safe state.
+pub const DEFAULT_STALE_TICKS: u64 = 3;
+
 /// A heave sample fit to control from: m positive up, m/s, m/s².
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct HeaveIn {
@@ -260,6 +264,11 @@ impl ControllerTask {
 
     pub fn active(&self) -> usize {
         self.active
+    }
+
+    /// The controller running now.
+    pub fn active_controller(&self) -> &Controller {
+        &self.bank[self.active]
     }
 
     /// A peer is gone (lockstep: its sample will never come): the safe state, now.
