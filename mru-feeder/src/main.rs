@@ -1,16 +1,20 @@
 //! mru-feeder: publishes `heave(k)` at phase 0 of every tick (realtime), or as fast as the monitor
 //! lets it (lockstep: at most `LOCKSTEP_WINDOW` ticks ahead of what the monitor has recorded).
 //!
-//! The heave comes from the scenario's generator, or, with an `[mru]` section in the run file,
-//! from a motion reference unit (UDP, stdin, a recording) through the signal path of [`mru`].
+//! The heave the controller gets (topic `heave`) comes from the scenario's generator (ideal
+//! sensing), from the scenario's modelled unit (`[mru_model]`), or, with an `[mru]` section in the
+//! run file, from a motion reference unit (UDP, stdin, a recording) through the signal path of
+//! [`mru`]. Beside it, for a simulated plant, the ship's true heave (topic `truth`): the scenario's
+//! heave, or the replayed record; a live unit has none.
 
 mod mru;
 
-use ahc_config::Mode;
+use ahc_config::{Mode, MruConfig, RunConfig};
 use ahc_heave::HeaveGenerator;
-use ahc_ipc::{Group, LOCKSTEP_WINDOW, connected, describe, latest, send};
-use ahc_mru::signal::SignalQuality;
-use ahc_msg::{HeaveSample, Progress, Quality};
+use ahc_ipc::{Group, LOCKSTEP_WINDOW, Pub, Sub, connected, describe, latest, send};
+use ahc_mru::chain::ModelledUnit;
+use ahc_mru::signal::{Resampled, SignalQuality};
+use ahc_msg::{HeaveSample, Progress, Quality, TruthSample};
 use ahc_node::{Context, ProcessArgs, TICK_NS, TICK_S};
 use ahc_rt::{Periodic, now_ns};
 use anyhow::{Context as _, Result};
@@ -25,156 +29,202 @@ struct Args {
     p: ProcessArgs,
 }
 
-/// Where heave(k) comes from. (One value for the whole run: the size difference does not matter.)
+/// Where heave(k) comes from, and the truth beside it. (One value for the whole run: the size
+/// difference does not matter.)
 #[allow(clippy::large_enum_variant)]
 enum Source {
-    Generated(HeaveGenerator),
-    Mru(mru::MruHeave),
+    /// Ideal sensing: the controller gets the scenario's true heave.
+    Ideal(HeaveGenerator),
+    /// The scenario's `[mru_model]` measures the scenario's heave: its telegram bytes go through
+    /// the same signal path as a real unit's (`ahc_mru::chain::ModelledUnit`).
+    Modelled {
+        truth: HeaveGenerator,
+        unit: Box<ModelledUnit>,
+    },
+    /// A real unit (`[mru]`), live or replayed; the truth is the replayed record, or unknown.
+    Unit {
+        truth: Option<HeaveGenerator>,
+        unit: Box<mru::MruHeave>,
+    },
+}
+
+/// What the feeder publishes for one tick.
+struct Published {
+    heave: HeaveSample,
+    truth: Option<TruthSample>,
 }
 
 impl Source {
-    /// heave(k). Called once for every tick, skipped ones included (the generator's and the
-    /// filter's state advance by one tick per call).
-    #[inline]
-    fn sample(&mut self, k: u64) -> HeaveSample {
+    fn new(run: &RunConfig, unit: Option<mru::MruHeave>) -> Result<Self> {
+        let truth = run.truth.as_ref().map(HeaveGenerator::new).transpose()?;
+        Ok(match (unit, truth, &run.scenario.measurement) {
+            (Some(u), truth, _) => Source::Unit {
+                truth,
+                unit: Box::new(u),
+            },
+            (None, Some(truth), Some(m)) => Source::Modelled {
+                truth,
+                unit: Box::new(ModelledUnit::new(m.model, &m.receiver, TICK_S)),
+            },
+            (None, Some(g), None) => Source::Ideal(g),
+            (None, None, _) => anyhow::bail!("no heave source: no [mru] and no scenario heave"),
+        })
+    }
+
+    /// The rejection counters of a unit's signal path (real or modelled).
+    fn counters(&self) -> Option<&Arc<mru::Counters>> {
         match self {
-            Source::Generated(g) => {
+            Source::Ideal(_) => None,
+            Source::Modelled { unit, .. } => Some(unit.counters()),
+            Source::Unit { unit, .. } => Some(&unit.counters),
+        }
+    }
+
+    /// heave(k) and truth(k). Called once for every tick, skipped ones included (the generator's
+    /// and the estimator's state advance by one tick per call).
+    #[inline]
+    fn sample(&mut self, k: u64) -> Published {
+        let t_s = k as f64 * TICK_S;
+        match self {
+            Source::Ideal(g) => {
                 let tick = g.next_tick();
-                HeaveSample {
+                let truth = truth_sample(k, &tick);
+                let heave = HeaveSample {
                     seq: k,
-                    heave_m: tick.measured.pos_m,
-                    heave_rate_m_s: tick.measured.vel_m_s,
-                    heave_acc_m_s2: tick.measured.acc_m_s2,
-                    load_acc_mid_m_s2: tick.load_acc_mid_m_s2,
+                    heave_m: truth.heave_m,
+                    heave_rate_m_s: truth.heave_rate_m_s,
+                    heave_acc_m_s2: truth.heave_acc_m_s2,
                     quality: Quality::Good as u32,
                     ..Default::default()
+                };
+                Published {
+                    heave,
+                    truth: Some(truth),
                 }
             }
-            Source::Mru(m) => {
-                let s = m.tick(k as f64 * TICK_S);
-                HeaveSample {
-                    seq: k,
-                    heave_m: s.heave_m,
-                    heave_rate_m_s: s.rate_m_s,
-                    heave_acc_m_s2: s.acc_m_s2,
-                    // A simulated plant moves with the only ship motion the group knows.
-                    load_acc_mid_m_s2: s.acc_m_s2,
-                    delay_s: m.delay_s,
-                    telegram_age_s: s.age_s.min(1e9),
-                    rejected: m.counters.total(),
-                    quality: match s.quality {
-                        SignalQuality::Good => Quality::Good,
-                        SignalQuality::Degraded => Quality::Degraded,
-                        SignalQuality::Invalid => Quality::Invalid,
-                    } as u32,
-                    ..Default::default()
+            Source::Modelled { truth, unit } => {
+                let tick = truth.next_tick();
+                let s = unit.tick(tick.t_s, tick.measured.pos_m, tick.measured.acc_m_s2);
+                Published {
+                    heave: measured_sample(k, &s, 0.0, unit.counters().total()),
+                    truth: Some(truth_sample(k, &tick)),
+                }
+            }
+            Source::Unit { truth, unit } => {
+                let s = unit.tick(t_s);
+                Published {
+                    heave: measured_sample(k, &s, unit.delay_s, unit.counters.total()),
+                    truth: truth.as_mut().map(|g| truth_sample(k, &g.next_tick())),
                 }
             }
         }
     }
+}
+
+fn truth_sample(k: u64, tick: &ahc_heave::HeaveTick) -> TruthSample {
+    TruthSample {
+        seq: k,
+        t_ns: 0,
+        heave_m: tick.measured.pos_m,
+        heave_rate_m_s: tick.measured.vel_m_s,
+        heave_acc_m_s2: tick.measured.acc_m_s2,
+        load_acc_mid_m_s2: tick.load_acc_mid_m_s2,
+    }
+}
+
+fn measured_sample(k: u64, s: &Resampled, delay_s: f64, rejected: u64) -> HeaveSample {
+    HeaveSample {
+        seq: k,
+        heave_m: s.heave_m,
+        heave_rate_m_s: s.rate_m_s,
+        heave_acc_m_s2: s.acc_m_s2,
+        delay_s,
+        telegram_age_s: s.age_s.min(1e9),
+        rejected,
+        quality: match s.quality {
+            SignalQuality::Good => Quality::Good,
+            SignalQuality::Degraded => Quality::Degraded,
+            SignalQuality::Invalid => Quality::Invalid,
+        } as u32,
+        ..Default::default()
+    }
+}
+
+/// Publishes tick k's samples, stamped now.
+#[inline]
+fn publish(p: &Published, heave: &Pub<HeaveSample>, truth: Option<&Pub<TruthSample>>) {
+    let now = now_ns();
+    if let (Some(t), Some(pt)) = (p.truth, truth) {
+        send(pt, TruthSample { t_ns: now, ..t });
+    }
+    send(
+        heave,
+        HeaveSample {
+            t_ns: now,
+            ..p.heave
+        },
+    );
+}
+
+/// The feeder's ports: `truth` only when the group has a truth (a simulated plant).
+struct Ports {
+    heave: Pub<HeaveSample>,
+    truth: Option<Pub<TruthSample>>,
+    progress: Sub<Progress>,
 }
 
 fn main() -> Result<()> {
     let args = Args::parse();
     let ctx = Context::new("mru-feeder", &args.p)?;
     ctx.run.check_mode(ctx.mode)?;
-    let generator = match &ctx.run.mru {
-        None => Some(HeaveGenerator::new(&ctx.run.scenario.heave)?),
-        Some(_) => None,
-    };
 
     let creating = ctx.watchdog("creating the iceoryx2 node and services");
     let group = Group::join(&ctx.prefix, "mru-feeder")?;
     let svc = group.service::<HeaveSample>()?;
     let prog_svc = group.service::<Progress>()?;
-    let publ = group.publisher(&svc)?;
-    let progress = group.subscriber(&prog_svc)?;
+    let truth_svc = match ctx.run.truth {
+        Some(_) => Some(group.service::<TruthSample>()?),
+        None => None,
+    };
+    let ports = Ports {
+        heave: group.publisher(&svc)?,
+        truth: truth_svc.as_ref().map(|s| group.publisher(s)).transpose()?,
+        progress: group.subscriber(&prog_svc)?,
+    };
     let rt = ctx.apply_rt(&ctx.run.peers_rt);
     drop(creating);
     let t0 = ctx.handshake(
-        || connected(&svc) && connected(&prog_svc),
-        || format!("{}; {}", describe(&svc), describe(&prog_svc)),
+        || connected(&svc) && connected(&prog_svc) && truth_svc.as_ref().is_none_or(connected),
+        || {
+            let truth = truth_svc.as_ref().map_or("no truth topic".into(), describe);
+            format!("{}; {}; {truth}", describe(&svc), describe(&prog_svc))
+        },
     )?;
 
     let launcher_stop = Arc::new(AtomicBool::new(false));
-    let done = Arc::new(AtomicBool::new(false));
-    let (mut source, reporter) = match (generator, &ctx.run.mru) {
-        (Some(g), _) => (Source::Generated(g), None),
-        (None, Some(cfg)) => {
-            let m = mru::MruHeave::start(cfg, t0, ctx.stop.clone(), launcher_stop.clone())
-                .context("starting the MRU source")?;
-            ctx.say(format!(
-                "heave from {}; {}; invalid after {} s without a telegram",
-                describe_source(&cfg.source),
-                describe_estimator(&cfg.estimator),
-                cfg.resample.timeout_s
-            ));
-            let r = mru::report(
-                m.counters.clone(),
-                cfg.log_interval_s,
-                cfg.resample.timeout_s,
-                done.clone(),
-            );
-            (Source::Mru(m), Some(r))
-        }
-        (None, None) => unreachable!("a generator exists when there is no [mru]"),
+    let unit = match &ctx.run.mru {
+        None => None,
+        Some(cfg) => Some(start_unit(&ctx, cfg, t0, &launcher_stop)?),
     };
-
-    let mut produced = 0u64;
+    let mut source = Source::new(&ctx.run, unit)?;
+    let done = Arc::new(AtomicBool::new(false));
+    let reporter = source.counters().map(|c| {
+        let (interval, timeout) = report_intervals(&ctx.run);
+        mru::report(c.clone(), interval, timeout, done.clone())
+    });
     match ctx.mode {
-        Mode::Realtime => {
-            let mut clock = Periodic::new(t0, TICK_NS, u64::from(ctx.run.phases_us[0]) * 1000);
-            while !ctx.stop.is_set() {
-                let wake = clock.wait();
-                if wake.k >= ctx.ticks {
-                    break;
-                }
-                // Ticks skipped by an overrun are computed and dropped: the heave stays on time.
-                let mut s = source.sample(produced);
-                produced += 1;
-                while produced <= wake.k {
-                    s = source.sample(produced);
-                    produced += 1;
-                }
-                s.t_ns = now_ns();
-                send(&publ, s);
-            }
-        }
-        Mode::Lockstep => {
-            let mut recorded: i64 = -1;
-            'ticks: for k in 0..ctx.ticks {
-                while k as i64 > recorded + LOCKSTEP_WINDOW as i64 {
-                    if let Some(p) = latest(&progress) {
-                        recorded = p.seq as i64;
-                    } else {
-                        std::thread::yield_now();
-                    }
-                    if ctx.stop.is_set() {
-                        break 'ticks;
-                    }
-                }
-                let mut s = source.sample(k);
-                s.t_ns = now_ns();
-                send(&publ, s);
-            }
-        }
+        Mode::Realtime => run_realtime(&ctx, t0, &mut source, &ports),
+        Mode::Lockstep => run_lockstep(&ctx, &mut source, &ports),
     }
     drop(rt);
+    if let Source::Unit { unit, .. } = &mut source {
+        unit.finish();
+    }
     done.store(true, Relaxed);
     if let Some(r) = reporter {
         let _ = r.join();
     }
-    if let Source::Mru(m) = &source {
-        ctx.say(mru::totals(&m.counters));
-        // Written then renamed, like every file of the run folder.
-        let (tmp, dst) = (ctx.out.join("mru.json.tmp"), ctx.out.join("mru.json"));
-        if let Err(e) = std::fs::create_dir_all(&ctx.out)
-            .and_then(|_| std::fs::write(&tmp, mru::totals_json(&m.counters, m.delay_s)))
-            .and_then(|_| std::fs::rename(&tmp, &dst))
-        {
-            ctx.say(format!("{}: {e}", dst.display()));
-        }
-    }
+    write_totals(&ctx, &source);
     if matches!(
         ctx.run.mru.as_ref().map(|m| &m.source),
         Some(ahc_config::MruSource::Stdin)
@@ -187,6 +237,129 @@ fn main() -> Result<()> {
         ctx.linger();
     }
     Ok(())
+}
+
+/// Starts a real unit's source (`[mru]`) and says where its heave comes from.
+fn start_unit(
+    ctx: &Context,
+    cfg: &MruConfig,
+    t0: u64,
+    launcher_stop: &Arc<AtomicBool>,
+) -> Result<mru::MruHeave> {
+    let log = match cfg.source {
+        ahc_config::MruSource::File { .. } => None,
+        _ => open_log(ctx, t0, &describe_source(&cfg.source)),
+    };
+    let m = mru::MruHeave::start(cfg, t0, ctx.stop.clone(), launcher_stop.clone(), log)
+        .context("starting the MRU source")?;
+    ctx.say(format!(
+        "heave from {}; {}; invalid after {} s without a telegram; {}",
+        describe_source(&cfg.source),
+        describe_estimator(&cfg.estimator),
+        cfg.resample.timeout_s,
+        if ctx.run.truth.is_some() {
+            "the record is the truth the run is scored against"
+        } else {
+            "no true heave (a live unit): the run is scored against what the unit measured"
+        }
+    ));
+    Ok(m)
+}
+
+/// `mru.log` in the run folder, for a live unit: every telegram with its arrival, replayable by
+/// `[mru] source = "file"`. A folder that cannot be written is said and the run goes on unlogged.
+fn open_log(
+    ctx: &Context,
+    t0_ns: u64,
+    what: &str,
+) -> Option<ahc_mru::log::TelegramLog<std::fs::File>> {
+    let path = ctx.out.join("mru.log");
+    // The wall-clock time of tick 0: now, less the monotonic time since it.
+    let epoch_now_us = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_micros() as i64);
+    let t0_epoch_us = epoch_now_us - (now_ns() as i64 - t0_ns as i64) / 1000;
+    let log = std::fs::create_dir_all(&ctx.out)
+        .and_then(|()| std::fs::File::create(&path))
+        .and_then(|f| {
+            ahc_mru::log::TelegramLog::new(f, t0_epoch_us, &format!("telegrams from {what}"))
+        });
+    match log {
+        Ok(l) => Some(l),
+        Err(e) => {
+            ctx.say(format!(
+                "{}: {e}: the telegrams are not logged",
+                path.display()
+            ));
+            None
+        }
+    }
+}
+
+/// How often the signal path's rejections are logged, and after how long the signal is lost, s.
+fn report_intervals(run: &RunConfig) -> (f64, f64) {
+    match (&run.mru, &run.scenario.measurement) {
+        (Some(m), _) => (m.log_interval_s, m.resample.timeout_s),
+        (None, Some(m)) => (5.0, m.receiver.estimator.timeout_s()),
+        (None, None) => (5.0, 0.5),
+    }
+}
+
+/// Realtime: heave(k) at phase 0 of tick k. Ticks skipped by an overrun are computed and
+/// dropped, so the heave stays on time. Deadline: the feeder's phase of each 1 ms tick.
+fn run_realtime(ctx: &Context, t0: u64, source: &mut Source, ports: &Ports) {
+    let mut clock = Periodic::new(t0, TICK_NS, u64::from(ctx.run.phases_us[0]) * 1000);
+    let mut produced = 0u64;
+    while !ctx.stop.is_set() {
+        let wake = clock.wait();
+        if wake.k >= ctx.ticks {
+            break;
+        }
+        let mut p = source.sample(produced);
+        produced += 1;
+        while produced <= wake.k {
+            p = source.sample(produced);
+            produced += 1;
+        }
+        publish(&p, &ports.heave, ports.truth.as_ref());
+    }
+}
+
+/// Lockstep: as fast as the monitor records, at most `LOCKSTEP_WINDOW` ticks ahead of it.
+fn run_lockstep(ctx: &Context, source: &mut Source, ports: &Ports) {
+    let mut recorded: i64 = -1;
+    for k in 0..ctx.ticks {
+        while k as i64 > recorded + LOCKSTEP_WINDOW as i64 {
+            if let Some(p) = latest(&ports.progress) {
+                recorded = p.seq as i64;
+            } else {
+                std::thread::yield_now();
+            }
+            if ctx.stop.is_set() {
+                return;
+            }
+        }
+        publish(&source.sample(k), &ports.heave, ports.truth.as_ref());
+    }
+}
+
+/// `mru.json`: the signal path's counts by kind (a real or a modelled unit), written then renamed.
+fn write_totals(ctx: &Context, source: &Source) {
+    let Some(c) = source.counters() else {
+        return;
+    };
+    let delay_s = match source {
+        Source::Unit { unit, .. } => unit.delay_s,
+        _ => 0.0,
+    };
+    ctx.say(mru::totals(c));
+    let (tmp, dst) = (ctx.out.join("mru.json.tmp"), ctx.out.join("mru.json"));
+    if let Err(e) = std::fs::create_dir_all(&ctx.out)
+        .and_then(|_| std::fs::write(&tmp, mru::totals_json(c, delay_s)))
+        .and_then(|_| std::fs::rename(&tmp, &dst))
+    {
+        ctx.say(format!("{}: {e}", dst.display()));
+    }
 }
 
 fn describe_estimator(e: &ahc_mru::chain::EstimatorConfig) -> String {

@@ -10,11 +10,12 @@
 //! [`Counters`] (atomics); [`report`] logs the counts once per kind per interval.
 
 use ahc_config::{MruConfig, MruSource};
-use ahc_mru::chain::Estimator;
+use ahc_mru::Reject;
+use ahc_mru::chain::{Estimator, ReplayedUnit, due};
 pub use ahc_mru::intake::Counters;
 use ahc_mru::intake::{Intake, MAX_LINE};
+use ahc_mru::log::TelegramLog;
 use ahc_mru::signal::{Fix, Resampled, SignalQuality};
-use ahc_mru::{Reject, Replay};
 use std::io::BufRead;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
@@ -32,22 +33,23 @@ fn telegrams(buf: &[u8]) -> impl Iterator<Item = &[u8]> {
         .filter(|l| !l.iter().all(|b| b.is_ascii_whitespace()))
 }
 
-/// Where the 1 kHz loop gets its fixes.
+/// Where the 1 kHz loop gets its heave. (One value per run: the size difference does not matter.)
+#[allow(clippy::large_enum_variant)]
 enum Feed {
-    /// From a receiver thread.
-    Live(rtrb::Consumer<Fix>),
-    /// From a recording, released when the tick's time reaches a line's.
-    Replay {
-        replay: Arc<Replay>,
-        next: usize,
-        intake: Box<Intake>,
+    /// Fixes from a receiver thread, into the estimator.
+    Live {
+        rx: rtrb::Consumer<Fix>,
+        estimator: Estimator,
     },
+    /// A recording, through the chain `ahc sim` replays it with.
+    Replay(Box<ReplayedUnit>),
 }
 
 /// The 1 kHz side of the MRU source.
 pub struct MruHeave {
     feed: Feed,
-    estimator: Estimator,
+    /// The UDP receiver thread, and the flag that ends it (its log is then flushed).
+    receiver: Option<(std::thread::JoinHandle<()>, Arc<AtomicBool>)>,
     pub counters: Arc<Counters>,
     /// Published with every sample, s.
     pub delay_s: f64,
@@ -56,40 +58,51 @@ pub struct MruHeave {
 impl MruHeave {
     /// Sets up the source; a live one starts its receiver thread (stamping relative to `t0_ns`).
     /// Every allocation happens here, none in [`MruHeave::tick`].
+    /// A live unit's telegrams are logged to `log` (`mru.log`), when given.
     pub fn start(
         cfg: &MruConfig,
         t0_ns: u64,
         stop: ahc_rt::StopFlag,
         launcher_stop: Arc<AtomicBool>,
+        log: Option<TelegramLog<std::fs::File>>,
     ) -> std::io::Result<Self> {
         let counters = Arc::new(Counters::new());
-        let intake = intake(cfg, counters.clone());
+        let estimator = Estimator::new(&cfg.estimator);
+        let receiver = Receiver {
+            intake: intake(cfg, counters.clone()),
+            log,
+            next_flush: std::time::Instant::now(),
+        };
+        let mut thread = None;
         let feed = match &cfg.source {
-            MruSource::File { replay, .. } => Feed::Replay {
-                replay: replay.clone(),
-                next: 0,
-                intake: Box::new(intake),
-            },
+            MruSource::File { replay, .. } => Feed::Replay(Box::new(ReplayedUnit::new(
+                replay.clone(),
+                &cfg.receiver(),
+                counters.clone(),
+            ))),
             MruSource::Udp(addr) => {
                 let sock = std::net::UdpSocket::bind(addr)?;
                 sock.set_read_timeout(Some(std::time::Duration::from_millis(100)))?;
                 let (tx, rx) = rtrb::RingBuffer::new(QUEUE);
-                std::thread::Builder::new()
+                let quit = Arc::new(AtomicBool::new(false));
+                let q = quit.clone();
+                let h = std::thread::Builder::new()
                     .name("mru-udp".into())
-                    .spawn(move || receive_udp(sock, t0_ns, intake, tx, stop))?;
-                Feed::Live(rx)
+                    .spawn(move || receive_udp(sock, t0_ns, receiver, tx, stop, q))?;
+                thread = Some((h, quit));
+                Feed::Live { rx, estimator }
             }
             MruSource::Stdin => {
                 let (tx, rx) = rtrb::RingBuffer::new(QUEUE);
                 std::thread::Builder::new()
                     .name("mru-stdin".into())
-                    .spawn(move || receive_stdin(t0_ns, intake, tx, launcher_stop))?;
-                Feed::Live(rx)
+                    .spawn(move || receive_stdin(t0_ns, receiver, tx, launcher_stop))?;
+                Feed::Live { rx, estimator }
             }
         };
         Ok(Self {
             feed,
-            estimator: Estimator::new(&cfg.estimator),
+            receiver: thread,
             counters,
             delay_s: cfg.estimator.delay_s(),
         })
@@ -99,28 +112,18 @@ impl MruHeave {
     /// lock, no system call: the deadline of the feeder's 1 kHz phase holds.
     #[inline]
     pub fn tick(&mut self, t_s: f64) -> Resampled {
-        match &mut self.feed {
-            Feed::Live(rx) => {
-                while let Ok(f) = rx.pop() {
-                    self.estimator.push(f);
-                }
-            }
-            Feed::Replay {
-                replay,
-                next,
-                intake,
-            } => {
-                while let Some(l) = replay.lines.get(*next)
-                    && l.t_s <= t_s
+        let s = match &mut self.feed {
+            Feed::Live { rx, estimator } => {
+                while let Ok(f) = rx.peek()
+                    && due(f.t_s, t_s)
+                    && let Ok(f) = rx.pop()
                 {
-                    *next += 1;
-                    if let Some(f) = intake.accept(l.t_s, l.hash, l.decoded) {
-                        self.estimator.push(f);
-                    }
+                    estimator.push(f);
                 }
+                estimator.sample(t_s)
             }
-        }
-        let s = self.estimator.sample(t_s);
+            Feed::Replay(unit) => unit.tick(t_s),
+        };
         self.counters.quality.store(
             match s.quality {
                 SignalQuality::Good => 0,
@@ -133,30 +136,87 @@ impl MruHeave {
     }
 }
 
+impl MruHeave {
+    /// Ends the UDP receiver (within its 100 ms read timeout), which flushes `mru.log`. (A stdin
+    /// receiver flushes every line and ends at the launcher's `STOP`.)
+    pub fn finish(&mut self) {
+        if let Some((h, quit)) = self.receiver.take() {
+            quit.store(true, Relaxed);
+            let _ = h.join();
+        }
+    }
+}
+
 fn since_t0(t0_ns: u64) -> f64 {
     (ahc_rt::now_ns() as i64 - t0_ns as i64) as f64 * 1e-9
 }
 
-/// Hands a fix to the loop; a full ring (the loop has not run for a second) loses it, counted.
-fn hand_over(tx: &mut rtrb::Producer<Fix>, f: Fix, c: &Counters) {
-    if tx.push(f).is_err() {
-        c.queue_full.fetch_add(1, Relaxed);
+/// The receiving thread's side of a live unit: what every telegram goes through before the ring.
+struct Receiver {
+    intake: Intake,
+    log: Option<TelegramLog<std::fs::File>>,
+    next_flush: std::time::Instant,
+}
+
+impl Receiver {
+    /// A telegram that arrived `t` s after tick 0: logged, decoded, validated, handed to the loop
+    /// (a full ring, the loop not having run for a second, loses it, counted). Its time is
+    /// rounded to the microsecond, as `mru.log` keeps it, so that the replay uses the same.
+    fn take(&mut self, t: f64, line: &[u8], tx: &mut rtrb::Producer<Fix>) {
+        let t = ahc_mru::log::round_us(t);
+        self.log_line(t, line);
+        if let Some(f) = self.intake.line(t, line)
+            && tx.push(f).is_err()
+        {
+            self.intake.counters.queue_full.fetch_add(1, Relaxed);
+        }
+    }
+
+    /// Writes the telegram to `mru.log`, flushed about once a second. A failing log (a full
+    /// disk) is given up, said once: the heave must not stop because the log cannot be written.
+    fn log_line(&mut self, t: f64, line: &[u8]) {
+        let Some(log) = &mut self.log else {
+            return;
+        };
+        let now = std::time::Instant::now();
+        let mut r = log.write(t, line);
+        if r.is_ok() && now >= self.next_flush {
+            self.next_flush = now + std::time::Duration::from_secs(1);
+            r = log.flush();
+        }
+        if let Err(e) = r {
+            eprintln!("mru-feeder: mru.log: {e}: the telegrams are no longer logged");
+            self.log = None;
+        }
+    }
+
+    fn flush_log(&mut self) {
+        if let Some(log) = &mut self.log
+            && let Err(e) = log.flush()
+        {
+            eprintln!("mru-feeder: mru.log: {e}: the telegrams are no longer logged");
+            self.log = None;
+        }
+    }
+
+    fn finish(&mut self) {
+        self.flush_log();
     }
 }
 
 fn receive_udp(
     sock: std::net::UdpSocket,
     t0_ns: u64,
-    mut intake: Intake,
+    mut rx: Receiver,
     mut tx: rtrb::Producer<Fix>,
     stop: ahc_rt::StopFlag,
+    quit: Arc<AtomicBool>,
 ) {
     let mut buf = [0u8; 65_536];
     let mut last_rx: Option<f64> = None;
     // Estimated telegram interval, s, for spacing the telegrams of one datagram.
     let mut interval = 0.05;
-    let counters = intake.counters.clone();
-    while !stop.is_set() {
+    while !stop.is_set() && !quit.load(Relaxed) {
         let n = match sock.recv(&mut buf) {
             Ok(n) => n,
             Err(e)
@@ -165,10 +225,12 @@ fn receive_udp(
                     std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
                 ) =>
             {
+                // 100 ms without a datagram: what the log holds goes to disk.
+                rx.flush_log();
                 continue;
             }
             Err(_) => {
-                intake.counters.count(Reject::Malformed);
+                rx.intake.counters.count(Reject::Malformed);
                 continue;
             }
         };
@@ -181,22 +243,19 @@ fn receive_udp(
         }
         last_rx = Some(t_rx);
         for (j, line) in lines.iter().enumerate() {
-            let t = t_rx - (count - 1 - j) as f64 * interval;
-            if let Some(f) = intake.line(t, line) {
-                hand_over(&mut tx, f, &counters);
-            }
+            rx.take(t_rx - (count - 1 - j) as f64 * interval, line, &mut tx);
         }
     }
+    rx.finish();
 }
 
 /// Lines of the launcher's standard input (forwarded after START), until it says `STOP`.
 fn receive_stdin(
     t0_ns: u64,
-    mut intake: Intake,
+    mut rx: Receiver,
     mut tx: rtrb::Producer<Fix>,
     launcher_stop: Arc<AtomicBool>,
 ) {
-    let counters = intake.counters.clone();
     let mut line = Vec::with_capacity(MAX_LINE);
     let mut stdin = std::io::stdin().lock();
     loop {
@@ -208,10 +267,10 @@ fn receive_stdin(
         if line.trim_ascii() == b"STOP" {
             break;
         }
-        if let Some(f) = intake.line(since_t0(t0_ns), &line) {
-            hand_over(&mut tx, f, &counters);
-        }
+        rx.take(since_t0(t0_ns), &line, &mut tx);
+        rx.flush_log();
     }
+    rx.finish();
     launcher_stop.store(true, Relaxed);
 }
 

@@ -1,5 +1,6 @@
 //! plant-process: applies `command(k)` over [t_k, t_k+1] (10 RK4 substeps, current held) with the
-//! mid-tick heave acceleration of `heave(k)`, then publishes `plant(k+1)`. On a vessel the winch's
+//! ship's true mid-tick heave acceleration of `truth(k)` (the measured `heave(k)` when the group
+//! has no truth), then publishes `plant(k+1)`. On a vessel the winch's
 //! hardware I/O serves the same topics.
 //!
 //! Safety: while the command is missing or stale for `stale_ticks` ticks (a non-finite one counts as
@@ -7,11 +8,11 @@
 //! release it. Before the first command the current that holds the load is applied.
 
 use ahc_config::Mode;
-use ahc_ipc::{Group, connected, describe, latest, send};
-use ahc_msg::{HeaveSample, PlantSample, ValveCommand};
+use ahc_ipc::{Group, Pub, Sub, connected, describe, latest, send};
+use ahc_msg::{HeaveSample, PlantSample, TruthSample, ValveCommand};
 use ahc_node::{Context, LOCKSTEP_TIMEOUT_NS, ProcessArgs, TICK_NS, TICK_S, WaitEnd, wait_seq};
 use ahc_plant::{Plant, PlantInput, PlantState};
-use ahc_rt::{Periodic, now_ns};
+use ahc_rt::{Periodic, StopFlag, now_ns};
 use anyhow::Result;
 use clap::Parser;
 use std::sync::Arc;
@@ -55,11 +56,69 @@ fn sample(
     }
 }
 
+/// Where the ship's motion that reaches the load comes from: the truth (a simulated sea, a
+/// replayed record), or, with a live unit and no truth, the heave the unit measured (the group on
+/// a bench with a real unit: the simulated load then moves with what the unit says).
+struct Motion {
+    truth: Option<Sub<TruthSample>>,
+    heave: Sub<HeaveSample>,
+}
+
+impl Motion {
+    /// Realtime: the mid-tick acceleration of the newest finite sample, if a new one came, m/s².
+    #[inline]
+    fn latest_acc(&self) -> Option<f64> {
+        let h = latest(&self.heave);
+        match &self.truth {
+            Some(t) => latest(t)
+                .filter(TruthSample::is_finite)
+                .map(|t| t.load_acc_mid_m_s2),
+            None => h.filter(HeaveSample::is_finite).map(|h| h.heave_acc_m_s2),
+        }
+    }
+
+    /// Lockstep: tick k's mid-tick acceleration (`None`: not finite), m/s².
+    fn wait_acc(&self, k: u64, stop: &StopFlag) -> Result<Option<f64>, WaitEnd> {
+        match &self.truth {
+            Some(t) => {
+                let _ = latest(&self.heave);
+                wait_seq(t, k, stop, LOCKSTEP_TIMEOUT_NS)
+                    .map(|t| t.is_finite().then_some(t.load_acc_mid_m_s2))
+            }
+            None => wait_seq(&self.heave, k, stop, LOCKSTEP_TIMEOUT_NS)
+                .map(|h| h.is_finite().then_some(h.heave_acc_m_s2)),
+        }
+    }
+}
+
+/// The simulated winch of one run: the plant, its state and its ports.
+struct Winch<'a> {
+    ctx: &'a Context,
+    plant: Plant,
+    x: PlantState,
+    publ: Pub<PlantSample>,
+    cmd: Sub<ValveCommand>,
+    motion: Motion,
+    plausible: ahc_msg::Plausible,
+    stale: u32,
+    rejected: u32,
+}
+
+impl Winch<'_> {
+    /// Integrates tick k with `input` and publishes plant(k+1).
+    #[inline]
+    fn step(&mut self, k: u64, input: &PlantInput, s2a_ns: u64) {
+        self.plant.step(&mut self.x, input, TICK_S, SUBSTEPS);
+        let counts = (self.stale, self.rejected);
+        let y = sample(&self.plant, &self.x, k + 1, s2a_ns, input.brake, counts);
+        send(&self.publ, y);
+    }
+}
+
 fn main() -> Result<()> {
     let args = Args::parse();
     let ctx = Context::new("plant-process", &args.p)?;
     let plant = ctx.run.plant.clone();
-    let stale_ticks = u64::from(ctx.run.stale_ticks);
 
     let creating = ctx.watchdog("creating the iceoryx2 node and services");
     let group = Group::join(&ctx.prefix, "plant-process")?;
@@ -68,158 +127,171 @@ fn main() -> Result<()> {
         group.service::<ValveCommand>()?,
         group.service::<HeaveSample>()?,
     );
-    let publ = group.publisher(&plant_svc)?;
-    let cmd = group.subscriber(&cmd_svc)?;
-    let heave = group.subscriber(&heave_svc)?;
+    let truth_svc = match ctx.run.truth {
+        Some(_) => Some(group.service::<TruthSample>()?),
+        None => None,
+    };
+    let motion = Motion {
+        truth: truth_svc
+            .as_ref()
+            .map(|s| group.subscriber(s))
+            .transpose()?,
+        heave: group.subscriber(&heave_svc)?,
+    };
+    let (publ, cmd) = (group.publisher(&plant_svc)?, group.subscriber(&cmd_svc)?);
     let rt = ctx.apply_rt(&ctx.run.peers_rt);
     drop(creating);
     let t0 = ctx.handshake(
-        || connected(&plant_svc) && connected(&cmd_svc) && connected(&heave_svc),
         || {
-            format!(
-                "{}; {}; {}",
+            connected(&plant_svc)
+                && connected(&cmd_svc)
+                && connected(&heave_svc)
+                && truth_svc.as_ref().is_none_or(connected)
+        },
+        || {
+            let truth = truth_svc.as_ref().map_or("no truth topic".into(), describe);
+            let ports = [
                 describe(&plant_svc),
                 describe(&cmd_svc),
-                describe(&heave_svc)
-            )
+                describe(&heave_svc),
+            ];
+            format!("{}; {truth}", ports.join("; "))
         },
     )?;
 
-    let mut x = plant.equilibrium();
-    let mut stale = 0u32;
-    let mut rejected = 0u32;
-    let plausible = {
-        let p = plant.params();
-        ahc_msg::Plausible::for_plant(p.x_gmax_m, p.omega_max_rad_s(), p.i_max_a)
+    let p = plant.params();
+    let plausible = ahc_msg::Plausible::for_plant(p.x_gmax_m, p.omega_max_rad_s(), p.i_max_a);
+    let mut w = Winch {
+        ctx: &ctx,
+        x: plant.equilibrium(),
+        plant,
+        publ,
+        cmd,
+        motion,
+        plausible,
+        stale: 0,
+        rejected: 0,
     };
-    let i_eq = plant.equilibrium_current_a();
     if !ctx.restarted {
-        send(&publ, sample(&plant, &x, 0, 0, false, (0, 0)));
+        send(&w.publ, sample(&w.plant, &w.x, 0, 0, false, (0, 0)));
     }
-    let mut last_cmd: Option<ValveCommand> = None;
-    let mut last_acc = 0.0;
-
     match ctx.mode {
-        Mode::Realtime => {
-            let mut clock = Periodic::new(t0, TICK_NS, u64::from(ctx.run.phases_us[2]) * 1000);
-            // Brake transitions are printed by a reporter thread, not from this loop.
-            let episode = Arc::new(ahc_node::Episode::default());
-            let reporter_done = Arc::new(AtomicBool::new(false));
-            let reporter = ahc_node::report_episodes(
-                "plant-process",
-                episode.clone(),
-                reporter_done.clone(),
-                |cause| {
-                    if cause == 1 {
-                        "command missing or stale: brake applied, valve neutral"
-                    } else {
-                        "the controller asks for the brake (its safe state): brake applied, valve neutral"
-                    }
-                },
-                "fresh commands again: brake released",
-            );
-            while !ctx.stop.is_set() {
-                let wake = clock.wait();
-                let k = wake.k;
-                if k >= ctx.ticks {
-                    break;
-                }
-                if let Some(h) = latest(&heave)
-                    && h.is_finite()
-                {
-                    last_acc = h.load_acc_mid_m_s2;
-                }
-                // A refused command (non-finite, absurd, stale time stamp) is a missing one.
-                if let Some(c) = latest(&cmd) {
-                    let max_age = stale_ticks * TICK_NS;
-                    match c
-                        .check(&plausible)
-                        .and_then(|()| ahc_msg::check_time(c.t_ns, wake.now_ns, max_age))
-                    {
-                        Ok(()) => last_cmd = Some(c),
-                        Err(_) => rejected += 1,
-                    }
-                }
-                if last_cmd.is_none_or(|c| c.seq != k) {
-                    stale += 1;
-                }
-                // Age in ticks of the newest good command; none yet counts from the start.
-                let age = last_cmd.map_or(k + 1, |c| k.saturating_sub(c.seq));
-                let brake = age >= stale_ticks || last_cmd.is_some_and(|c| c.brake_request != 0);
-                episode.set(brake, k, if age >= stale_ticks { 1 } else { 2 });
-                // Until the first command arrives, hold the current that holds the load.
-                let fresh = if brake {
-                    None
-                } else {
-                    Some(last_cmd.map_or(i_eq, |c| c.valve_a))
-                };
-                let input = PlantInput {
-                    valve_a: fresh.unwrap_or(0.0),
-                    heave_acc_m_s2: last_acc,
-                    brake,
-                };
-                plant.step(&mut x, &input, TICK_S, SUBSTEPS);
-                let s2a = match (brake, last_cmd) {
-                    (false, Some(c)) if c.seq == k && c.input_t_ns > 0 => {
-                        wake.now_ns.saturating_sub(c.input_t_ns)
-                    }
-                    _ => 0,
-                };
-                send(
-                    &publ,
-                    sample(&plant, &x, k + 1, s2a, brake, (stale, rejected)),
-                );
-            }
-            reporter_done.store(true, Ordering::Relaxed);
-            let _ = reporter.join();
-        }
-        Mode::Lockstep => {
-            for k in 0..ctx.ticks {
-                let c = wait_seq(&cmd, k, &ctx.stop, LOCKSTEP_TIMEOUT_NS);
-                let h = wait_seq(&heave, k, &ctx.stop, LOCKSTEP_TIMEOUT_NS);
-                let (c, h) = match (c, h) {
-                    (Ok(c), Ok(h)) => (c, h),
-                    (Err(WaitEnd::Stopped), _) | (_, Err(WaitEnd::Stopped)) => break,
-                    (c, h) => {
-                        ctx.say(format!(
-                            "tick {k}: no command or heave ({:?}, {:?}): brake applied, stopping",
-                            c.err(),
-                            h.err()
-                        ));
-                        let input = PlantInput {
-                            valve_a: 0.0,
-                            heave_acc_m_s2: 0.0,
-                            brake: true,
-                        };
-                        plant.step(&mut x, &input, TICK_S, SUBSTEPS);
-                        send(
-                            &publ,
-                            sample(&plant, &x, k + 1, 0, true, (stale + 1, rejected)),
-                        );
-                        break;
-                    }
-                };
-                let refused = c.check(&plausible).is_err();
-                rejected += u32::from(refused);
-                let brake = refused || c.brake_request != 0 || !h.is_finite();
-                let input = PlantInput {
-                    valve_a: if brake { 0.0 } else { c.valve_a },
-                    heave_acc_m_s2: if h.is_finite() {
-                        h.load_acc_mid_m_s2
-                    } else {
-                        0.0
-                    },
-                    brake,
-                };
-                plant.step(&mut x, &input, TICK_S, SUBSTEPS);
-                send(
-                    &publ,
-                    sample(&plant, &x, k + 1, 0, brake, (stale, rejected)),
-                );
-            }
-        }
+        Mode::Realtime => run_realtime(&mut w, t0),
+        Mode::Lockstep => run_lockstep(&mut w),
     }
     drop(rt);
     ctx.linger();
     Ok(())
+}
+
+/// Realtime, at the plant's phase of every 1 ms tick. While the command is missing or stale for
+/// `stale_ticks` ticks (refused ones count as missing) or asks for the brake, the brake is applied
+/// with the valve at neutral; before the first command the current that holds the load.
+fn run_realtime(w: &mut Winch, t0: u64) {
+    let ctx = w.ctx;
+    let stale_ticks = u64::from(ctx.run.stale_ticks);
+    let i_eq = w.plant.equilibrium_current_a();
+    let mut clock = Periodic::new(t0, TICK_NS, u64::from(ctx.run.phases_us[2]) * 1000);
+    // Brake transitions are printed by a reporter thread, not from this loop.
+    let episode = Arc::new(ahc_node::Episode::default());
+    let reporter_done = Arc::new(AtomicBool::new(false));
+    let reporter = ahc_node::report_episodes(
+        "plant-process",
+        episode.clone(),
+        reporter_done.clone(),
+        |cause| {
+            if cause == 1 {
+                "command missing or stale: brake applied, valve neutral"
+            } else {
+                "the controller asks for the brake (its safe state): brake applied, valve neutral"
+            }
+        },
+        "fresh commands again: brake released",
+    );
+    let mut last_cmd: Option<ValveCommand> = None;
+    let mut last_acc = 0.0;
+    while !ctx.stop.is_set() {
+        let wake = clock.wait();
+        let k = wake.k;
+        if k >= ctx.ticks {
+            break;
+        }
+        last_acc = w.motion.latest_acc().unwrap_or(last_acc);
+        // A refused command (non-finite, absurd, stale time stamp) is a missing one.
+        if let Some(c) = latest(&w.cmd) {
+            let max_age = stale_ticks * TICK_NS;
+            match c
+                .check(&w.plausible)
+                .and_then(|()| ahc_msg::check_time(c.t_ns, wake.now_ns, max_age))
+            {
+                Ok(()) => last_cmd = Some(c),
+                Err(_) => w.rejected += 1,
+            }
+        }
+        if last_cmd.is_none_or(|c| c.seq != k) {
+            w.stale += 1;
+        }
+        // Age in ticks of the newest good command; none yet counts from the start.
+        let age = last_cmd.map_or(k + 1, |c| k.saturating_sub(c.seq));
+        let brake = age >= stale_ticks || last_cmd.is_some_and(|c| c.brake_request != 0);
+        episode.set(brake, k, if age >= stale_ticks { 1 } else { 2 });
+        // Until the first command arrives, hold the current that holds the load.
+        let valve_a = if brake {
+            0.0
+        } else {
+            last_cmd.map_or(i_eq, |c| c.valve_a)
+        };
+        let input = PlantInput {
+            valve_a,
+            heave_acc_m_s2: last_acc,
+            brake,
+        };
+        let s2a = match (brake, last_cmd) {
+            (false, Some(c)) if c.seq == k && c.input_t_ns > 0 => {
+                wake.now_ns.saturating_sub(c.input_t_ns)
+            }
+            _ => 0,
+        };
+        w.step(k, &input, s2a);
+    }
+    reporter_done.store(true, Ordering::Relaxed);
+    let _ = reporter.join();
+}
+
+/// Lockstep: tick k waits for command(k) and the ship's motion at k; a refused command or one
+/// asking for the brake applies it. A missing one ends the run with the brake applied.
+fn run_lockstep(w: &mut Winch) {
+    let ctx = w.ctx;
+    for k in 0..ctx.ticks {
+        let c = wait_seq(&w.cmd, k, &ctx.stop, LOCKSTEP_TIMEOUT_NS);
+        let acc = w.motion.wait_acc(k, &ctx.stop);
+        let (c, acc) = match (c, acc) {
+            (Ok(c), Ok(a)) => (c, a),
+            (Err(WaitEnd::Stopped), _) | (_, Err(WaitEnd::Stopped)) => break,
+            (c, a) => {
+                ctx.say(format!(
+                    "tick {k}: no command or heave ({:?}, {:?}): brake applied, stopping",
+                    c.err(),
+                    a.err()
+                ));
+                let input = PlantInput {
+                    valve_a: 0.0,
+                    heave_acc_m_s2: 0.0,
+                    brake: true,
+                };
+                w.stale += 1;
+                w.step(k, &input, 0);
+                break;
+            }
+        };
+        let refused = c.check(&w.plausible).is_err();
+        w.rejected += u32::from(refused);
+        let brake = refused || c.brake_request != 0 || acc.is_none();
+        let input = PlantInput {
+            valve_a: if brake { 0.0 } else { c.valve_a },
+            heave_acc_m_s2: acc.unwrap_or(0.0),
+            brake,
+        };
+        w.step(k, &input, 0);
+    }
 }

@@ -17,9 +17,7 @@ use ahc_node::{Context, ProcessArgs, TICK_NS};
 use ahc_rt::Periodic;
 use anyhow::Result;
 use clap::Parser;
-use rt_controller::{
-    Change, ControlEnd, ControllerNode, Ports, Scheduled, Shared, TaskConfig, TickTiming, mailbox,
-};
+use rt_controller::{Change, ControlEnd, ControllerNode, Ports, Shared, TickTiming, mailbox};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -34,7 +32,7 @@ struct Args {
 fn main() -> Result<()> {
     let args = Args::parse();
     let ctx = Context::new("rt-controller", &args.p)?;
-    let start = ahc_sim::equilibrium_operating_point(&ctx.run.plant);
+    let start = ahc_task::equilibrium_operating_point(&ctx.run.plant);
     for (name, why) in &ctx.run.bank_refused {
         ctx.say(format!("controller '{name}' left out of the bank: {why}"));
     }
@@ -56,28 +54,15 @@ fn main() -> Result<()> {
 
     let rt = ctx.apply_rt(&ctx.run.controller_rt);
     let rt_flags = rt.as_ref().map_or(0, |r| r.flags);
-    let bank: Vec<Controller> = ctx.run.bank.iter().map(|c| c.controller.clone()).collect();
-    let schedule = ctx
-        .run
-        .schedule
-        .iter()
-        .map(|s| Scheduled {
-            tick: s.tick,
-            target: s.target,
-            replacement: s.replacement.clone(),
-        })
-        .collect();
+    let bank = ctx.run.task_bank();
     let (mb, end) = mailbox();
     let mut node = ControllerNode::new(
         bank.clone(),
         &start,
         ports,
-        TaskConfig {
-            stale_ticks: u64::from(ctx.run.stale_ticks),
-            rope_ratio: ctx.run.plant.rope_ratio(),
-        },
+        ctx.run.task_config(),
         rt_flags,
-        schedule,
+        ctx.run.task_schedule(),
     )
     .with_plausible({
         let p = ctx.run.plant.params();

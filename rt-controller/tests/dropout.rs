@@ -53,7 +53,6 @@ fn a_dropout_at_speed_does_not_make_the_winch_run_away() {
                     heave_m: tick.measured.pos_m,
                     heave_rate_m_s: tick.measured.vel_m_s,
                     heave_acc_m_s2: tick.measured.acc_m_s2,
-                    load_acc_mid_m_s2: tick.load_acc_mid_m_s2,
                     ..Default::default()
                 },
             );

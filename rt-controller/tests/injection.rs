@@ -86,9 +86,7 @@ fn bad_inputs_never_reach_the_valve_and_are_counted() {
     let injections: [Inject; 12] = [
         ("heave NaN", |h, _, _| h.heave_m = f64::NAN),
         ("heave +Inf", |h, _, _| h.heave_rate_m_s = f64::INFINITY),
-        ("heave -Inf", |h, _, _| {
-            h.load_acc_mid_m_s2 = f64::NEG_INFINITY
-        }),
+        ("heave -Inf", |h, _, _| h.heave_acc_m_s2 = f64::NEG_INFINITY),
         ("heave absurd", |h, _, _| h.heave_m = 1e4),
         ("heave stale stamp", |h, _, now| h.t_ns = now - 50_000_000),
         ("heave future stamp", |h, _, now| h.t_ns = now + 50_000_000),

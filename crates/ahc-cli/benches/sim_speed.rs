@@ -111,7 +111,7 @@ fn main() {
             eval_start_s: sea.eval_start_s,
             step_at_s: None,
             substeps: 10,
-            measurement: None,
+            sensing: ahc_sim::Sensing::Ideal,
             stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
         };
         let full = median(

@@ -423,7 +423,7 @@ fn compute(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value)> 
         eval_start_s: sea.eval_start_s,
         step_at_s: None,
         substeps: 10,
-        measurement: None,
+        sensing: ahc_sim::Sensing::Ideal,
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
     };
     let t0 = Instant::now();

@@ -6,7 +6,7 @@ use ahc_config::{
 use ahc_control::StabilityPolicy;
 use ahc_plant::Plant;
 use ahc_report::{SummaryJson, TraceWriter};
-use ahc_sim::{Drive, Run, simulate};
+use ahc_sim::{Drive, Run, Sensing, simulate};
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 
@@ -15,8 +15,10 @@ pub use ahc_task::TICK_S;
 
 #[derive(clap::Args)]
 pub struct SimArgs {
-    /// Scenario: a name in config/scenarios (step, sine, sea, seapath, seapath-unscaled, bump) or a
-    /// path to a .toml file.
+    /// Scenario: a name in config/scenarios (step, sine, sea, seapath, seapath-unscaled, bump,
+    /// sine-mru, sea-mru, seapath-mru) or a path to a .toml file. Or a run file (the one `ahc run`
+    /// takes): its scenario, controller bank, `[[schedule]]`, `[mru]` recording and staleness rule,
+    /// giving the trace `ahc run FILE --mode lockstep` gives.
     #[arg(default_value = "seapath")]
     pub scenario: String,
     /// Controller: a name in config/controllers (adrc, adrc-start, pid-no-overshoot, pid-overshoot,
@@ -55,7 +57,10 @@ pub fn main(args: SimArgs) -> Result<()> {
             .unwrap_or_else(|| PathBuf::from("runs/paper"));
         return crate::paper::run(&cfg, &args, &out);
     }
-    let case = Case::load(&cfg, &args, &args.scenario, &args.controller)?;
+    let case = match run_file(&args.scenario) {
+        Some(file) => Case::from_run(&ahc_config::load_run(file, TICK_S)?)?,
+        None => Case::load(&cfg, &args, &args.scenario, &args.controller)?,
+    };
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("runs").join(format!(
             "{}-{}",
@@ -80,11 +85,26 @@ pub fn config_dir(arg: Option<&Path>) -> ConfigDir {
     ConfigDir::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../config"))
 }
 
-/// One scenario with one controller, every file loaded and validated.
+/// `arg` names a run file rather than a scenario.
+fn run_file(arg: &str) -> Option<&Path> {
+    let p = Path::new(arg);
+    ahc_config::is_run_file(p).then_some(p)
+}
+
+/// One scenario with one controller (or a run file's bank and schedule), every file loaded and
+/// validated.
 pub struct Case {
     pub plant: Plant,
     pub scenario: Scenario,
+    /// The active controller at the start; `None` for a bump test.
     pub controller: Option<NamedController>,
+    /// The rest of a run file's bank (after `controller`) and its `[[schedule]]`.
+    pub others: Vec<ahc_control::Controller>,
+    pub schedule: Vec<ahc_task::Scheduled>,
+    /// The true heave, and what the controller gets of it.
+    pub truth: ahc_heave::HeaveConfig,
+    pub sensing: Sensing,
+    pub stale_ticks: u64,
 }
 
 impl Case {
@@ -123,8 +143,40 @@ impl Case {
         };
         Ok(Self {
             plant,
+            truth: scenario.heave.clone(),
+            sensing: scenario.measurement.into(),
             scenario,
             controller,
+            others: Vec::new(),
+            schedule: Vec::new(),
+            stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+        })
+    }
+
+    /// A run file's case: the group's run, simulated tick for tick as lockstep runs it.
+    pub fn from_run(run: &ahc_config::RunConfig) -> Result<Self> {
+        let sensing = match run.mru.as_ref().map(|m| (m, &m.source)) {
+            Some((m, ahc_config::MruSource::File { replay, .. })) => Sensing::Replayed {
+                replay: replay.clone(),
+                receiver: m.receiver(),
+                truth: run.truth.is_some(),
+            },
+            Some(_) => bail!("{}: a live unit cannot be simulated", run.file.display()),
+            None => run.scenario.measurement.into(),
+        };
+        Ok(Self {
+            plant: run.plant.clone(),
+            scenario: run.scenario.clone(),
+            controller: Some(run.controller.clone()),
+            others: run.task_bank().into_iter().skip(1).collect(),
+            schedule: run.task_schedule(),
+            // Without a truth (a record shorter than the run) the scenario's heave only keeps time.
+            truth: run
+                .truth
+                .clone()
+                .unwrap_or_else(|| run.scenario.heave.clone()),
+            sensing,
+            stale_ticks: u64::from(run.stale_ticks),
         })
     }
 
@@ -138,32 +190,31 @@ impl Case {
     pub fn run(&self, out: &Path, substeps: u32) -> Result<SummaryJson> {
         let sc = &self.scenario;
         let drive = match (&self.controller, sc.bump) {
-            (Some(c), _) => Drive::Closed(c.controller.clone()),
+            (Some(c), _) => Drive::Bank {
+                bank: [c.controller.clone()]
+                    .into_iter()
+                    .chain(self.others.iter().cloned())
+                    .collect(),
+                schedule: self.schedule.clone(),
+            },
             (None, Some((step_a, at_s))) => Drive::Bump { step_a, at_s },
             (None, None) => bail!("no controller and no bump"),
         };
         let run = Run {
             plant: self.plant.clone(),
             drive,
-            heave: sc.heave.clone(),
+            heave: self.truth.clone(),
             eval_start_s: sc.eval_start_s,
             step_at_s: sc.step_at_s,
             substeps,
-            measurement: sc.measurement,
-            stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+            sensing: self.sensing.clone(),
+            stale_ticks: self.stale_ticks,
         };
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         let mut trace = TraceWriter::create(out)?;
         let mut write_error = None;
-        // Plot series at 100 Hz (decimated further when drawn).
-        let every = 10;
-        let cap = (sc.duration_s / TICK_S) as usize / every + 1;
-        let (mut heave, mut payout, mut load) = (
-            Vec::with_capacity(cap),
-            Vec::with_capacity(cap),
-            Vec::with_capacity(cap),
-        );
-        let mut k = 0usize;
+        let mut plot = ahc_record::Plot::new(self.sensing != Sensing::Ideal);
+        let mut k = 0u64;
         let t0 = std::time::Instant::now();
         let result = simulate(&run, sc.duration_s, |row| {
             if write_error.is_none()
@@ -171,11 +222,7 @@ impl Case {
             {
                 write_error = Some(e);
             }
-            if k.is_multiple_of(every) {
-                heave.push((row.t_s, row.heave_m));
-                payout.push((row.t_s, row.payout_m));
-                load.push((row.t_s, row.load_m));
-            }
+            plot.push(k, row);
             k += 1;
         });
         let wall = t0.elapsed().as_secs_f64();
@@ -199,13 +246,17 @@ impl Case {
             &summary,
             wall,
         );
-        if let (Some(m), Some(e)) = (&sc.measurement, &summary.heave_estimate) {
+        if !self.sensing.truth_known() {
+            json = json.without_truth();
+        }
+        if let (Some(estimator), Some(e)) = (self.sensing.estimator_name(), &summary.heave_estimate)
+        {
             let predict_s = self
                 .controller
                 .as_ref()
                 .map_or(0.0, |c| c.controller.predict_s());
             json.heave_estimate = Some(ahc_report::EstimateJson::new(
-                m.receiver.estimator.name(),
+                estimator,
                 e,
                 predict_s,
                 summary.heave_predicted.as_ref(),
@@ -219,7 +270,7 @@ impl Case {
             100.0 * summary.compensation.zeta,
             summary.compensation.delta_max_m
         );
-        let svg = ahc_report::fig8_svg(&title, &heave, &payout, &load, sc.eval_start_s, &[]);
+        let svg = ahc_report::fig8_svg(&title, &plot, sc.eval_start_s, &[]);
         ahc_report::write_atomic(&out.join("plot.svg"), svg.as_bytes())?;
         Ok(json)
     }

@@ -26,7 +26,7 @@ fn run_with(scenario: &str, controller: &str, policy: StabilityPolicy) -> Result
         eval_start_s: sc.eval_start_s,
         step_at_s: sc.step_at_s,
         substeps: 10,
-        measurement: sc.measurement,
+        sensing: sc.measurement.into(),
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
     };
     simulate(&run, sc.duration_s, |_| {}).map_err(|e| e.to_string())
@@ -212,7 +212,7 @@ fn kalman_beats_the_lowpass_path() {
         eval_start_s: sc.eval_start_s,
         step_at_s: None,
         substeps: 10,
-        measurement: sc.measurement,
+        sensing: sc.measurement.into(),
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
     };
     let lowpass = simulate(&run, sc.duration_s, |_| {}).unwrap();
@@ -253,7 +253,7 @@ fn pid_feedforward_helps_and_retunes_to_the_plain_pid() {
             eval_start_s: sc.eval_start_s,
             step_at_s: None,
             substeps: 10,
-            measurement: None,
+            sensing: ahc_sim::Sensing::Ideal,
             stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
         };
         simulate(&run, 120.0, |_| {}).unwrap().compensation.zeta
@@ -287,7 +287,7 @@ fn scheduled_switch_in_the_simulator() {
             eval_start_s: sc.eval_start_s,
             step_at_s: None,
             substeps: 10,
-            measurement: None,
+            sensing: ahc_sim::Sensing::Ideal,
             stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
         };
         let mut v = Vec::new();

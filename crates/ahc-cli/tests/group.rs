@@ -57,6 +57,9 @@ fn lockstep_group_is_bit_identical_to_sim() {
     lockstep_equals_sim("sine", 20.0);
     lockstep_equals_sim("step", 10.0);
     lockstep_equals_sim("sea", 60.0);
+    // A modelled unit: the feeder publishes the truth and the estimate of the seeded unit's
+    // telegrams, as `ahc sim` computes them.
+    lockstep_equals_sim("sea-mru", 40.0);
 }
 
 #[test]
@@ -602,6 +605,7 @@ fn mru_sim_over_udp_drives_the_group_and_its_loss_brings_the_safe_state() {
         released >= first_sent && released <= first_sent + 100,
         "brake released at tick {released}, first telegram at {first_sent}"
     );
+    replay_of_the_mru_log_gives_the_same_estimate(&dir, &out, &scen);
 }
 
 /// The Seapath record through the MRU chain (file replay, lockstep), scaled and unscaled: every
@@ -641,19 +645,187 @@ fn seapath_record_replayed_through_the_mru_chain() {
             eps.len() == 1 && eps[0][0].as_u64() <= Some(3) && eps[0][1].as_u64() <= Some(1100),
             "{name}: only the acquisition's safe state: {eps:?}"
         );
+        // The record is the truth: the run is scored against it, not against what the
+        // controller got.
+        assert_eq!(s["truth_known"], true, "{name}");
+        assert!(
+            s["heave_estimate"]["rms_error_m"].is_number(),
+            "{name}: {s}"
+        );
         figures.push((
-            // Against the heave the controller got: the group has no true heave for a unit.
-            s["zeta_measured"].as_f64().unwrap(),
-            s["delta_max_measured_m"].as_f64().unwrap(),
+            s["zeta"].as_f64().unwrap(),
+            s["delta_max_m"].as_f64().unwrap(),
             s["heave_peak_m"].as_f64().unwrap(),
         ));
     }
     let (scaled, unscaled) = (figures[0], figures[1]);
     // Scaled: the record's peak (0.374 m) may fall after these 150 s; heave stays within it.
+    // A 1 Hz log without acceleration: about 80 % is what the estimator gets from it.
     assert!(scaled.2 <= 0.374 + 1e-3, "{scaled:?}");
-    assert!(scaled.0 > 0.9 && scaled.1 < 0.05, "{scaled:?}");
-    // Unscaled: far worse, but bounded by the heave itself (no divergence).
+    assert!(scaled.0 > 0.7 && scaled.1 < 0.15, "{scaled:?}");
+    // Unscaled: far worse, but bounded by the heave itself (no divergence): the winch, at its
+    // speed limit, lags the 3 m heave, so the load's error may reach the heave plus the payout.
     assert!(unscaled.2 > 2.0, "{unscaled:?}");
     assert!(unscaled.0 > 0.0 && unscaled.0 < scaled.0, "{unscaled:?}");
-    assert!(unscaled.1 < unscaled.2 + 0.5, "{unscaled:?}");
+    assert!(unscaled.1 < 2.0 * unscaled.2, "{unscaled:?}");
+}
+
+/// `ahc sim RUN.toml` runs what `ahc run RUN.toml --mode lockstep` runs (the scenario with its
+/// modelled unit, the controller bank and its `[[schedule]]`, or an `[mru]` recording replayed
+/// with the record as the truth) and writes the same trace, byte for byte.
+#[test]
+fn sim_of_a_run_file_equals_its_lockstep_run() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tmp("sim-run-file");
+    let c = cfg_dir().display().to_string();
+    let common =
+        format!("base = \"{c}/default.toml\"\nplant = \"{c}/plant.toml\"\nmode = \"lockstep\"\n");
+    let scheduled = format!(
+        "{common}scenario = \"{c}/scenarios/sea-mru.toml\"\ncontroller = \"{c}/controllers/adrc.toml\"\ncontrollers = [\"{c}/controllers/adrc-ff.toml\", \"{c}/controllers/pid-overshoot.toml\"]\nduration_s = 40.0\n[[schedule]]\nat_s = 15.0\nswitch = \"adrc-ff\"\n[[schedule]]\nat_s = 25.0\nset = \"adrc-ff.outer.ff\"\nvalue = 0.5\n[[schedule]]\nat_s = 32.0\nswitch = \"pid-overshoot\"\n"
+    );
+    let record = format!(
+        "base = \"{c}/mru-seapath.toml\"\nscenario = \"{c}/scenarios/mru.toml\"\ncontroller = \"{c}/controllers/adrc.toml\"\ncontrollers = []\nplant = \"{c}/plant.toml\"\nduration_s = 60.0\nmode = \"lockstep\"\n[mru]\nfile = \"{c}/data/NBP1406_seap-2014-08-01.nmea\"\n"
+    );
+    for (name, text) in [("scheduled", scheduled), ("record", record)] {
+        let run = dir.join(format!("{name}.toml"));
+        std::fs::write(&run, text).unwrap();
+        run_ok(&run, &dir.join(format!("{name}-group")));
+        let o = ahc()
+            .arg("sim")
+            .arg(&run)
+            .arg("--out")
+            .arg(dir.join(format!("{name}-sim")))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let read =
+            |side: &str| std::fs::read(dir.join(format!("{name}-{side}/trace.csv"))).unwrap();
+        let (a, b) = (read("group"), read("sim"));
+        assert!(a.len() > 1000 && a == b, "{name}: traces differ");
+        let g = json(&dir.join(format!("{name}-group/summary.json")));
+        let s = json(&dir.join(format!("{name}-sim/summary.json")));
+        for key in [
+            "zeta",
+            "zeta_measured",
+            "delta_max_m",
+            "heave_estimate",
+            "safe_state_ticks",
+        ] {
+            assert_eq!(g[key], s[key], "{name}: {key}");
+        }
+        assert_eq!(g["truth_known"], true, "{name}");
+        if name == "scheduled" {
+            let events = g["group"]["events"].as_array().unwrap();
+            assert_eq!(events.len(), 3, "{name}: {events:?}");
+        }
+    }
+}
+
+/// The feeder's `mru.log` of a live run, replayed through the file source by `ahc sim`: the same
+/// heave estimate at every recorded tick (the live run's own realtime record against the replay).
+fn replay_of_the_mru_log_gives_the_same_estimate(dir: &Path, out: &Path, scen: &Path) {
+    let c = cfg_dir();
+    let log = out.join("mru.log");
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(
+        text.contains("\n# t0 ") && text.lines().count() > 100,
+        "{text}"
+    );
+    let run = dir.join("replay.toml");
+    std::fs::write(
+        &run,
+        format!(
+            "base = \"{0}/default.toml\"\nscenario = \"{1}\"\ncontroller = \"{0}/controllers/adrc.toml\"\ncontrollers = []\nplant = \"{0}/plant.toml\"\nduration_s = 12.0\nmode = \"lockstep\"\n[mru]\nsource = \"file\"\nformat = \"tss1\"\nfile = \"{2}\"\n",
+            c.display(),
+            scen.display(),
+            log.display()
+        ),
+    )
+    .unwrap();
+    let o = ahc()
+        .arg("sim")
+        .arg(&run)
+        .arg("--out")
+        .arg(dir.join("replay"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let live = out.join("trace.csv");
+    let replay = dir.join("replay/trace.csv");
+    let (t_live, h_live) = (column(&live, "t_s"), column(&live, "heave_measured_m"));
+    let h_replay = column(&replay, "heave_measured_m");
+    let mut same = 0;
+    for (t, h) in t_live.iter().zip(&h_live) {
+        let k = (t * 1000.0).round() as usize;
+        assert_eq!(
+            *h, h_replay[k],
+            "tick {k}: live {h}, replayed {}",
+            h_replay[k]
+        );
+        same += 1;
+    }
+    assert!(same > 11_000, "{same} ticks compared");
+}
+
+/// A record made outside the project (`scripts/make-tss1-record.py`: a known multi-sine heave as
+/// stamped 20 Hz TSS1, cm steps, no noise), replayed through the file source in lockstep. Scored
+/// against the known heave the compensation is at least 95 %, and the run's own `zeta` (against
+/// the record as its truth) is within half a point of it.
+#[test]
+fn an_external_tss1_record_scores_against_its_known_heave() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tmp("external-tss1");
+    let c = cfg_dir();
+    let record = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/multisine-tss1-20hz.log");
+    let text = std::fs::read_to_string(&record).unwrap();
+    // The heave the file was made from: `# known-heave: a,T,phase; …`.
+    let parts: Vec<[f64; 3]> = text
+        .lines()
+        .find_map(|l| l.strip_prefix("# known-heave: "))
+        .unwrap()
+        .split(';')
+        .map(|p| {
+            let v: Vec<f64> = p.split(',').map(|x| x.trim().parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    let known = |t: f64| -> f64 {
+        parts
+            .iter()
+            .map(|[a, p, ph]| a * (2.0 * std::f64::consts::PI * t / p + ph).sin())
+            .sum()
+    };
+    let run = dir.join("external.toml");
+    std::fs::write(
+        &run,
+        format!(
+            "base = \"{0}/default.toml\"\nscenario = \"{0}/scenarios/mru.toml\"\ncontroller = \"{0}/controllers/adrc.toml\"\ncontrollers = []\nplant = \"{0}/plant.toml\"\nduration_s = 110.0\nmode = \"lockstep\"\n[mru]\nsource = \"file\"\nformat = \"tss1\"\nfile = \"{1}\"\n",
+            c.display(),
+            record.display()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    run_ok(&run, &out);
+    let s = json(&out.join("summary.json"));
+    let trace = out.join("trace.csv");
+    let (ts, payout) = (column(&trace, "t_s"), column(&trace, "payout_m"));
+    let eval = s["eval_start_s"].as_f64().unwrap();
+    let (mut l2, mut h2) = (0.0, 0.0);
+    for (t, p) in ts.iter().zip(&payout).filter(|(t, _)| **t >= eval) {
+        let h = known(*t);
+        l2 += (h - p).powi(2);
+        h2 += h * h;
+    }
+    let zeta_known = 1.0 - (l2 / h2).sqrt();
+    let zeta_run = s["zeta"].as_f64().unwrap();
+    eprintln!(
+        "external TSS1 record: ζ against the known heave {zeta_known:.4}, the run's own {zeta_run:.4}"
+    );
+    assert_eq!(s["truth_known"], true);
+    assert!(zeta_known >= 0.95, "ζ against the known heave {zeta_known}");
+    assert!(
+        (zeta_known - zeta_run).abs() <= 0.005,
+        "known {zeta_known}, run {zeta_run}"
+    );
 }

@@ -50,6 +50,14 @@ fn invalid(file: &Path, key: impl Into<String>, reason: impl Into<String>) -> Co
     }
 }
 
+/// Whether `file` is a run file (the one `ahc run` takes) rather than a scenario: a TOML file with
+/// a top-level `scenario` or `base` key.
+pub fn is_run_file(file: &Path) -> bool {
+    file.extension().is_some_and(|e| e == "toml")
+        && parse_file::<toml::Table>(file)
+            .is_ok_and(|t| t.contains_key("scenario") || t.contains_key("base"))
+}
+
 /// Reads and parses a TOML file into its raw form.
 pub fn parse_file<T: serde::de::DeserializeOwned>(file: &Path) -> Result<T, ConfigError> {
     let text = std::fs::read_to_string(file).map_err(|err| ConfigError::Read {
@@ -538,6 +546,10 @@ pub struct RunConfig {
     pub phases_us: [u32; 3],
     /// `Some`: heave from a motion reference unit (`[mru]`), not the scenario's generator.
     pub mru: Option<MruConfig>,
+    /// The ship's true heave, which moves the simulated load and against which the run is scored:
+    /// the scenario's heave, or the spline through a replayed record; `None` for a live unit (or
+    /// a record shorter than the run): then the group knows only what the unit measured.
+    pub truth: Option<HeaveConfig>,
     /// What the launcher does when a process dies or hangs, by process name (absent: stop the
     /// group).
     pub supervision: std::collections::BTreeMap<String, Supervision>,
@@ -554,6 +566,31 @@ pub enum Supervision {
 }
 
 impl RunConfig {
+    /// The controllers of the bank, the active one first (what the controller task holds).
+    pub fn task_bank(&self) -> Vec<ahc_control::Controller> {
+        self.bank.iter().map(|c| c.controller.clone()).collect()
+    }
+
+    /// The `[[schedule]]` as the controller task runs it.
+    pub fn task_schedule(&self) -> Vec<ahc_task::Scheduled> {
+        self.schedule
+            .iter()
+            .map(|s| ahc_task::Scheduled {
+                tick: s.tick,
+                target: s.target,
+                replacement: s.replacement.clone(),
+            })
+            .collect()
+    }
+
+    /// The controller task's settings for this run's plant.
+    pub fn task_config(&self) -> ahc_task::TaskConfig {
+        ahc_task::TaskConfig {
+            stale_ticks: u64::from(self.stale_ticks),
+            rope_ratio: self.plant.rope_ratio(),
+        }
+    }
+
     /// The policy for process `name`.
     pub fn supervision_of(&self, name: &str) -> Supervision {
         self.supervision
@@ -908,6 +945,20 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
             "a feeder reading the launcher's stdin cannot be restarted (its pipe goes with it)",
         ));
     }
+    if let (Some(_), Some(_)) = (&mru, &scenario.measurement) {
+        return Err(invalid(
+            file,
+            "mru",
+            format!(
+                "the scenario '{}' models its unit ([mru_model]); [mru] names a real one: use one of the two",
+                scenario.name
+            ),
+        ));
+    }
+    let truth = match &mru {
+        None => Some(scenario.heave.clone()),
+        Some(m) => mru::record_truth(m, tick_s, scenario.duration_s),
+    };
     let run = RunConfig {
         file: file.to_path_buf(),
         dir,
@@ -927,6 +978,7 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
         peers_rt: r.peers_rt,
         phases_us: [ph.feeder, ph.controller, ph.plant],
         mru,
+        truth,
         supervision,
     };
     run.check_mode(run.mode)?;

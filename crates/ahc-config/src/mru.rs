@@ -1,6 +1,7 @@
 //! `[mru]` of a run file, validated into the settings of mru-feeder's signal path.
 
 use crate::{ConfigError, invalid, raw};
+use ahc_heave::{HeaveConfig, HeaveSpec, Recording, Scale};
 use ahc_mru::chain::{EstimatorConfig, ReceiverConfig};
 use ahc_mru::estimate::KalmanConfig;
 use ahc_mru::model::{ModelFormat, MruModelConfig};
@@ -51,6 +52,19 @@ impl MruConfig {
         degraded_after_s: 0.15,
         timeout_s: 0.5,
     };
+}
+
+impl MruConfig {
+    /// The receiving software's settings (what `ahc_mru::chain` builds its intake and estimator
+    /// from).
+    pub fn receiver(&self) -> ReceiverConfig {
+        ReceiverConfig {
+            format: self.format,
+            limits: self.limits,
+            conditioning: self.conditioning,
+            estimator: self.estimator,
+        }
+    }
 }
 
 pub(crate) fn load_mru(
@@ -362,4 +376,29 @@ pub(crate) fn load_mru_model(
         estimator,
     };
     Ok((model, receiver))
+}
+
+/// The true heave of a run whose telegrams come from a recording: the spline through the record's
+/// accepted fixes ([`ahc_mru::truth_points`]). `None` when the record does not cover the run (the
+/// group then has no truth, as with a live unit).
+pub(crate) fn record_truth(cfg: &MruConfig, tick_s: f64, duration_s: f64) -> Option<HeaveConfig> {
+    let MruSource::File { replay, .. } = &cfg.source else {
+        return None;
+    };
+    let counters = Arc::new(ahc_mru::intake::Counters::new());
+    let mut intake =
+        ahc_mru::intake::Intake::new(cfg.format, cfg.limits, cfg.conditioning, counters);
+    let (t_s, heave_m) = ahc_mru::truth_points(replay, &mut intake, cfg.estimator.latency_s())?;
+    let truth = HeaveConfig {
+        spec: HeaveSpec::Recorded(Recording {
+            t_s,
+            heave_m,
+            skipped: Default::default(),
+        }),
+        scale: Scale::Factor(1.0),
+        fade_in_s: 0.0,
+        tick_s,
+        duration_s,
+    };
+    ahc_heave::HeaveGenerator::new(&truth).ok().map(|_| truth)
 }

@@ -5,7 +5,8 @@
 //! Service names are `<prefix>/<topic>`; two groups with different prefixes never see each other.
 
 use ahc_msg::{
-    CtlRequest, CtlResponse, HeaveSample, PlantSample, Progress, Telemetry, ValveCommand,
+    CtlRequest, CtlResponse, HeaveSample, PlantSample, Progress, Telemetry, TruthSample,
+    ValveCommand,
 };
 use core::fmt::Debug;
 use iceoryx2::port::publisher::Publisher;
@@ -25,8 +26,13 @@ pub trait Topic: Debug + Copy + ZeroCopySend + 'static {
 
 impl Topic for HeaveSample {
     const NAME: &'static str = "heave";
-    /// rt-controller, plant-process (the mid-tick acceleration), monitor.
+    /// rt-controller, plant-process (the ship's motion when there is no truth), monitor.
     const SUBSCRIBERS: usize = 3;
+}
+impl Topic for TruthSample {
+    const NAME: &'static str = "truth";
+    /// plant-process (the load's motion), monitor (the score).
+    const SUBSCRIBERS: usize = 2;
 }
 impl Topic for PlantSample {
     const NAME: &'static str = "plant";

@@ -26,6 +26,22 @@ impl EstimatorConfig {
         }
     }
 
+    /// After how long without a telegram the signal is invalid, s.
+    pub fn timeout_s(&self) -> f64 {
+        match self {
+            Self::Kalman(k) => k.timeout_s,
+            Self::Lowpass(r) => r.timeout_s,
+        }
+    }
+
+    /// The unit's latency the estimator is told of, s (the low-pass path takes none into account).
+    pub fn latency_s(&self) -> f64 {
+        match self {
+            Self::Kalman(k) => k.latency_s,
+            Self::Lowpass(_) => 0.0,
+        }
+    }
+
     pub fn name(&self) -> &'static str {
         match self {
             Self::Kalman(_) => "kalman",
@@ -122,6 +138,60 @@ impl ModelledUnit {
         self.model.observe(t_s, self.tick_s, pos_m, acc_m_s2);
         while let Some(t) = self.model.arrived(t_s) {
             if let Some(f) = self.intake.line(t.arrival_s, t.bytes()) {
+                self.estimator.push(f);
+            }
+        }
+        self.estimator.sample(t_s)
+    }
+}
+
+/// A received telegram is taken in at the first tick at least this long after its arrival, s. A
+/// live unit's receiver thread stamps a datagram, then decodes and hands it over: this leaves it a
+/// tick for that, so that a live run and the replay of its `mru.log` take in the same telegrams
+/// at the same ticks and give the same estimate.
+pub const TAKE_IN_S: f64 = 0.001;
+
+/// Whether a telegram that arrived at `arrival_s` is taken in at the tick at `tick_s`.
+#[inline]
+pub fn due(arrival_s: f64, tick_s: f64) -> bool {
+    arrival_s + TAKE_IN_S <= tick_s
+}
+
+/// A recording replayed through the receiving chain: each telegram is taken in at the tick that
+/// [`due`] gives for its time stamp (its arrival), then the same intake and estimator as a live
+/// unit's.
+/// The same code runs in `ahc sim` and in mru-feeder, so the two give the same estimate.
+#[derive(Debug)]
+pub struct ReplayedUnit {
+    replay: Arc<crate::Replay>,
+    next: usize,
+    intake: Intake,
+    estimator: Estimator,
+}
+
+impl ReplayedUnit {
+    pub fn new(replay: Arc<crate::Replay>, rx: &ReceiverConfig, counters: Arc<Counters>) -> Self {
+        Self {
+            replay,
+            next: 0,
+            intake: Intake::new(rx.format, rx.limits, rx.conditioning, counters),
+            estimator: Estimator::new(&rx.estimator),
+        }
+    }
+
+    pub fn counters(&self) -> &Arc<Counters> {
+        &self.intake.counters
+    }
+
+    /// The tick at `t_s` (s from the replay's start): the telegrams stamped up to it, then the
+    /// estimate. No allocation.
+    #[inline]
+    pub fn tick(&mut self, t_s: f64) -> Resampled {
+        while let Some(l) = self.replay.lines.get(self.next)
+            && due(l.t_s, t_s)
+        {
+            self.next += 1;
+            if let Some(f) = self.intake.accept(l.t_s, l.hash, l.decoded) {
                 self.estimator.push(f);
             }
         }

@@ -6,6 +6,7 @@
 pub mod chain;
 pub mod estimate;
 pub mod intake;
+pub mod log;
 pub mod model;
 mod nmea;
 mod replay;
@@ -16,7 +17,7 @@ pub use nmea::{
     NmeaError, NmeaSentence, Psxn20, Psxn23, format_psxn23, parse_iso8601, parse_nmea,
     parse_stamped,
 };
-pub use replay::{Replay, ReplayError, ReplayLine, prepare_replay};
+pub use replay::{Replay, ReplayError, ReplayLine, prepare_replay, truth_points};
 pub use tss1::{Tss1, Tss1Error, Tss1Status, format_tss1, parse_tss1};
 
 /// Why a telegram was dropped, as counted by kind.

@@ -141,3 +141,41 @@ fn modelled_unit_and_kalman_allocate_nothing() {
     assert!(unit.counters().accepted.load(Ordering::Relaxed) > 300);
     assert_eq!(allocs, 0, "{allocs} allocations in 20000 ticks");
 }
+
+/// A recording replayed through the chain (the feeder's and the simulator's file source) allocates
+/// nothing per tick: the replay is decoded at load.
+#[test]
+fn replayed_unit_allocates_nothing() {
+    use ahc_mru::chain::{EstimatorConfig, ReceiverConfig, ReplayedUnit};
+    use ahc_mru::estimate::KalmanConfig;
+    let text: String = (0..400)
+        .map(|i| {
+            let t = i as f64 * 0.05;
+            let stamp = ahc_mru::log::format_iso8601_us(1_800_000_000_000_000 + i * 50_000);
+            format!(
+                "{stamp} {}",
+                ahc_mru::format_psxn23(0.0, 0.0, 0.0, 0.4 * (0.7 * t).sin())
+            )
+        })
+        .collect();
+    let replay = ahc_mru::prepare_replay(&text, Format::Nmea, 20.0).unwrap();
+    let rx = ReceiverConfig {
+        format: Format::Nmea,
+        limits: Limits::DEFAULT,
+        conditioning: Conditioning::IDENTITY,
+        estimator: EstimatorConfig::Kalman(KalmanConfig::DEFAULT),
+    };
+    let counters = std::sync::Arc::new(ahc_mru::intake::Counters::new());
+    let mut unit = ReplayedUnit::new(std::sync::Arc::new(replay), &rx, counters.clone());
+    let mut out = 0.0;
+    let before = ALLOCS.load(Ordering::Relaxed);
+    COUNTING.with(|c| c.set(true));
+    for k in 0..20_000 {
+        out += unit.tick(k as f64 * 1e-3).heave_m;
+    }
+    COUNTING.with(|c| c.set(false));
+    let allocs = ALLOCS.load(Ordering::Relaxed) - before;
+    assert!(out.is_finite());
+    assert!(counters.accepted.load(Ordering::Relaxed) > 350);
+    assert_eq!(allocs, 0, "{allocs} allocations in 20000 ticks");
+}

@@ -10,9 +10,10 @@
 
 use iceoryx2::prelude::*;
 
-/// Topic `heave`, from mru-feeder: the ship's heave at tick `seq`.
+/// Topic `heave`, from mru-feeder: the heave the controller gets at tick `seq` (the estimate of a
+/// motion reference unit's telegrams, or the truth itself under ideal sensing).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::HeaveSample.v2")]
+#[type_name("ahc::HeaveSample.v3")]
 #[repr(C)]
 pub struct HeaveSample {
     pub seq: u64,
@@ -21,18 +22,33 @@ pub struct HeaveSample {
     pub heave_m: f64,
     pub heave_rate_m_s: f64,
     pub heave_acc_m_s2: f64,
-    /// Heave acceleration at mid-tick that reaches the load (simulated plant only), m/s².
-    pub load_acc_mid_m_s2: f64,
-    /// How far `heave_m` lags the ship, s: the feeder's filter chain for an MRU source
-    /// (holdback + low-pass group delay − lead, see `ahc_mru::signal`); 0 for generated heave.
+    /// How far `heave_m` lags the ship by design, s: the low-pass path's holdback + group delay −
+    /// lead (see `ahc_mru::signal`); 0 for the Kalman estimate and for ideal sensing.
     pub delay_s: f64,
-    /// Time since the newest accepted MRU telegram, s (0 for generated heave).
+    /// Time since the newest accepted MRU telegram, s (0 under ideal sensing).
     pub telegram_age_s: f64,
     /// Telegrams the feeder has dropped so far, all kinds (its log and summary give them by kind).
     pub rejected: u64,
     /// [`Quality`] as u32. `Invalid` must be treated as a missing sample.
     pub quality: u32,
     pub _pad: u32,
+}
+
+/// Topic `truth`, from mru-feeder, for a *simulated* plant only: the ship's true heave at tick
+/// `seq`, which moves the simulated load and against which the monitor scores. On a vessel the
+/// plant-process is the winch's hardware and the sea is the truth: there is no such topic.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("ahc::TruthSample.v1")]
+#[repr(C)]
+pub struct TruthSample {
+    pub seq: u64,
+    pub t_ns: u64,
+    /// True heave at the tick, m, m/s, m/s².
+    pub heave_m: f64,
+    pub heave_rate_m_s: f64,
+    pub heave_acc_m_s2: f64,
+    /// True heave acceleration at mid-tick, applied to the load over the tick, m/s².
+    pub load_acc_mid_m_s2: f64,
 }
 
 /// Signal quality of a heave sample.
@@ -224,7 +240,6 @@ impl HeaveSample {
         } else if self.heave_m.abs() > p.heave_m
             || self.heave_rate_m_s.abs() > p.heave_rate_m_s
             || self.heave_acc_m_s2.abs() > p.heave_acc_m_s2
-            || self.load_acc_mid_m_s2.abs() > p.heave_acc_m_s2
         {
             Err(Refusal::Absurd)
         } else {
@@ -237,6 +252,14 @@ impl HeaveSample {
         self.is_finite() && self.quality != Quality::Invalid as u32
     }
 
+    pub fn is_finite(&self) -> bool {
+        [self.heave_m, self.heave_rate_m_s, self.heave_acc_m_s2]
+            .iter()
+            .all(|v| v.is_finite())
+    }
+}
+
+impl TruthSample {
     pub fn is_finite(&self) -> bool {
         [
             self.heave_m,
@@ -403,14 +426,9 @@ mod tests {
         let h = HeaveSample::default();
         assert_eq!(h.check(&P), Ok(()));
         for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-            for f in 0..4 {
+            for f in 0..3 {
                 let mut b = h;
-                *[
-                    &mut b.heave_m,
-                    &mut b.heave_rate_m_s,
-                    &mut b.heave_acc_m_s2,
-                    &mut b.load_acc_mid_m_s2,
-                ][f] = v;
+                *[&mut b.heave_m, &mut b.heave_rate_m_s, &mut b.heave_acc_m_s2][f] = v;
                 assert_eq!(b.check(&P), Err(Refusal::NonFinite));
             }
             let p = PlantSample {

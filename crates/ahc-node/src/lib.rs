@@ -259,6 +259,7 @@ macro_rules! has_seq {
 }
 has_seq!(
     ahc_msg::HeaveSample,
+    ahc_msg::TruthSample,
     ahc_msg::PlantSample,
     ahc_msg::ValveCommand,
     ahc_msg::Telemetry,

@@ -3,45 +3,47 @@
 
 pub mod svg;
 
-/// The plot of a run in the style of the paper's Fig. 8: heave, compensation (payout) and load
-/// position against time; points as (t, value), any density (decimated here).
-pub fn fig8_svg(
-    title: &str,
-    heave: &[(f64, f64)],
-    payout: &[(f64, f64)],
-    load: &[(f64, f64)],
-    eval_start_s: f64,
-    markers: &[(f64, String)],
-) -> String {
+/// The plot of a run in the style of the paper's Fig. 8: the true heave (and the heave the
+/// controller got, where it differs), compensation (payout) and load position against time.
+pub fn fig8_svg(title: &str, plot: &Plot, eval_start_s: f64, markers: &[(f64, String)]) -> String {
     use svg::{Chart, Series, decimate};
     let mut m: Vec<(f64, String)> = markers.to_vec();
     if eval_start_s > 0.0 {
         m.push((eval_start_s, "evaluation starts".into()));
     }
+    let mut series = vec![Series {
+        label: "ship heave (true)",
+        color: "black",
+        dashed: false,
+        points: decimate(&plot.heave, 2000),
+    }];
+    if let Some(measured) = &plot.measured {
+        series.push(Series {
+            label: "heave the controller got",
+            color: "#7f7f7f",
+            dashed: true,
+            points: decimate(measured, 2000),
+        });
+    }
+    series.extend([
+        Series {
+            label: "compensation (payout)",
+            color: "#1f6fd1",
+            dashed: false,
+            points: decimate(&plot.payout, 2000),
+        },
+        Series {
+            label: "load position",
+            color: "#d62728",
+            dashed: true,
+            points: decimate(&plot.load, 2000),
+        },
+    ]);
     Chart {
         title,
         x_label: "time (s)",
         y_label: "position (m), up",
-        series: vec![
-            Series {
-                label: "ship heave (measured)",
-                color: "black",
-                dashed: false,
-                points: decimate(heave, 2000),
-            },
-            Series {
-                label: "compensation (payout)",
-                color: "#1f6fd1",
-                dashed: false,
-                points: decimate(payout, 2000),
-            },
-            Series {
-                label: "load position",
-                color: "#d62728",
-                dashed: true,
-                points: decimate(load, 2000),
-            },
-        ],
+        series,
         log_x: false,
         log_y: false,
         widen_earlier: true,
@@ -50,7 +52,7 @@ pub fn fig8_svg(
     .render()
 }
 
-use ahc_sim::{Summary, TraceRow};
+use ahc_record::{Plot, Summary, TraceRow};
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};

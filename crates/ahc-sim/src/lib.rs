@@ -17,17 +17,101 @@
 //! current commanded at t. ζ and Δmax are scored against the true heave (the load's height in the
 //! earth frame); `zeta_measured` against the heave the controller got.
 
-use ahc_control::{ControlInputs, ControlOutputs, Controller, OperatingPoint};
-use ahc_heave::{HeaveConfig, HeaveError, HeaveGenerator};
-use ahc_metrics::{
-    Compensation, CompensationAccumulator, EstimateAccumulator, EstimateStats, StepInfo, step_info,
-};
+use ahc_control::{ControlOutputs, Controller};
+use ahc_heave::{HeaveConfig, HeaveError, HeaveGenerator, HeaveSample};
 use ahc_mru::chain::ModelledUnit;
 use ahc_mru::signal::SignalQuality;
 use ahc_plant::{Plant, PlantInput, PlantState};
+use ahc_record::{Energy, MeasuredHeave, Recorder, RecorderConfig};
 use ahc_task::{ControllerTask, HeaveIn, PlantIn, Scheduled, TaskConfig};
 
 pub use ahc_mru::chain::Measurement;
+use ahc_mru::chain::{ReceiverConfig, ReplayedUnit};
+use std::sync::Arc;
+
+/// What the controller gets of the true heave.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Sensing {
+    /// The truth itself.
+    Ideal,
+    /// A modelled unit measures the truth (a scenario's `[mru_model]`).
+    Modelled(Measurement),
+    /// A recording's telegrams replayed at their time stamps (a run file's `[mru]` file source).
+    /// `truth`: the run's heave (`Run::heave`) is the record itself; `false` when the record does
+    /// not cover the run: then there is no truth, and the plant moves with the measured heave, as
+    /// the group's plant-process does without a truth topic.
+    Replayed {
+        replay: Arc<ahc_mru::Replay>,
+        receiver: ReceiverConfig,
+        truth: bool,
+    },
+}
+
+impl Sensing {
+    /// Whether the run's heave is the ship's true heave (else the measured heave stands in).
+    pub fn truth_known(&self) -> bool {
+        !matches!(self, Self::Replayed { truth: false, .. })
+    }
+
+    /// The estimator between the telegrams and the controller (`None` under ideal sensing).
+    pub fn estimator_name(&self) -> Option<&'static str> {
+        match self {
+            Self::Ideal => None,
+            Self::Modelled(m) => Some(m.receiver.estimator.name()),
+            Self::Replayed { receiver, .. } => Some(receiver.estimator.name()),
+        }
+    }
+}
+
+impl From<Option<Measurement>> for Sensing {
+    /// A scenario's `[mru_model]`, or ideal sensing without one.
+    fn from(m: Option<Measurement>) -> Self {
+        m.map_or(Self::Ideal, Self::Modelled)
+    }
+}
+
+/// The sensing chain of a run, built.
+enum Chain {
+    Ideal,
+    Modelled(Box<ModelledUnit>),
+    Replayed(Box<ReplayedUnit>),
+}
+
+impl Chain {
+    fn new(s: &Sensing, tick_s: f64) -> Self {
+        match s {
+            Sensing::Ideal => Self::Ideal,
+            Sensing::Modelled(m) => {
+                Self::Modelled(Box::new(ModelledUnit::new(m.model, &m.receiver, tick_s)))
+            }
+            Sensing::Replayed {
+                replay, receiver, ..
+            } => Self::Replayed(Box::new(ReplayedUnit::new(
+                replay.clone(),
+                receiver,
+                Arc::new(ahc_mru::intake::Counters::new()),
+            ))),
+        }
+    }
+
+    /// What the controller gets at tick time `t_s`, and whether it is usable (not invalid).
+    #[inline]
+    fn measure(&mut self, t_s: f64, truth: &HeaveSample) -> (HeaveSample, bool) {
+        let s = match self {
+            Self::Ideal => return (*truth, true),
+            Self::Modelled(u) => u.tick(t_s, truth.pos_m, truth.acc_m_s2),
+            Self::Replayed(u) => u.tick(t_s),
+        };
+        let m = HeaveSample {
+            pos_m: s.heave_m,
+            vel_m_s: s.rate_m_s,
+            acc_m_s2: s.acc_m_s2,
+        };
+        (m, s.quality != SignalQuality::Invalid)
+    }
+}
+pub use ahc_record::{Summary, TraceRow};
+pub use ahc_task::equilibrium_operating_point;
 
 /// What drives the valve. (Unboxed on purpose, like [`Controller`]: no allocation to build a run.)
 #[allow(clippy::large_enum_variant)]
@@ -56,61 +140,10 @@ pub struct Run {
     pub step_at_s: Option<f64>,
     /// RK4 substeps per tick.
     pub substeps: u32,
-    /// `None`: ideal sensing (the controller gets the true heave).
-    pub measurement: Option<Measurement>,
+    /// What the controller gets of the true heave (`heave`).
+    pub sensing: Sensing,
     /// The controller task's staleness rule, ticks (the run file's `stale_ticks`).
     pub stale_ticks: u64,
-}
-
-/// One row of the trace, SI units (heave and load positive up, winch speed positive hauling in).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct TraceRow {
-    pub t_s: f64,
-    /// The ship's true heave, m.
-    pub heave_m: f64,
-    /// The heave the controller got (the estimate; the truth under ideal sensing), m.
-    pub heave_measured_m: f64,
-    /// Load position in the earth frame relative to its start, m: heave minus payout.
-    pub load_m: f64,
-    /// Payout (the compensating motion), m.
-    pub payout_m: f64,
-    pub piston_m: f64,
-    pub winch_speed_rad_s: f64,
-    pub pressure_pa: f64,
-    pub tension_n: f64,
-    pub valve_a: f64,
-    pub winch_speed_ref_rad_s: f64,
-    pub piston_ref_m: f64,
-    pub hydraulic_power_w: f64,
-}
-
-impl TraceRow {
-    pub const CSV_HEADER: &'static str = "t_s,heave_m,load_m,piston_m,winch_speed_rad_s,pressure_pa,tension_n,valve_a,payout_m,winch_speed_ref_rad_s,piston_ref_m,hydraulic_power_w,heave_measured_m";
-}
-
-/// What a run measured.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Summary {
-    /// Against the true heave.
-    pub compensation: Compensation,
-    /// Against the heave the controller got (`None` under ideal sensing: the same as the above).
-    pub compensation_measured: Option<Compensation>,
-    /// The heave estimate, and the heave predicted `predict_s` ahead, against the truth.
-    pub heave_estimate: Option<EstimateStats>,
-    pub heave_predicted: Option<EstimateStats>,
-    /// Ticks the controller task spent in its safe state (valve neutral, brake).
-    pub safe_state_ticks: u64,
-    pub step: Option<StepInfo>,
-    /// Energy drawn from the network in motor mode, J.
-    pub energy_motor_j: f64,
-    /// Energy returned to the network in pump mode, J.
-    pub energy_recovered_j: f64,
-    /// Energy dissipated in the unit and the rope, J.
-    pub energy_dissipated_j: f64,
-    pub ticks: u64,
-    /// Largest |valve current| commanded, A, and the fraction of ticks at the limit.
-    pub valve_peak_a: f64,
-    pub valve_saturated_fraction: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -144,28 +177,28 @@ pub fn simulate(
     let h = heave_cfg.tick_s;
     let n = (duration_s / h).round() as u64;
     let omega_limit = MAX_SPEED_FACTOR * plant.params().omega_max_rad_s();
-    let mut sensing = run
-        .measurement
-        .map(|m| ModelledUnit::new(m.model, &m.receiver, h));
+    let mut sensing = Chain::new(&run.sensing, h);
+    let truth_known = run.sensing.truth_known();
     let mut driver = Driver::new(run);
-    let mut rec = Recorder::new(run, n, h, driver.predict_s());
+    let mut rec = Recorder::new(&RecorderConfig {
+        eval_start_s: run.eval_start_s,
+        tick_s: h,
+        measured_apart: run.sensing != Sensing::Ideal && run.sensing.truth_known(),
+        predict_s: driver.predict_s(),
+        step_at_s: run.step_at_s,
+        i_max_a: plant.params().i_max_a,
+        ticks: n,
+    });
     let mut x: PlantState = plant.equilibrium();
 
     for k in 0..n {
         let tick = heave.next_tick();
-        let truth = tick.measured;
-        // What the controller gets: the truth, or the estimate of the modelled unit's telegrams.
-        let (measured, usable) = match sensing.as_mut() {
-            None => (truth, true),
-            Some(unit) => {
-                let s = unit.tick(tick.t_s, truth.pos_m, truth.acc_m_s2);
-                let m = ahc_heave::HeaveSample {
-                    pos_m: s.heave_m,
-                    vel_m_s: s.rate_m_s,
-                    acc_m_s2: s.acc_m_s2,
-                };
-                (m, s.quality != SignalQuality::Invalid)
-            }
+        // What the controller gets: the truth, or the estimate of a unit's telegrams.
+        let (measured, usable) = sensing.measure(tick.t_s, &tick.measured);
+        let (truth, load_acc) = if truth_known {
+            (tick.measured, tick.load_acc_mid_m_s2)
+        } else {
+            (measured, measured.acc_m_s2)
         };
         let y = plant.outputs(&x);
         let (out, brake) = driver.command(k, tick.t_s, usable.then_some(&measured), &y);
@@ -185,12 +218,17 @@ pub fn simulate(
             hydraulic_power_w: y.hydraulic_power_w,
         };
         sink(&row);
-        rec.push(&row, &measured, brake);
+        let m = MeasuredHeave {
+            heave_m: measured.pos_m,
+            rate_m_s: measured.vel_m_s,
+            acc_m_s2: measured.acc_m_s2,
+        };
+        rec.push(&row, &m, brake);
 
         // As plant-process applies a command: the brake with the valve at neutral.
         let input = PlantInput {
             valve_a: if brake { 0.0 } else { out.valve_a },
-            heave_acc_m_s2: tick.load_acc_mid_m_s2,
+            heave_acc_m_s2: load_acc,
             brake,
         };
         plant.step(&mut x, &input, h, run.substeps);
@@ -203,7 +241,12 @@ pub fn simulate(
             });
         }
     }
-    Ok(rec.finish(&x, n, run.step_at_s))
+    let energy = Energy {
+        motor_j: x.e_motor_j,
+        recovered_j: x.e_pump_j,
+        dissipated_j: x.e_diss_j,
+    };
+    Ok(rec.finish(energy, n))
 }
 
 /// What commands the valve: the controller task (as rt-controller runs it) or a bump test.
@@ -248,7 +291,7 @@ impl Driver {
         &mut self,
         k: u64,
         t_s: f64,
-        heave: Option<&ahc_heave::HeaveSample>,
+        heave: Option<&HeaveSample>,
         y: &ahc_plant::PlantOutputs,
     ) -> (ControlOutputs, bool) {
         match self {
@@ -297,142 +340,6 @@ impl Driver {
             },
             Self::Bump { .. } => String::new(),
         }
-    }
-}
-
-/// The heave the controller's outer loop predicts `predict_s` ahead (the same extrapolation,
-/// `Reference::predicted`), scored against the truth when the truth reaches that time.
-struct Predicted {
-    acc: EstimateAccumulator,
-    /// Predictions made in the last `horizon` ticks, oldest first.
-    pending: std::collections::VecDeque<f64>,
-    predict_s: f64,
-    horizon: usize,
-}
-
-impl Predicted {
-    fn push(&mut self, t_s: f64, truth_m: f64, measured: &ahc_heave::HeaveSample) {
-        let r = ahc_control::Reference {
-            r: measured.pos_m,
-            r_dot: measured.vel_m_s,
-            r_ddot: measured.acc_m_s2,
-        };
-        self.pending.push_back(r.predicted(self.predict_s).r);
-        if self.pending.len() > self.horizon
-            && let Some(p) = self.pending.pop_front()
-        {
-            self.acc.push(t_s, truth_m, p);
-        }
-    }
-}
-
-/// The run's figures, accumulated row by row.
-struct Recorder {
-    truth: CompensationAccumulator,
-    measured: Option<CompensationAccumulator>,
-    estimate: Option<EstimateAccumulator>,
-    predicted: Option<Predicted>,
-    step_trace: Option<(Vec<f64>, Vec<f64>)>,
-    valve_peak_a: f64,
-    saturated: u64,
-    safe_ticks: u64,
-    i_max: f64,
-}
-
-impl Recorder {
-    fn new(run: &Run, n: u64, h: f64, predict_s: f64) -> Self {
-        let modelled = run.measurement.is_some();
-        let e0 = run.eval_start_s;
-        let horizon = (predict_s / h).round() as usize;
-        Self {
-            truth: CompensationAccumulator::new(e0),
-            measured: modelled.then(|| CompensationAccumulator::new(e0)),
-            estimate: modelled.then(|| EstimateAccumulator::new(e0, h)),
-            predicted: (modelled && horizon > 0).then(|| Predicted {
-                acc: EstimateAccumulator::new(e0, h),
-                pending: std::collections::VecDeque::with_capacity(horizon + 1),
-                predict_s,
-                horizon,
-            }),
-            step_trace: run.step_at_s.map(|_| {
-                (
-                    Vec::with_capacity(n as usize),
-                    Vec::with_capacity(n as usize),
-                )
-            }),
-            valve_peak_a: 0.0,
-            saturated: 0,
-            safe_ticks: 0,
-            i_max: run.plant.params().i_max_a,
-        }
-    }
-
-    fn push(&mut self, row: &TraceRow, measured: &ahc_heave::HeaveSample, brake: bool) {
-        self.truth.push(row.t_s, row.heave_m, row.load_m);
-        if let Some(m) = &mut self.measured {
-            m.push(
-                row.t_s,
-                row.heave_measured_m,
-                row.heave_measured_m - row.payout_m,
-            );
-        }
-        if let Some(e) = &mut self.estimate {
-            e.push(row.t_s, row.heave_m, row.heave_measured_m);
-        }
-        if let Some(p) = &mut self.predicted {
-            p.push(row.t_s, row.heave_m, measured);
-        }
-        if let Some((t, p)) = &mut self.step_trace {
-            t.push(row.t_s);
-            p.push(row.payout_m);
-        }
-        self.valve_peak_a = self.valve_peak_a.max(row.valve_a.abs());
-        self.saturated += u64::from(row.valve_a.abs() >= self.i_max);
-        self.safe_ticks += u64::from(brake);
-    }
-
-    fn finish(&self, x: &PlantState, n: u64, step_at_s: Option<f64>) -> Summary {
-        let step = match (&self.step_trace, step_at_s) {
-            (Some((t, p)), Some(at)) => step_info(t, p, at, 0.05),
-            _ => None,
-        };
-        Summary {
-            compensation: self.truth.finish(),
-            compensation_measured: self.measured.map(|m| m.finish()),
-            heave_estimate: self.estimate.as_ref().map(|e| e.finish()),
-            heave_predicted: self.predicted.as_ref().map(|p| p.acc.finish()),
-            safe_state_ticks: self.safe_ticks,
-            step,
-            energy_motor_j: x.e_motor_j,
-            energy_recovered_j: x.e_pump_j,
-            energy_dissipated_j: x.e_diss_j,
-            ticks: n,
-            valve_peak_a: self.valve_peak_a,
-            valve_saturated_fraction: self.saturated as f64 / n.max(1) as f64,
-        }
-    }
-}
-
-/// The operating point at the plant's static equilibrium: nothing moves, the middle loop holds the
-/// piston where the load is held, the inner loop holds the leakage current.
-pub fn equilibrium_operating_point(plant: &Plant) -> OperatingPoint {
-    let eq = plant.equilibrium();
-    let y = plant.outputs(&eq);
-    OperatingPoint {
-        inputs: ControlInputs {
-            heave_m: 0.0,
-            heave_rate_m_s: 0.0,
-            heave_acc_m_s2: 0.0,
-            payout_m: y.payout_m,
-            winch_speed_rad_s: y.winch_speed_rad_s,
-            piston_m: y.piston_m,
-        },
-        rates: ControlInputs::default(),
-        outputs: ControlOutputs {
-            valve_a: plant.equilibrium_current_a(),
-            winch_speed_ref_rad_s: 0.0,
-            piston_ref_m: y.piston_m,
-        },
     }
 }
 

@@ -576,3 +576,26 @@ fn safe_command(k: u64) -> Command {
         ..Default::default()
     }
 }
+
+/// The operating point at the plant's static equilibrium, where a run starts: nothing moves, the
+/// middle loop holds the piston where the load is held, the inner loop holds the leakage current.
+pub fn equilibrium_operating_point(plant: &ahc_plant::Plant) -> OperatingPoint {
+    let eq = plant.equilibrium();
+    let y = plant.outputs(&eq);
+    OperatingPoint {
+        inputs: ControlInputs {
+            heave_m: 0.0,
+            heave_rate_m_s: 0.0,
+            heave_acc_m_s2: 0.0,
+            payout_m: y.payout_m,
+            winch_speed_rad_s: y.winch_speed_rad_s,
+            piston_m: y.piston_m,
+        },
+        rates: ControlInputs::default(),
+        outputs: ControlOutputs {
+            valve_a: plant.equilibrium_current_a(),
+            winch_speed_ref_rad_s: 0.0,
+            piston_ref_m: y.piston_m,
+        },
+    }
+}

@@ -65,7 +65,7 @@ pub fn rig(tag: &str) -> (Rig, Ports) {
 /// A controller node over `ports` holding `bank` (the first active, primed at the plant's
 /// equilibrium), with the run file's default staleness rule and no schedule.
 pub fn node(bank: Vec<Controller>, plant: &Plant, ports: Ports) -> rt_controller::ControllerNode {
-    let start = ahc_sim::equilibrium_operating_point(plant);
+    let start = ahc_task::equilibrium_operating_point(plant);
     let cfg = rt_controller::TaskConfig {
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
         rope_ratio: plant.rope_ratio(),

@@ -1,0 +1,396 @@
+//! What a run records, in one place for `ahc sim` and the group's monitor: the [`TraceRow`] of a
+//! tick, and the [`Recorder`] that turns rows into the run's [`Summary`].
+//!
+//! Frame and signs as in `ahc-plant`: heave and load positive up, payout positive down (paid
+//! out), winch speed positive hauling in. `heave_m` is the ship's *true* heave wherever it is
+//! known (simulation, a modelled unit, a replayed record); `heave_measured_m` is the heave the
+//! controller got. With a live unit there is no truth: both columns hold the measured heave and
+//! the summary says `truth_known: false`.
+
+use ahc_metrics::{
+    Compensation, CompensationAccumulator, EstimateAccumulator, EstimateStats, StepInfo, step_info,
+};
+use std::collections::VecDeque;
+
+/// One row of the trace, SI units.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TraceRow {
+    pub t_s: f64,
+    /// The ship's true heave, m.
+    pub heave_m: f64,
+    /// The heave the controller got (the estimate; the truth under ideal sensing), m.
+    pub heave_measured_m: f64,
+    /// Load position in the earth frame relative to its start, m: heave minus payout.
+    pub load_m: f64,
+    /// Payout (the compensating motion), m.
+    pub payout_m: f64,
+    pub piston_m: f64,
+    pub winch_speed_rad_s: f64,
+    pub pressure_pa: f64,
+    pub tension_n: f64,
+    pub valve_a: f64,
+    pub winch_speed_ref_rad_s: f64,
+    pub piston_ref_m: f64,
+    pub hydraulic_power_w: f64,
+}
+
+impl TraceRow {
+    pub const CSV_HEADER: &'static str = "t_s,heave_m,load_m,piston_m,winch_speed_rad_s,pressure_pa,tension_n,valve_a,payout_m,winch_speed_ref_rad_s,piston_ref_m,hydraulic_power_w,heave_measured_m";
+}
+
+/// The heave the controller got at a tick, with its rate and acceleration (m, m/s, m/s²): what the
+/// outer loop's prediction extrapolates.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MeasuredHeave {
+    pub heave_m: f64,
+    pub rate_m_s: f64,
+    pub acc_m_s2: f64,
+}
+
+/// Energy integrals of the plant at the end of the run, J.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Energy {
+    pub motor_j: f64,
+    pub recovered_j: f64,
+    pub dissipated_j: f64,
+}
+
+/// What a run measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Summary {
+    /// Against the true heave.
+    pub compensation: Compensation,
+    /// Against the heave the controller got (`None` when it got the truth: the same as the above).
+    pub compensation_measured: Option<Compensation>,
+    /// The heave estimate, and the heave predicted `predict_s` ahead, against the truth.
+    pub heave_estimate: Option<EstimateStats>,
+    pub heave_predicted: Option<EstimateStats>,
+    /// Ticks the controller spent in its safe state (valve neutral, brake).
+    pub safe_state_ticks: u64,
+    pub step: Option<StepInfo>,
+    /// Energy drawn from the network in motor mode, J.
+    pub energy_motor_j: f64,
+    /// Energy returned to the network in pump mode, J.
+    pub energy_recovered_j: f64,
+    /// Energy dissipated in the unit and the rope, J.
+    pub energy_dissipated_j: f64,
+    pub ticks: u64,
+    /// Largest |valve current| commanded, A, and the fraction of ticks at the limit.
+    pub valve_peak_a: f64,
+    pub valve_saturated_fraction: f64,
+}
+
+/// How a run is scored.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecorderConfig {
+    /// Scoring starts here, s (start-up excluded).
+    pub eval_start_s: f64,
+    /// Control period, s.
+    pub tick_s: f64,
+    /// The heave the controller gets is not the truth (a modelled unit, a replayed record): score
+    /// against both, and score the estimate.
+    pub measured_apart: bool,
+    /// The prediction horizon of the controller active at the start, s (0: none).
+    pub predict_s: f64,
+    /// A step scenario's step time, s: keep the payout for the step-response figures.
+    pub step_at_s: Option<f64>,
+    /// The valve's rated current, A (saturation counted at it).
+    pub i_max_a: f64,
+    /// Rows expected (capacity of the step trace).
+    pub ticks: u64,
+}
+
+/// The heave the outer loop predicts `predict_s` ahead (the same extrapolation,
+/// `Reference::predicted`), scored against the truth when the truth reaches that time.
+struct Predicted {
+    acc: EstimateAccumulator,
+    /// Predictions made in the last `horizon` ticks, oldest first.
+    pending: VecDeque<f64>,
+    predict_s: f64,
+    horizon: usize,
+}
+
+impl Predicted {
+    fn push(&mut self, t_s: f64, truth_m: f64, measured: &MeasuredHeave) {
+        let r = ahc_control::Reference {
+            r: measured.heave_m,
+            r_dot: measured.rate_m_s,
+            r_ddot: measured.acc_m_s2,
+        };
+        self.pending.push_back(r.predicted(self.predict_s).r);
+        if self.pending.len() > self.horizon
+            && let Some(p) = self.pending.pop_front()
+        {
+            self.acc.push(t_s, truth_m, p);
+        }
+    }
+}
+
+/// The run's figures, accumulated row by row. Everything is allocated in [`Recorder::new`].
+pub struct Recorder {
+    truth: CompensationAccumulator,
+    measured: Option<CompensationAccumulator>,
+    estimate: Option<EstimateAccumulator>,
+    predicted: Option<Predicted>,
+    step_trace: Option<(Vec<f64>, Vec<f64>)>,
+    step_at_s: Option<f64>,
+    valve_peak_a: f64,
+    saturated: u64,
+    safe_ticks: u64,
+    rows: u64,
+    i_max: f64,
+}
+
+impl Recorder {
+    pub fn new(cfg: &RecorderConfig) -> Self {
+        let e0 = cfg.eval_start_s;
+        let apart = cfg.measured_apart;
+        let horizon = (cfg.predict_s / cfg.tick_s).round() as usize;
+        let n = cfg.ticks as usize;
+        Self {
+            truth: CompensationAccumulator::new(e0),
+            measured: apart.then(|| CompensationAccumulator::new(e0)),
+            estimate: apart.then(|| EstimateAccumulator::new(e0, cfg.tick_s)),
+            predicted: (apart && horizon > 0).then(|| Predicted {
+                acc: EstimateAccumulator::new(e0, cfg.tick_s),
+                pending: VecDeque::with_capacity(horizon + 1),
+                predict_s: cfg.predict_s,
+                horizon,
+            }),
+            step_trace: cfg
+                .step_at_s
+                .map(|_| (Vec::with_capacity(n), Vec::with_capacity(n))),
+            step_at_s: cfg.step_at_s,
+            valve_peak_a: 0.0,
+            saturated: 0,
+            safe_ticks: 0,
+            rows: 0,
+            i_max: cfg.i_max_a,
+        }
+    }
+
+    /// One tick's row, the heave the controller got (for the prediction's score) and whether
+    /// the controller was in its safe state.
+    pub fn push(&mut self, row: &TraceRow, measured: &MeasuredHeave, safe: bool) {
+        self.truth.push(row.t_s, row.heave_m, row.load_m);
+        if let Some(m) = &mut self.measured {
+            m.push(
+                row.t_s,
+                row.heave_measured_m,
+                row.heave_measured_m - row.payout_m,
+            );
+        }
+        if let Some(e) = &mut self.estimate {
+            e.push(row.t_s, row.heave_m, row.heave_measured_m);
+        }
+        if let Some(p) = &mut self.predicted {
+            p.push(row.t_s, row.heave_m, measured);
+        }
+        if let Some((t, p)) = &mut self.step_trace {
+            t.push(row.t_s);
+            p.push(row.payout_m);
+        }
+        self.valve_peak_a = self.valve_peak_a.max(row.valve_a.abs());
+        self.saturated += u64::from(row.valve_a.abs() >= self.i_max);
+        self.safe_ticks += u64::from(safe);
+        self.rows += 1;
+    }
+
+    /// The figures over the rows pushed, with the plant's energy integrals at the end.
+    pub fn finish(&self, energy: Energy, ticks: u64) -> Summary {
+        let step = match (&self.step_trace, self.step_at_s) {
+            (Some((t, p)), Some(at)) => step_info(t, p, at, 0.05),
+            _ => None,
+        };
+        Summary {
+            compensation: self.truth.finish(),
+            compensation_measured: self.measured.map(|m| m.finish()),
+            heave_estimate: self.estimate.as_ref().map(|e| e.finish()),
+            heave_predicted: self.predicted.as_ref().map(|p| p.acc.finish()),
+            safe_state_ticks: self.safe_ticks,
+            step,
+            energy_motor_j: energy.motor_j,
+            energy_recovered_j: energy.recovered_j,
+            energy_dissipated_j: energy.dissipated_j,
+            ticks,
+            valve_peak_a: self.valve_peak_a,
+            valve_saturated_fraction: self.saturated as f64 / ticks.max(1) as f64,
+        }
+    }
+}
+
+/// ζ and Δmax over the last [`Windows::SPAN`] seconds, one accumulator per second: the live
+/// figure of a run (the monitor's line, `summary.json`'s `group.windows`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Window {
+    /// End of the window, s.
+    pub t_end_s: f64,
+    /// Seconds in the window (fewer than `SPAN` at the start).
+    pub window_s: usize,
+    pub zeta: f64,
+    pub delta_max_m: f64,
+}
+
+/// Per-second sums of load² and heave² and the largest |load| of the last [`Windows::SPAN`]
+/// seconds.
+#[derive(Debug, Clone)]
+pub struct Windows {
+    seconds: VecDeque<(f64, f64, f64)>,
+    current: (f64, f64, f64),
+    ticks_per_s: u64,
+}
+
+impl Windows {
+    pub const SPAN: usize = 10;
+
+    pub fn new(tick_s: f64) -> Self {
+        Self {
+            seconds: VecDeque::with_capacity(Self::SPAN + 1),
+            current: (0.0, 0.0, 0.0),
+            ticks_per_s: (1.0 / tick_s).round() as u64,
+        }
+    }
+
+    /// Tick `k`'s heave and load position, m; at the end of every second, the window that ends
+    /// there.
+    pub fn push(&mut self, k: u64, heave_m: f64, load_m: f64) -> Option<Window> {
+        let c = &mut self.current;
+        c.0 += load_m * load_m;
+        c.1 += heave_m * heave_m;
+        c.2 = c.2.max(load_m.abs());
+        if !(k + 1).is_multiple_of(self.ticks_per_s) {
+            return None;
+        }
+        self.seconds.push_back(std::mem::take(c));
+        if self.seconds.len() > Self::SPAN {
+            self.seconds.pop_front();
+        }
+        let (l2, h2, mx) = self.seconds.iter().fold((0.0, 0.0, 0.0f64), |a, s| {
+            (a.0 + s.0, a.1 + s.1, a.2.max(s.2))
+        });
+        Some(Window {
+            t_end_s: (k + 1) as f64 / self.ticks_per_s as f64,
+            window_s: self.seconds.len(),
+            zeta: if h2 > 0.0 {
+                1.0 - (l2 / h2).sqrt()
+            } else {
+                f64::NAN
+            },
+            delta_max_m: mx,
+        })
+    }
+}
+
+/// ζ and Δmax of one controller's stretch of a run (between two changes).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SegmentScore {
+    pub controller: String,
+    pub from_s: f64,
+    pub to_s: f64,
+    /// `None` when the stretch lies before the evaluation start.
+    pub compensation: Option<Compensation>,
+}
+
+/// The run cut at every controller change, each stretch scored.
+#[derive(Debug, Clone)]
+pub struct Segments {
+    list: Vec<(u64, String, CompensationAccumulator)>,
+    eval_start_s: f64,
+}
+
+impl Segments {
+    pub fn new(eval_start_s: f64, first: &str) -> Self {
+        Self {
+            list: vec![(0, first.into(), CompensationAccumulator::new(eval_start_s))],
+            eval_start_s,
+        }
+    }
+
+    /// From tick `k` on, `controller` runs.
+    pub fn switch(&mut self, k: u64, controller: &str) {
+        let acc = CompensationAccumulator::new(self.eval_start_s);
+        self.list.push((k, controller.into(), acc));
+    }
+
+    pub fn push(&mut self, row: &TraceRow) {
+        if let Some(s) = self.list.last_mut() {
+            s.2.push(row.t_s, row.heave_m, row.load_m);
+        }
+    }
+
+    /// The scores, the last stretch ending at tick `end`.
+    pub fn finish(&self, end: u64, tick_s: f64) -> Vec<SegmentScore> {
+        let ends = self.list.iter().skip(1).map(|s| s.0).chain([end]);
+        self.list
+            .iter()
+            .zip(ends)
+            .map(|((start, name, acc), end)| {
+                let c = acc.finish();
+                SegmentScore {
+                    controller: name.clone(),
+                    from_s: *start as f64 * tick_s,
+                    to_s: end as f64 * tick_s,
+                    compensation: (c.samples > 0).then_some(c),
+                }
+            })
+            .collect()
+    }
+}
+
+/// The curves of the run's plot (true heave, the heave the controller got where it differs,
+/// payout, load), decimated in bounded memory over any run length: every `stride`-th tick, and at
+/// [`Plot::POINTS`] every other point is dropped and the stride doubled (a soak grew 30 MB an hour
+/// with unbounded curves).
+#[derive(Debug, Clone)]
+pub struct Plot {
+    pub heave: Vec<(f64, f64)>,
+    /// `Some` when the controller got a measured heave, not the truth.
+    pub measured: Option<Vec<(f64, f64)>>,
+    pub payout: Vec<(f64, f64)>,
+    pub load: Vec<(f64, f64)>,
+    stride: u64,
+}
+
+impl Plot {
+    /// Points per curve (a 10-minute run at every 10th tick).
+    pub const POINTS: usize = 60_000;
+
+    pub fn new(measured_apart: bool) -> Self {
+        let curve = || Vec::with_capacity(Self::POINTS);
+        Self {
+            heave: curve(),
+            measured: measured_apart.then(curve),
+            payout: curve(),
+            load: curve(),
+            stride: 10,
+        }
+    }
+
+    pub fn push(&mut self, k: u64, row: &TraceRow) {
+        if !k.is_multiple_of(self.stride) {
+            return;
+        }
+        self.heave.push((row.t_s, row.heave_m));
+        if let Some(m) = &mut self.measured {
+            m.push((row.t_s, row.heave_measured_m));
+        }
+        self.payout.push((row.t_s, row.payout_m));
+        self.load.push((row.t_s, row.load_m));
+        if self.heave.len() >= Self::POINTS {
+            let every_other = |v: &mut Vec<(f64, f64)>| {
+                let mut i = 0;
+                v.retain(|_| {
+                    i += 1;
+                    i % 2 == 1
+                });
+            };
+            for v in [&mut self.heave, &mut self.payout, &mut self.load] {
+                every_other(v);
+            }
+            if let Some(m) = &mut self.measured {
+                every_other(m);
+            }
+            self.stride *= 2;
+        }
+    }
+}

@@ -1,0 +1,442 @@
+//! The monitor's record of a run: each complete tick becomes a trace row, scored by the same
+//! [`ahc_record::Recorder`] as `ahc sim`, plus what only the group has (controller changes,
+//! the controller's timing, the heave signal's quality, safe-state and brake episodes).
+
+use crate::rows::{Streams, TickSamples};
+use crate::timing::Metric;
+use ahc_config::Mode;
+use ahc_msg::{ChangeKind, HeaveSample, Requester, Telemetry};
+use ahc_node::{Context, TICK_S};
+use ahc_record::{
+    Energy, MeasuredHeave, Plot, Recorder, RecorderConfig, Segments, TraceRow, Window, Windows,
+};
+use ahc_report::{EstimateJson, SummaryJson, TraceWriter, write_atomic};
+use anyhow::Result;
+use std::time::Duration;
+
+/// A controller change as the telemetry reports it.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Event {
+    pub tick: u64,
+    pub t_s: f64,
+    pub kind: &'static str,
+    pub from: String,
+    pub to: String,
+    pub requester: &'static str,
+    pub valve_bump_a: f64,
+}
+
+/// The controller's timing (realtime only): HDR histograms of each figure, and the count of
+/// wake-ups later than 500 µs.
+struct Timing {
+    /// wake_lateness, period, compute, sensor_to_actuator, heave_age, plant_age.
+    metrics: [Metric; 6],
+    over_500us: u64,
+}
+
+impl Timing {
+    fn new() -> Self {
+        Self {
+            metrics: [
+                Metric::new("wake_lateness"),
+                Metric::new("period"),
+                Metric::new("compute"),
+                Metric::new("sensor_to_actuator"),
+                Metric::new("heave_age"),
+                Metric::new("plant_age"),
+            ],
+            over_500us: 0,
+        }
+    }
+
+    fn push(&mut self, k: u64, t: &Telemetry, s2a_ns: u64) {
+        let m = &mut self.metrics;
+        m[0].record(t.wake_lateness_ns);
+        if t.period_ns > 0 {
+            m[1].record(t.period_ns);
+        }
+        m[2].record(t.compute_ns);
+        if s2a_ns > 0 {
+            m[3].record(s2a_ns);
+        }
+        m[4].record(t.heave_age_ns);
+        m[5].record(t.plant_age_ns);
+        self.over_500us += u64::from(t.wake_lateness_ns > 500_000);
+        if (k + 1).is_multiple_of(1000) {
+            let start = Duration::from_millis(k + 1 - 1000);
+            for m in m.iter_mut() {
+                m.close_interval(start, Duration::from_secs(1));
+            }
+        }
+    }
+
+    fn p99_us(&self) -> f64 {
+        self.metrics[0].total.value_at_quantile(0.99) as f64 / 1000.0
+    }
+
+    /// `summary.json`'s `timing`, and the `.hlog`/`.hgrm`/`.hdr` files of each figure.
+    fn finish(
+        &mut self,
+        k: u64,
+        tel: &Telemetry,
+        epoch0: f64,
+        ctx: &Context,
+    ) -> Result<serde_json::Value> {
+        let mut timing = serde_json::Map::new();
+        for m in &mut self.metrics {
+            m.close_interval(
+                Duration::from_millis(k - k % 1000),
+                Duration::from_millis(k % 1000 + 1),
+            );
+            write_atomic(&ctx.out.join(format!("{}.hlog", m.name)), &m.hlog(epoch0))?;
+            write_atomic(
+                &ctx.out.join(format!("{}.hgrm", m.name)),
+                m.hgrm().as_bytes(),
+            )?;
+            write_atomic(&ctx.out.join(format!("{}.hdr", m.name)), &m.hdr())?;
+            timing.insert(m.name.into(), m.json());
+        }
+        timing.insert("overruns".into(), tel.overruns.into());
+        timing.insert("wakeups_over_500us".into(), self.over_500us.into());
+        timing.insert("rt_flags".into(), rt_flags_json(tel.rt_flags));
+        Ok(serde_json::Value::Object(timing))
+    }
+}
+
+/// Ticks by heave quality (good, degraded, invalid), the first invalid one, the last usable one.
+#[derive(Default)]
+struct HeaveQuality {
+    ticks: [u64; 3],
+    first_invalid: Option<u64>,
+    last_usable: Option<u64>,
+    last: Option<HeaveSample>,
+}
+
+impl HeaveQuality {
+    fn push(&mut self, k: u64, h: &HeaveSample) {
+        let q = (h.quality as usize).min(2);
+        self.ticks[q] += 1;
+        if q == 2 {
+            self.first_invalid.get_or_insert(k);
+        } else {
+            self.last_usable = Some(k);
+        }
+        self.last = Some(*h);
+    }
+
+    fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "ticks_good": self.ticks[0],
+            "ticks_degraded": self.ticks[1],
+            "ticks_invalid": self.ticks[2],
+            "first_invalid_tick": self.first_invalid,
+            "last_usable_tick": self.last_usable,
+            "delay_s": self.last.map_or(0.0, |h| h.delay_s),
+            "telegrams_rejected": self.last.map_or(0, |h| h.rejected),
+        })
+    }
+}
+
+/// Everything the monitor accumulates over a run.
+pub struct GroupRecord {
+    trace: TraceWriter,
+    scores: Recorder,
+    segments: Segments,
+    /// Against the true heave, and (a measured heave apart) against the measured one.
+    windows: Windows,
+    windows_measured: Option<Windows>,
+    pub window_list: Vec<Window>,
+    plot: Plot,
+    timing: Option<Timing>,
+    heave: HeaveQuality,
+    pub events: Vec<Event>,
+    changes_seen: u64,
+    names: Vec<String>,
+    last_tel: Option<Telemetry>,
+    realtime: bool,
+}
+
+impl GroupRecord {
+    pub fn new(ctx: &Context) -> Result<Self> {
+        let run = &ctx.run;
+        let measured_apart = run.mru.is_some() || run.scenario.measurement.is_some();
+        let scoring = RecorderConfig {
+            eval_start_s: run.scenario.eval_start_s,
+            tick_s: TICK_S,
+            // A live unit has no truth: its one heave is scored once, as `zeta_measured`.
+            measured_apart: measured_apart && run.truth.is_some(),
+            predict_s: run.controller.controller.predict_s(),
+            step_at_s: run.scenario.step_at_s,
+            i_max_a: run.plant.params().i_max_a,
+            ticks: ctx.ticks,
+        };
+        let names: Vec<String> = run.bank.iter().map(|c| c.name.clone()).collect();
+        Ok(Self {
+            trace: TraceWriter::create(&ctx.out)?,
+            scores: Recorder::new(&scoring),
+            segments: Segments::new(run.scenario.eval_start_s, &run.controller.name),
+            windows: Windows::new(TICK_S),
+            windows_measured: scoring.measured_apart.then(|| Windows::new(TICK_S)),
+            window_list: Vec::new(),
+            plot: Plot::new(scoring.measured_apart),
+            timing: (ctx.mode == Mode::Realtime).then(Timing::new),
+            heave: HeaveQuality::default(),
+            events: Vec::new(),
+            changes_seen: 0,
+            names,
+            last_tel: None,
+            realtime: ctx.mode == Mode::Realtime,
+        })
+    }
+
+    fn name(&self, i: u32) -> String {
+        self.names
+            .get(i as usize)
+            .cloned()
+            .unwrap_or_else(|| format!("#{i}"))
+    }
+
+    /// Tick k: its trace row (the truth where the group has one), its scores and the rest.
+    pub fn push(&mut self, s: &TickSamples) -> Result<()> {
+        let (h, p, c, t) = (&s.heave, &s.plant, &s.command, &s.telemetry);
+        let heave_m = s.truth.map_or(h.heave_m, |x| x.heave_m);
+        let row = TraceRow {
+            t_s: s.k as f64 * TICK_S,
+            heave_m,
+            heave_measured_m: h.heave_m,
+            load_m: heave_m - p.payout_m,
+            payout_m: p.payout_m,
+            piston_m: p.piston_m,
+            winch_speed_rad_s: p.winch_speed_rad_s,
+            pressure_pa: p.pressure_pa,
+            tension_n: p.tension_n,
+            valve_a: c.valve_a,
+            winch_speed_ref_rad_s: c.winch_speed_ref_rad_s,
+            piston_ref_m: c.piston_ref_m,
+            hydraulic_power_w: p.hydraulic_power_w,
+        };
+        self.trace.row(&row)?;
+        let measured = MeasuredHeave {
+            heave_m: h.heave_m,
+            rate_m_s: h.heave_rate_m_s,
+            acc_m_s2: h.heave_acc_m_s2,
+        };
+        self.scores.push(&row, &measured, t.safe_state != 0);
+        self.heave.push(s.k, h);
+        self.see_change(s.k, t);
+        self.segments.push(&row);
+        self.plot.push(s.k, &row);
+        if let Some(tm) = &mut self.timing {
+            tm.push(s.k, t, s.s2a_ns);
+        }
+        let measured_window = self.windows_measured.as_mut().and_then(|w| {
+            w.push(
+                s.k,
+                row.heave_measured_m,
+                row.heave_measured_m - row.payout_m,
+            )
+        });
+        if let Some(w) = self.windows.push(s.k, row.heave_m, row.load_m) {
+            self.window_list.push(w);
+            if self.realtime {
+                self.print_line(&w, measured_window.as_ref(), t);
+            }
+        }
+        self.last_tel = Some(*t);
+        Ok(())
+    }
+
+    fn see_change(&mut self, k: u64, t: &Telemetry) {
+        if t.changes <= self.changes_seen {
+            return;
+        }
+        self.changes_seen = t.changes;
+        let retune = t.last_change_kind == ChangeKind::Retune as u32;
+        let to = if retune {
+            self.name(t.last_change_from)
+        } else {
+            self.name(t.active_controller)
+        };
+        self.events.push(Event {
+            tick: t.last_change_tick,
+            t_s: t.last_change_tick as f64 * TICK_S,
+            kind: if retune { "retune" } else { "switch" },
+            from: self.name(t.last_change_from),
+            to,
+            requester: if t.last_requester == Requester::Operator as u32 {
+                "operator"
+            } else {
+                "schedule"
+            },
+            valve_bump_a: t.last_bump_a,
+        });
+        self.segments.switch(k, &self.name(t.active_controller));
+    }
+
+    /// The live line, once a second (realtime).
+    fn print_line(&self, w: &Window, measured: Option<&Window>, t: &Telemetry) {
+        let measured = match measured {
+            Some(m) => format!("  (measured heave: ζ {:6.2} %)", 100.0 * m.zeta),
+            None => String::new(),
+        };
+        println!(
+            "t = {:5.0} s  ζ({} s) = {:6.2} %  Δmax({} s) = {:.4} m{measured}  controller: {}  lateness p99 {:.0} µs (run)  safe state: {}",
+            w.t_end_s,
+            w.window_s,
+            100.0 * w.zeta,
+            w.window_s,
+            w.delta_max_m,
+            self.name(t.active_controller),
+            self.timing.as_ref().map_or(0.0, Timing::p99_us),
+            if t.safe_state != 0 { "YES" } else { "no" }
+        );
+    }
+
+    pub fn flush(&mut self) -> Result<()> {
+        Ok(self.trace.flush()?)
+    }
+
+    /// Closes the trace and writes `summary.json`, the timing files and `plot.svg`. `k`: ticks
+    /// assembled (rows and missing rows), `group`: the group's own section, filled in here with
+    /// the record's parts.
+    pub fn finish(
+        mut self,
+        ctx: &Context,
+        streams: &Streams,
+        k: u64,
+        wall_s: f64,
+        epoch0: f64,
+        mut group: serde_json::Map<String, serde_json::Value>,
+    ) -> Result<SummaryJson> {
+        let run = &ctx.run;
+        self.trace.finish()?;
+        // The energy integrals at the end of the last recorded tick.
+        let end_plant = streams
+            .plant
+            .get(k)
+            .or(streams.plant.newest.and_then(|n| streams.plant.get(n)));
+        let energy = end_plant.map_or(Energy::default(), |p| Energy {
+            motor_j: p.energy_motor_j,
+            recovered_j: p.energy_pump_j,
+            dissipated_j: p.energy_diss_j,
+        });
+        let summary = self.scores.finish(energy, k);
+        let mut json = SummaryJson::new(
+            &run.scenario.name,
+            &run.controller.name,
+            k as f64 * TICK_S,
+            run.scenario.eval_start_s,
+            &summary,
+            wall_s,
+        );
+        if run.truth.is_none() {
+            json = json.without_truth();
+        }
+        if let Some(e) = &summary.heave_estimate {
+            let estimator = match (&run.mru, &run.scenario.measurement) {
+                (Some(m), _) => m.estimator.name(),
+                (None, Some(m)) => m.receiver.estimator.name(),
+                (None, None) => "none",
+            };
+            let predict_s = run.controller.controller.predict_s();
+            json.heave_estimate = Some(EstimateJson::new(
+                estimator,
+                e,
+                predict_s,
+                summary.heave_predicted.as_ref(),
+            ));
+        }
+        let tel = self.last_tel.unwrap_or_default();
+        if let Some(tm) = &mut self.timing {
+            json.timing = Some(tm.finish(k, &tel, epoch0, ctx)?);
+        }
+        let segments: Vec<serde_json::Value> = self
+            .segments
+            .finish(k, TICK_S)
+            .iter()
+            .map(|s| {
+                serde_json::json!({
+                    "controller": s.controller,
+                    "from_s": s.from_s,
+                    "to_s": s.to_s,
+                    "zeta": s.compensation.map(|c| c.zeta),
+                    "delta_max_m": s.compensation.map(|c| c.delta_max_m),
+                    "evaluated_samples": s.compensation.map_or(0, |c| c.samples),
+                })
+            })
+            .collect();
+        let windows: Vec<serde_json::Value> = self.window_list.iter().map(window_json).collect();
+        group.insert("windows".into(), windows.into());
+        group.insert("events".into(), serde_json::to_value(&self.events)?);
+        group.insert("segments".into(), segments.into());
+        group.insert("heave".into(), self.heave.json());
+        group.insert("stale_inputs".into(), tel.stale_inputs.into());
+        group.insert("rejected_nonfinite".into(), tel.rejected_nonfinite.into());
+        group.insert("rejected_absurd".into(), tel.rejected_absurd.into());
+        group.insert("rejected_time".into(), tel.rejected_time.into());
+        group.insert(
+            "plant_rejected_commands".into(),
+            end_plant.map_or(0, |p| p.rejected_commands).into(),
+        );
+        group.insert(
+            "plant_stale_commands".into(),
+            end_plant.map_or(0, |p| p.stale_commands).into(),
+        );
+        json.group = Some(serde_json::Value::Object(group));
+        json.write(&ctx.out)?;
+        write_plot(ctx, &json, streams, &self.plot, &self.events)?;
+        Ok(json)
+    }
+}
+
+/// `plot.svg`: the curves, the controller changes and the first brake marked.
+fn write_plot(
+    ctx: &Context,
+    json: &SummaryJson,
+    streams: &Streams,
+    plot: &Plot,
+    events: &[Event],
+) -> Result<()> {
+    let run = &ctx.run;
+    let title = format!(
+        "{} — {} ({}): ζ = {:.2} %, Δmax = {:.3} m{}",
+        run.scenario.name,
+        run.controller.name,
+        match ctx.mode {
+            Mode::Realtime => "ahc run, realtime",
+            Mode::Lockstep => "ahc run, lockstep",
+        },
+        100.0 * json.zeta.unwrap_or(json.zeta_measured),
+        json.delta_max_m.unwrap_or(json.delta_max_measured_m),
+        if json.truth_known {
+            ""
+        } else {
+            " (against the measured heave: no truth)"
+        }
+    );
+    let mut markers: Vec<(f64, String)> = events
+        .iter()
+        .map(|e| (e.t_s, format!("{} → {}", e.kind, e.to)))
+        .collect();
+    if let Some([Some(t), _]) = streams.brake.list.first() {
+        markers.push((*t as f64 * TICK_S, "plant brake".to_string()));
+    }
+    let svg = ahc_report::fig8_svg(&title, plot, run.scenario.eval_start_s, &markers);
+    write_atomic(&ctx.out.join("plot.svg"), svg.as_bytes())?;
+    Ok(())
+}
+
+pub fn window_json(w: &Window) -> serde_json::Value {
+    serde_json::json!({ "t_end_s": w.t_end_s, "window_s": w.window_s, "zeta": w.zeta, "delta_max_m": w.delta_max_m })
+}
+
+fn rt_flags_json(f: u32) -> serde_json::Value {
+    use ahc_msg::RtFlags;
+    serde_json::json!({
+        "affinity": f & RtFlags::AFFINITY != 0,
+        "sched_fifo": f & RtFlags::FIFO != 0,
+        "mlockall": f & RtFlags::MLOCKALL != 0,
+        "dma_latency": f & RtFlags::DMA_LATENCY != 0,
+        "timer_slack": f & RtFlags::TIMER_SLACK != 0,
+    })
+}

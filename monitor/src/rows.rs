@@ -1,0 +1,190 @@
+//! One row per tick out of the group's streams: each topic's samples land in a ring by tick, and
+//! tick k is complete once heave(k), plant(k), command(k), telemetry(k) (and truth(k), when the
+//! group has a truth) are all there.
+
+use ahc_ipc::{Sub, Topic};
+use ahc_msg::{HeaveSample, PlantSample, Telemetry, TruthSample, ValveCommand};
+use ahc_node::HasSeq;
+
+/// Ticks held per topic (4 s): rows are assembled long before a slot is reused.
+const RING: usize = 4096;
+/// Safe-state and brake episodes listed in the summary (the first ones; the count is separate).
+const MAX_EPISODES: usize = 100;
+
+/// Samples by tick.
+pub struct Ring<T> {
+    slots: Vec<Option<T>>,
+    pub newest: Option<u64>,
+    pub received: u64,
+}
+
+impl<T: Copy + HasSeq + Topic> Ring<T> {
+    fn new() -> Self {
+        Self {
+            slots: vec![None; RING],
+            newest: None,
+            received: 0,
+        }
+    }
+
+    fn put(&mut self, v: T) {
+        let s = v.seq();
+        self.slots[(s as usize) % RING] = Some(v);
+        self.newest = Some(self.newest.map_or(s, |n| n.max(s)));
+        self.received += 1;
+    }
+
+    pub fn get(&self, k: u64) -> Option<T> {
+        self.slots[(k as usize) % RING].filter(|v| v.seq() == k)
+    }
+
+    /// Takes every sample waiting on `sub`, each also shown to `see` (in arrival order).
+    fn drain(&mut self, sub: &Sub<T>, mut see: impl FnMut(&T)) -> bool {
+        let mut any = false;
+        while let Some(v) = ahc_ipc::next(sub) {
+            see(&v);
+            self.put(v);
+            any = true;
+        }
+        any
+    }
+}
+
+/// On/off episodes of a flag carried by every sample of a topic (the controller's safe state, the
+/// plant's brake): `[first tick on, first tick off again]`, the first [`MAX_EPISODES`] of them.
+#[derive(Default)]
+pub struct Episodes {
+    pub list: Vec<[Option<u64>; 2]>,
+    on: bool,
+    pub count: u64,
+}
+
+impl Episodes {
+    fn see(&mut self, on: bool, seq: u64) {
+        if on && !self.on {
+            self.count += 1;
+            if self.list.len() < MAX_EPISODES {
+                self.list.push([Some(seq), None]);
+            }
+        } else if !on
+            && self.on
+            && let Some(e) = self.list.last_mut()
+            && e[1].is_none()
+        {
+            e[1] = Some(seq);
+        }
+        self.on = on;
+    }
+}
+
+/// The monitor's subscriptions.
+pub struct Subs {
+    pub heave: Sub<HeaveSample>,
+    pub truth: Option<Sub<TruthSample>>,
+    pub plant: Sub<PlantSample>,
+    pub command: Sub<ValveCommand>,
+    pub telemetry: Sub<Telemetry>,
+}
+
+/// Everything of tick k.
+#[derive(Debug, Clone, Copy)]
+pub struct TickSamples {
+    pub k: u64,
+    pub heave: HeaveSample,
+    pub truth: Option<TruthSample>,
+    pub plant: PlantSample,
+    pub command: ValveCommand,
+    pub telemetry: Telemetry,
+    /// Sensor-to-actuator latency of command(k), from plant(k+1) if it is there, ns (0: none).
+    pub s2a_ns: u64,
+}
+
+/// The rings of every topic, and the episodes seen on them.
+pub struct Streams {
+    pub heave: Ring<HeaveSample>,
+    pub truth: Option<Ring<TruthSample>>,
+    pub plant: Ring<PlantSample>,
+    pub command: Ring<ValveCommand>,
+    pub telemetry: Ring<Telemetry>,
+    pub safe: Episodes,
+    pub brake: Episodes,
+}
+
+impl Streams {
+    pub fn new(truth: bool) -> Self {
+        Self {
+            heave: Ring::new(),
+            truth: truth.then(Ring::new),
+            plant: Ring::new(),
+            command: Ring::new(),
+            telemetry: Ring::new(),
+            safe: Episodes::default(),
+            brake: Episodes::default(),
+        }
+    }
+
+    /// Takes what has arrived; true if anything did.
+    pub fn drain(&mut self, s: &Subs) -> bool {
+        let truth = match (&mut self.truth, &s.truth) {
+            (Some(r), Some(sub)) => r.drain(sub, |_| {}),
+            _ => false,
+        };
+        let brake = &mut self.brake;
+        let safe = &mut self.safe;
+        self.heave.drain(&s.heave, |_| {})
+            | truth
+            | self
+                .plant
+                .drain(&s.plant, |p| brake.see(p.brake != 0, p.seq))
+            | self.command.drain(&s.command, |_| {})
+            | self
+                .telemetry
+                .drain(&s.telemetry, |t| safe.see(t.safe_state != 0, t.seq))
+    }
+
+    /// Tick k, if every sample of it is there.
+    pub fn row(&self, k: u64) -> Option<TickSamples> {
+        let truth = match &self.truth {
+            Some(r) => Some(r.get(k)?),
+            None => None,
+        };
+        Some(TickSamples {
+            k,
+            heave: self.heave.get(k)?,
+            truth,
+            plant: self.plant.get(k)?,
+            command: self.command.get(k)?,
+            telemetry: self.telemetry.get(k)?,
+            s2a_ns: self.plant.get(k + 1).map_or(0, |p| p.s2a_ns),
+        })
+    }
+
+    /// The newest tick the feeder or the plant has published.
+    pub fn newest(&self) -> Option<u64> {
+        [self.heave.newest, self.plant.newest]
+            .into_iter()
+            .flatten()
+            .max()
+    }
+
+    /// The newest tick of each topic, and how many samples each has delivered.
+    pub fn last_seq_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "heave": self.heave.newest,
+            "truth": self.truth.as_ref().and_then(|r| r.newest),
+            "plant": self.plant.newest,
+            "command": self.command.newest,
+            "telemetry": self.telemetry.newest,
+        })
+    }
+
+    pub fn received_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "heave": self.heave.received,
+            "truth": self.truth.as_ref().map(|r| r.received),
+            "plant": self.plant.received,
+            "command": self.command.received,
+            "telemetry": self.telemetry.received,
+        })
+    }
+}
