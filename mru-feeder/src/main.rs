@@ -250,8 +250,16 @@ fn start_unit(
         ahc_config::MruSource::File { .. } => None,
         _ => open_log(ctx, t0, &describe_source(&cfg.source)),
     };
-    let m = mru::MruHeave::start(cfg, t0, ctx.stop.clone(), launcher_stop.clone(), log)
-        .context("starting the MRU source")?;
+    let rt_core = ctx.run.peers_rt.core;
+    let m = mru::MruHeave::start(
+        cfg,
+        t0,
+        ctx.stop.clone(),
+        launcher_stop.clone(),
+        log,
+        rt_core,
+    )
+    .context("starting the MRU source")?;
     ctx.say(format!(
         "heave from {}; {}; invalid after {} s without a telegram; {}",
         describe_source(&cfg.source),

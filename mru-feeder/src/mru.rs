@@ -65,6 +65,7 @@ impl MruHeave {
         stop: ahc_rt::StopFlag,
         launcher_stop: Arc<AtomicBool>,
         log: Option<TelegramLog<std::fs::File>>,
+        rt_core: Option<usize>,
     ) -> std::io::Result<Self> {
         let counters = Arc::new(Counters::new());
         let estimator = Estimator::new(&cfg.estimator);
@@ -88,7 +89,10 @@ impl MruHeave {
                 let q = quit.clone();
                 let h = std::thread::Builder::new()
                     .name("mru-udp".into())
-                    .spawn(move || receive_udp(sock, t0_ns, receiver, tx, stop, q))?;
+                    .spawn(move || {
+                        demote("mru-udp", rt_core);
+                        receive_udp(sock, t0_ns, receiver, tx, stop, q)
+                    })?;
                 thread = Some((h, quit));
                 Feed::Live { rx, estimator }
             }
@@ -96,7 +100,10 @@ impl MruHeave {
                 let (tx, rx) = rtrb::RingBuffer::new(QUEUE);
                 std::thread::Builder::new()
                     .name("mru-stdin".into())
-                    .spawn(move || receive_stdin(t0_ns, receiver, tx, launcher_stop))?;
+                    .spawn(move || {
+                        demote("mru-stdin", rt_core);
+                        receive_stdin(t0_ns, receiver, tx, launcher_stop)
+                    })?;
                 Feed::Live { rx, estimator }
             }
         };
@@ -144,6 +151,14 @@ impl MruHeave {
             quit.store(true, Relaxed);
             let _ = h.join();
         }
+    }
+}
+
+/// A receiver runs at SCHED_OTHER off the feeder's core: a flood of datagrams must not delay
+/// the 1 kHz loop (it would inherit the feeder's SCHED_FIFO and pinning).
+fn demote(name: &str, rt_core: Option<usize>) {
+    if let Err(e) = ahc_rt::demote_current_thread(rt_core) {
+        eprintln!("mru-feeder: the {name} thread stays real-time: {e}");
     }
 }
 
@@ -283,6 +298,7 @@ pub fn report(
     done: Arc<AtomicBool>,
 ) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
+        demote("report", None);
         let mut last = counters.snapshot();
         let mut last_full = 0;
         let mut last_q = u32::MAX;
@@ -396,11 +412,13 @@ mod tests {
         let c = Arc::new(Counters::new());
         let mut i = intake(&cfg(ahc_mru::signal::Format::Auto), c.clone());
         let good = ahc_mru::format_psxn23(0.0, 0.0, 0.0, 0.10);
-        // The first telegram waits for a second that agrees (counted as unconfirmed).
+        // The first telegrams wait until three agree (counted as unconfirmed).
+        assert_eq!(i.line(-0.10, good.as_bytes()), None);
         assert_eq!(i.line(-0.05, good.as_bytes()), None);
         let f = i.line(0.00, good.as_bytes()).unwrap();
         assert!((f.heave_m + 0.20).abs() < 1e-12 && !f.degraded);
         let cases: [(f64, String, Reject); 8] = [
+            (0.0005, good.clone(), Reject::Duplicate),
             (
                 0.05,
                 "$PSXN,23,0.00,0.00,0.00,-0.10*00".into(),
@@ -410,7 +428,6 @@ mod tests {
             (0.15, nmea("PSXN,23,0,0,0,NaN"), Reject::NotFinite),
             (0.20, nmea("PSXN,23,0,0,0,70.0"), Reject::OutOfRange),
             (0.25, nmea("PSXN,23,0,0,0,-1.5"), Reject::Outlier),
-            (0.0005, good.clone(), Reject::Duplicate),
             (0.051, "x".repeat(600), Reject::Oversized),
             (0.30, ":000064 -0003X 0007 -0056".into(), Reject::Malformed),
         ];
@@ -446,9 +463,9 @@ mod tests {
         assert_eq!(n[Reject::Malformed.index()], 2);
         assert_eq!(n[Reject::Duplicate.index()], 2);
         assert_eq!(c.accepted.load(Relaxed), 2);
-        assert_eq!(n[Reject::Unconfirmed.index()], 1);
-        assert_eq!(c.total(), 13);
-        assert!(totals(&c).contains("2 telegrams accepted, 13 dropped"));
+        assert_eq!(n[Reject::Unconfirmed.index()], 2);
+        assert_eq!(c.total(), 14);
+        assert!(totals(&c).contains("2 telegrams accepted, 14 dropped"));
     }
 
     #[test]

@@ -84,11 +84,22 @@ fn main() -> Result<()> {
             .iter()
             .map(|c| (c.name.clone(), c.description.clone()))
             .collect();
-        let refused = ctx.run.bank_refused.clone();
+        let service = ControlService {
+            names,
+            refused: ctx.run.bank_refused.clone(),
+            mirror: bank,
+            envelope: ctx.run.task_config().envelope,
+        };
+        let rt_core = ctx.run.controller_rt.core;
         std::thread::Builder::new()
             .name("control".into())
             .spawn(move || {
-                if let Err(e) = serve_control(&prefix, names, refused, bank, end, &shared, &stop) {
+                // Requests are served at SCHED_OTHER off the real-time core: a loop of them must
+                // not delay the 1 kHz thread (it inherited FIFO 80 and the pinning).
+                if let Err(e) = ahc_rt::demote_current_thread(rt_core) {
+                    eprintln!("rt-controller: the control thread stays real-time: {e}");
+                }
+                if let Err(e) = serve_control(&prefix, service, end, &shared, &stop) {
                     eprintln!("rt-controller: control service stopped: {e}");
                 }
             })?
@@ -160,16 +171,58 @@ fn main() -> Result<()> {
     Ok(())
 }
 
+/// At most `per_s` requests in any one-second window (a fixed window, restarted by the first
+/// request after it ends): an operator types a few a second, a script in a loop is held off.
+struct RateLimit {
+    per_s: u32,
+    window: Option<(Instant, u32)>,
+}
+
+impl RateLimit {
+    fn new(per_s: u32) -> Self {
+        Self {
+            per_s,
+            window: None,
+        }
+    }
+
+    fn admit(&mut self, now: Instant) -> bool {
+        match &mut self.window {
+            Some((start, n)) if now.duration_since(*start) < Duration::from_secs(1) => {
+                *n += 1;
+                *n <= self.per_s
+            }
+            w => {
+                *w = Some((now, 1));
+                true
+            }
+        }
+    }
+}
+
+/// What the control service knows: the bank (names, descriptions, a mirror of the controllers to
+/// retune from), the controllers refused at load, and the plant's envelope a retune must keep.
+struct ControlService {
+    names: Vec<(String, String)>,
+    refused: Vec<(String, String)>,
+    mirror: Vec<Controller>,
+    envelope: ahc_task::Envelope,
+}
+
 /// The control service: runs on an ordinary thread; everything that allocates or can fail is here.
 fn serve_control(
     prefix: &str,
-    names: Vec<(String, String)>,
-    refused: Vec<(String, String)>,
-    mut mirror: Vec<Controller>,
+    service: ControlService,
     mut end: ControlEnd,
     shared: &Shared,
     stop: &AtomicBool,
 ) -> Result<()> {
+    let ControlService {
+        names,
+        refused,
+        mut mirror,
+        envelope,
+    } = service;
     let group = Group::join(prefix, "rt-controller-control")?;
     let svc = group.control()?;
     let server = svc
@@ -177,6 +230,7 @@ fn serve_control(
         .create()
         .map_err(|e| anyhow::anyhow!("{e:?}"))?;
     let mut next_id = 1u64;
+    let mut rate = RateLimit::new(100);
     let tick = || shared.tick.load(Ordering::Relaxed);
     while !stop.load(Ordering::Relaxed) {
         // Replaced controllers are dropped here, never on the real-time thread.
@@ -187,6 +241,15 @@ fn serve_control(
             let reply = |accepted: bool, last: bool, tick: u64, text: &str| {
                 let _ = req.send_copy(CtlResponse::new(accepted, last, tick, text));
             };
+            if !rate.admit(Instant::now()) {
+                reply(
+                    false,
+                    true,
+                    tick(),
+                    "refused: more than 100 requests a second",
+                );
+                continue;
+            }
             let known = names
                 .iter()
                 .map(|n| n.0.as_str())
@@ -265,10 +328,18 @@ fn serve_control(
                         None
                     } else {
                         let path = arg.split_once('.').map_or("", |(_, p)| p);
-                        match mirror[target].with_param(path, r.value) {
+                        let checked = mirror[target]
+                            .with_param(path, r.value)
+                            .map_err(|e| format!("{name}.{e}"));
+                        match checked.and_then(|c| {
+                            envelope
+                                .admits(&c)
+                                .map(|()| c)
+                                .map_err(|e| format!("{name}: {e}"))
+                        }) {
                             Ok(c) => Some(c),
                             Err(e) => {
-                                reply(false, true, tick(), &format!("refused: {name}.{e}"));
+                                reply(false, true, tick(), &format!("refused: {e}"));
                                 continue;
                             }
                         }

@@ -22,7 +22,9 @@ pub enum CtlCmd {
     Status,
     /// Switch to another controller of the bank, bumplessly, at the next tick.
     Switch { name: String },
-    /// Retune one parameter: `ahc ctl set adrc.outer.h1 0.15` (validated before it is applied).
+    /// Retune one parameter: `ahc ctl set adrc.outer.h1 0.15` (validated before it is applied;
+    /// negative values are values, not options: `ahc ctl set pid-overshoot.outer.kff -1`).
+    #[command(allow_negative_numbers = true)]
     Set { path: String, value: f64 },
 }
 
@@ -51,6 +53,18 @@ pub fn main(args: CtlArgs) -> Result<()> {
         .client_builder()
         .create()
         .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let arg = match &args.cmd {
+        CtlCmd::Switch { name } => name.as_str(),
+        CtlCmd::Set { path, .. } => path.as_str(),
+        _ => "",
+    };
+    if arg.len() > ahc_msg::CTL_TEXT {
+        bail!(
+            "'{arg}' is {} bytes long; a request carries at most {} (no controller has such a name)",
+            arg.len(),
+            ahc_msg::CTL_TEXT
+        );
+    }
     let req = match &args.cmd {
         CtlCmd::List => CtlRequest::new(CtlOp::List, "", 0.0),
         CtlCmd::Status => CtlRequest::new(CtlOp::Status, "", 0.0),

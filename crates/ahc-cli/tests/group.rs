@@ -600,9 +600,10 @@ fn mru_sim_over_udp_drives_the_group_and_its_loss_brings_the_safe_state() {
     let first = &eps[0];
     let first_sent = (offset_s * 1000.0) as u64;
     assert!(first[0].as_u64().unwrap() <= 5, "{eps:?}");
+    // Acquired on the third telegram that agrees (100 ms at 20 Hz), a few ticks of slack.
     let released = first[1].as_u64().unwrap();
     assert!(
-        released >= first_sent && released <= first_sent + 100,
+        released >= first_sent + 100 && released <= first_sent + 150,
         "brake released at tick {released}, first telegram at {first_sent}"
     );
     replay_of_the_mru_log_gives_the_same_estimate(&dir, &out, &scen);
@@ -631,18 +632,18 @@ fn seapath_record_replayed_through_the_mru_chain() {
         run_ok(&run, &out);
         let s = json(&out.join("summary.json"));
         let g = &s["group"];
-        // Nothing dropped but the first telegram, held back until the second (1 s later in
-        // this log) agreed with it; until then the heave is invalid and the winch braked.
+        // Nothing dropped but the first two telegrams, held back until the third (2 s later in
+        // this log) agreed with them; until then the heave is invalid and the winch braked.
         let m = json(&out.join("mru.json"));
-        assert_eq!(m["dropped"], 1, "{name}: {m}");
-        assert_eq!(m["dropped_by_kind"]["unconfirmed"], 1, "{name}: {m}");
+        assert_eq!(m["dropped"], 2, "{name}: {m}");
+        assert_eq!(m["dropped_by_kind"]["unconfirmed"], 2, "{name}: {m}");
         assert!(
-            g["heave"]["ticks_invalid"].as_u64().unwrap() <= 1100,
+            g["heave"]["ticks_invalid"].as_u64().unwrap() <= 2100,
             "{name}: {g}"
         );
         let eps = g["controller_safe_state_episodes"].as_array().unwrap();
         assert!(
-            eps.len() == 1 && eps[0][0].as_u64() <= Some(3) && eps[0][1].as_u64() <= Some(1100),
+            eps.len() == 1 && eps[0][0].as_u64() <= Some(3) && eps[0][1].as_u64() <= Some(2100),
             "{name}: only the acquisition's safe state: {eps:?}"
         );
         // The record is the truth: the run is scored against it, not against what the

@@ -585,10 +585,7 @@ impl RunConfig {
 
     /// The controller task's settings for this run's plant.
     pub fn task_config(&self) -> ahc_task::TaskConfig {
-        ahc_task::TaskConfig {
-            stale_ticks: u64::from(self.stale_ticks),
-            rope_ratio: self.plant.rope_ratio(),
-        }
+        ahc_task::TaskConfig::for_plant(&self.plant, u64::from(self.stale_ticks))
     }
 
     /// The policy for process `name`.
@@ -693,10 +690,16 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
             "an open-loop bump scenario has no controller to run; use `ahc sim`",
         ));
     }
+    let plant = load_plant(&dir.root.join(&r.plant))?;
+    // Nothing a controller says may exceed the plant's limits (the task cuts to them as well).
+    let envelope = ahc_task::Envelope::for_plant(plant.params());
     let controller = load_controller(
         &here(dir.resolve("controllers", &r.controller)?),
         StabilityPolicy::Refuse,
     )?;
+    envelope
+        .admits(&controller.controller)
+        .map_err(|e| invalid(file, "controller", format!("{}: {e}", controller.name)))?;
     if (controller.controller.period_s() - tick_s).abs() > 1e-12 {
         return Err(invalid(
             file,
@@ -731,7 +734,10 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
                     c.controller.period_s()
                 ),
             )),
-            Ok(c) => bank.push(c),
+            Ok(c) => match envelope.admits(&c.controller) {
+                Ok(()) => bank.push(c),
+                Err(e) => bank_refused.push((c.name, e.to_string())),
+            },
             Err(e) => bank_refused.push((stem.to_string(), e.to_string())),
         }
     }
@@ -795,6 +801,9 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
                 let new = current[target]
                     .with_param(param, value)
                     .map_err(|e| invalid(file, key("set"), e.to_string()))?;
+                envelope
+                    .admits(&new)
+                    .map_err(|e| invalid(file, key("set"), e.to_string()))?;
                 current[target] = new.clone();
                 ScheduledChange {
                     tick,
@@ -813,7 +822,6 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
         };
         schedule.push(ch);
     }
-    let plant = load_plant(&dir.root.join(&r.plant))?;
     if r.stale_ticks == 0 {
         return Err(invalid(file, "stale_ticks", "must be at least 1"));
     }

@@ -2,7 +2,9 @@
 //! (eq. 15), nonlinear state error feedback (eq. 19) and disturbance compensation (eq. 20).
 
 use crate::han::{Fal, fhan};
-use crate::{Loop, ParamError, Reference, Shaping, check_finite, check_positive};
+use crate::{
+    ADRC_DOMAINS, Loop, ParamError, Reference, Shaping, check_domain, check_finite, check_positive,
+};
 
 /// Which of the two forms of eq. 20 closes the loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -95,6 +97,9 @@ impl AdrcConfig {
         }
         for (name, v) in fields {
             check_positive(name, v)?;
+        }
+        for (name, v) in fields {
+            check_domain(&ADRC_DOMAINS, name, v)?;
         }
         self.shaping.check("ff", 1.0)?;
         for (name, v) in [("alpha1", self.alpha1), ("alpha2", self.alpha2)] {

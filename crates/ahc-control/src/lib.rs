@@ -82,6 +82,151 @@ pub(crate) fn check_non_negative(name: &'static str, v: f64) -> Result<(), Param
     }
 }
 
+/// The domain of a tuning parameter: the orders of magnitude a physical tuning of any of the three
+/// loops can have (the shipped controllers, the paper's Table 3 included, lie well inside). Outside
+/// it a value is a typing error or an attack (`h1 = 1e308`, `kp = 1e-320`), refused at load and at
+/// retune. Sign and finiteness are checked first; these are the magnitudes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Domain {
+    pub name: &'static str,
+    pub min: f64,
+    pub max: f64,
+    /// For the error message and the README's table.
+    pub range: &'static str,
+}
+
+/// ADRC (per loop; `alpha1`/`alpha2` are also ≤ 1, `limit` is bounded by the plant's envelope).
+pub const ADRC_DOMAINS: [Domain; 12] = [
+    Domain {
+        name: "h",
+        min: 1e-5,
+        max: 1.0,
+        range: "[1e-5, 1] s",
+    },
+    Domain {
+        name: "td_r",
+        min: 1e-3,
+        max: 1e10,
+        range: "[1e-3, 1e10]",
+    },
+    Domain {
+        name: "td_h0",
+        min: 1e-5,
+        max: 10.0,
+        range: "[1e-5, 10] s",
+    },
+    Domain {
+        name: "beta01",
+        min: 1e-6,
+        max: 1e13,
+        range: "[1e-6, 1e13]",
+    },
+    Domain {
+        name: "beta02",
+        min: 1e-6,
+        max: 1e13,
+        range: "[1e-6, 1e13]",
+    },
+    Domain {
+        name: "beta03",
+        min: 1e-6,
+        max: 1e13,
+        range: "[1e-6, 1e13]",
+    },
+    Domain {
+        name: "delta",
+        min: 1e-9,
+        max: 1e3,
+        range: "[1e-9, 1e3]",
+    },
+    Domain {
+        name: "b0",
+        min: 1e-9,
+        max: 1e12,
+        range: "[1e-9, 1e12]",
+    },
+    Domain {
+        name: "nlsef_r",
+        min: 1e-6,
+        max: 1e12,
+        range: "[1e-6, 1e12]",
+    },
+    Domain {
+        name: "h1",
+        min: 1e-5,
+        max: 10.0,
+        range: "[1e-5, 10] s",
+    },
+    Domain {
+        name: "c",
+        min: 1e-6,
+        max: 1e6,
+        range: "[1e-6, 1e6]",
+    },
+    Domain {
+        name: "limit",
+        min: 1e-12,
+        max: 1e6,
+        range: "(0, 1e6]",
+    },
+];
+
+/// PID (per loop; the gains may be 0: a P or PI loop).
+pub const PID_DOMAINS: [Domain; 6] = [
+    Domain {
+        name: "h",
+        min: 1e-5,
+        max: 1.0,
+        range: "[1e-5, 1] s",
+    },
+    Domain {
+        name: "kp",
+        min: 0.0,
+        max: 1e9,
+        range: "0 or up to 1e9",
+    },
+    Domain {
+        name: "ki",
+        min: 0.0,
+        max: 1e9,
+        range: "0 or up to 1e9",
+    },
+    Domain {
+        name: "kd",
+        min: 0.0,
+        max: 1e9,
+        range: "0 or up to 1e9",
+    },
+    Domain {
+        name: "tf",
+        min: 0.0,
+        max: 10.0,
+        range: "[0, 10] s",
+    },
+    Domain {
+        name: "limit",
+        min: 1e-12,
+        max: 1e6,
+        range: "(0, 1e6]",
+    },
+];
+
+/// `v` of the parameter `name` within its domain in `table` (a name not in it passes).
+pub(crate) fn check_domain(table: &[Domain], name: &'static str, v: f64) -> Result<(), ParamError> {
+    match table.iter().find(|d| d.name == name) {
+        // A gain of exactly 0 switches a term off; any other value must have a physical size.
+        Some(d) if v == 0.0 && d.min == 0.0 => Ok(()),
+        Some(d) if !(v >= d.min.max(f64::MIN_POSITIVE) && v <= d.max) => {
+            Err(ParamError::OutOfRange {
+                field: d.name,
+                value: v,
+                range: d.range,
+            })
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Names of the three loops, outermost first.
 pub const LOOP_NAMES: [&str; 3] = ["outer", "middle", "inner"];
 
@@ -409,6 +554,16 @@ impl Controller {
     /// the controller files; `eso_bandwidth` sets beta01..03 by eq. 18 with the fal correction),
     /// validated exactly as a loaded file is. Allocates nothing, but call it off the real-time path:
     /// validation computes eigenvalues.
+    /// Each loop's output limit: outer (winch speed set-point, rad/s), middle (piston set-point,
+    /// m), inner (valve current, A).
+    pub fn output_limits(&self) -> [f64; 3] {
+        let c = match self {
+            Self::Adrc(c) => c.map(|l| l.config().limit),
+            Self::Pid(c) => c.map(|l| l.config().limit),
+        };
+        [c.outer, c.middle, c.inner]
+    }
+
     pub fn with_param(&self, path: &str, value: f64) -> Result<Controller, RetuneError> {
         let (loop_name, param) = path
             .split_once('.')

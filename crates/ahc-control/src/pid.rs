@@ -2,7 +2,8 @@
 
 use crate::adrc::Prime;
 use crate::{
-    Loop, ParamError, Reference, Shaping, check_finite, check_non_negative, check_positive,
+    Loop, PID_DOMAINS, ParamError, Reference, Shaping, check_domain, check_finite,
+    check_non_negative, check_positive,
 };
 
 /// PID parameters. `e = r - y`; `u = kp e + ki ∫e dt - kd (filtered dy/dt)`, saturated to ±limit.
@@ -72,6 +73,16 @@ impl Pid {
             ("tf", cfg.tf),
         ] {
             check_non_negative(name, v)?;
+        }
+        for (name, v) in [
+            ("h", cfg.h),
+            ("kp", cfg.kp),
+            ("ki", cfg.ki),
+            ("kd", cfg.kd),
+            ("tf", cfg.tf),
+            ("limit", cfg.limit),
+        ] {
+            check_domain(&PID_DOMAINS, name, v)?;
         }
         Ok(Self { cfg })
     }

@@ -195,16 +195,26 @@ pub struct Validator {
     lim: Limits,
     /// Last accepted: time, raw heave, hash of its bytes.
     last: Option<(f64, f64, u64)>,
-    /// With no accepted reference: the telegram waiting for one that agrees with it.
-    candidate: Option<(f64, f64, u64)>,
+    /// The newest of a run of telegrams that agree with each other but are not accepted (yet):
+    /// at acquisition, the candidates; with a reference, outliers against it. With its count.
+    chain: Option<((f64, f64, u64), u32)>,
 }
 
 impl Validator {
+    /// Telegrams that must agree with each other before a signal is acquired (at the start, or
+    /// after `reacquire_s` without an accepted value): the third is the first accepted. Two
+    /// corrupted values that agree (two 49 m telegrams 60 ms apart) cannot capture it.
+    pub const CONFIRM: u32 = 3;
+    /// Outliers in a row that agree with each other and overrule the reference: the stream has
+    /// moved, the reference was wrong (a bad value that got through); the last of them is
+    /// accepted as the new one, instead of every good value after it being refused.
+    pub const OVERRULE: u32 = 3;
+
     pub fn new(lim: Limits) -> Self {
         Self {
             lim,
             last: None,
-            candidate: None,
+            chain: None,
         }
     }
 
@@ -212,11 +222,17 @@ impl Validator {
         self.lim.max_rate_m_s * dt + 0.5 * self.lim.max_acc_m_s2 * dt * dt + self.lim.margin_m
     }
 
+    /// Whether `h` at `t` agrees with `(t0, h0)` physically: a jump the vessel can make.
+    fn agrees(&self, (t0, h0, _): (f64, f64, u64), t: f64, h: f64) -> bool {
+        (h - h0).abs() <= self.bound(t - t0)
+    }
+
     /// Checks the raw value `heave_m` stamped `t_s`; `hash` identifies the telegram's bytes (see
     /// [`hash_bytes`]). On success it becomes the reference of the next check. With no reference
-    /// (the start, or `reacquire_s` without an accepted value) a telegram is held back as a
-    /// candidate until the next one agrees with it: a single corrupted first value (TSS1 has no
-    /// checksum) cannot become the reference that every good value after it is judged against.
+    /// (the start, or `reacquire_s` without an accepted value) telegrams are held back until
+    /// [`Validator::CONFIRM`] in a row agree; with one, [`Validator::OVERRULE`] agreeing outliers in
+    /// a row replace it. (TSS1 has no checksum: a corrupted value must not become the reference
+    /// every good value after it is judged against.)
     pub fn check(&mut self, t_s: f64, heave_m: f64, hash: u64) -> Result<(), Reject> {
         if !heave_m.is_finite() || !t_s.is_finite() {
             return Err(Reject::NotFinite);
@@ -224,38 +240,56 @@ impl Validator {
         if heave_m.abs() > MAX_HEAVE_M {
             return Err(Reject::OutOfRange);
         }
-        let reference = match (self.last, self.candidate) {
-            (Some(l), _) if t_s - l.0 < self.lim.reacquire_s || t_s < l.0 => Some(l),
-            (_, Some(c)) if t_s - c.0 < self.lim.reacquire_s || t_s < c.0 => Some(c),
-            _ => None,
-        };
-        let Some((t0, h0, hash0)) = reference else {
+        let live = |t0: f64| t_s - t0 < self.lim.reacquire_s || t_s < t0;
+        if self.last.is_some_and(|l| !live(l.0)) {
             self.last = None;
-            self.candidate = Some((t_s, heave_m, hash));
-            return Err(Reject::Unconfirmed);
+        }
+        if self.chain.is_some_and(|(c, _)| !live(c.0)) {
+            self.chain = None;
+        }
+        // Time order, duplicates and bursts against the newest telegram seen.
+        let newest = match (self.last, self.chain) {
+            (Some(l), Some((c, _))) => Some(if c.0 > l.0 { c } else { l }),
+            (l, c) => l.or(c.map(|c| c.0)),
         };
-        let dt = t_s - t0;
-        if dt < 0.0 {
-            return Err(Reject::TimeBackwards);
-        }
-        if dt < self.lim.min_interval_s {
-            return Err(if hash == hash0 {
-                Reject::Duplicate
-            } else {
-                Reject::Burst
-            });
-        }
-        if (heave_m - h0).abs() > self.bound(dt) {
-            if self.last.is_none() {
-                // The candidate and this one disagree: this one is the next candidate.
-                self.candidate = Some((t_s, heave_m, hash));
-                return Err(Reject::Unconfirmed);
+        if let Some((t0, _, hash0)) = newest {
+            let dt = t_s - t0;
+            if dt < 0.0 {
+                return Err(Reject::TimeBackwards);
             }
-            return Err(Reject::Outlier);
+            if dt < self.lim.min_interval_s {
+                return Err(if hash == hash0 {
+                    Reject::Duplicate
+                } else {
+                    Reject::Burst
+                });
+            }
         }
-        self.last = Some((t_s, heave_m, hash));
-        self.candidate = None;
-        Ok(())
+        let me = (t_s, heave_m, hash);
+        if let Some(l) = self.last
+            && self.agrees(l, t_s, heave_m)
+        {
+            self.last = Some(me);
+            self.chain = None;
+            return Ok(());
+        }
+        // Not (or no longer) agreeing with a reference: one more of a run that agrees, or a new run.
+        let n = match self.chain {
+            Some((c, n)) if self.agrees(c, t_s, heave_m) => n + 1,
+            _ => 1,
+        };
+        let (needed, why) = match self.last {
+            None => (Self::CONFIRM, Reject::Unconfirmed),
+            Some(_) => (Self::OVERRULE, Reject::Outlier),
+        };
+        if n >= needed {
+            self.last = Some(me);
+            self.chain = None;
+            Ok(())
+        } else {
+            self.chain = Some((me, n));
+            Err(why)
+        }
     }
 }
 

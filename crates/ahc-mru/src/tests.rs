@@ -277,7 +277,8 @@ mod signal {
         let mut v = Validator::new(limits());
         assert_eq!(v.check(0.0, f64::NAN, 1), Err(Reject::NotFinite));
         assert_eq!(v.check(0.0, 60.0, 1), Err(Reject::OutOfRange));
-        // The first value waits for a second that agrees with it.
+        // The first values wait until three in a row agree.
+        assert_eq!(v.check(0.90, 0.10, 7), Err(Reject::Unconfirmed));
         assert_eq!(v.check(0.95, 0.10, 0), Err(Reject::Unconfirmed));
         assert_eq!(v.check(1.0, 0.10, 1), Ok(()));
         assert_eq!(v.check(0.99, 0.10, 2), Err(Reject::TimeBackwards));
@@ -285,15 +286,38 @@ mod signal {
         assert_eq!(v.check(1.001, 0.11, 2), Err(Reject::Burst));
         // 50 ms later: 4 m/s · 0.05 + 9.81 · 0.05² / 2 + 0.03 = 0.242 m allowed.
         assert_eq!(v.check(1.05, 0.10 + 0.25, 3), Err(Reject::Outlier));
-        assert_eq!(v.check(1.05, 0.10 + 0.23, 3), Ok(()));
-        // A long gap: the next value starts afresh (unconfirmed until one agrees with it); a
-        // corrupted first value is replaced by the next, which the one after confirms.
+        assert_eq!(v.check(1.06, 0.10 + 0.23, 3), Ok(()));
+        // A long gap: the next values start afresh; a corrupted first value is replaced by the
+        // next, which two more confirm.
         assert_eq!(v.check(2.0, 9.0, 4), Err(Reject::Unconfirmed));
         assert_eq!(v.check(2.05, 5.0, 5), Err(Reject::Unconfirmed));
-        assert_eq!(v.check(2.10, 5.0, 5), Ok(()));
-        // The same bytes at a normal interval are a normal telegram (a still sea repeats itself).
+        assert_eq!(v.check(2.10, 5.0, 6), Err(Reject::Unconfirmed));
         assert_eq!(v.check(2.15, 5.0, 5), Ok(()));
+        // A stream that moved (a bad reference got through): three agreeing outliers overrule it.
+        assert_eq!(v.check(2.20, 1.0, 8), Err(Reject::Outlier));
+        assert_eq!(v.check(2.25, 1.0, 9), Err(Reject::Outlier));
+        assert_eq!(v.check(2.30, 1.0, 10), Ok(()));
+        assert_eq!(v.check(2.35, 1.0, 11), Ok(()));
+        // The same bytes at a normal interval are a normal telegram (a still sea repeats itself).
+        assert_eq!(v.check(2.40, 1.0, 11), Ok(()));
         assert_eq!(hash_bytes(b" abc\r\n"), hash_bytes(b"abc"));
+    }
+
+    /// Issue 15, item 1: two 49 m telegrams 60 ms apart at acquisition, then good ones: the bad
+    /// pair never becomes the reference, and the good ones are accepted from the third on.
+    #[test]
+    fn two_agreeing_bad_telegrams_cannot_capture_the_acquisition() {
+        let mut v = Validator::new(limits());
+        assert_eq!(v.check(0.00, 49.0, 1), Err(Reject::Unconfirmed));
+        assert_eq!(v.check(0.06, 49.0, 2), Err(Reject::Unconfirmed));
+        let mut accepted = Vec::new();
+        for i in 0..10 {
+            let t = 0.11 + 0.05 * i as f64;
+            if v.check(t, 0.30 + 0.001 * i as f64, 10 + i).is_ok() {
+                accepted.push(i);
+            }
+        }
+        assert_eq!(accepted, (2..10).collect::<Vec<_>>());
     }
 
     /// The published signal is the source delayed by `delay_s`: measured by the lag that best aligns

@@ -367,7 +367,11 @@ pub struct CtlResponse {
 impl CtlRequest {
     pub fn new(op: CtlOp, arg: &str, value: f64) -> Self {
         let mut a = [0u8; CTL_TEXT];
-        let n = arg.len().min(CTL_TEXT);
+        // Cut on a character boundary (`ahc ctl` refuses a longer argument before it gets here).
+        let mut n = arg.len().min(CTL_TEXT);
+        while !arg.is_char_boundary(n) {
+            n -= 1;
+        }
         a[..n].copy_from_slice(&arg.as_bytes()[..n]);
         Self {
             op: op as u32,

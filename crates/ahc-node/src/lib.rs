@@ -353,6 +353,8 @@ pub fn report_episodes(
 ) -> std::thread::JoinHandle<()> {
     use std::sync::atomic::Ordering::{Acquire, Relaxed};
     std::thread::spawn(move || {
+        // A reporter prints; it must not inherit the loop's SCHED_FIFO (and a blocked stdout).
+        let _ = ahc_rt::demote_current_thread(None);
         let (mut last, mut episodes) = (false, 0u32);
         while !done.load(Relaxed) {
             let now = e.on.load(Acquire);

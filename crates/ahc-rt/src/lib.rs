@@ -107,6 +107,42 @@ pub fn apply(cfg: &RtConfig) -> RtState {
     st
 }
 
+/// Makes the calling thread an ordinary one, off the real-time core: SCHED_OTHER, and allowed on
+/// every CPU but `rt_core`. For the threads a real-time process spawns for requests and
+/// receivers, which would otherwise inherit its SCHED_FIFO priority and its pinning, so that a
+/// flood of requests or datagrams could delay the 1 kHz loop. Says what failed, if anything.
+pub fn demote_current_thread(rt_core: Option<usize>) -> Result<(), String> {
+    use thread_priority::*;
+    set_thread_priority_and_policy(
+        thread_native_id(),
+        ThreadPriority::Crossplatform(
+            ThreadPriorityValue::try_from(0u8).map_err(|e| format!("{e:?}"))?,
+        ),
+        ThreadSchedulePolicy::Normal(NormalThreadSchedulePolicy::Other),
+    )
+    .map_err(|e| format!("SCHED_OTHER: {e:?}"))?;
+    let ids = core_affinity::get_core_ids().unwrap_or_default();
+    let others: Vec<usize> = ids
+        .iter()
+        .map(|c| c.id)
+        .filter(|&c| Some(c) != rt_core)
+        .collect();
+    if others.is_empty() {
+        return Ok(());
+    }
+    // SAFETY: a zeroed cpu_set_t is a valid empty set; CPU_SET and sched_setaffinity on it.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        for c in others {
+            libc::CPU_SET(c, &mut set);
+        }
+        if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
+            return Err(format!("affinity: {}", std::io::Error::last_os_error()));
+        }
+    }
+    Ok(())
+}
+
 /// CLOCK_MONOTONIC, ns.
 #[inline]
 pub fn now_ns() -> u64 {
@@ -210,7 +246,8 @@ impl Periodic {
     }
 }
 
-/// Set by SIGINT or SIGTERM; the loop checks it at each tick boundary (an atomic load, no syscall).
+/// Set by SIGINT, SIGTERM or SIGHUP (a closed terminal); the loop checks it at each tick boundary
+/// (an atomic load, no syscall).
 #[derive(Clone)]
 pub struct StopFlag(Arc<AtomicBool>);
 
@@ -219,6 +256,7 @@ impl StopFlag {
         let f = Arc::new(AtomicBool::new(false));
         signal_hook::flag::register(signal_hook::consts::SIGINT, f.clone())?;
         signal_hook::flag::register(signal_hook::consts::SIGTERM, f.clone())?;
+        signal_hook::flag::register(signal_hook::consts::SIGHUP, f.clone())?;
         Ok(Self(f))
     }
 

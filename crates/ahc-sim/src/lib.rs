@@ -270,10 +270,7 @@ impl Driver {
                 };
             }
         };
-        let cfg = TaskConfig {
-            stale_ticks: run.stale_ticks,
-            rope_ratio: run.plant.rope_ratio(),
-        };
+        let cfg = TaskConfig::for_plant(&run.plant, run.stale_ticks);
         let start = equilibrium_operating_point(&run.plant);
         Self::Task(Box::new(ControllerTask::new(bank, &start, cfg, schedule)))
     }

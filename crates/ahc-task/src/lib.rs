@@ -33,6 +33,42 @@ pub const TICK_NS: u64 = 1_000_000;
 /// for this long, brings the safe state.
 pub const DEFAULT_STALE_TICKS: u64 = 3;
 
+/// How long the controller takes to engage after its safe state, s. Resuming, the winch is where
+/// the brake held it, the load `offset` (heave − payout) off its reference; the outer loop's
+/// reference starts at the payout and reaches the heave along a quintic blend over this time,
+/// so that the controller engages with a smooth ramp from where the winch is, never a step (a
+/// heave that came back 0.7 m away after a loss of the MRU would otherwise be chased at full
+/// speed). Peak added rate 1.875·offset/ENGAGE_S: 0.44 m/s for a 0.7 m offset, within the
+/// winch's 0.5 m/s.
+pub const ENGAGE_S: f64 = 3.0;
+
+/// An engagement under way: from tick `from_k`, the load `offset_m` off its reference, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Engage {
+    from_k: u64,
+    offset_m: f64,
+}
+
+impl Engage {
+    /// The reference at tick `k`: the heave less the part of the offset not yet taken up, with
+    /// the rate and acceleration of the blend w(s) = 10s³ − 15s⁴ + 6s⁵ (s = elapsed / ENGAGE_S;
+    /// w, w' and w'' are 0 at s = 0, so the start is continuous to the second derivative).
+    /// `None` once the blend is complete.
+    fn apply(&self, k: u64, inputs: &mut ControlInputs) -> Option<()> {
+        let s = (k.saturating_sub(self.from_k)) as f64 * TICK_S / ENGAGE_S;
+        if s >= 1.0 {
+            return None;
+        }
+        let w = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+        let dw = 30.0 * s * s * (s - 1.0) * (s - 1.0) / ENGAGE_S;
+        let ddw = 60.0 * s * (s - 1.0) * (2.0 * s - 1.0) / (ENGAGE_S * ENGAGE_S);
+        inputs.heave_m -= self.offset_m * (1.0 - w);
+        inputs.heave_rate_m_s += self.offset_m * dw;
+        inputs.heave_acc_m_s2 += self.offset_m * ddw;
+        Some(())
+    }
+}
+
 /// A heave sample fit to control from: m positive up, m/s, m/s².
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct HeaveIn {
@@ -174,6 +210,118 @@ pub struct TaskConfig {
     pub stale_ticks: u64,
     /// m of rope per rad of motor: the payout rate a swap primes with is `-rope_ratio·ω`.
     pub rope_ratio: f64,
+    /// The bounds of every command published.
+    pub envelope: Envelope,
+}
+
+impl TaskConfig {
+    /// For `plant`, with the staleness rule `stale_ticks`.
+    pub fn for_plant(plant: &ahc_plant::Plant, stale_ticks: u64) -> Self {
+        Self {
+            stale_ticks,
+            rope_ratio: plant.rope_ratio(),
+            envelope: Envelope::for_plant(plant.params()),
+        }
+    }
+}
+
+/// The hard bounds of every command the task publishes, from the plant's limits: applied after the
+/// control law, whatever a controller file or a retune says, so that nothing can widen them.
+/// (A controller whose own limits exceed them is refused at load and at retune:
+/// [`Envelope::admits`]; the clamp here is the last line, for a controller that misbehaves.)
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Envelope {
+    /// The valve's rated current I_max, A: |valve| ≤ it.
+    pub valve_a: f64,
+    /// Largest change of the valve current in one tick, A. A servo valve of this size goes from
+    /// neutral to full opening in about [`Envelope::VALVE_FULL_SCALE_S`]; commanding faster only
+    /// excites it. (The shipped controllers use at most 0.5 % of this on the sea and 2.4 % on the
+    /// paper's step, measured.) Going to neutral in the safe state is not slewed: the valve
+    /// centres on its springs and the brake holds.
+    pub valve_slew_a: f64,
+    /// The winch speed set-point, rad/s: |ref| ≤ the motor's top speed n_max.
+    pub winch_speed_rad_s: f64,
+    /// The piston set-point, m: |ref| ≤ the stroke at full displacement x_gmax.
+    pub piston_m: f64,
+}
+
+/// A controller whose own limits are wider than the plant's.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("{loop_name}.limit = {limit} exceeds the plant's {what} ({bound})")]
+pub struct EnvelopeError {
+    pub loop_name: &'static str,
+    pub limit: f64,
+    pub what: &'static str,
+    pub bound: f64,
+}
+
+impl Envelope {
+    /// Neutral to full opening, s: the step response of a servo valve of this size (5-10 ms).
+    pub const VALVE_FULL_SCALE_S: f64 = 0.005;
+
+    pub fn for_plant(p: &ahc_plant::PlantParams) -> Self {
+        Self {
+            valve_a: p.i_max_a,
+            valve_slew_a: p.i_max_a * TICK_S / Self::VALVE_FULL_SCALE_S,
+            winch_speed_rad_s: p.omega_max_rad_s(),
+            piston_m: p.x_gmax_m,
+        }
+    }
+
+    /// Whether the controller's own output limits lie within the envelope (a relative margin of
+    /// 1e-4 for limits written out in decimal: `69.534` for n_max = 69.5339… rad/s; the clamp
+    /// itself is exact).
+    pub fn admits(&self, c: &Controller) -> Result<(), EnvelopeError> {
+        let [outer, middle, inner] = c.output_limits();
+        let checks = [
+            (
+                "outer",
+                outer,
+                "top winch speed n_max, rad/s",
+                self.winch_speed_rad_s,
+            ),
+            ("middle", middle, "piston stroke x_gmax, m", self.piston_m),
+            ("inner", inner, "rated valve current I_max, A", self.valve_a),
+        ];
+        for (loop_name, limit, what, bound) in checks {
+            if limit > bound * (1.0 + 1e-4) {
+                return Err(EnvelopeError {
+                    loop_name,
+                    limit,
+                    what,
+                    bound,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// `out` within the bounds, the valve current slewed from `last_valve_a`; and whether
+    /// anything had to be cut.
+    #[inline]
+    pub fn apply(&self, out: ControlOutputs, last_valve_a: f64) -> (ControlOutputs, bool) {
+        let slew = (
+            last_valve_a - self.valve_slew_a,
+            last_valve_a + self.valve_slew_a,
+        );
+        let valve = out
+            .valve_a
+            .clamp(-self.valve_a, self.valve_a)
+            .clamp(slew.0, slew.1);
+        let speed = out
+            .winch_speed_ref_rad_s
+            .clamp(-self.winch_speed_rad_s, self.winch_speed_rad_s);
+        let piston = out.piston_ref_m.clamp(-self.piston_m, self.piston_m);
+        let cut = valve != out.valve_a
+            || speed != out.winch_speed_ref_rad_s
+            || piston != out.piston_ref_m;
+        let out = ControlOutputs {
+            valve_a: valve,
+            winch_speed_ref_rad_s: speed,
+            piston_ref_m: piston,
+        };
+        (out, cut)
+    }
 }
 
 /// Counters the task keeps (reported in telemetry and the summary).
@@ -183,6 +331,8 @@ pub struct TaskCounters {
     pub stale_inputs: u64,
     /// Controller outputs that were not finite (the safe state was taken instead).
     pub nonfinite_outputs: u64,
+    /// Ticks at which the command had to be cut to the [`Envelope`].
+    pub envelope_cuts: u64,
     pub changes: u64,
 }
 
@@ -207,6 +357,10 @@ pub struct ControllerTask {
     spent: Vec<Box<Change>>,
     counters: TaskCounters,
     last_change: LastChange,
+    /// The valve current published last tick, A (the slew bound's start).
+    last_valve_a: f64,
+    /// After the safe state: the engagement under way.
+    engage: Option<Engage>,
 }
 
 impl ControllerTask {
@@ -248,6 +402,8 @@ impl ControllerTask {
             spent: Vec::with_capacity(n),
             counters: TaskCounters::default(),
             last_change: LastChange::default(),
+            last_valve_a: start.outputs.valve_a,
+            engage: None,
         }
     }
 
@@ -274,6 +430,7 @@ impl ControllerTask {
     /// A peer is gone (lockstep: its sample will never come): the safe state, now.
     pub fn fail_safe(&mut self, k: u64) -> Command {
         self.safe_state = true;
+        self.last_valve_a = 0.0;
         safe_command(k)
     }
 
@@ -313,7 +470,7 @@ impl ControllerTask {
         match (self.safe_state, self.last_heave, self.last_plant) {
             (false, Some(h), Some(p)) => self.run(k, h, p, change),
             (true, Some(h), Some(p)) if !stale => {
-                self.resume(&h, &p);
+                self.resume(k, &h, &p);
                 self.run(k, h, p, change)
             }
             (false, _, _) => self.hold(k, change),
@@ -324,7 +481,7 @@ impl ControllerTask {
     /// Runs the active controller (applying a change first, if one is due).
     #[inline]
     fn run(&mut self, k: u64, h: HeaveIn, p: PlantIn, change: Option<Box<Change>>) -> Command {
-        let inputs = control_inputs(&h, &p);
+        let inputs = self.inputs_at(k, &h, &p);
         let out = match change {
             Some(c) => {
                 let (out, c, ack) = self.apply_change(k, c, &h, &p, &inputs);
@@ -333,11 +490,16 @@ impl ControllerTask {
             }
             None => self.bank[self.active].process(&mut self.state, &inputs),
         };
-        if !out.valve_a.is_finite() {
+        if !(out.valve_a.is_finite()
+            && out.winch_speed_ref_rad_s.is_finite()
+            && out.piston_ref_m.is_finite())
+        {
             self.counters.nonfinite_outputs += 1;
             self.safe_state = true;
+            self.last_valve_a = 0.0;
             return safe_command(k);
         }
+        let out = self.bounded(out);
         Command {
             seq: k,
             valve_a: out.valve_a,
@@ -348,6 +510,15 @@ impl ControllerTask {
         }
     }
 
+    /// `out` cut to the envelope and slewed from the last published valve current.
+    #[inline]
+    fn bounded(&mut self, out: ControlOutputs) -> ControlOutputs {
+        let (out, cut) = self.cfg.envelope.apply(out, self.last_valve_a);
+        self.counters.envelope_cuts += u64::from(cut);
+        self.last_valve_a = out.valve_a;
+        out
+    }
+
     /// No inputs yet, but not for long (start-up grace): holds the primed output.
     fn hold(&mut self, k: u64, change: Option<Box<Change>>) -> Command {
         if let Some(c) = change {
@@ -355,6 +526,7 @@ impl ControllerTask {
             self.give_back(c, ack);
         }
         let out = self.bank[self.active].last_output(&self.state);
+        let out = self.bounded(out);
         Command {
             seq: k,
             valve_a: out.valve_a,
@@ -371,13 +543,38 @@ impl ControllerTask {
             let (c, ack) = self.apply_without_inputs(k, c);
             self.give_back(c, ack);
         }
+        self.last_valve_a = 0.0;
         safe_command(k)
     }
 
-    fn operating_point(&self, h: &HeaveIn, p: &PlantIn, outputs: ControlOutputs) -> OperatingPoint {
+    /// The controller's inputs at tick `k`: the samples', with the reference blended while an
+    /// engagement is under way ([`ENGAGE_S`]).
+    #[inline]
+    fn inputs_at(&mut self, k: u64, h: &HeaveIn, p: &PlantIn) -> ControlInputs {
+        let mut inputs = control_inputs(h, p);
+        if let Some(e) = self.engage
+            && e.apply(k, &mut inputs).is_none()
+        {
+            self.engage = None;
+        }
+        inputs
+    }
+
+    fn operating_point(
+        &mut self,
+        k: u64,
+        h: &HeaveIn,
+        p: &PlantIn,
+        outputs: ControlOutputs,
+    ) -> OperatingPoint {
+        let inputs = self.inputs_at(k, h, p);
+        let mut rates = self.rates(h, p);
+        // The blend's own rate and acceleration are part of the reference's.
+        rates.heave_m = inputs.heave_rate_m_s;
+        rates.heave_rate_m_s = inputs.heave_acc_m_s2;
         OperatingPoint {
-            inputs: control_inputs(h, p),
-            rates: self.rates(h, p),
+            inputs,
+            rates,
             outputs,
         }
     }
@@ -405,13 +602,17 @@ impl ControllerTask {
 
     /// Leaves the safe state: primes the active controller at the measured operating point,
     /// continuing from the neutral valve and the winch's current speed and piston position.
-    fn resume(&mut self, h: &HeaveIn, p: &PlantIn) {
+    fn resume(&mut self, k: u64, h: &HeaveIn, p: &PlantIn) {
         let outputs = ControlOutputs {
             valve_a: 0.0,
             winch_speed_ref_rad_s: p.winch_speed_rad_s,
             piston_ref_m: p.piston_m,
         };
-        let mut op = self.operating_point(h, p, outputs);
+        self.engage = Some(Engage {
+            from_k: k,
+            offset_m: h.heave_m - p.payout_m,
+        });
+        let mut op = self.operating_point(k, h, p, outputs);
         // The brake has just held the drum: the last two samples' difference is the brake's stop,
         // not a motion to follow (priming the ESOs with it made the winch run away in a soak).
         op.rates.winch_speed_rad_s = 0.0;
@@ -523,7 +724,7 @@ impl ControllerTask {
         // (A retune of a controller that is not running needs no prime.)
         let primed = c.target == self.active;
         if primed {
-            let op = self.operating_point(h, p, applied);
+            let op = self.operating_point(k, h, p, applied);
             self.bank[self.active].prime(&mut self.state, &op);
         }
         let out = self.bank[self.active].process(&mut self.state, inputs);
@@ -546,7 +747,7 @@ impl ControllerTask {
         }
         // Continue from what was held, at the operating point of the last good samples.
         if let (Some(h), Some(p)) = (self.last_heave, self.last_plant) {
-            let op = self.operating_point(&h, &p, held);
+            let op = self.operating_point(k, &h, &p, held);
             self.bank[self.active].prime(&mut self.state, &op);
         }
         let ack = self.applied(k, &c, from, 0.0);

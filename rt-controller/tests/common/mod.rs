@@ -66,9 +66,6 @@ pub fn rig(tag: &str) -> (Rig, Ports) {
 /// equilibrium), with the run file's default staleness rule and no schedule.
 pub fn node(bank: Vec<Controller>, plant: &Plant, ports: Ports) -> rt_controller::ControllerNode {
     let start = ahc_task::equilibrium_operating_point(plant);
-    let cfg = rt_controller::TaskConfig {
-        stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
-        rope_ratio: plant.rope_ratio(),
-    };
+    let cfg = rt_controller::TaskConfig::for_plant(plant, ahc_task::DEFAULT_STALE_TICKS);
     rt_controller::ControllerNode::new(bank, &start, ports, cfg, 0, vec![])
 }
