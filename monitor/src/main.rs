@@ -207,8 +207,9 @@ fn record_rows(
         if now_ns() >= next_flush {
             // A SIGKILL of anyone, this process included, loses at most the last second.
             next_flush = now_ns() + FLUSH_NS;
-            rec.flush()?;
-            write_status(ctx, streams, rec, k, missing)?;
+            rec.flush();
+            // A status that cannot be written is not a reason to stop recording.
+            let _ = write_status(ctx, streams, rec, k, missing);
         }
         // Every 10 ms in realtime, every row in lockstep: the feeder's back-pressure there, the
         // launcher's heartbeat of this process.

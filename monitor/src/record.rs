@@ -215,7 +215,7 @@ impl GroupRecord {
             piston_ref_m: c.piston_ref_m,
             hydraulic_power_w: p.hydraulic_power_w,
         };
-        self.trace.row(&row)?;
+        self.trace.row(&row);
         let measured = MeasuredHeave {
             heave_m: h.heave_m,
             rate_m_s: h.heave_rate_m_s,
@@ -292,8 +292,16 @@ impl GroupRecord {
         );
     }
 
-    pub fn flush(&mut self) -> Result<()> {
-        Ok(self.trace.flush()?)
+    /// Writes the rows out. A failure is said once, loudly; the group goes on compensating (the
+    /// record is not safety) and the summary says the trace is incomplete.
+    pub fn flush(&mut self) {
+        let before = self.trace.failure().is_some();
+        self.trace.flush();
+        if let (false, Some(why)) = (before, self.trace.failure()) {
+            eprintln!(
+                "monitor: THE RECORD CANNOT BE WRITTEN ({why}); trace.csv keeps the rows up to now, the group keeps compensating"
+            );
+        }
     }
 
     /// Closes the trace and writes `summary.json`, the timing files and `plot.svg`. `k`: ticks
@@ -309,7 +317,12 @@ impl GroupRecord {
         mut group: serde_json::Map<String, serde_json::Value>,
     ) -> Result<SummaryJson> {
         let run = &ctx.run;
-        self.trace.finish()?;
+        self.flush();
+        let record_error = self.trace.failure().map(str::to_string);
+        let rows_lost = self.trace.rows_lost;
+        if let Err(e) = self.trace.finish() {
+            eprintln!("monitor: {e}");
+        }
         // The energy integrals at the end of the last recorded tick.
         let end_plant = streams
             .plant
@@ -370,6 +383,11 @@ impl GroupRecord {
         group.insert("events".into(), serde_json::to_value(&self.events)?);
         group.insert("segments".into(), segments.into());
         group.insert("heave".into(), self.heave.json());
+        if let Some(why) = record_error {
+            group.insert("complete".into(), false.into());
+            group.insert("record_error".into(), why.into());
+            group.insert("trace_rows_lost".into(), rows_lost.into());
+        }
         group.insert("stale_inputs".into(), tel.stale_inputs.into());
         group.insert("rejected_nonfinite".into(), tel.rejected_nonfinite.into());
         group.insert("rejected_absurd".into(), tel.rejected_absurd.into());

@@ -273,7 +273,10 @@ fn bench_run_file(base: &Path, dir: &Path, seconds: f64, mode: &str) -> Result<P
         let replaced = match key {
             "scenario" => format!("scenario = \"{}/scenarios/bench.toml\"", root.display()),
             "controller" => format!("controller = \"{}/controllers/adrc.toml\"", root.display()),
-            "controllers" => "controllers = []".to_string(),
+            "controllers" => format!(
+                "controllers = [\"{}/controllers/adrc.toml\"]",
+                root.display()
+            ),
             "plant" => format!("plant = \"{}/plant.toml\"", root.display()),
             "duration_s" => format!("duration_s = {seconds:?}"),
             "mode" => format!("mode = \"{mode}\""),

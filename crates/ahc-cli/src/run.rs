@@ -108,6 +108,75 @@ impl Spawner {
     }
 }
 
+/// One group per prefix: the launcher holds an exclusive lock on `/tmp/ahc-<prefix>.lock` (with
+/// its pid inside) for its lifetime; the kernel releases it when the launcher dies, however it
+/// dies. A second launcher with the same prefix is refused before it creates anything, naming
+/// the first; so is a prefix whose control service already exists (a group started otherwise).
+fn claim_prefix(prefix: &str) -> Result<PrefixClaim> {
+    use std::io::{Read, Seek, Write};
+    use std::os::unix::io::AsRawFd;
+    if prefix.is_empty()
+        || prefix.len() > ahc_config::MAX_PREFIX_LEN
+        || !prefix
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+    {
+        bail!(
+            "--prefix '{prefix}': letters, digits, '-' and '_' only, 1 to {} of them",
+            ahc_config::MAX_PREFIX_LEN
+        );
+    }
+    let path = std::env::temp_dir().join(format!("ahc-{prefix}.lock"));
+    let mut f = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)
+        .or_else(|_| std::fs::File::open(&path))
+        .with_context(|| format!("opening {}", path.display()))?;
+    // SAFETY: plain syscall on an open descriptor.
+    if unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
+        let mut pid = String::new();
+        let _ = f.read_to_string(&mut pid);
+        bail!(
+            "prefix '{prefix}' is in use by a running group (launcher pid {}; {}): choose another --prefix, or stop that group",
+            pid.trim(),
+            path.display()
+        );
+    }
+    if ahc_ipc::running_groups().iter().any(|g| g == prefix) {
+        bail!("prefix '{prefix}' is in use: a group's control service exists under it");
+    }
+    let _ = f.set_len(0);
+    let _ = f.rewind();
+    let _ = write!(f, "{}", std::process::id());
+    Ok(PrefixClaim { _file: f, path })
+}
+
+/// The held lock of [`claim_prefix`]; its file is removed when the launcher ends normally (after
+/// a kill the lock is released by the kernel and the file is reused).
+struct PrefixClaim {
+    _file: std::fs::File,
+    path: PathBuf,
+}
+
+impl Drop for PrefixClaim {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// The run folder can be written: created, a probe file written and removed, before any process
+/// starts (an unwritable folder found by the monitor only after start-up left dead nodes behind).
+fn probe_out(out: &Path) -> Result<()> {
+    let probe = out.join(format!(".ahc-probe-{}", std::process::id()));
+    std::fs::create_dir_all(out)
+        .and_then(|()| std::fs::write(&probe, b"probe"))
+        .and_then(|()| std::fs::remove_file(&probe))
+        .with_context(|| format!("the run folder {} cannot be written", out.display()))
+}
+
 enum Line {
     Ready(usize),
     Text(usize, String),
@@ -135,6 +204,9 @@ pub fn main(args: RunArgs) -> Result<()> {
         }
     });
     let out = args.out.clone().unwrap_or_else(|| run.out.clone());
+    // Before anything is created: the prefix is free, the run folder writable.
+    let _claim = claim_prefix(&prefix)?;
+    probe_out(&out)?;
     let cfg_abs =
         std::fs::canonicalize(&cfg_path).with_context(|| cfg_path.display().to_string())?;
     let bin_dir = std::env::current_exe()?

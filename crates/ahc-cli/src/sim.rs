@@ -212,22 +212,18 @@ impl Case {
         };
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         let mut trace = TraceWriter::create(out)?;
-        let mut write_error = None;
         let mut plot = ahc_record::Plot::new(self.sensing != Sensing::Ideal);
         let mut k = 0u64;
         let t0 = std::time::Instant::now();
         let result = simulate(&run, sc.duration_s, |row| {
-            if write_error.is_none()
-                && let Err(e) = trace.row(row)
-            {
-                write_error = Some(e);
-            }
+            trace.row(row);
             plot.push(k, row);
             k += 1;
         });
         let wall = t0.elapsed().as_secs_f64();
-        if let Some(e) = write_error {
-            return Err(e.into());
+        trace.flush();
+        if let Some(why) = trace.failure() {
+            bail!("the trace could not be written: {why}");
         }
         trace.finish()?;
         let summary = result.with_context(|| {

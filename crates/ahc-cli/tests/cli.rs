@@ -332,3 +332,28 @@ fn bad_config_corpus_is_refused_before_shared_memory() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n\n"));
 }
+
+/// Issue 15, item 8: a run folder that cannot be written (under a file, in /proc) is found by the
+/// launcher before any process starts, named with the reason.
+#[test]
+fn an_unwritable_run_folder_is_refused_before_start() {
+    let file = std::env::temp_dir().join(format!("ahc-not-a-dir-{}", std::process::id()));
+    std::fs::write(&file, b"x").unwrap();
+    for out in [file.join("run"), "/proc/ahc-cannot-write".into()] {
+        let o = ahc()
+            .args(["run", "tests/bad-config/_run.toml", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let (so, se) = (
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr),
+        );
+        assert!(
+            !o.status.success() && se.contains("cannot be written") && !so.contains("started"),
+            "{}: {so}{se}",
+            out.display()
+        );
+    }
+    let _ = std::fs::remove_file(&file);
+}

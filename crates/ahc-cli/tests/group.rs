@@ -444,6 +444,41 @@ fn ahc_ctl_switches_a_running_group() {
     assert!(!ok && text.contains("must be a finite number"), "{text}");
     let (ok, text) = ctl(&["switch", "nope"]);
     assert!(!ok && text.contains("unknown controller 'nope'"), "{text}");
+    // Issue 15, items 3, 4, 11: retunes beyond a physical tuning or the plant's limits are
+    // refused, with the domain or the bound named; a negative value is a value, not an option.
+    for (args, expect) in [
+        (["set", "adrc.outer.h1", "1e308"], "must be in [1e-5, 10] s"),
+        (
+            ["set", "adrc.outer.h1", "1e-320"],
+            "must be in [1e-5, 10] s",
+        ),
+        (["set", "pid-overshoot.inner.kp", "1e308"], "0 or up to 1e9"),
+        (
+            ["set", "pid-overshoot.inner.limit", "0.09"],
+            "exceeds the plant's rated valve current",
+        ),
+        (["set", "adrc.outer.h1", "-0.1"], "must be > 0"),
+    ] {
+        let (ok, text) = ctl(&args);
+        assert!(!ok && text.contains(expect), "{args:?}: {text}");
+    }
+    // Issue 15, item 5: a second group with the same prefix is refused before it creates
+    // anything, naming the first one's launcher.
+    let second = ahc()
+        .arg("run")
+        .arg(&run)
+        .args(["--prefix", &prefix, "--out"])
+        .arg(dir.join("second"))
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&second.stderr);
+    assert!(
+        !second.status.success()
+            && said.contains("is in use by a running group")
+            && said.contains(&launcher.id().to_string())
+            && !String::from_utf8_lossy(&second.stdout).contains("started"),
+        "{said}"
+    );
     let (ok, text) = ctl(&["status"]);
     assert!(ok && text.contains("active: pid-overshoot"), "{text}");
     assert!(launcher.wait().unwrap().success());
@@ -486,7 +521,7 @@ fn mru_sim_over_udp_drives_the_group_and_its_loss_brings_the_safe_state() {
     std::fs::write(
         &run,
         format!(
-            "base = \"{0}/mru-udp.toml\"\nscenario = \"{1}\"\ncontroller = \"{0}/controllers/adrc.toml\"\ncontrollers = []\nplant = \"{0}/plant.toml\"\nduration_s = 12.0\n[mru]\nbind = \"127.0.0.1:{port}\"\nformat = \"tss1\"\n",
+            "base = \"{0}/mru-udp.toml\"\nscenario = \"{1}\"\ncontroller = \"{0}/controllers/adrc.toml\"\ncontrollers = [\"{0}/controllers/adrc.toml\"]\nplant = \"{0}/plant.toml\"\nduration_s = 12.0\n[mru]\nbind = \"127.0.0.1:{port}\"\nformat = \"tss1\"\n",
             c.display(),
             scen.display()
         ),
@@ -623,7 +658,7 @@ fn seapath_record_replayed_through_the_mru_chain() {
         std::fs::write(
             &run,
             format!(
-                "base = \"{0}/{name}.toml\"\nscenario = \"{0}/scenarios/mru.toml\"\ncontroller = \"{0}/controllers/adrc.toml\"\ncontrollers = []\nplant = \"{0}/plant.toml\"\nduration_s = 150.0\nmode = \"lockstep\"\n[mru]\nfile = \"{0}/data/NBP1406_seap-2014-08-01.nmea\"\n",
+                "base = \"{0}/{name}.toml\"\nscenario = \"{0}/scenarios/mru.toml\"\ncontroller = \"{0}/controllers/adrc.toml\"\ncontrollers = [\"{0}/controllers/adrc.toml\"]\nplant = \"{0}/plant.toml\"\nduration_s = 150.0\nmode = \"lockstep\"\n[mru]\nfile = \"{0}/data/NBP1406_seap-2014-08-01.nmea\"\n",
                 c.display()
             ),
         )
@@ -682,10 +717,10 @@ fn sim_of_a_run_file_equals_its_lockstep_run() {
     let common =
         format!("base = \"{c}/default.toml\"\nplant = \"{c}/plant.toml\"\nmode = \"lockstep\"\n");
     let scheduled = format!(
-        "{common}scenario = \"{c}/scenarios/sea-mru.toml\"\ncontroller = \"{c}/controllers/adrc.toml\"\ncontrollers = [\"{c}/controllers/adrc-ff.toml\", \"{c}/controllers/pid-overshoot.toml\"]\nduration_s = 40.0\n[[schedule]]\nat_s = 15.0\nswitch = \"adrc-ff\"\n[[schedule]]\nat_s = 25.0\nset = \"adrc-ff.outer.ff\"\nvalue = 0.5\n[[schedule]]\nat_s = 32.0\nswitch = \"pid-overshoot\"\n"
+        "{common}scenario = \"{c}/scenarios/sea-mru.toml\"\ncontroller = \"{c}/controllers/adrc.toml\"\ncontrollers = [\"{c}/controllers/adrc.toml\", \"{c}/controllers/adrc-ff.toml\", \"{c}/controllers/pid-overshoot.toml\"]\nduration_s = 40.0\n[[schedule]]\nat_s = 15.0\nswitch = \"adrc-ff\"\n[[schedule]]\nat_s = 25.0\nset = \"adrc-ff.outer.ff\"\nvalue = 0.5\n[[schedule]]\nat_s = 32.0\nswitch = \"pid-overshoot\"\n"
     );
     let record = format!(
-        "base = \"{c}/mru-seapath.toml\"\nscenario = \"{c}/scenarios/mru.toml\"\ncontroller = \"{c}/controllers/adrc.toml\"\ncontrollers = []\nplant = \"{c}/plant.toml\"\nduration_s = 60.0\nmode = \"lockstep\"\n[mru]\nfile = \"{c}/data/NBP1406_seap-2014-08-01.nmea\"\n"
+        "base = \"{c}/mru-seapath.toml\"\nscenario = \"{c}/scenarios/mru.toml\"\ncontroller = \"{c}/controllers/adrc.toml\"\ncontrollers = [\"{c}/controllers/adrc.toml\"]\nplant = \"{c}/plant.toml\"\nduration_s = 60.0\nmode = \"lockstep\"\n[mru]\nfile = \"{c}/data/NBP1406_seap-2014-08-01.nmea\"\n"
     );
     for (name, text) in [("scheduled", scheduled), ("record", record)] {
         let run = dir.join(format!("{name}.toml"));
@@ -736,7 +771,7 @@ fn replay_of_the_mru_log_gives_the_same_estimate(dir: &Path, out: &Path, scen: &
     std::fs::write(
         &run,
         format!(
-            "base = \"{0}/default.toml\"\nscenario = \"{1}\"\ncontroller = \"{0}/controllers/adrc.toml\"\ncontrollers = []\nplant = \"{0}/plant.toml\"\nduration_s = 12.0\nmode = \"lockstep\"\n[mru]\nsource = \"file\"\nformat = \"tss1\"\nfile = \"{2}\"\n",
+            "base = \"{0}/default.toml\"\nscenario = \"{1}\"\ncontroller = \"{0}/controllers/adrc.toml\"\ncontrollers = [\"{0}/controllers/adrc.toml\"]\nplant = \"{0}/plant.toml\"\nduration_s = 12.0\nmode = \"lockstep\"\n[mru]\nsource = \"file\"\nformat = \"tss1\"\nfile = \"{2}\"\n",
             c.display(),
             scen.display(),
             log.display()
@@ -800,7 +835,7 @@ fn an_external_tss1_record_scores_against_its_known_heave() {
     std::fs::write(
         &run,
         format!(
-            "base = \"{0}/default.toml\"\nscenario = \"{0}/scenarios/mru.toml\"\ncontroller = \"{0}/controllers/adrc.toml\"\ncontrollers = []\nplant = \"{0}/plant.toml\"\nduration_s = 110.0\nmode = \"lockstep\"\n[mru]\nsource = \"file\"\nformat = \"tss1\"\nfile = \"{1}\"\n",
+            "base = \"{0}/default.toml\"\nscenario = \"{0}/scenarios/mru.toml\"\ncontroller = \"{0}/controllers/adrc.toml\"\ncontrollers = [\"{0}/controllers/adrc.toml\"]\nplant = \"{0}/plant.toml\"\nduration_s = 110.0\nmode = \"lockstep\"\n[mru]\nsource = \"file\"\nformat = \"tss1\"\nfile = \"{1}\"\n",
             c.display(),
             record.display()
         ),

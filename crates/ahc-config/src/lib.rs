@@ -42,6 +42,34 @@ pub enum ConfigError {
     },
 }
 
+/// The longest run, s (30 days): a soak is hours; `1e308` is a typing error.
+pub const MAX_DURATION_S: f64 = 30.0 * 86_400.0;
+/// The longest the processes may take to find each other, s.
+pub const MAX_CONNECT_TIMEOUT_S: f64 = 600.0;
+/// The longest `prefix`: the service names under it (`<prefix>/telemetry`, the control service,
+/// the launcher's node names) must stay within iceoryx2's limits.
+pub const MAX_PREFIX_LEN: usize = 64;
+
+/// A file a run file names (`key = value`): a name (looked up in the configuration folder's
+/// `scenarios/` or `controllers/`) or a path to a `.toml` file, so that a run file can never make
+/// a process read (and quote in its error) a file that is not configuration (`/etc/passwd`).
+fn check_config_path(file: &Path, key: &str, value: &str) -> Result<(), ConfigError> {
+    let p = Path::new(value);
+    let why = if value.trim().is_empty() {
+        Some("is empty")
+    } else if (p.components().count() > 1 || p.is_absolute())
+        && p.extension().is_none_or(|e| e != "toml")
+    {
+        Some("is not a .toml file")
+    } else {
+        None
+    };
+    match why {
+        Some(w) => Err(invalid(file, key, format!("'{value}' {w}"))),
+        None => Ok(()),
+    }
+}
+
 fn invalid(file: &Path, key: impl Into<String>, reason: impl Into<String>) -> ConfigError {
     ConfigError::Invalid {
         file: file.to_path_buf(),
@@ -89,6 +117,7 @@ fn run_table(file: &Path, depth: usize) -> Result<toml::Table, ConfigError> {
     let Some(name) = base.as_str() else {
         return Err(invalid(file, "base", "must be a file name (a string)"));
     };
+    check_config_path(file, "base", name)?;
     if depth >= 4 {
         return Err(invalid(
             file,
@@ -647,6 +676,51 @@ pub struct ScheduledChange {
     pub text: String,
 }
 
+/// The bank as named: not empty, holding the active controller, no name twice (a name is a file
+/// stem: `adrc` and `controllers/adrc.toml` are the same controller).
+fn check_bank_names(file: &Path, active: &str, bank: &[String]) -> Result<(), ConfigError> {
+    let stem = |n: &str| {
+        Path::new(n)
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or(n)
+            .to_string()
+    };
+    if bank.is_empty() {
+        return Err(invalid(
+            file,
+            "controllers",
+            format!(
+                "the bank is empty: list at least the active controller ('{}')",
+                stem(active)
+            ),
+        ));
+    }
+    let stems: Vec<String> = bank.iter().map(|n| stem(n)).collect();
+    if let Some((i, dup)) = stems
+        .iter()
+        .enumerate()
+        .find(|(i, n)| stems[..*i].contains(n))
+    {
+        return Err(invalid(
+            file,
+            format!("controllers[{i}]"),
+            format!("'{dup}' is in the bank twice"),
+        ));
+    }
+    if !stems.contains(&stem(active)) {
+        return Err(invalid(
+            file,
+            "controllers",
+            format!(
+                "the active controller '{}' is not in the bank",
+                stem(active)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Loads a run file and everything it names (scenario, controller, plant, recordings), validating
 /// all of it: a process calls this before it touches shared memory.
 pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
@@ -666,14 +740,29 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
             p
         }
     };
-    let mut scenario = load_scenario(&here(dir.resolve("scenarios", &r.scenario)?), tick_s)?;
+    check_config_path(file, "scenario", &r.scenario)?;
+    check_config_path(file, "controller", &r.controller)?;
+    check_config_path(file, "plant", &r.plant)?;
+    for (i, c) in r.controllers.iter().enumerate() {
+        check_config_path(file, &format!("controllers[{i}]"), c)?;
+    }
+    let exists = |key: &str, p: PathBuf| {
+        if p.is_file() {
+            Ok(p)
+        } else {
+            Err(invalid(file, key, format!("{}: no such file", p.display())))
+        }
+    };
+    let scenario_file = exists("scenario", here(dir.resolve("scenarios", &r.scenario)?))?;
+    exists("plant", dir.root.join(&r.plant))?;
+    let mut scenario = load_scenario(&scenario_file, tick_s)?;
     if let Some(d) = r.duration_s {
-        if !(d.is_finite() && d > scenario.eval_start_s) {
+        if !(d.is_finite() && d > scenario.eval_start_s && d <= MAX_DURATION_S) {
             return Err(invalid(
                 file,
                 "duration_s",
                 format!(
-                    "must be a number of seconds after the scenario's evaluation start ({} s)",
+                    "must be a number of seconds after the scenario's evaluation start ({} s) and at most {MAX_DURATION_S} s (30 days)",
                     scenario.eval_start_s
                 ),
             ));
@@ -710,6 +799,7 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
             ),
         ));
     }
+    check_bank_names(file, &r.controller, &r.controllers)?;
     // The bank: the active controller, then the others named; a refused one is reported, not fatal,
     // unless the schedule needs it.
     let mut bank = vec![controller.clone()];
@@ -825,12 +915,18 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
     if r.stale_ticks == 0 {
         return Err(invalid(file, "stale_ticks", "must be at least 1"));
     }
-    if !(r.connect_timeout_s.is_finite() && r.connect_timeout_s > 0.0) {
+    if !(r.connect_timeout_s.is_finite()
+        && r.connect_timeout_s > 0.0
+        && r.connect_timeout_s <= MAX_CONNECT_TIMEOUT_S)
+    {
         return Err(invalid(
             file,
             "connect_timeout_s",
-            "must be a finite number > 0",
+            format!("must be a finite number > 0 and at most {MAX_CONNECT_TIMEOUT_S} s"),
         ));
+    }
+    if r.out.trim().is_empty() {
+        return Err(invalid(file, "out", "is empty: name the run folder"));
     }
     let stale_s = f64::from(r.stale_ticks) * tick_s;
     if !(r.heartbeat_timeout_s.is_finite()
@@ -885,6 +981,13 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
             .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
     {
         return Err(invalid(file, "prefix", "letters, digits, '-' and '_' only"));
+    }
+    if r.prefix.len() > MAX_PREFIX_LEN {
+        return Err(invalid(
+            file,
+            "prefix",
+            format!("{} characters; at most {MAX_PREFIX_LEN}", r.prefix.len()),
+        ));
     }
     let mut supervision = std::collections::BTreeMap::new();
     for (name, sv) in &r.supervision {

@@ -277,7 +277,7 @@ fn run_file_base_overlays_tables() {
     std::fs::write(
         &p,
         format!(
-            "base = \"{cfg}/default.toml\"\nscenario = \"{cfg}/scenarios/sine.toml\"\ncontroller = \"{cfg}/controllers/adrc.toml\"\ncontrollers = []\nplant = \"{cfg}/plant.toml\"\nstale_ticks = 5\n[controller_rt]\nfifo_priority = 60\n"
+            "base = \"{cfg}/default.toml\"\nscenario = \"{cfg}/scenarios/sine.toml\"\ncontroller = \"{cfg}/controllers/adrc.toml\"\ncontrollers = [\"{cfg}/controllers/adrc.toml\"]\nplant = \"{cfg}/plant.toml\"\nstale_ticks = 5\n[controller_rt]\nfifo_priority = 60\n"
         ),
     )
     .unwrap();

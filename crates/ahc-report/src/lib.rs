@@ -54,7 +54,6 @@ pub fn fig8_svg(title: &str, plot: &Plot, eval_start_s: f64, markers: &[(f64, St
 
 use ahc_record::{Plot, Summary, TraceRow};
 use serde::Serialize;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, thiserror::Error)]
@@ -82,36 +81,58 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
 }
 
 /// Streams trace rows to `trace.csv` (buffered; renamed into place by [`TraceWriter::finish`]).
+///
+/// The record is not safety: a write that fails (a full disk, a folder gone) cuts the file back
+/// to its last whole row, keeps it, and stops writing; the rows after it are counted as lost and
+/// the caller carries on (the monitor keeps the group running and says so). The file never ends
+/// in a cut row.
 pub struct TraceWriter {
-    out: std::io::BufWriter<std::fs::File>,
+    file: std::fs::File,
     tmp: PathBuf,
     path: PathBuf,
-    /// One row, formatted here first, so that the file only ever receives whole rows.
+    /// Whole rows not yet written out.
+    buf: Vec<u8>,
+    /// Bytes of whole rows in the file.
+    written: u64,
+    /// The first write error; from then on rows are only counted.
+    failed: Option<String>,
+    pub rows_lost: u64,
+    /// One row, formatted here first.
     line: String,
 }
 
+/// Rows are written out when this much is buffered (and at every flush).
+const TRACE_BUFFER: usize = 1 << 20;
+
 impl TraceWriter {
-    /// Rows go to `trace.csv.tmp` until [`TraceWriter::finish`] renames it `trace.csv`; the
-    /// temporary file holds whole rows only (each row is one write into the buffer, and the
-    /// buffer is written out between rows), so a record cut short by a kill ends at a row.
+    /// Rows go to `trace.csv.tmp` until [`TraceWriter::finish`] renames it `trace.csv`.
     pub fn create(dir: &Path) -> Result<Self, ReportError> {
         let path = dir.join("trace.csv");
         let tmp = dir.join("trace.csv.tmp");
-        let f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
-        let mut out = std::io::BufWriter::with_capacity(1 << 20, f);
-        writeln!(out, "{}", TraceRow::CSV_HEADER).map_err(io(&tmp))?;
-        Ok(Self {
-            out,
+        let file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+        let mut w = Self {
+            file,
             tmp,
             path,
+            buf: Vec::with_capacity(TRACE_BUFFER + 4096),
+            written: 0,
+            failed: None,
+            rows_lost: 0,
             line: String::with_capacity(512),
-        })
+        };
+        w.buf.extend_from_slice(TraceRow::CSV_HEADER.as_bytes());
+        w.buf.push(b'\n');
+        Ok(w)
     }
 
     /// One row. Full precision (the shortest form that reads back to the same f64; `{:?}` switches
     /// to an exponent for tiny and huge values), so traces can be compared bit for bit.
-    pub fn row(&mut self, r: &TraceRow) -> Result<(), ReportError> {
+    pub fn row(&mut self, r: &TraceRow) {
         use std::fmt::Write as _;
+        if self.failed.is_some() {
+            self.rows_lost += 1;
+            return;
+        }
         self.line.clear();
         let _ = writeln!(
             self.line,
@@ -130,18 +151,43 @@ impl TraceWriter {
             r.hydraulic_power_w,
             r.heave_measured_m
         );
-        self.out
-            .write_all(self.line.as_bytes())
-            .map_err(io(&self.tmp))
+        self.buf.extend_from_slice(self.line.as_bytes());
+        if self.buf.len() >= TRACE_BUFFER {
+            self.flush();
+        }
     }
 
-    /// Writes the buffered rows out (whole rows: see [`TraceWriter::create`]).
-    pub fn flush(&mut self) -> Result<(), ReportError> {
-        self.out.flush().map_err(io(&self.tmp))
+    /// Writes the buffered rows out. On an error the file is cut back to its whole rows and
+    /// writing stops ([`TraceWriter::failure`] says why).
+    pub fn flush(&mut self) {
+        use std::io::Write as _;
+        if self.failed.is_some() || self.buf.is_empty() {
+            return;
+        }
+        match self.file.write_all(&self.buf) {
+            Ok(()) => {
+                self.written += self.buf.len() as u64;
+                self.buf.clear();
+            }
+            Err(e) => {
+                let rows = self.buf.iter().filter(|&&b| b == b'\n').count() as u64;
+                self.rows_lost += rows;
+                self.buf.clear();
+                let _ = self.file.set_len(self.written);
+                self.failed = Some(format!("{}: {e}", self.tmp.display()));
+            }
+        }
     }
 
+    /// Why the trace stopped being written, if it did.
+    pub fn failure(&self) -> Option<&str> {
+        self.failed.as_deref()
+    }
+
+    /// Writes what is left and renames the file into place (also after a failure: the whole rows
+    /// written are kept).
     pub fn finish(mut self) -> Result<PathBuf, ReportError> {
-        self.out.flush().map_err(io(&self.tmp))?;
+        self.flush();
         std::fs::rename(&self.tmp, &self.path).map_err(io(&self.path))?;
         Ok(self.path)
     }
@@ -301,5 +347,43 @@ impl SummaryJson {
         text.push('\n');
         write_atomic(&path, text.as_bytes())?;
         Ok(path)
+    }
+}
+
+#[cfg(test)]
+mod trace_tests {
+    use super::*;
+
+    /// A disk that fills up (`/dev/full` stands in for it): the writer stops, says why, counts
+    /// the rows it could not keep, and what it wrote before stays whole rows.
+    #[test]
+    fn a_full_disk_stops_the_trace_not_the_caller() {
+        let dir = std::env::temp_dir().join(format!("ahc-trace-full-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut w = TraceWriter::create(&dir).unwrap();
+        let row = TraceRow {
+            t_s: 0.001,
+            ..Default::default()
+        };
+        for _ in 0..10 {
+            w.row(&row);
+        }
+        w.flush();
+        assert!(w.failure().is_none());
+        let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+            return; // no /dev/full on this system
+        };
+        w.file = full;
+        for _ in 0..5 {
+            w.row(&row);
+        }
+        w.flush();
+        assert!(w.failure().is_some_and(|e| e.contains("trace.csv.tmp")));
+        w.row(&row);
+        assert_eq!(w.rows_lost, 6);
+        let kept = std::fs::read_to_string(dir.join("trace.csv.tmp")).unwrap();
+        assert_eq!(kept.lines().count(), 11, "{kept}");
+        assert!(kept.ends_with('\n'));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
