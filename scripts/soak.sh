@@ -17,7 +17,7 @@ cat > "$RUN" <<TOML
 base = "$CFG/default.toml"
 scenario = "$CFG/scenarios/sea.toml"
 controller = "$CFG/controllers/adrc.toml"
-controllers = ["$CFG/controllers/pid-overshoot.toml"]
+controllers = ["$CFG/controllers/adrc.toml", "$CFG/controllers/pid-overshoot.toml"]
 plant = "$CFG/plant.toml"
 duration_s = $DURATION.0
 TOML
