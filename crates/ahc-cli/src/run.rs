@@ -25,7 +25,7 @@ pub struct RunArgs {
 }
 
 /// The processes, in the order they are started. The monitor's successful exit ends the run.
-const PROCESSES: [&str; 4] = ["monitor", "plant-process", "rt-controller", "mru-feeder"];
+use ahc_config::PROCESSES;
 
 struct Proc {
     name: &'static str,

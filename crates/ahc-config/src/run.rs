@@ -1,0 +1,638 @@
+//! A run file (`ahc run`'s), validated into [`RunConfig`]: the scenario, the plant, the controller
+//! bank and its schedule, the group's settings (supervision, real-time, phases, prefix) and the
+//! heave sources. Each part is checked by a function of its own, errors naming file and key.
+
+use crate::*;
+use ahc_control::StabilityPolicy;
+use std::path::{Path, PathBuf};
+
+/// The processes of the group, in the order the launcher starts them (the monitor first, so that
+/// nothing is published before it listens).
+pub const PROCESSES: [&str; 4] = ["monitor", "plant-process", "rt-controller", "mru-feeder"];
+
+/// A validated run configuration, and everything it names, loaded and checked.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    pub file: PathBuf,
+    pub dir: ConfigDir,
+    pub scenario: Scenario,
+    /// The active controller at the start (also `bank[0]`).
+    pub controller: NamedController,
+    /// Every controller rt-controller holds, built and validated; the active one first.
+    pub bank: Vec<NamedController>,
+    /// Controllers named in `controllers` that were refused, with the reason.
+    pub bank_refused: Vec<(String, String)>,
+    /// Scripted changes, in time order, prepared (built and validated) at load.
+    pub schedule: Vec<ScheduledChange>,
+    pub plant: Plant,
+    pub mode: Mode,
+    /// Empty: the launcher picks `ahc-<pid>`.
+    pub prefix: String,
+    pub out: PathBuf,
+    pub stale_ticks: u32,
+    pub connect_timeout_s: f64,
+    /// s; see `raw::RunFile::heartbeat_timeout_s`.
+    pub heartbeat_timeout_s: f64,
+    pub controller_rt: raw::ControllerRt,
+    /// Real-time settings of mru-feeder and plant-process.
+    pub peers_rt: raw::ControllerRt,
+    /// Phases within the tick, µs: feeder, controller, plant.
+    pub phases_us: [u32; 3],
+    /// `Some`: heave from a motion reference unit (`[mru]`), not the scenario's generator.
+    pub mru: Option<MruConfig>,
+    /// The ship's true heave, which moves the simulated load and against which the run is scored:
+    /// the scenario's heave, or the spline through a replayed record; `None` for a live unit (or
+    /// a record shorter than the run): then the group knows only what the unit measured.
+    pub truth: Option<HeaveConfig>,
+    /// What the launcher does when a process dies or hangs, by process name (absent: stop the
+    /// group).
+    pub supervision: std::collections::BTreeMap<String, Supervision>,
+}
+
+/// The launcher's policy for one process.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Supervision {
+    /// Stop the whole group (the survivors are in their safe state by then).
+    StopGroup,
+    /// Start it again, at most `max_restarts` times over the run, after `backoff_s` (doubled for
+    /// each further restart); the survivors hold their safe state meanwhile.
+    Restart { max_restarts: u32, backoff_s: f64 },
+}
+
+impl RunConfig {
+    /// The controllers of the bank, the active one first (what the controller task holds).
+    pub fn task_bank(&self) -> Vec<ahc_control::Controller> {
+        self.bank.iter().map(|c| c.controller.clone()).collect()
+    }
+
+    /// The `[[schedule]]` as the controller task runs it.
+    pub fn task_schedule(&self) -> Vec<ahc_task::Scheduled> {
+        self.schedule
+            .iter()
+            .map(|s| ahc_task::Scheduled {
+                tick: s.tick,
+                target: s.target,
+                replacement: s.replacement.clone(),
+            })
+            .collect()
+    }
+
+    /// The controller task's settings for this run's plant.
+    pub fn task_config(&self) -> ahc_task::TaskConfig {
+        ahc_task::TaskConfig::for_plant(&self.plant, u64::from(self.stale_ticks))
+    }
+
+    /// The policy for process `name`.
+    pub fn supervision_of(&self, name: &str) -> Supervision {
+        self.supervision
+            .get(name)
+            .copied()
+            .unwrap_or(Supervision::StopGroup)
+    }
+
+    /// A live MRU source (UDP, stdin) and restarts run on the wall clock only.
+    pub fn check_mode(&self, mode: Mode) -> Result<(), ConfigError> {
+        if mode == Mode::Lockstep
+            && let Some((name, _)) = self
+                .supervision
+                .iter()
+                .find(|(_, s)| matches!(s, Supervision::Restart { .. }))
+        {
+            return Err(invalid(
+                &self.file,
+                format!("supervision.{name}.policy"),
+                "restart needs mode = \"realtime\" (in lockstep every tick waits for every process)",
+            ));
+        }
+        match &self.mru {
+            Some(m) if mode == Mode::Lockstep && !matches!(m.source, MruSource::File { .. }) => {
+                Err(invalid(
+                    &self.file,
+                    "mru.source",
+                    "a live source (udp, stdin) needs mode = \"realtime\"",
+                ))
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+impl Clone for raw::ControllerRt {
+    fn clone(&self) -> Self {
+        Self {
+            core: self.core,
+            fifo_priority: self.fifo_priority,
+            lock_memory: self.lock_memory,
+            dma_latency: self.dma_latency,
+            timer_slack_ns: self.timer_slack_ns,
+        }
+    }
+}
+
+/// A scripted controller change, ready to apply.
+#[derive(Debug, Clone)]
+pub struct ScheduledChange {
+    pub tick: u64,
+    /// Index in the bank of the controller switched to or retuned.
+    pub target: usize,
+    /// `Some`: the retuned controller that replaces `bank[target]`; `None`: a switch.
+    pub replacement: Option<ahc_control::Controller>,
+    /// What it is, for people: `switch pid-overshoot`, `set adrc.outer.h1 = 0.1`.
+    pub text: String,
+}
+
+/// The bank as named: not empty, holding the active controller, no name twice (a name is a file
+/// stem: `adrc` and `controllers/adrc.toml` are the same controller).
+fn check_bank_names(file: &Path, active: &str, bank: &[String]) -> Result<(), ConfigError> {
+    let stem = |n: &str| {
+        Path::new(n)
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or(n)
+            .to_string()
+    };
+    if bank.is_empty() {
+        return Err(invalid(
+            file,
+            "controllers",
+            format!(
+                "the bank is empty: list at least the active controller ('{}')",
+                stem(active)
+            ),
+        ));
+    }
+    let stems: Vec<String> = bank.iter().map(|n| stem(n)).collect();
+    if let Some((i, dup)) = stems
+        .iter()
+        .enumerate()
+        .find(|(i, n)| stems[..*i].contains(n))
+    {
+        return Err(invalid(
+            file,
+            format!("controllers[{i}]"),
+            format!("'{dup}' is in the bank twice"),
+        ));
+    }
+    if !stems.contains(&stem(active)) {
+        return Err(invalid(
+            file,
+            "controllers",
+            format!(
+                "the active controller '{}' is not in the bank",
+                stem(active)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Loads a run file and everything it names (scenario, controller, plant, recordings), validating
+/// all of it: a process calls this before it touches shared memory.
+pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
+    let r = parse_run_file(file)?;
+    let dir = ConfigDir::new(file.parent().unwrap_or(Path::new(".")));
+    check_config_path(file, "scenario", &r.scenario)?;
+    check_config_path(file, "controller", &r.controller)?;
+    check_config_path(file, "plant", &r.plant)?;
+    for (i, c) in r.controllers.iter().enumerate() {
+        check_config_path(file, &format!("controllers[{i}]"), c)?;
+    }
+    let scenario = run_scenario(file, &r, &dir, tick_s)?;
+    let plant = load_plant(&dir.root.join(&r.plant))?;
+    // Nothing a controller says may exceed the plant's limits (the task cuts to them as well).
+    let envelope = ahc_task::Envelope::for_plant(plant.params());
+    let (controller, bank, bank_refused) = run_bank(file, &r, &dir, &envelope, tick_s)?;
+    let schedule = run_schedule(file, &r, &bank, &envelope, scenario.duration_s, tick_s)?;
+    check_run_settings(file, &r, tick_s)?;
+    let supervision = run_supervision(file, &r)?;
+    let mut live = false;
+    let mru = r
+        .mru
+        .as_ref()
+        .map(|m| mru::load_mru(file, m, tick_s, &mut live))
+        .transpose()?;
+    check_sources(file, &mru, &scenario, &supervision)?;
+    let truth = match &mru {
+        None => Some(scenario.heave.clone()),
+        Some(m) => mru::record_truth(m, tick_s, scenario.duration_s),
+    };
+    let ph = &r.phases_us;
+    let run = RunConfig {
+        file: file.to_path_buf(),
+        dir,
+        scenario,
+        controller,
+        bank,
+        bank_refused,
+        schedule,
+        plant,
+        mode: r.mode,
+        phases_us: [ph.feeder, ph.controller, ph.plant],
+        prefix: r.prefix,
+        out: PathBuf::from(r.out),
+        stale_ticks: r.stale_ticks,
+        connect_timeout_s: r.connect_timeout_s,
+        heartbeat_timeout_s: r.heartbeat_timeout_s,
+        controller_rt: r.controller_rt,
+        peers_rt: r.peers_rt,
+        mru,
+        truth,
+        supervision,
+    };
+    run.check_mode(run.mode)?;
+    Ok(run)
+}
+
+/// The run file with its `base` files laid under it, as raw values.
+fn parse_run_file(file: &Path) -> Result<raw::RunFile, ConfigError> {
+    let merged = run_table(file, 0)?;
+    merged
+        .try_into()
+        .map_err(|e: toml::de::Error| ConfigError::Parse {
+            file: file.to_path_buf(),
+            message: e.to_string().trim_end().replace('\n', "\n    "),
+        })
+}
+
+/// Names resolve in the folders beside the run file; paths are relative to the run file.
+fn beside(dir: &ConfigDir, p: PathBuf) -> PathBuf {
+    if p.is_relative() && !p.starts_with(&dir.root) {
+        dir.root.join(p)
+    } else {
+        p
+    }
+}
+
+/// The scenario the run file names, with its `duration_s` (not a bump test).
+fn run_scenario(
+    file: &Path,
+    r: &raw::RunFile,
+    dir: &ConfigDir,
+    tick_s: f64,
+) -> Result<Scenario, ConfigError> {
+    let exists = |key: &str, p: PathBuf| {
+        if p.is_file() {
+            Ok(p)
+        } else {
+            Err(invalid(file, key, format!("{}: no such file", p.display())))
+        }
+    };
+    let scenario_file = exists(
+        "scenario",
+        beside(dir, dir.resolve("scenarios", &r.scenario)?),
+    )?;
+    exists("plant", dir.root.join(&r.plant))?;
+    let mut scenario = load_scenario(&scenario_file, tick_s)?;
+    if let Some(d) = r.duration_s {
+        if !(d.is_finite() && d > scenario.eval_start_s && d <= MAX_DURATION_S) {
+            return Err(invalid(
+                file,
+                "duration_s",
+                format!(
+                    "must be a number of seconds after the scenario's evaluation start ({} s) and at most {MAX_DURATION_S} s (30 days)",
+                    scenario.eval_start_s
+                ),
+            ));
+        }
+        scenario.duration_s = d;
+        scenario.heave.duration_s = d;
+        ahc_heave::HeaveGenerator::new(&scenario.heave)
+            .map_err(|e| invalid(file, "duration_s", e.to_string()))?;
+    }
+    if scenario.bump.is_some() {
+        return Err(invalid(
+            file,
+            "scenario",
+            "an open-loop bump scenario has no controller to run; use `ahc sim`",
+        ));
+    }
+    Ok(scenario)
+}
+
+/// The active controller, the bank (the active one first), and the controllers refused from it
+/// with the reason.
+type Bank = (NamedController, Vec<NamedController>, Vec<(String, String)>);
+
+/// The active controller (checked: period, envelope), and the bank: the active one first, then the
+/// others named; a refused one is reported, not fatal, unless the schedule needs it.
+fn run_bank(
+    file: &Path,
+    r: &raw::RunFile,
+    dir: &ConfigDir,
+    envelope: &ahc_task::Envelope,
+    tick_s: f64,
+) -> Result<Bank, ConfigError> {
+    let controller = load_controller(
+        &beside(dir, dir.resolve("controllers", &r.controller)?),
+        StabilityPolicy::Refuse,
+    )?;
+    envelope
+        .admits(&controller.controller)
+        .map_err(|e| invalid(file, "controller", format!("{}: {e}", controller.name)))?;
+    if (controller.controller.period_s() - tick_s).abs() > 1e-12 {
+        return Err(invalid(
+            file,
+            "controller",
+            format!(
+                "its period h = {} s differs from the 1 ms tick",
+                controller.controller.period_s()
+            ),
+        ));
+    }
+    check_bank_names(file, &r.controller, &r.controllers)?;
+    // The bank: the active controller, then the others named; a refused one is reported, not fatal,
+    // unless the schedule needs it.
+    let mut bank = vec![controller.clone()];
+    let mut bank_refused = Vec::new();
+    for name in &r.controllers {
+        let stem = Path::new(name)
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or(name);
+        if bank.iter().any(|c| c.name == stem) {
+            continue;
+        }
+        match dir
+            .resolve("controllers", name)
+            .map(|p| beside(dir, p))
+            .and_then(|f| load_controller(&f, StabilityPolicy::Refuse))
+        {
+            Ok(c) if (c.controller.period_s() - tick_s).abs() > 1e-12 => bank_refused.push((
+                c.name,
+                format!(
+                    "period {} s differs from the 1 ms tick",
+                    c.controller.period_s()
+                ),
+            )),
+            Ok(c) => match envelope.admits(&c.controller) {
+                Ok(()) => bank.push(c),
+                Err(e) => bank_refused.push((c.name, e.to_string())),
+            },
+            Err(e) => bank_refused.push((stem.to_string(), e.to_string())),
+        }
+    }
+    Ok((controller, bank, bank_refused))
+}
+
+/// The `[[schedule]]`, each change prepared (a retune built and checked against the envelope).
+fn run_schedule(
+    file: &Path,
+    r: &raw::RunFile,
+    bank: &[NamedController],
+    envelope: &ahc_task::Envelope,
+    duration_s: f64,
+    tick_s: f64,
+) -> Result<Vec<ScheduledChange>, ConfigError> {
+    let mut schedule: Vec<ScheduledChange> = Vec::new();
+    let mut current: Vec<ahc_control::Controller> =
+        bank.iter().map(|c| c.controller.clone()).collect();
+    let find = |name: &str| bank.iter().position(|c| c.name == name);
+    let known = bank
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
+    for (i, e) in r.schedule.iter().enumerate() {
+        let key = |k: &str| format!("schedule[{i}].{k}");
+        if !(e.at_s.is_finite() && e.at_s >= 0.0 && e.at_s < duration_s) {
+            return Err(invalid(
+                file,
+                key("at_s"),
+                format!(
+                    "must be within the run (0 .. {duration_s} s), got {}",
+                    e.at_s
+                ),
+            ));
+        }
+        let tick = (e.at_s / tick_s).round() as u64;
+        if schedule.last().is_some_and(|s| s.tick >= tick) {
+            return Err(invalid(
+                file,
+                key("at_s"),
+                "entries must be in increasing time order",
+            ));
+        }
+        let ch = match (&e.switch, &e.set, e.value) {
+            (Some(name), None, None) => {
+                let target = find(name).ok_or_else(|| {
+                    invalid(
+                        file,
+                        key("switch"),
+                        format!("'{name}' is not in the controller bank ({known})"),
+                    )
+                })?;
+                ScheduledChange {
+                    tick,
+                    target,
+                    replacement: None,
+                    text: format!("switch {name}"),
+                }
+            }
+            (None, Some(path), Some(value)) => {
+                let (name, param) = path
+                    .split_once('.')
+                    .ok_or_else(|| invalid(file, key("set"), "expected NAME.loop.param"))?;
+                let target = find(name).ok_or_else(|| {
+                    invalid(
+                        file,
+                        key("set"),
+                        format!("'{name}' is not in the controller bank ({known})"),
+                    )
+                })?;
+                let new = current[target]
+                    .with_param(param, value)
+                    .map_err(|e| invalid(file, key("set"), e.to_string()))?;
+                envelope
+                    .admits(&new)
+                    .map_err(|e| invalid(file, key("set"), e.to_string()))?;
+                current[target] = new.clone();
+                ScheduledChange {
+                    tick,
+                    target,
+                    replacement: Some(new),
+                    text: format!("set {path} = {value}"),
+                }
+            }
+            _ => {
+                return Err(invalid(
+                    file,
+                    key("switch"),
+                    "give either switch = NAME, or set = NAME.loop.param with value",
+                ));
+            }
+        };
+        schedule.push(ch);
+    }
+    Ok(schedule)
+}
+
+/// Staleness, timeouts, the run folder, real-time settings, phases and prefix.
+fn check_run_settings(file: &Path, r: &raw::RunFile, tick_s: f64) -> Result<(), ConfigError> {
+    if r.stale_ticks == 0 {
+        return Err(invalid(file, "stale_ticks", "must be at least 1"));
+    }
+    if !(r.connect_timeout_s.is_finite()
+        && r.connect_timeout_s > 0.0
+        && r.connect_timeout_s <= MAX_CONNECT_TIMEOUT_S)
+    {
+        return Err(invalid(
+            file,
+            "connect_timeout_s",
+            format!("must be a finite number > 0 and at most {MAX_CONNECT_TIMEOUT_S} s"),
+        ));
+    }
+    if r.out.trim().is_empty() {
+        return Err(invalid(file, "out", "is empty: name the run folder"));
+    }
+    let stale_s = f64::from(r.stale_ticks) * tick_s;
+    if !(r.heartbeat_timeout_s.is_finite()
+        && r.heartbeat_timeout_s > stale_s
+        && r.heartbeat_timeout_s <= 60.0)
+    {
+        return Err(invalid(
+            file,
+            "heartbeat_timeout_s",
+            format!(
+                "must be longer than stale_ticks ({stale_s} s: the peers' own detection comes first) and at most 60 s (got {})",
+                r.heartbeat_timeout_s
+            ),
+        ));
+    }
+    for (table, rt) in [
+        ("controller_rt", &r.controller_rt),
+        ("peers_rt", &r.peers_rt),
+    ] {
+        if let Some(p) = rt.fifo_priority
+            && !(1..=99).contains(&p)
+        {
+            return Err(invalid(
+                file,
+                format!("{table}.fifo_priority"),
+                format!("must be in 1..=99 (got {p})"),
+            ));
+        }
+        if let Some(c) = rt.core {
+            let n = std::thread::available_parallelism().map_or(1, |n| n.get());
+            if c >= n {
+                return Err(invalid(
+                    file,
+                    format!("{table}.core"),
+                    format!("this machine has CPUs 0..{} (got {c})", n - 1),
+                ));
+            }
+        }
+    }
+    let ph = &r.phases_us;
+    if !(ph.feeder < ph.controller && ph.controller < ph.plant && ph.plant < 1000) {
+        return Err(invalid(
+            file,
+            "phases_us",
+            "must be ordered feeder < controller < plant < 1000 µs",
+        ));
+    }
+    if !r.prefix.is_empty()
+        && !r
+            .prefix
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+    {
+        return Err(invalid(file, "prefix", "letters, digits, '-' and '_' only"));
+    }
+    if r.prefix.len() > MAX_PREFIX_LEN {
+        return Err(invalid(
+            file,
+            "prefix",
+            format!("{} characters; at most {MAX_PREFIX_LEN}", r.prefix.len()),
+        ));
+    }
+    Ok(())
+}
+
+/// `[supervision]`: a policy per process of the group.
+fn run_supervision(
+    file: &Path,
+    r: &raw::RunFile,
+) -> Result<std::collections::BTreeMap<String, Supervision>, ConfigError> {
+    let mut supervision = std::collections::BTreeMap::new();
+    for (name, sv) in &r.supervision {
+        let key = |k: &str| format!("supervision.{name}.{k}");
+        let policy = match sv.policy {
+            raw::SupervisePolicy::StopGroup => {
+                if sv.max_restarts.is_some() || sv.backoff_s.is_some() {
+                    return Err(invalid(
+                        file,
+                        key("policy"),
+                        "max_restarts and backoff_s apply to policy = \"restart\" only",
+                    ));
+                }
+                Supervision::StopGroup
+            }
+            raw::SupervisePolicy::Restart => {
+                if name == "monitor" {
+                    return Err(invalid(
+                        file,
+                        key("policy"),
+                        "the monitor holds the run's record and cannot be restarted; use stop-group",
+                    ));
+                }
+                let max_restarts = sv.max_restarts.unwrap_or(3);
+                if !(1..=100).contains(&max_restarts) {
+                    return Err(invalid(file, key("max_restarts"), "must be in 1..=100"));
+                }
+                let backoff_s = sv.backoff_s.unwrap_or(0.2);
+                if !(backoff_s.is_finite() && backoff_s > 0.0 && backoff_s <= 60.0) {
+                    return Err(invalid(
+                        file,
+                        key("backoff_s"),
+                        format!("must be a number of seconds in (0, 60] (got {backoff_s})"),
+                    ));
+                }
+                Supervision::Restart {
+                    max_restarts,
+                    backoff_s,
+                }
+            }
+        };
+        if !PROCESSES.contains(&name.as_str()) {
+            return Err(invalid(
+                file,
+                format!("supervision.{name}"),
+                format!("not a process of the group ({})", PROCESSES.join(", ")),
+            ));
+        }
+        supervision.insert(name.clone(), policy);
+    }
+    Ok(supervision)
+}
+
+/// The heave sources agree with each other and with the supervision.
+fn check_sources(
+    file: &Path,
+    mru: &Option<MruConfig>,
+    scenario: &Scenario,
+    supervision: &std::collections::BTreeMap<String, Supervision>,
+) -> Result<(), ConfigError> {
+    if matches!(mru.as_ref().map(|m| &m.source), Some(MruSource::Stdin))
+        && matches!(
+            supervision.get("mru-feeder"),
+            Some(Supervision::Restart { .. })
+        )
+    {
+        return Err(invalid(
+            file,
+            "supervision.mru-feeder.policy",
+            "a feeder reading the launcher's stdin cannot be restarted (its pipe goes with it)",
+        ));
+    }
+    if let (Some(_), Some(_)) = (mru, &scenario.measurement) {
+        return Err(invalid(
+            file,
+            "mru",
+            format!(
+                "the scenario '{}' models its unit ([mru_model]); [mru] names a real one: use one of the two",
+                scenario.name
+            ),
+        ));
+    }
+    Ok(())
+}
