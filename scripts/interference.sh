@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# Issue 15, item 13: the controller's wake-up lateness with `ahc ctl status` in two tight loops
+# against a quiet run, interleaved (quiet, loaded, quiet, loaded…) so that the host's noise falls
+# on both alike. Optionally against another build (BEFORE=/path/to/its/target/release).
+#   scripts/interference.sh [ROUNDS] [SECONDS]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROUNDS="${1:-2}"
+SECONDS_RUN="${2:-20}"
+AFTER="$(pwd)/target/release"
+OUT=runs/interference
+mkdir -p "$OUT"
+builds=("after:$AFTER:$(pwd)/config")
+if [ -n "${BEFORE:-}" ]; then builds+=("before:$BEFORE:${BEFORE_CONFIG:?set BEFORE_CONFIG}"); fi
+
+run_one() { # label bin cfg load round
+  local label=$1 bin=$2 cfg=$3 load=$4 round=$5
+  local run="$OUT/run-$label.toml" prefix="interf-$label-$load-$round-$$" dir="$OUT/$label-$load-$round"
+  cat > "$run" <<TOML
+base = "$cfg/default.toml"
+scenario = "$cfg/scenarios/bench.toml"
+controller = "$cfg/controllers/adrc.toml"
+controllers = ["$cfg/controllers/adrc.toml"]
+plant = "$cfg/plant.toml"
+duration_s = $SECONDS_RUN.0
+TOML
+  "$bin/ahc" run "$run" --prefix "$prefix" --out "$dir" > "$dir.log" 2>&1 &
+  local launcher=$!
+  until grep -q "all four connected" "$dir.log" 2>/dev/null; do sleep 0.1; done
+  local loops=()
+  if [ "$load" = ctl ]; then
+    for _ in 1 2; do
+      ( while kill -0 $launcher 2>/dev/null; do "$bin/ahc" ctl --prefix "$prefix" status > /dev/null 2>&1 || true; done ) &
+      loops+=($!)
+    done
+  fi
+  wait $launcher || true
+  for l in "${loops[@]}"; do kill "$l" 2>/dev/null || true; done
+  python3 - "$dir/summary.json" "$label" "$load" "$round" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1])); t = s["timing"]["wake_lateness"]
+print(f"{sys.argv[2]:6} {sys.argv[3]:5} round {sys.argv[4]}: lateness p50 {t['p50_us']:7.1f} µs  p99 {t['p99_us']:7.1f} µs  p99.9 {t['p99_9_us']:7.1f} µs  max {t['max_us']:8.1f} µs  overruns {s['timing']['overruns']}")
+PY
+}
+
+for round in $(seq 1 "$ROUNDS"); do
+  for b in "${builds[@]}"; do
+    IFS=: read -r label bin cfg <<< "$b"
+    for load in quiet ctl; do run_one "$label" "$bin" "$cfg" "$load" "$round"; done
+  done
+done
