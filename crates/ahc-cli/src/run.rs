@@ -167,6 +167,29 @@ impl Drop for PrefixClaim {
     }
 }
 
+/// What a group maps in `/dev/shm` (measured: about 2.4 MB touched, 30 files, for the default
+/// run), with room to spare; less free space than this is refused before start, instead of a
+/// process dying of SIGBUS when a page of a full tmpfs is first touched.
+const SHM_NEEDED_BYTES: u64 = 16 << 20;
+
+fn check_shm() -> Result<()> {
+    let path = std::ffi::CString::new("/dev/shm").unwrap_or_default();
+    // SAFETY: statvfs fills the struct we own; a zeroed one is a valid argument.
+    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+    if unsafe { libc::statvfs(path.as_ptr(), &mut st) } != 0 {
+        return Ok(()); // no /dev/shm to check (iceoryx2 will say what it misses)
+    }
+    let free = st.f_bavail as u64 * st.f_frsize as u64;
+    if free < SHM_NEEDED_BYTES {
+        bail!(
+            "/dev/shm has {:.1} MB free; a group maps about 3 MB of shared memory and this launcher asks for {} MB free (a full tmpfs kills a process with SIGBUS when it first touches a page): free it (`ahc clean`, or remove what fills it)",
+            free as f64 / 1e6,
+            SHM_NEEDED_BYTES >> 20
+        );
+    }
+    Ok(())
+}
+
 /// The run folder can be written: created, a probe file written and removed, before any process
 /// starts (an unwritable folder found by the monitor only after start-up left dead nodes behind).
 fn probe_out(out: &Path) -> Result<()> {
@@ -207,6 +230,7 @@ pub fn main(args: RunArgs) -> Result<()> {
     // Before anything is created: the prefix is free, the run folder writable.
     let _claim = claim_prefix(&prefix)?;
     probe_out(&out)?;
+    check_shm()?;
     let cfg_abs =
         std::fs::canonicalize(&cfg_path).with_context(|| cfg_path.display().to_string())?;
     let bin_dir = std::env::current_exe()?

@@ -722,7 +722,15 @@ fn sim_of_a_run_file_equals_its_lockstep_run() {
     let record = format!(
         "base = \"{c}/mru-seapath.toml\"\nscenario = \"{c}/scenarios/mru.toml\"\ncontroller = \"{c}/controllers/adrc.toml\"\ncontrollers = [\"{c}/controllers/adrc.toml\"]\nplant = \"{c}/plant.toml\"\nduration_s = 60.0\nmode = \"lockstep\"\n[mru]\nfile = \"{c}/data/NBP1406_seap-2014-08-01.nmea\"\n"
     );
-    for (name, text) in [("scheduled", scheduled), ("record", record)] {
+    // A run file's own [mru_model] puts any scenario through a modelled unit.
+    let modelled = format!(
+        "{common}scenario = \"{c}/scenarios/sine.toml\"\ncontroller = \"{c}/controllers/adrc.toml\"\ncontrollers = [\"{c}/controllers/adrc.toml\"]\nduration_s = 20.0\n[mru_model]\nformat = \"tss1\"\nrate_hz = 20.0\nlatency_s = 0.01\nheave_noise_m = 0.01\nacc_noise_m_s2 = 0.01\nseed = 7\n"
+    );
+    for (name, text) in [
+        ("scheduled", scheduled),
+        ("record", record),
+        ("modelled", modelled),
+    ] {
         let run = dir.join(format!("{name}.toml"));
         std::fs::write(&run, text).unwrap();
         run_ok(&run, &dir.join(format!("{name}-group")));
@@ -750,6 +758,12 @@ fn sim_of_a_run_file_equals_its_lockstep_run() {
             assert_eq!(g[key], s[key], "{name}: {key}");
         }
         assert_eq!(g["truth_known"], true, "{name}");
+        if name == "modelled" {
+            assert!(
+                g["heave_estimate"]["rms_error_m"].as_f64().unwrap() > 0.0,
+                "{g}"
+            );
+        }
         if name == "scheduled" {
             let events = g["group"]["events"].as_array().unwrap();
             assert_eq!(events.len(), 3, "{name}: {events:?}");
@@ -864,4 +878,37 @@ fn an_external_tss1_record_scores_against_its_known_heave() {
         (zeta_known - zeta_run).abs() <= 0.005,
         "known {zeta_known}, run {zeta_run}"
     );
+}
+
+/// Issue 15, item 12: SIGHUP (a closed terminal) stops the launcher like SIGTERM: the group is
+/// stopped, the record closed, the closing lines printed, no child left.
+#[test]
+fn sighup_stops_the_group_cleanly() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tmp("sighup");
+    let run = run_file(&dir, &short_sine(&dir), 20.0, "realtime");
+    let out = dir.join("out");
+    let mut launcher = ahc()
+        .arg("run")
+        .arg(&run)
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(launcher.stdout.take().unwrap())
+        .lines()
+        .map_while(Result::ok);
+    assert!(lines.any(|l| l.contains("all four connected")));
+    std::thread::sleep(Duration::from_millis(500));
+    // SAFETY: sends a signal to our own child.
+    assert_eq!(unsafe { libc_kill(launcher.id() as i32, 1) }, 0);
+    let rest: Vec<String> = lines.collect();
+    launcher.wait().unwrap();
+    assert!(
+        rest.iter().any(|l| l.contains("run folder")),
+        "no closing lines after SIGHUP: {rest:?}"
+    );
+    assert!(out.join("summary.json").exists());
 }

@@ -43,6 +43,7 @@ pub fn default_run() -> raw::RunFile {
             plant: 500,
         },
         mru: None,
+        mru_model: None,
         supervision: Default::default(),
     }
 }

@@ -332,6 +332,10 @@ pub struct RunFile {
     /// Heave from a motion reference unit instead of the scenario's generator.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mru: Option<Mru>,
+    /// The unit that measures the scenario's heave, as a scenario's `[mru_model]`: replaces the
+    /// scenario's own (so a run file can put any scenario through a modelled unit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mru_model: Option<MruModel>,
 }
 
 /// `[supervision.<process>]`.
@@ -438,7 +442,7 @@ pub enum EstimatorKind {
 
 /// `[mru_model]` of a scenario: the motion reference unit that measures the true heave, and the
 /// estimator the receiving software runs for it (`ahc_mru::model`).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct MruModel {
     /// `tss1` (with its acceleration field) or `nmea` (`$PSXN,23`).
@@ -462,7 +466,7 @@ pub struct MruModel {
     pub jerk_psd: Option<f64>,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum MruModelFormat {
     Tss1,

@@ -197,7 +197,11 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
     for (i, c) in r.controllers.iter().enumerate() {
         check_config_path(file, &format!("controllers[{i}]"), c)?;
     }
-    let scenario = run_scenario(file, &r, &dir, tick_s)?;
+    let mut scenario = run_scenario(file, &r, &dir, tick_s)?;
+    if let Some(m) = &r.mru_model {
+        let (model, receiver) = mru::load_mru_model(file, m, tick_s)?;
+        scenario.measurement = Some(ahc_mru::chain::Measurement { model, receiver });
+    }
     let plant = load_plant(&dir.root.join(&r.plant))?;
     // Nothing a controller says may exceed the plant's limits (the task cuts to them as well).
     let envelope = ahc_task::Envelope::for_plant(plant.params());
