@@ -32,6 +32,7 @@ pub fn main(args: CtlArgs) -> Result<()> {
     let prefix = match args.prefix {
         Some(p) => p,
         None => {
+            ahc_ipc::cleanup_dead_nodes();
             let groups = ahc_ipc::running_groups();
             match groups.as_slice() {
                 [] => bail!(

@@ -251,6 +251,16 @@ pub fn doctor(_: DoctorArgs) -> Result<()> {
         format!("{cpus} (rt-controller is pinned to CPU 1, the peers to CPU 0 by default)"),
         (cpus < 2).then_some("set controller_rt.core and peers_rt.core to 0 in the run file"),
     );
+    // iceoryx2's folder: another user's makes every process fail.
+    failed |= match ahc_ipc::check_root_access() {
+        Ok(dir) => line(
+            Verdict::Ok,
+            "iceoryx2 folder",
+            format!("{} writable", dir.display()),
+            None,
+        ),
+        Err(why) => line(Verdict::Fail, "iceoryx2 folder", why, None),
+    };
     // Stale iceoryx2 resources.
     let l = ahc_ipc::scan_leftovers(false);
     failed |= if l.is_empty() {
@@ -274,7 +284,7 @@ pub fn doctor(_: DoctorArgs) -> Result<()> {
             Verdict::Warn,
             "running groups",
             format!(
-                "{}: a second realtime group shares the pinned CPUs",
+                "{}: a second realtime group shares the pinned CPUs (a killed one counts until `ahc clean`)",
                 groups.join(", ")
             ),
             None,

@@ -145,6 +145,7 @@ fn claim_prefix(prefix: &str) -> Result<PrefixClaim> {
             path.display()
         );
     }
+    ahc_ipc::cleanup_dead_nodes();
     if ahc_ipc::running_groups().iter().any(|g| g == prefix) {
         bail!("prefix '{prefix}' is in use: a group's control service exists under it");
     }
@@ -231,6 +232,7 @@ pub fn main(args: RunArgs) -> Result<()> {
     let _claim = claim_prefix(&prefix)?;
     probe_out(&out)?;
     check_shm()?;
+    ahc_ipc::check_root_access().map_err(anyhow::Error::msg)?;
     let cfg_abs =
         std::fs::canonicalize(&cfg_path).with_context(|| cfg_path.display().to_string())?;
     let bin_dir = std::env::current_exe()?

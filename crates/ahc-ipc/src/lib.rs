@@ -269,10 +269,35 @@ pub fn cleanup_dead_nodes() -> (usize, usize) {
     (ok, failed)
 }
 
-/// The prefixes of the groups whose control service exists (dead nodes are cleaned up first, so a
-/// group that was killed does not count).
+/// iceoryx2's folder for this machine (its nodes and service descriptions), and whether this user
+/// may write it: a folder left by another user (root ran a group first: mode 0750) makes every
+/// process fail with an `InternalError`. `Err` names the folder, its owner and its mode.
+pub fn check_root_access() -> Result<std::path::PathBuf, String> {
+    use std::os::unix::fs::MetadataExt;
+    let root = std::path::PathBuf::from(Config::global_config().global.root_path().to_string());
+    let Ok(meta) = std::fs::metadata(&root) else {
+        return Ok(root); // not there yet: the first node creates it
+    };
+    let c = std::ffi::CString::new(root.as_os_str().as_encoded_bytes()).unwrap_or_default();
+    // SAFETY: access(2) on a NUL-terminated path we own.
+    if unsafe { libc::access(c.as_ptr(), libc::W_OK | libc::X_OK) } == 0 {
+        Ok(root)
+    } else {
+        Err(format!(
+            "{} belongs to uid {} (mode {:o}) and this user (uid {}) cannot write it: iceoryx2 cannot create its nodes. Remove it as its owner, or run as that user",
+            root.display(),
+            meta.uid(),
+            meta.mode() & 0o7777,
+            // SAFETY: plain syscall.
+            unsafe { libc::getuid() }
+        ))
+    }
+}
+
+/// The prefixes of the groups whose control service exists. It only looks: a group that was
+/// killed still counts until [`cleanup_dead_nodes`] has run (`ahc ctl` and `ahc run` call it
+/// first; `ahc doctor` reports and removes nothing).
 pub fn running_groups() -> Vec<String> {
-    cleanup_dead_nodes();
     let mut out = Vec::new();
     let _ = ipc::Service::list(Config::global_config(), |s| {
         let name = s.static_details.name().as_str().to_string();
