@@ -3,7 +3,8 @@
 //! has no truth), then publishes `plant(k+1)`. On a vessel the winch's
 //! hardware I/O serves the same topics.
 //!
-//! Safety: while the command is missing or stale for `stale_ticks` ticks (a non-finite one counts as
+//! Safety: while the command is missing or stale for the group's ride-through (`ride_through_s`,
+//! at least `stale_ticks` ticks; the last command is held meanwhile; a non-finite one counts as
 //! missing) or requests the brake, the brake is applied and the valve is at neutral; fresh commands
 //! release it. Before the first command the current that holds the load is applied.
 
@@ -190,6 +191,9 @@ fn main() -> Result<()> {
 fn run_realtime(w: &mut Winch, t0: u64) {
     let ctx = w.ctx;
     let stale_ticks = u64::from(ctx.run.stale_ticks);
+    // The same rule as the controller's: a gap shorter than this is ridden through on the last
+    // command (a drive bridging a late set-point), then the brake.
+    let safe_after = ctx.run.task_config().safe_after_ticks();
     let i_eq = w.plant.equilibrium_current_a();
     let mut clock = Periodic::new(t0, TICK_NS, u64::from(ctx.run.phases_us[2]) * 1000);
     // Brake transitions are printed by a reporter thread, not from this loop.
@@ -233,8 +237,8 @@ fn run_realtime(w: &mut Winch, t0: u64) {
         }
         // Age in ticks of the newest good command; none yet counts from the start.
         let age = last_cmd.map_or(k + 1, |c| k.saturating_sub(c.seq));
-        let brake = age >= stale_ticks || last_cmd.is_some_and(|c| c.brake_request != 0);
-        episode.set(brake, k, if age >= stale_ticks { 1 } else { 2 });
+        let brake = age >= safe_after || last_cmd.is_some_and(|c| c.brake_request != 0);
+        episode.set(brake, k, if age >= safe_after { 1 } else { 2 });
         // Until the first command arrives, hold the current that holds the load.
         let valve_a = if brake {
             0.0

@@ -113,6 +113,7 @@ fn main() {
             substeps: 10,
             sensing: ahc_sim::Sensing::Ideal,
             stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+            ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
         };
         let full = median(
             (0..REPS)

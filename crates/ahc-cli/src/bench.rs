@@ -428,6 +428,7 @@ fn compute(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value)> 
         substeps: 10,
         sensing: ahc_sim::Sensing::Ideal,
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+        ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
     };
     let t0 = Instant::now();
     ahc_sim::simulate(&run, 600.0, |_| {})?;

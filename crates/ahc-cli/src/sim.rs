@@ -105,6 +105,7 @@ pub struct Case {
     pub truth: ahc_heave::HeaveConfig,
     pub sensing: Sensing,
     pub stale_ticks: u64,
+    pub ride_through_ticks: u64,
 }
 
 impl Case {
@@ -150,6 +151,7 @@ impl Case {
             others: Vec::new(),
             schedule: Vec::new(),
             stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+            ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
         })
     }
 
@@ -177,6 +179,7 @@ impl Case {
                 .unwrap_or_else(|| run.scenario.heave.clone()),
             sensing,
             stale_ticks: u64::from(run.stale_ticks),
+            ride_through_ticks: run.ride_through_ticks,
         })
     }
 
@@ -209,6 +212,7 @@ impl Case {
             substeps,
             sensing: self.sensing.clone(),
             stale_ticks: self.stale_ticks,
+            ride_through_ticks: self.ride_through_ticks,
         };
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         let mut trace = TraceWriter::create(out)?;

@@ -28,6 +28,7 @@ fn run_with(scenario: &str, controller: &str, policy: StabilityPolicy) -> Result
         substeps: 10,
         sensing: sc.measurement.into(),
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+        ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
     };
     simulate(&run, sc.duration_s, |_| {}).map_err(|e| e.to_string())
 }
@@ -214,6 +215,7 @@ fn kalman_beats_the_lowpass_path() {
         substeps: 10,
         sensing: sc.measurement.into(),
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+        ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
     };
     let lowpass = simulate(&run, sc.duration_s, |_| {}).unwrap();
     let kalman = self::run("sea-mru", "adrc");
@@ -255,6 +257,7 @@ fn pid_feedforward_helps_and_retunes_to_the_plain_pid() {
             substeps: 10,
             sensing: ahc_sim::Sensing::Ideal,
             stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+            ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
         };
         simulate(&run, 120.0, |_| {}).unwrap().compensation.zeta
     };
@@ -289,6 +292,7 @@ fn scheduled_switch_in_the_simulator() {
             substeps: 10,
             sensing: ahc_sim::Sensing::Ideal,
             stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+            ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
         };
         let mut v = Vec::new();
         simulate(&run, 40.0, |r| v.push(r.valve_a)).unwrap();

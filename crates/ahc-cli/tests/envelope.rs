@@ -137,6 +137,7 @@ proptest! {
             substeps: 10,
             sensing: Sensing::Replayed { replay: Arc::new(replay), receiver, truth: false },
             stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+            ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
         };
         let mut last = plant.equilibrium_current_a();
         let mut worst: Option<String> = None;
@@ -185,6 +186,7 @@ fn a_wild_controller_is_held_to_the_envelope() {
         substeps: 10,
         sensing: Sensing::Ideal,
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+        ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
     };
     let mut last = plant.equilibrium_current_a();
     let (mut at_limit, mut at_slew) = (0, 0);

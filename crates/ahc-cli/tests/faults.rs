@@ -1,6 +1,7 @@
 //! Faults injected into a running group: SIGKILL of each process at random moments (start-up
 //! included) and SIGSTOP of each. What must hold: the launcher says who and what; the survivors
-//! reach the safe state within 3 ticks of the loss being observable (the last sample's tick + 1);
+//! reach the safe state within the ride-through (20 ms) plus 3 ticks of the loss being observable
+//! (the last sample's tick + 1);
 //! the record is kept (the monitor's, or what it flushed before its own death, marked incomplete);
 //! and the next `ahc run` starts cleanly, without anyone cleaning shared memory by hand.
 //!
@@ -36,6 +37,10 @@ fn safe_state_after_loss(victim: &str, g: &serde_json::Value) -> Option<(u64, u6
     };
     Some((lost, first_after(eps, lost.saturating_sub(3))?))
 }
+
+/// A lost peer brings the safe state within the ride-through (the run file's default 20 ms) plus
+/// 3 ticks, ticks.
+const BOUND: u64 = ahc_task::DEFAULT_RIDE_THROUGH_TICKS + 3;
 
 /// A tiny deterministic generator (no dependency for one random number per round).
 struct Lcg(u64);
@@ -145,16 +150,16 @@ fn sigkill_rounds_of_every_process() {
             }
         }
         latencies.sort_unstable();
-        let late = latencies.iter().filter(|&&l| l > 3).count();
+        let late = latencies.iter().filter(|&&l| l > BOUND as i64).count();
         report.push(format!(
             "{victim}: {} rounds ({in_start} in start-up, {in_run} running); launcher reported {reported}; next run clean {clean_next}; safe state (ticks after the loss was observable) {:?}{}",
             in_start + in_run,
             latencies,
-            if late > 0 { format!(", {late} later than 3 ticks") } else { String::new() }
+            if late > 0 { format!(", {late} later than {BOUND} ticks") } else { String::new() }
         ));
         if late > 0 {
             failures.push(format!(
-                "{victim}: {late} safe states later than 3 ticks: {latencies:?}"
+                "{victim}: {late} safe states later than {BOUND} ticks: {latencies:?}"
             ));
         }
     }
@@ -207,7 +212,7 @@ fn sigstop_of_every_process_is_caught_by_the_heartbeat() {
             let (lost, at) =
                 safe.unwrap_or_else(|| panic!("{victim}: no safe state: {}", s["group"]));
             assert!(
-                at <= lost + 3,
+                at <= lost + BOUND,
                 "{victim}: safe state at {at}, loss at {lost}"
             );
             report.push(format!(
@@ -257,14 +262,14 @@ fn a_restarted_peer_rejoins_and_the_controller_resumes_bumplessly() {
     let s = r.summary.unwrap();
     let g = &s["group"];
     assert_eq!(g["complete"], true, "{g}");
-    // The episode that began with the loss: within 3 ticks of it, and ended by the restart.
+    // The episode that began with the loss: within the ride-through of it, ended by the restart.
     let eps = g["controller_safe_state_episodes"].as_array().unwrap();
     let long = eps
         .iter()
         .filter_map(|e| Some((e[0].as_u64()?, e[1].as_u64()?)))
         .max_by_key(|(a, b)| b - a)
         .unwrap();
-    assert!(long.1 - long.0 > 200, "no outage episode: {eps:?}");
+    assert!(long.1 - long.0 > 150, "no outage episode: {eps:?}");
     // Bumpless: the first commands after the resume stay near the neutral valve (5 % of I_max).
     let trace = out.join("trace.csv");
     let (ts, valve) = (column(&trace, "t_s"), column(&trace, "valve_a"));

@@ -617,7 +617,7 @@ fn mru_sim_over_udp_drives_the_group_and_its_loss_brings_the_safe_state() {
     );
 
     // The loss: the last telegram went out at 5.95 s; invalid 0.5 s later (a few ms of slack for
-    // the feeder's phase), then the controller's safe state within its 3 stale ticks (+1).
+    // the feeder's phase), then the controller's safe state within its ride-through (+4).
     let last_sent = ((offset_s + 5.95) * 1000.0) as u64;
     let usable_end = g["heave"]["last_usable_tick"].as_u64().unwrap() + 1;
     assert!(
@@ -628,13 +628,18 @@ fn mru_sim_over_udp_drives_the_group_and_its_loss_brings_the_safe_state() {
     let last = eps.last().unwrap();
     let safe_from = last[0].as_u64().unwrap();
     assert!(
-        safe_from >= usable_end && safe_from <= usable_end + 4 && last[1].is_null(),
+        safe_from >= usable_end
+            && safe_from <= usable_end + ahc_task::DEFAULT_RIDE_THROUGH_TICKS + 4
+            && last[1].is_null(),
         "safe state {eps:?}, heave invalid from {usable_end}"
     );
     // Before the first telegram the winch held its brake; it left it once the signal was valid.
     let first = &eps[0];
     let first_sent = (offset_s * 1000.0) as u64;
-    assert!(first[0].as_u64().unwrap() <= 5, "{eps:?}");
+    assert!(
+        first[0].as_u64().unwrap() <= ahc_task::DEFAULT_RIDE_THROUGH_TICKS + 5,
+        "{eps:?}"
+    );
     // Acquired on the third telegram that agrees (100 ms at 20 Hz), a few ticks of slack.
     let released = first[1].as_u64().unwrap();
     assert!(
@@ -678,7 +683,9 @@ fn seapath_record_replayed_through_the_mru_chain() {
         );
         let eps = g["controller_safe_state_episodes"].as_array().unwrap();
         assert!(
-            eps.len() == 1 && eps[0][0].as_u64() <= Some(3) && eps[0][1].as_u64() <= Some(2100),
+            eps.len() == 1
+                && eps[0][0].as_u64() <= Some(ahc_task::DEFAULT_RIDE_THROUGH_TICKS + 3)
+                && eps[0][1].as_u64() <= Some(2100),
             "{name}: only the acquisition's safe state: {eps:?}"
         );
         // The record is the truth: the run is scored against it, not against what the

@@ -33,6 +33,7 @@ pub fn default_run() -> raw::RunFile {
         prefix: String::new(),
         out: "runs/latest".into(),
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS as u32,
+        ride_through_s: ahc_task::DEFAULT_RIDE_THROUGH_S,
         connect_timeout_s: 10.0,
         heartbeat_timeout_s: 0.5,
         controller_rt: rt(1, 80, true),

@@ -319,6 +319,11 @@ pub struct RunFile {
     pub prefix: String,
     pub out: String,
     pub stale_ticks: u32,
+    /// s: how long a process bridges missing samples (the controller on its last heave,
+    /// extrapolated, and plant sample; the drive on its last command) before it takes its safe
+    /// state. A late sample is not a lost peer.
+    #[serde(default = "default_ride_through_s")]
+    pub ride_through_s: f64,
     pub connect_timeout_s: f64,
     /// A process that publishes nothing for this long is hung (the launcher stops the group), s.
     pub heartbeat_timeout_s: f64,
@@ -530,4 +535,8 @@ pub struct ScheduleEntry {
     pub set: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub value: Option<f64>,
+}
+
+fn default_ride_through_s() -> f64 {
+    ahc_task::DEFAULT_RIDE_THROUGH_S
 }

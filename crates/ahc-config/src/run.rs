@@ -30,6 +30,8 @@ pub struct RunConfig {
     pub prefix: String,
     pub out: PathBuf,
     pub stale_ticks: u32,
+    /// Ticks a process bridges missing samples before its safe state (`ride_through_s`).
+    pub ride_through_ticks: u64,
     pub connect_timeout_s: f64,
     /// s; see `raw::RunFile::heartbeat_timeout_s`.
     pub heartbeat_timeout_s: f64,
@@ -80,6 +82,7 @@ impl RunConfig {
     /// The controller task's settings for this run's plant.
     pub fn task_config(&self) -> ahc_task::TaskConfig {
         ahc_task::TaskConfig::for_plant(&self.plant, u64::from(self.stale_ticks))
+            .with_ride_through(self.ride_through_ticks)
     }
 
     /// The policy for process `name`.
@@ -235,6 +238,7 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
         prefix: r.prefix,
         out: PathBuf::from(r.out),
         stale_ticks: r.stale_ticks,
+        ride_through_ticks: (r.ride_through_s / tick_s).round() as u64,
         connect_timeout_s: r.connect_timeout_s,
         heartbeat_timeout_s: r.heartbeat_timeout_s,
         controller_rt: r.controller_rt,
@@ -488,7 +492,17 @@ fn check_run_settings(file: &Path, r: &raw::RunFile, tick_s: f64) -> Result<(), 
     if r.out.trim().is_empty() {
         return Err(invalid(file, "out", "is empty: name the run folder"));
     }
-    let stale_s = f64::from(r.stale_ticks) * tick_s;
+    if !(r.ride_through_s.is_finite() && (0.0..=0.5).contains(&r.ride_through_s)) {
+        return Err(invalid(
+            file,
+            "ride_through_s",
+            format!(
+                "must be a number of seconds in [0, 0.5] (got {})",
+                r.ride_through_s
+            ),
+        ));
+    }
+    let stale_s = (f64::from(r.stale_ticks) * tick_s).max(r.ride_through_s);
     if !(r.heartbeat_timeout_s.is_finite()
         && r.heartbeat_timeout_s > stale_s
         && r.heartbeat_timeout_s <= 60.0)
@@ -497,7 +511,7 @@ fn check_run_settings(file: &Path, r: &raw::RunFile, tick_s: f64) -> Result<(), 
             file,
             "heartbeat_timeout_s",
             format!(
-                "must be longer than stale_ticks ({stale_s} s: the peers' own detection comes first) and at most 60 s (got {})",
+                "must be longer than stale_ticks and ride_through_s ({stale_s} s: the peers' own detection comes first) and at most 60 s (got {})",
                 r.heartbeat_timeout_s
             ),
         ));

@@ -142,8 +142,10 @@ pub struct Run {
     pub substeps: u32,
     /// What the controller gets of the true heave (`heave`).
     pub sensing: Sensing,
-    /// The controller task's staleness rule, ticks (the run file's `stale_ticks`).
+    /// The controller task's staleness rule, ticks (the run file's `stale_ticks`), and its
+    /// ride-through (`ride_through_s`), ticks.
     pub stale_ticks: u64,
+    pub ride_through_ticks: u64,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -270,7 +272,8 @@ impl Driver {
                 };
             }
         };
-        let cfg = TaskConfig::for_plant(&run.plant, run.stale_ticks);
+        let cfg = TaskConfig::for_plant(&run.plant, run.stale_ticks)
+            .with_ride_through(run.ride_through_ticks);
         let start = equilibrium_operating_point(&run.plant);
         Self::Task(Box::new(ControllerTask::new(bank, &start, cfg, schedule)))
     }

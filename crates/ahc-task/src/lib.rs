@@ -33,6 +33,12 @@ pub const TICK_NS: u64 = 1_000_000;
 /// for this long, brings the safe state.
 pub const DEFAULT_STALE_TICKS: u64 = 3;
 
+/// The ride-through's default, s (`ride_through_s` of a run file, and `ahc sim`'s): on this
+/// kind of VM a peer stalls for a few ms several times a minute (BENCHMARKS.md); a drive or PLC
+/// bridges a late set-point for tens of ms before its watchdog acts.
+pub const DEFAULT_RIDE_THROUGH_TICKS: u64 = 20;
+pub const DEFAULT_RIDE_THROUGH_S: f64 = DEFAULT_RIDE_THROUGH_TICKS as f64 * TICK_S;
+
 /// How long the controller takes to engage after its safe state, s. Resuming, the winch is where
 /// the brake held it, the load `offset` (heave − payout) off its reference; the outer loop's
 /// reference starts at the payout and reaches the heave along a quintic blend over this time,
@@ -212,16 +218,35 @@ pub struct TaskConfig {
     pub rope_ratio: f64,
     /// The bounds of every command published.
     pub envelope: Envelope,
+    /// Ticks a missing input is bridged before the safe state (at least `stale_ticks`): the
+    /// task runs on the last heave sample, extrapolated, and the last plant sample.
+    pub ride_through_ticks: u64,
 }
 
 impl TaskConfig {
     /// For `plant`, with the staleness rule `stale_ticks`.
+    /// (No ride-through beyond `stale_ticks`: [`TaskConfig::with_ride_through`] sets it.)
     pub fn for_plant(plant: &ahc_plant::Plant, stale_ticks: u64) -> Self {
         Self {
             stale_ticks,
             rope_ratio: plant.rope_ratio(),
             envelope: Envelope::for_plant(plant.params()),
+            ride_through_ticks: stale_ticks,
         }
+    }
+
+    pub fn with_ride_through(self, ticks: u64) -> Self {
+        Self {
+            ride_through_ticks: ticks,
+            ..self
+        }
+    }
+
+    /// The staleness rule of the group, written once: an input this many ticks old (or none for
+    /// this long) brings the safe state; younger gaps are bridged. The drive (plant-process)
+    /// applies the same rule to its commands.
+    pub fn safe_after_ticks(&self) -> u64 {
+        self.stale_ticks.max(self.ride_through_ticks)
     }
 }
 
@@ -461,8 +486,9 @@ impl ControllerTask {
         }
         // Age in ticks of the newest good sample; a sample never received counts from the start.
         let age = |seq: Option<u64>| seq.map_or(k + 1, |s| k.saturating_sub(s));
-        let stale = age(self.last_heave.map(|h| h.seq)) >= self.cfg.stale_ticks
-            || age(self.last_plant.map(|p| p.seq)) >= self.cfg.stale_ticks;
+        let limit = self.cfg.safe_after_ticks();
+        let stale = age(self.last_heave.map(|h| h.seq)) >= limit
+            || age(self.last_plant.map(|p| p.seq)) >= limit;
         let change = self.take_change(k);
         if stale {
             self.safe_state = true;
@@ -481,6 +507,7 @@ impl ControllerTask {
     /// Runs the active controller (applying a change first, if one is due).
     #[inline]
     fn run(&mut self, k: u64, h: HeaveIn, p: PlantIn, change: Option<Box<Change>>) -> Command {
+        let h = bridged(&h, k);
         let inputs = self.inputs_at(k, &h, &p);
         let out = match change {
             Some(c) => {
@@ -765,6 +792,22 @@ pub fn control_inputs(h: &HeaveIn, p: &PlantIn) -> ControlInputs {
         payout_m: p.payout_m,
         winch_speed_rad_s: p.winch_speed_rad_s,
         piston_m: p.piston_m,
+    }
+}
+
+/// The heave sample of an earlier tick carried to tick `k` (a gap being ridden through): its
+/// position and rate extrapolated along its rate and acceleration (the same Taylor step as the
+/// outer loop's prediction). The sample of tick `k` itself is returned as it is.
+#[inline]
+fn bridged(h: &HeaveIn, k: u64) -> HeaveIn {
+    if h.seq >= k {
+        return *h;
+    }
+    let dt = (k - h.seq) as f64 * TICK_S;
+    HeaveIn {
+        heave_m: h.heave_m + dt * (h.rate_m_s + 0.5 * dt * h.acc_m_s2),
+        rate_m_s: h.rate_m_s + dt * h.acc_m_s2,
+        ..*h
     }
 }
 
