@@ -84,6 +84,8 @@ pub fn default_plant() -> raw::Plant {
         c_l: p.c_l_n_s_per_m,
         rope_length: p.rope_length_m,
         g: p.g_m_s2,
+        brake_delay: Some(p.brake_delay_s),
+        brake_torque: Some(p.brake_torque_nm),
         valve: raw::Valve {
             model,
             omega_n,

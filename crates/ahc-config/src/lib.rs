@@ -240,6 +240,10 @@ pub fn load_plant(file: &Path) -> Result<Plant, ConfigError> {
         c_l_n_s_per_m: r.c_l,
         rope_length_m: r.rope_length,
         g_m_s2: r.g,
+        brake_delay_s: r.brake_delay.unwrap_or(PlantParams::table2().brake_delay_s),
+        brake_torque_nm: r
+            .brake_torque
+            .unwrap_or(PlantParams::table2().brake_torque_nm),
     };
     Plant::new(params).map_err(|e| {
         let msg = e.to_string();

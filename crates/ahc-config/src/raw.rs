@@ -52,6 +52,12 @@ pub struct Plant {
     pub rope_length: f64,
     /// m/s²
     pub g: f64,
+    /// s, from the request to the brake gripping (not given: 0.15).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub brake_delay: Option<f64>,
+    /// N·m at the motor shaft (not given: 150).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub brake_torque: Option<f64>,
     pub valve: Valve,
 }
 

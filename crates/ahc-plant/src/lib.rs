@@ -30,8 +30,10 @@ pub struct PlantInput {
     pub valve_a: f64,
     /// Ship heave acceleration applied to the load, m/s², positive up (taken at mid-tick by callers).
     pub heave_acc_m_s2: f64,
-    /// Winch brake engaged: the drum is held (an ideal brake; not in the paper, it is the safe state
-    /// of the real-time system), and the secondary unit neither draws nor returns energy.
+    /// The winch brake is asked for (the safe state of the real-time system; not in the paper).
+    /// It grips `brake_delay_s` after the request, then brakes the drum with `brake_torque_nm`
+    /// at the motor shaft: the drum decelerates and the load through the rope, and the drum
+    /// slips while the rope pulls harder than the brake holds.
     pub brake: bool,
 }
 
@@ -153,6 +155,7 @@ impl Plant {
             e_motor_j: 0.0,
             e_pump_j: 0.0,
             e_diss_j: 0.0,
+            brake_s: 0.0,
         }
     }
 
@@ -209,15 +212,24 @@ impl Plant {
         // Secondary unit, eqs. 7-8 (signed), eq. 6 for the displacement.
         let d = self.displacement(x.x_g);
         let power = p.p_s_pa * d * x.omega;
-        let (theta_dot, omega_dot, e_motor, e_pump) = if u.brake {
-            (0.0, 0.0, 0.0, 0.0)
+        // The unit's torque on the shaft less the rope's (eqs. 7-8), N·m, and the brake's.
+        let drive = p.p_s_pa * d - p.b_er * x.omega - self.rope_ratio * tension;
+        let (theta_dot, omega_dot, brake_loss) = match self.brake_mode(x, u, drive) {
+            Brake::Held => (0.0, 0.0, 0.0),
+            Brake::Off => (x.omega, drive * self.inv_j, 0.0),
+            Brake::Slipping(dir) => {
+                let t_b = p.brake_torque_nm;
+                (
+                    x.omega,
+                    (drive - dir * t_b) * self.inv_j,
+                    t_b * x.omega.abs(),
+                )
+            }
+        };
+        let (e_motor, e_pump) = if theta_dot == 0.0 {
+            (0.0, 0.0)
         } else {
-            (
-                x.omega,
-                (p.p_s_pa * d - p.b_er * x.omega - self.rope_ratio * tension) * self.inv_j,
-                power.max(0.0),
-                (-power).max(0.0),
-            )
+            (power.max(0.0), (-power).max(0.0))
         };
         let rope_loss = if tension > 0.0 {
             p.c_l_n_s_per_m * dl_dot * dl_dot
@@ -236,7 +248,26 @@ impl Plant {
             s_dot: s_ddot,
             e_motor_j: e_motor,
             e_pump_j: e_pump,
-            e_diss_j: p.b_er * x.omega * x.omega + rope_loss,
+            e_diss_j: p.b_er * theta_dot * theta_dot + rope_loss + brake_loss,
+            brake_s: if u.brake { 1.0 } else { 0.0 },
+        }
+    }
+
+    /// What the brake does in state `x` under `u`, with the shaft's other torques `drive`, N·m.
+    /// Engaged (asked for at least `brake_delay_s`), it holds a drum at rest as long as the
+    /// other torques are within its torque, else it slips against the motion (or, from rest,
+    /// against the torque that moves it).
+    #[inline]
+    fn brake_mode(&self, x: &PlantState, u: &PlantInput, drive: f64) -> Brake {
+        let t_b = self.p.brake_torque_nm;
+        if !(u.brake && x.brake_s >= self.p.brake_delay_s) {
+            Brake::Off
+        } else if x.omega != 0.0 {
+            Brake::Slipping(sign(x.omega))
+        } else if drive.abs() <= t_b {
+            Brake::Held
+        } else {
+            Brake::Slipping(sign(drive))
         }
     }
 
@@ -246,16 +277,35 @@ impl Plant {
     /// hydraulic mode is ≈ 1480 rad/s). Allocation-free; cost is 4 `derivative` calls per substep.
     pub fn step(&self, x: &mut PlantState, u: &PlantInput, dt: f64, substeps: u32) {
         let h = dt / f64::from(substeps.max(1));
-        if u.brake {
-            // An ideal spring-applied brake: the drum stops and is held.
-            x.omega = 0.0;
+        if !u.brake {
+            x.brake_s = 0.0;
         }
         for _ in 0..substeps.max(1) {
+            self.stop_if_braked(x, u, h);
             let k1 = self.derivative(x, u);
             let k2 = self.derivative(&x.add_scaled(&k1, 0.5 * h), u);
             let k3 = self.derivative(&x.add_scaled(&k2, 0.5 * h), u);
             let k4 = self.derivative(&x.add_scaled(&k3, h), u);
             *x = x.rk4_combine(&k1, &k2, &k3, &k4, h);
+        }
+    }
+
+    /// An engaged brake that would stop the drum within this substep (its torque takes out the
+    /// shaft's momentum in less than `h`) and can hold it there (the rope and the unit pull less
+    /// than its torque) stops it, so that a drum at rest is held instead of chattering about zero
+    /// speed (the friction torque is discontinuous there).
+    #[inline]
+    fn stop_if_braked(&self, x: &mut PlantState, u: &PlantInput, h: f64) {
+        let p = &self.p;
+        if u.brake
+            && x.brake_s >= p.brake_delay_s
+            && x.omega != 0.0
+            && x.omega.abs() * p.j_er_kg_m2 <= p.brake_torque_nm * h
+        {
+            let at_rest = p.p_s_pa * self.displacement(x.x_g) - self.rope_ratio * self.tension(x);
+            if at_rest.abs() <= p.brake_torque_nm {
+                x.omega = 0.0;
+            }
         }
     }
 
@@ -273,6 +323,17 @@ impl Plant {
         0.5 * p.j_er_kg_m2 * x.omega * x.omega + 0.5 * p.m_eq_kg * x.s_dot * x.s_dot + strain
             - p.m_eq_kg * p.g_m_s2 * (x.s - self.s0)
     }
+}
+
+/// The brake's effect on the drum over a derivative evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Brake {
+    /// Released, or asked for but not yet gripping.
+    Off,
+    /// Gripping a drum at rest with the torque to hold it.
+    Held,
+    /// Gripping and slipping: friction against the direction (±1).
+    Slipping(f64),
 }
 
 /// Sign with `sign(0) = 0` (Rust's `f64::signum(0.0)` is 1.0).

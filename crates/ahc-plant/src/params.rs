@@ -66,6 +66,12 @@ pub struct PlantParams {
     pub rope_length_m: f64,
     /// Gravity g, m/s².
     pub g_m_s2: f64,
+    /// Winch brake: time from the request to the pads gripping, s (a spring-applied brake's
+    /// solenoid releasing and the springs closing: 0.1-0.3 s).
+    pub brake_delay_s: f64,
+    /// Braking torque at the motor shaft once engaged, N·m (a finite friction torque: the drum
+    /// decelerates, and slips while the rope pulls harder than this holds).
+    pub brake_torque_nm: f64,
 }
 
 /// A plant parameter that is out of its domain, named by its field.
@@ -111,6 +117,8 @@ impl PlantParams {
             c_l_n_s_per_m: 3.2e3,
             rope_length_m: 10.0,
             g_m_s2: 9.81,
+            brake_delay_s: 0.15,
+            brake_torque_nm: 150.0,
         }
     }
 
@@ -147,11 +155,13 @@ impl PlantParams {
             ("k_g", self.k_g_n_per_m),
             ("b_g", self.b_g_n_s_per_m),
         ];
-        let non_negative: [(&'static str, f64); 4] = [
+        let non_negative: [(&'static str, f64); 6] = [
             ("b_er", self.b_er),
             ("f_fg", self.f_fg_n),
             ("c_t", self.c_t),
             ("c_l", self.c_l_n_s_per_m),
+            ("brake_delay", self.brake_delay_s),
+            ("brake_torque", self.brake_torque_nm),
         ];
         for (name, v) in positive.iter().chain(non_negative.iter()) {
             if !v.is_finite() {

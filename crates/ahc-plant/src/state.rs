@@ -23,11 +23,14 @@ pub struct PlantState {
     pub e_motor_j: f64,
     /// Energy returned to the network in pump mode, J (integral of max(-P, 0)).
     pub e_pump_j: f64,
-    /// Energy dissipated in the unit's viscous loss and the rope damper, J.
+    /// Energy dissipated in the unit's viscous loss, the rope damper and the brake, J.
     pub e_diss_j: f64,
+    /// How long the brake has been asked for, s (0 while released): it engages once this reaches
+    /// the brake's delay. (Integrated with the rest; its rate is 1 while the brake is asked for.)
+    pub brake_s: f64,
 }
 
-const N: usize = 12;
+const N: usize = 13;
 
 impl PlantState {
     #[inline]
@@ -45,6 +48,7 @@ impl PlantState {
             self.e_motor_j,
             self.e_pump_j,
             self.e_diss_j,
+            self.brake_s,
         ]
     }
 
@@ -64,6 +68,7 @@ impl PlantState {
             e_motor_j: self.e_motor_j + h * k.e_motor_j,
             e_pump_j: self.e_pump_j + h * k.e_pump_j,
             e_diss_j: self.e_diss_j + h * k.e_diss_j,
+            brake_s: self.brake_s + h * k.brake_s,
         }
     }
 
@@ -88,6 +93,8 @@ impl PlantState {
                 + h6 * (k1.e_pump_j + 2.0 * (k2.e_pump_j + k3.e_pump_j) + k4.e_pump_j),
             e_diss_j: self.e_diss_j
                 + h6 * (k1.e_diss_j + 2.0 * (k2.e_diss_j + k3.e_diss_j) + k4.e_diss_j),
+            brake_s: self.brake_s
+                + h6 * (k1.brake_s + 2.0 * (k2.brake_s + k3.brake_s) + k4.brake_s),
         }
     }
 

@@ -151,15 +151,75 @@ fn brake_holds_the_drum() {
     let p = plant();
     let mut x = p.equilibrium();
     x.omega = 5.0;
-    let theta0 = x.theta;
     let u = PlantInput {
         valve_a: 0.01,
         heave_acc_m_s2: 0.0,
         brake: true,
     };
+    // Not before the brake's delay...
     for _ in 0..100 {
+        p.step(&mut x, &u, 1e-3, 10);
+    }
+    assert!(x.omega != 0.0, "gripped before its delay");
+    // ...then it stops the drum and holds it, the valve fully open against it.
+    for _ in 0..400 {
+        p.step(&mut x, &u, 1e-3, 10);
+    }
+    let theta0 = x.theta;
+    for _ in 0..500 {
         p.step(&mut x, &u, 1e-3, 10);
     }
     assert_eq!(x.omega, 0.0);
     assert_eq!(x.theta, theta0);
+}
+
+/// Issue 12: a brake at full speed paying out does not stop the drum in one step. After its delay
+/// it decelerates the drum and the load through the rope, slipping while the rope pulls harder
+/// than it holds; the rope's tension peak stays below what an instant stop would give
+/// (m g + v √(k m)) and near what the brake holds (T_b / rope ratio). The figures are printed.
+#[test]
+fn a_brake_at_full_speed_decelerates_through_the_rope() {
+    let p = plant();
+    let prm = p.params().clone();
+    let mut x = p.equilibrium();
+    let v = p.max_rope_speed_m_s();
+    // Paying out (drum turning negative, load moving down) at full speed, rope at its static stretch.
+    x.omega = -prm.omega_max_rad_s();
+    x.s_dot = v;
+    let u = PlantInput {
+        valve_a: 0.0,
+        heave_acc_m_s2: 0.0,
+        brake: true,
+    };
+    let (mut peak, mut stopped_at) = (0.0f64, None);
+    for k in 0..2000 {
+        p.step(&mut x, &u, 1e-3, 10);
+        peak = peak.max(p.tension(&x));
+        if stopped_at.is_none() && x.omega == 0.0 {
+            stopped_at = Some(k + 1);
+        }
+    }
+    let stopped = stopped_at.expect("the drum never stopped") as f64 * 1e-3;
+    let mg = prm.m_eq_kg * prm.g_m_s2;
+    let instant = mg + v * (prm.k_l_n_per_m * prm.m_eq_kg).sqrt();
+    let holds = prm.brake_torque_nm / p.rope_ratio();
+    eprintln!(
+        "brake at full speed: drum stopped {:.0} ms after the request ({:.0} ms delay); rope tension peak {:.1} kN (static {:.1} kN, instant stop {:.1} kN, brake slips above {:.1} kN)",
+        1e3 * stopped,
+        1e3 * prm.brake_delay_s,
+        peak / 1e3,
+        mg / 1e3,
+        instant / 1e3,
+        holds / 1e3
+    );
+    assert!(
+        stopped > prm.brake_delay_s + 0.002,
+        "stopped in {stopped} s"
+    );
+    assert!(peak < instant && peak > mg, "peak {peak} N");
+    assert!(
+        peak < 1.3 * holds,
+        "peak {peak} N, the brake holds {holds} N"
+    );
+    assert_eq!(x.omega, 0.0);
 }
