@@ -112,18 +112,19 @@ impl Case {
     pub fn load(cfg: &ConfigDir, args: &SimArgs, scenario: &str, controller: &str) -> Result<Self> {
         let plant_file = args.plant.clone().unwrap_or_else(|| cfg.plant_file());
         let plant = load_plant(&plant_file)?;
-        let mut scenario = load_scenario(&cfg.resolve("scenarios", scenario)?, TICK_S)?;
-        if let Some(d) = args.duration {
-            if !(d.is_finite() && d > scenario.eval_start_s) {
-                bail!(
-                    "--duration {d}: must be a number of seconds after the evaluation start ({} s)",
-                    scenario.eval_start_s
-                );
+        let file = cfg.resolve("scenarios", scenario)?;
+        // --duration replaces the scenario's own before its heave is checked (a record that covers
+        // 600 s is fine for `--duration 600` even if the scenario says 700 s).
+        let scenario = match args.duration {
+            None => load_scenario(&file, TICK_S)?,
+            Some(d) => {
+                if !(d.is_finite() && d > 0.0) {
+                    bail!("--duration {d}: must be a number of seconds > 0");
+                }
+                ahc_config::load_scenario_for(&file, TICK_S, Some(d))
+                    .with_context(|| format!("{} with --duration {d}", file.display()))?
             }
-            scenario.duration_s = d;
-            scenario.heave.duration_s = d;
-            ahc_heave_check(&scenario)?;
-        }
+        };
         let controller = if scenario.bump.is_some() {
             None
         } else {
@@ -316,11 +317,6 @@ pub fn print_scores(s: &SummaryJson) {
             s.delta_max_measured_m
         );
     }
-}
-
-fn ahc_heave_check(s: &Scenario) -> Result<()> {
-    ahc_sim::check_heave(&s.heave)
-        .with_context(|| format!("scenario {} with the --duration given", s.name))
 }
 
 pub fn print_summary(s: &SummaryJson, out: &Path) {

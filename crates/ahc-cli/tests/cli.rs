@@ -357,3 +357,37 @@ fn an_unwritable_run_folder_is_refused_before_start() {
     }
     let _ = std::fs::remove_file(&file);
 }
+
+/// Issue 12, item 5: `--duration` replaces the scenario's own before its heave is checked: a
+/// record that covers 50 s runs for `--duration 50` although its scenario says 200 s (and alone
+/// that scenario is refused, naming the short record).
+#[test]
+fn duration_is_applied_before_the_record_is_checked() {
+    let dir = std::env::temp_dir().join(format!("ahc-duration-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv: String = (0..=1000)
+        .map(|i| format!("{},{}\n", i as f64 * 0.1, 0.2 * (i as f64 * 0.05).sin()))
+        .collect();
+    std::fs::write(dir.join("rec.csv"), csv).unwrap();
+    let scen = dir.join("short-record.toml");
+    std::fs::write(
+        &scen,
+        "duration_s = 200.0\neval_start_s = 10.0\n[heave]\nkind = \"recorded\"\nformat = \"csv\"\nfile = \"rec.csv\"\n",
+    )
+    .unwrap();
+    let run = |extra: &[&str]| {
+        ahc()
+            .arg("sim")
+            .arg(&scen)
+            .args(extra)
+            .arg("-o")
+            .arg(dir.join("out"))
+            .output()
+            .unwrap()
+    };
+    let alone = run(&[]);
+    assert!(!alone.status.success());
+    let o = run(&["--duration", "50"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let _ = std::fs::remove_dir_all(&dir);
+}

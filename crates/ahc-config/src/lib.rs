@@ -395,7 +395,21 @@ pub struct Scenario {
 
 /// Loads and validates a scenario file, reading a recording it names relative to the file's folder.
 pub fn load_scenario(file: &Path, tick_s: f64) -> Result<Scenario, ConfigError> {
-    let r: raw::Scenario = parse_file(file)?;
+    load_scenario_for(file, tick_s, None)
+}
+
+/// [`load_scenario`] for a run of `duration_s` instead of the scenario's own (a run file's
+/// `duration_s`, `ahc sim --duration`): the heave source is checked for that duration, so that a
+/// recording that covers the run but not the scenario's nominal length is accepted.
+pub fn load_scenario_for(
+    file: &Path,
+    tick_s: f64,
+    duration_s: Option<f64>,
+) -> Result<Scenario, ConfigError> {
+    let mut r: raw::Scenario = parse_file(file)?;
+    if let Some(d) = duration_s {
+        r.duration_s = d;
+    }
     let name = file
         .file_stem()
         .and_then(|s| s.to_str())

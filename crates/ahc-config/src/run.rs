@@ -290,23 +290,26 @@ fn run_scenario(
         beside(dir, dir.resolve("scenarios", &r.scenario)?),
     )?;
     exists("plant", dir.root.join(&r.plant))?;
-    let mut scenario = load_scenario(&scenario_file, tick_s)?;
-    if let Some(d) = r.duration_s {
-        if !(d.is_finite() && d > scenario.eval_start_s && d <= MAX_DURATION_S) {
-            return Err(invalid(
-                file,
-                "duration_s",
-                format!(
-                    "must be a number of seconds after the scenario's evaluation start ({} s) and at most {MAX_DURATION_S} s (30 days)",
-                    scenario.eval_start_s
-                ),
-            ));
+    // The scenario for the run's duration: its heave is checked over that span (a record that
+    // covers the run but not the scenario's nominal length is fine).
+    let scenario = match r.duration_s {
+        None => load_scenario(&scenario_file, tick_s)?,
+        Some(d) => {
+            // The raw file first, for its evaluation start (its heave is checked below, over d).
+            let eval_start_s = parse_file::<raw::Scenario>(&scenario_file)?.eval_start_s;
+            if !(d.is_finite() && d > eval_start_s && d <= MAX_DURATION_S) {
+                return Err(invalid(
+                    file,
+                    "duration_s",
+                    format!(
+                        "must be a number of seconds after the scenario's evaluation start ({eval_start_s} s) and at most {MAX_DURATION_S} s (30 days)"
+                    ),
+                ));
+            }
+            load_scenario_for(&scenario_file, tick_s, Some(d))
+                .map_err(|e| invalid(file, "duration_s", e.to_string()))?
         }
-        scenario.duration_s = d;
-        scenario.heave.duration_s = d;
-        ahc_heave::HeaveGenerator::new(&scenario.heave)
-            .map_err(|e| invalid(file, "duration_s", e.to_string()))?;
-    }
+    };
     if scenario.bump.is_some() {
         return Err(invalid(
             file,
