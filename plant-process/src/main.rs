@@ -5,8 +5,9 @@
 //!
 //! Safety: while the command is missing or stale for the group's ride-through (`ride_through_s`,
 //! at least `stale_ticks` ticks; the last command is held meanwhile; a non-finite one counts as
-//! missing) or requests the brake, the brake is applied and the valve is at neutral; fresh commands
-//! release it. Before the first command the current that holds the load is applied.
+//! missing) or requests the brake, the brake is asked for and the valve goes to neutral; fresh commands
+//! release it (the valve ramps to neutral at the envelope's slew, never steps). Before the first
+//! command the current that holds the load is applied.
 
 use ahc_config::Mode;
 use ahc_ipc::{Group, Pub, Sub, connected, describe, latest, send};
@@ -185,6 +186,12 @@ fn main() -> Result<()> {
     Ok(())
 }
 
+/// `valve_a` one tick nearer neutral at the envelope's slew `slew_a` (A per tick).
+#[inline]
+fn ramp_to_neutral(valve_a: f64, slew_a: f64) -> f64 {
+    valve_a - valve_a.clamp(-slew_a, slew_a)
+}
+
 /// Realtime, at the plant's phase of every 1 ms tick. While the command is missing or stale for
 /// `stale_ticks` ticks (refused ones count as missing) or asks for the brake, the brake is applied
 /// with the valve at neutral; before the first command the current that holds the load.
@@ -214,6 +221,8 @@ fn run_realtime(w: &mut Winch, t0: u64) {
     );
     let mut last_cmd: Option<ValveCommand> = None;
     let mut last_acc = 0.0;
+    let slew = ctx.run.task_config().envelope.valve_slew_a;
+    let mut applied = i_eq;
     while !ctx.stop.is_set() {
         let wake = clock.wait();
         let k = wake.k;
@@ -239,12 +248,15 @@ fn run_realtime(w: &mut Winch, t0: u64) {
         let age = last_cmd.map_or(k + 1, |c| k.saturating_sub(c.seq));
         let brake = age >= safe_after || last_cmd.is_some_and(|c| c.brake_request != 0);
         episode.set(brake, k, if age >= safe_after { 1 } else { 2 });
-        // Until the first command arrives, hold the current that holds the load.
-        let valve_a = if brake {
-            0.0
-        } else {
-            last_cmd.map_or(i_eq, |c| c.valve_a)
+        // Until the first command arrives, hold the current that holds the load; a fresh command
+        // is applied as it is (in the controller's safe state it ramps to neutral itself); with
+        // none for the ride-through the drive ramps its own current to neutral.
+        let valve_a = match last_cmd {
+            _ if age >= safe_after => ramp_to_neutral(applied, slew),
+            Some(c) => c.valve_a,
+            None => i_eq,
         };
+        applied = valve_a;
         let input = PlantInput {
             valve_a,
             heave_acc_m_s2: last_acc,
@@ -266,6 +278,8 @@ fn run_realtime(w: &mut Winch, t0: u64) {
 /// asking for the brake applies it. A missing one ends the run with the brake applied.
 fn run_lockstep(w: &mut Winch) {
     let ctx = w.ctx;
+    let slew = ctx.run.task_config().envelope.valve_slew_a;
+    let mut applied = w.plant.equilibrium_current_a();
     for k in 0..ctx.ticks {
         let c = wait_seq(&w.cmd, k, &ctx.stop, LOCKSTEP_TIMEOUT_NS);
         let acc = w.motion.wait_acc(k, &ctx.stop);
@@ -291,8 +305,14 @@ fn run_lockstep(w: &mut Winch) {
         let refused = c.check(&w.plausible).is_err();
         w.rejected += u32::from(refused);
         let brake = refused || c.brake_request != 0 || acc.is_none();
+        // A refused command is not applied: the drive ramps its current to neutral.
+        applied = if refused {
+            ramp_to_neutral(applied, slew)
+        } else {
+            c.valve_a
+        };
         let input = PlantInput {
-            valve_a: if brake { 0.0 } else { c.valve_a },
+            valve_a: applied,
             heave_acc_m_s2: acc.unwrap_or(0.0),
             brake,
         };

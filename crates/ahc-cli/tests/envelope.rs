@@ -1,6 +1,6 @@
 //! Issue 15: whatever the retunes and whatever the telegrams, the valve command the controller
 //! task publishes stays within the plant's envelope (|I| ≤ I_max) and its slew bound (a step to
-//! neutral in the safe state excepted). Random retune sequences (absurd values included, and
+//! neutral included: the safe state ramps too). Random retune sequences (absurd values included, and
 //! controllers that bypass the admission check, to test the task's own clamp) and random telegram
 //! streams (corrupt and absurd values at acquisition included) drive `ahc sim`'s loop, which runs
 //! the same task as rt-controller.
@@ -144,7 +144,7 @@ proptest! {
         let _ = simulate(&run, 6.0, |row| {
             let v = row.valve_a;
             let in_range = v.abs() <= envelope.valve_a;
-            let slewed = (v - last).abs() <= envelope.valve_slew_a * (1.0 + 1e-12) || v == 0.0;
+            let slewed = (v - last).abs() <= envelope.valve_slew_a * (1.0 + 1e-12);
             if worst.is_none() && !(in_range && slewed) {
                 worst = Some(format!("t = {} s: {v} A after {last} A", row.t_s));
             }
@@ -195,7 +195,7 @@ fn a_wild_controller_is_held_to_the_envelope() {
         assert!(v.abs() <= envelope.valve_a, "t = {}: {v} A", row.t_s);
         let step = (v - last).abs();
         assert!(
-            step <= envelope.valve_slew_a * (1.0 + 1e-12) || v == 0.0,
+            step <= envelope.valve_slew_a * (1.0 + 1e-12),
             "t = {}: {step} A in a tick",
             row.t_s
         );

@@ -227,9 +227,10 @@ pub fn simulate(
         };
         rec.push(&row, &m, brake);
 
-        // As plant-process applies a command: the brake with the valve at neutral.
+        // As plant-process applies a command: the current commanded (ramping to neutral in the
+        // safe state), the brake as asked for.
         let input = PlantInput {
-            valve_a: if brake { 0.0 } else { out.valve_a },
+            valve_a: out.valve_a,
             heave_acc_m_s2: load_acc,
             brake,
         };

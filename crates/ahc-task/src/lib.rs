@@ -7,9 +7,10 @@
 //! 1. The samples handed in are the ones admitted this tick (the caller has checked their values
 //!    and, in real time, their time stamps; a refused or invalid sample is handed in as `None`).
 //! 2. **Staleness** (the one rule of the group, written here only): the newest good heave and
-//!    plant samples are `k - seq` ticks old; when either is `stale_ticks` or older, or none has
-//!    come yet after `stale_ticks` ticks, the task is in its safe state: valve neutral (0 A) and a
-//!    brake request. While both are fresh enough it runs on the newest ones.
+//!    plant samples are `k - seq` ticks old; when either is as old as the ride-through
+//!    (`TaskConfig::safe_after_ticks`) or older, or none has come yet for that long, the task is
+//!    in its safe state: the valve ramped to neutral (0 A) and a brake request. Younger gaps are
+//!    bridged on the newest samples (the heave extrapolated).
 //! 3. **Resume**: leaving the safe state, the active controller is primed from the current
 //!    measurements (bumplessly, continuing from the neutral valve and the winch's current speed).
 //! 4. **Changes** (ros2_control style: prepared off this thread, applied at a tick boundary): a
@@ -261,8 +262,7 @@ pub struct Envelope {
     /// Largest change of the valve current in one tick, A. A servo valve of this size goes from
     /// neutral to full opening in about [`Envelope::VALVE_FULL_SCALE_S`]; commanding faster only
     /// excites it. (The shipped controllers use at most 0.5 % of this on the sea and 2.4 % on the
-    /// paper's step, measured.) Going to neutral in the safe state is not slewed: the valve
-    /// centres on its springs and the brake holds.
+    /// paper's step, measured.) The safe state ramps to neutral at this rate too.
     pub valve_slew_a: f64,
     /// The winch speed set-point, rad/s: |ref| ≤ the motor's top speed n_max.
     pub winch_speed_rad_s: f64,
@@ -455,8 +455,7 @@ impl ControllerTask {
     /// A peer is gone (lockstep: its sample will never come): the safe state, now.
     pub fn fail_safe(&mut self, k: u64) -> Command {
         self.safe_state = true;
-        self.last_valve_a = 0.0;
-        safe_command(k)
+        self.safe_command(k)
     }
 
     pub fn safe_state(&self) -> bool {
@@ -523,8 +522,7 @@ impl ControllerTask {
         {
             self.counters.nonfinite_outputs += 1;
             self.safe_state = true;
-            self.last_valve_a = 0.0;
-            return safe_command(k);
+            return self.safe_command(k);
         }
         let out = self.bounded(out);
         Command {
@@ -570,8 +568,22 @@ impl ControllerTask {
             let (c, ack) = self.apply_without_inputs(k, c);
             self.give_back(c, ack);
         }
-        self.last_valve_a = 0.0;
-        safe_command(k)
+        self.safe_command(k)
+    }
+
+    /// The safe state's command: the brake asked for, the valve ramped to neutral at the
+    /// envelope's slew (a step would jerk the piston; the brake grips only after its delay).
+    #[inline]
+    fn safe_command(&mut self, k: u64) -> Command {
+        let slew = self.cfg.envelope.valve_slew_a;
+        let v = self.last_valve_a;
+        self.last_valve_a = v - v.clamp(-slew, slew);
+        Command {
+            seq: k,
+            valve_a: self.last_valve_a,
+            brake_request: true,
+            ..Default::default()
+        }
     }
 
     /// The controller's inputs at tick `k`: the samples', with the reference blended while an
@@ -808,16 +820,6 @@ fn bridged(h: &HeaveIn, k: u64) -> HeaveIn {
         heave_m: h.heave_m + dt * (h.rate_m_s + 0.5 * dt * h.acc_m_s2),
         rate_m_s: h.rate_m_s + dt * h.acc_m_s2,
         ..*h
-    }
-}
-
-/// Valve neutral, brake requested.
-#[inline]
-fn safe_command(k: u64) -> Command {
-    Command {
-        seq: k,
-        brake_request: true,
-        ..Default::default()
     }
 }
 
