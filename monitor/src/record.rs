@@ -280,7 +280,7 @@ impl GroupRecord {
             None => String::new(),
         };
         println!(
-            "t = {:5.0} s  ζ({} s) = {:6.2} %  Δmax({} s) = {:.4} m{measured}  controller: {}  lateness p99 {:.0} µs (run)  safe state: {}",
+            "t = {:5.0} s  ζ({} s) = {:6.2} %  Δmax({} s) = {:.4} m{measured}  controller: {}  lateness p99 {:.0} µs (run)  bridged ticks {}  safe state: {}",
             w.t_end_s,
             w.window_s,
             100.0 * w.zeta,
@@ -288,6 +288,7 @@ impl GroupRecord {
             w.delta_max_m,
             self.name(t.active_controller),
             self.timing.as_ref().map_or(0.0, Timing::p99_us),
+            t.stale_inputs,
             if t.safe_state != 0 { "YES" } else { "no" }
         );
     }
