@@ -117,6 +117,7 @@ fn main() -> Result<()> {
         ("ticks_planned", ctx.ticks.into()),
         ("rows_recorded", (end.k - end.missing).into()),
         ("rows_missing", end.missing.into()),
+        ("rows_command_held", end.held.into()),
         ("samples_received", streams.received_json()),
         ("t0_ns", t0_ns.into()),
         ("truth_known", ctx.run.truth.is_some().into()),
@@ -162,10 +163,12 @@ fn mode_name(m: Mode) -> &'static str {
     }
 }
 
-/// Where the recording stopped: ticks assembled (`k`), of which `missing` were given up.
+/// Where the recording stopped: ticks assembled (`k`), of which `missing` were given up and
+/// `held` recorded with the command the drive held (the controller skipped them).
 struct End {
     k: u64,
     missing: u64,
+    held: u64,
 }
 
 /// Records every complete row, in order, until the run ends, the group stops or goes silent.
@@ -178,7 +181,8 @@ fn record_rows(
     rec: &mut GroupRecord,
 ) -> Result<End> {
     let realtime = ctx.mode == Mode::Realtime;
-    let (mut k, mut missing) = (0u64, 0u64);
+    let (mut k, mut missing, mut held) = (0u64, 0u64, 0u64);
+    let mut prev: Option<rows::TickSamples> = None;
     let mut last_activity = now_ns();
     let mut next_flush = now_ns() + FLUSH_NS;
     loop {
@@ -190,7 +194,10 @@ fn record_rows(
         let mut advanced = false;
         while k < ctx.ticks {
             match streams.row(k) {
-                Some(s) => rec.push(&s)?,
+                Some(s) => {
+                    rec.push(&s)?;
+                    prev = Some(s);
+                }
                 None => {
                     // Realtime: give up on a row once the streams are well past it, or once they
                     // have gone quiet (the end of the run: no newer sample will come to fill it).
@@ -198,7 +205,15 @@ fn record_rows(
                     if !(realtime && (newest > k + GIVE_UP_TICKS || (quiet && newest >= k))) {
                         break;
                     }
-                    missing += 1;
+                    // A tick the controller skipped is a row with the command the drive held;
+                    // only a tick without heave or plant is a hole.
+                    match prev.as_ref().and_then(|p| streams.row_held(k, p)) {
+                        Some(s) => {
+                            rec.push(&s)?;
+                            held += 1;
+                        }
+                        None => missing += 1,
+                    }
                 }
             }
             k += 1;
@@ -236,7 +251,7 @@ fn record_rows(
         }
         let done = k >= ctx.ticks && (streams.plant.get(ctx.ticks).is_some() || realtime);
         if done || ctx.stop.is_set() || now_ns().saturating_sub(last_activity) > IDLE_NS {
-            return Ok(End { k, missing });
+            return Ok(End { k, missing, held });
         }
         if realtime {
             std::thread::sleep(Duration::from_millis(10));

@@ -226,7 +226,9 @@ impl GroupRecord {
         self.see_change(s.k, t);
         self.segments.push(&row);
         self.plot.push(s.k, &row);
-        if let Some(tm) = &mut self.timing {
+        if let Some(tm) = &mut self.timing
+            && !s.command_held
+        {
             tm.push(s.k, t, s.s2a_ns);
         }
         let measured_window = self.windows_measured.as_mut().and_then(|w| {

@@ -97,6 +97,9 @@ pub struct TickSamples {
     pub telemetry: Telemetry,
     /// Sensor-to-actuator latency of command(k), from plant(k+1) if it is there, ns (0: none).
     pub s2a_ns: u64,
+    /// The controller skipped tick k (a late wake-up): `command` and `telemetry` are the ones
+    /// before it, which the drive held.
+    pub command_held: bool,
 }
 
 /// The rings of every topic, and the episodes seen on them.
@@ -156,6 +159,26 @@ impl Streams {
             command: self.command.get(k)?,
             telemetry: self.telemetry.get(k)?,
             s2a_ns: self.plant.get(k + 1).map_or(0, |p| p.s2a_ns),
+            command_held: false,
+        })
+    }
+
+    /// Tick k as the drive ran it when the controller skipped it: the heave, truth and plant of
+    /// k, the command and telemetry of `prev` (the last row), held.
+    pub fn row_held(&self, k: u64, prev: &TickSamples) -> Option<TickSamples> {
+        let truth = match &self.truth {
+            Some(r) => Some(r.get(k)?),
+            None => None,
+        };
+        Some(TickSamples {
+            k,
+            heave: self.heave.get(k)?,
+            truth,
+            plant: self.plant.get(k)?,
+            command: prev.command,
+            telemetry: prev.telemetry,
+            s2a_ns: 0,
+            command_held: true,
         })
     }
 

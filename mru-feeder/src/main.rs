@@ -313,8 +313,7 @@ fn report_intervals(run: &RunConfig) -> (f64, f64) {
     }
 }
 
-/// Realtime: heave(k) at phase 0 of tick k. Ticks skipped by an overrun are computed and
-/// dropped, so the heave stays on time. Deadline: the feeder's phase of each 1 ms tick.
+/// Realtime: heave(k) at phase 0 of tick k. Deadline: the feeder's phase of each 1 ms tick.
 fn run_realtime(ctx: &Context, t0: u64, source: &mut Source, ports: &Ports) {
     let mut clock = Periodic::new(t0, TICK_NS, u64::from(ctx.run.phases_us[0]) * 1000);
     let mut produced = 0u64;
@@ -323,13 +322,12 @@ fn run_realtime(ctx: &Context, t0: u64, source: &mut Source, ports: &Ports) {
         if wake.k >= ctx.ticks {
             break;
         }
-        let mut p = source.sample(produced);
-        produced += 1;
+        // Ticks a late wake-up skipped are computed and published too, in order: the heave stays
+        // on time and every tick's sample reaches the record (readers take the newest).
         while produced <= wake.k {
-            p = source.sample(produced);
+            publish(&source.sample(produced), &ports.heave, ports.truth.as_ref());
             produced += 1;
         }
-        publish(&p, &ports.heave, ports.truth.as_ref());
     }
 }
 

@@ -223,11 +223,24 @@ fn run_realtime(w: &mut Winch, t0: u64) {
     let mut last_acc = 0.0;
     let slew = ctx.run.task_config().envelope.valve_slew_a;
     let mut applied = i_eq;
+    // The next tick to integrate, and the input of the last one (held through skipped ticks).
+    // (None until the first wake-up: a restarted process joins at the group's current tick.)
+    let mut next_k: Option<u64> = None;
+    let mut held = PlantInput {
+        valve_a: i_eq,
+        heave_acc_m_s2: 0.0,
+        brake: false,
+    };
     while !ctx.stop.is_set() {
         let wake = clock.wait();
         let k = wake.k;
         if k >= ctx.ticks {
             break;
+        }
+        // Ticks a late wake-up skipped are integrated with the input held (as a drive holds its
+        // set-point), each published: the physics keeps its time and every tick is recorded.
+        for j in next_k.unwrap_or(k)..k {
+            w.step(j, &held, 0);
         }
         last_acc = w.motion.latest_acc().unwrap_or(last_acc);
         // A refused command (non-finite, absurd, stale time stamp) is a missing one.
@@ -269,6 +282,8 @@ fn run_realtime(w: &mut Winch, t0: u64) {
             _ => 0,
         };
         w.step(k, &input, s2a);
+        held = input;
+        next_k = Some(k + 1);
     }
     reporter_done.store(true, Ordering::Relaxed);
     let _ = reporter.join();
