@@ -145,12 +145,17 @@ impl Streams {
                 .drain(&s.telemetry, |t| safe.see(t.safe_state != 0, t.seq))
     }
 
+    /// truth(k): `Some(None)` when the group has no truth, `None` while it is still missing.
+    fn truth_at(&self, k: u64) -> Option<Option<TruthSample>> {
+        match &self.truth {
+            Some(r) => r.get(k).map(Some),
+            None => Some(None),
+        }
+    }
+
     /// Tick k, if every sample of it is there.
     pub fn row(&self, k: u64) -> Option<TickSamples> {
-        let truth = match &self.truth {
-            Some(r) => Some(r.get(k)?),
-            None => None,
-        };
+        let truth = self.truth_at(k)?;
         Some(TickSamples {
             k,
             heave: self.heave.get(k)?,
@@ -166,10 +171,7 @@ impl Streams {
     /// Tick k as the drive ran it when the controller skipped it: the heave, truth and plant of
     /// k, the command and telemetry of `prev` (the last row), held.
     pub fn row_held(&self, k: u64, prev: &TickSamples) -> Option<TickSamples> {
-        let truth = match &self.truth {
-            Some(r) => Some(r.get(k)?),
-            None => None,
-        };
+        let truth = self.truth_at(k)?;
         Some(TickSamples {
             k,
             heave: self.heave.get(k)?,

@@ -53,14 +53,15 @@ pub struct PidState {
 
 impl Pid {
     pub fn new(cfg: PidConfig) -> Result<Self, ParamError> {
-        for (name, v) in [
+        let fields = [
             ("h", cfg.h),
             ("kp", cfg.kp),
             ("ki", cfg.ki),
             ("kd", cfg.kd),
             ("tf", cfg.tf),
             ("limit", cfg.limit),
-        ] {
+        ];
+        for (name, v) in fields {
             check_finite(name, v)?;
         }
         cfg.shaping.check("kff", MAX_KFF)?;
@@ -74,14 +75,7 @@ impl Pid {
         ] {
             check_non_negative(name, v)?;
         }
-        for (name, v) in [
-            ("h", cfg.h),
-            ("kp", cfg.kp),
-            ("ki", cfg.ki),
-            ("kd", cfg.kd),
-            ("tf", cfg.tf),
-            ("limit", cfg.limit),
-        ] {
+        for (name, v) in fields {
             check_domain(&PID_DOMAINS, name, v)?;
         }
         Ok(Self { cfg })

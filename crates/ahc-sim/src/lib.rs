@@ -365,8 +365,3 @@ fn diverged(x: &PlantState, out: &ControlOutputs, payout: f64, omega_limit: f64)
     }
     None
 }
-
-/// Checks that a heave configuration can run (the same check [`simulate`] makes first).
-pub fn check_heave(heave: &HeaveConfig) -> Result<(), HeaveError> {
-    HeaveGenerator::new(heave).map(|_| ())
-}

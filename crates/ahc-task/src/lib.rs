@@ -524,6 +524,17 @@ impl ControllerTask {
             self.safe_state = true;
             return self.safe_command(k);
         }
+        self.published(k, out, Some((h, p)))
+    }
+
+    /// The command for tick `k` from the controller's outputs, cut to the envelope.
+    #[inline]
+    fn published(
+        &mut self,
+        k: u64,
+        out: ControlOutputs,
+        from: Option<(HeaveIn, PlantIn)>,
+    ) -> Command {
         let out = self.bounded(out);
         Command {
             seq: k,
@@ -531,7 +542,7 @@ impl ControllerTask {
             winch_speed_ref_rad_s: out.winch_speed_ref_rad_s,
             piston_ref_m: out.piston_ref_m,
             brake_request: false,
-            from: Some((h, p)),
+            from,
         }
     }
 
@@ -551,15 +562,7 @@ impl ControllerTask {
             self.give_back(c, ack);
         }
         let out = self.bank[self.active].last_output(&self.state);
-        let out = self.bounded(out);
-        Command {
-            seq: k,
-            valve_a: out.valve_a,
-            winch_speed_ref_rad_s: out.winch_speed_ref_rad_s,
-            piston_ref_m: out.piston_ref_m,
-            brake_request: false,
-            from: None,
-        }
+        self.published(k, out, None)
     }
 
     /// Safe state: a change still takes effect; the controller is primed when it resumes.
