@@ -57,7 +57,20 @@ print(f"ticks planned {g['ticks_planned']}, recorded {g['rows_recorded']}, missi
 print(f"overruns {t.get('overruns')}, wake-ups > 500 us {t.get('wakeups_over_500us')}")
 print(f"wake lateness p50 {w.get('p50_us')} us, p99 {w.get('p99_us')} us, p99.9 {w.get('p99_9_us')} us, max {w.get('max_us')} us")
 print(f"stale inputs {g['stale_inputs']}, controller safe-state episodes {g.get('controller_safe_state_episode_count')}, plant brake episodes {g.get('plant_brake_episode_count')}, plant stale commands {g['plant_stale_commands']}")
+rt = g.get("ride_through", {})
+print(f"bridged ticks {rt.get('bridged_ticks')}")
+print(f"controller safe-state episodes by cause {rt.get('controller_safe_state_episodes_by_cause')}")
+print(f"plant brake episodes by cause {rt.get('plant_brake_episodes_by_cause')}")
+print("gaps in the controller's inputs by length (ticks): " + ", ".join(
+    f"{b['from_ticks']}-{'' if b['to_ticks'] is None else b['to_ticks'] - 1}: {b['count']}" for b in rt.get("stall_lengths", [])))
 print(f"refused inputs: non-finite {g.get('rejected_nonfinite')}, absurd {g.get('rejected_absurd')}, stale time stamp {g.get('rejected_time')}, plant commands {g.get('plant_rejected_commands')}")
+PY
+  # The same run file in simulation (byte for byte the lockstep run): what realtime is held to.
+  ./target/release/ahc sim "$RUN" -o "$OUT/sim" > /dev/null
+  python3 - "$OUT/sim/summary.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+print(f"same run under ahc sim (= lockstep): zeta {100*s['zeta']:.2f} %, delta_max {s['delta_max_m']*1000:.1f} mm")
 PY
   echo "resident memory (kB) at 30 s -> 20 s before the end:"
   for p in mru-feeder rt-controller plant-process monitor; do

@@ -5,7 +5,7 @@
 use crate::rows::{Streams, TickSamples};
 use crate::timing::Metric;
 use ahc_config::Mode;
-use ahc_msg::{ChangeKind, HeaveSample, Requester, Telemetry};
+use ahc_msg::{BrakeCause, ChangeKind, HeaveSample, PlantSample, Requester, Telemetry};
 use ahc_node::{Context, TICK_S};
 use ahc_record::{
     Energy, MeasuredHeave, Plot, Recorder, RecorderConfig, Segments, TraceRow, Window, Windows,
@@ -290,7 +290,7 @@ impl GroupRecord {
             w.delta_max_m,
             self.name(t.active_controller),
             self.timing.as_ref().map_or(0.0, Timing::p99_us),
-            t.stale_inputs,
+            t.bridged_ticks,
             if t.safe_state != 0 { "YES" } else { "no" }
         );
     }
@@ -403,11 +403,50 @@ impl GroupRecord {
             "plant_stale_commands".into(),
             end_plant.map_or(0, |p| p.stale_commands).into(),
         );
+        group.insert(
+            "ride_through".into(),
+            ride_through_json(&tel, end_plant.as_ref(), streams),
+        );
         json.group = Some(serde_json::Value::Object(group));
         json.write(&ctx.out)?;
         write_plot(ctx, &json, streams, &self.plot, &self.events)?;
         Ok(json)
     }
+}
+
+/// What the group rode through and what it did not: ticks bridged by each process, the
+/// controller's safe-state episodes by cause, the drive's brake episodes by cause, the lengths
+/// of the gaps in the controller's inputs.
+fn ride_through_json(
+    tel: &Telemetry,
+    end_plant: Option<&PlantSample>,
+    streams: &Streams,
+) -> serde_json::Value {
+    let accounts = ahc_task::Accounts {
+        safe_episodes: tel.safe_episodes,
+        stall_lengths: tel.stall_lengths,
+    };
+    let by_cause: serde_json::Map<String, serde_json::Value> = accounts
+        .episodes_by_cause()
+        .map(|(name, n)| (name.to_string(), n.into()))
+        .collect();
+    let stalls: Vec<serde_json::Value> = accounts
+        .stall_bins()
+        .map(|(from, to, n)| serde_json::json!({ "from_ticks": from, "to_ticks": to, "count": n }))
+        .collect();
+    let brake = &streams.brake.by_value;
+    serde_json::json!({
+        "bridged_ticks": {
+            "rt-controller": tel.bridged_ticks,
+            "plant-process": end_plant.map_or(0, |p| p.stale_commands),
+        },
+        "controller_safe_state_episodes_by_cause": by_cause,
+        "plant_brake_episodes_by_cause": {
+            "no_command": brake[BrakeCause::NoCommand as usize],
+            "requested": brake[BrakeCause::Requested as usize],
+        },
+        "stall_lengths": stalls,
+    })
 }
 
 /// `plot.svg`: the curves, the controller changes and the first brake marked.

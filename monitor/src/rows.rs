@@ -52,17 +52,23 @@ impl<T: Copy + HasSeq + Topic> Ring<T> {
 
 /// On/off episodes of a flag carried by every sample of a topic (the controller's safe state, the
 /// plant's brake): `[first tick on, first tick off again]`, the first [`MAX_EPISODES`] of them.
+/// The flag's value at the start of an episode is counted too (the drive's brake carries its
+/// cause, `BrakeCause`).
 #[derive(Default)]
 pub struct Episodes {
     pub list: Vec<[Option<u64>; 2]>,
     on: bool,
     pub count: u64,
+    /// Episodes by the flag's value at their first tick (values above 3 counted at 3).
+    pub by_value: [u64; 4],
 }
 
 impl Episodes {
-    fn see(&mut self, on: bool, seq: u64) {
+    fn see(&mut self, value: u32, seq: u64) {
+        let on = value != 0;
         if on && !self.on {
             self.count += 1;
+            self.by_value[value.min(3) as usize] += 1;
             if self.list.len() < MAX_EPISODES {
                 self.list.push([Some(seq), None]);
             }
@@ -136,13 +142,11 @@ impl Streams {
         let safe = &mut self.safe;
         self.heave.drain(&s.heave, |_| {})
             | truth
-            | self
-                .plant
-                .drain(&s.plant, |p| brake.see(p.brake != 0, p.seq))
+            | self.plant.drain(&s.plant, |p| brake.see(p.brake, p.seq))
             | self.command.drain(&s.command, |_| {})
             | self
                 .telemetry
-                .drain(&s.telemetry, |t| safe.see(t.safe_state != 0, t.seq))
+                .drain(&s.telemetry, |t| safe.see(t.safe_state, t.seq))
     }
 
     /// truth(k): `Some(None)` when the group has no truth, `None` while it is still missing.

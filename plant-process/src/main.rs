@@ -4,17 +4,18 @@
 //! hardware I/O serves the same topics.
 //!
 //! Safety: while the command is missing or stale for the group's ride-through (`ride_through_s`,
-//! at least `stale_ticks` ticks; the last command is held meanwhile; a non-finite one counts as
-//! missing) or requests the brake, the brake is asked for and the valve goes to neutral; fresh commands
+//! at least `stale_ticks` ticks; meanwhile the drive plays the last command's set-point buffer,
+//! then holds its last entry; a non-finite one counts as missing) or requests the brake, the brake is asked for and the valve goes to neutral; fresh commands
 //! release it (the valve ramps to neutral at the envelope's slew, never steps). Before the first
 //! command the current that holds the load is applied.
 
 use ahc_config::Mode;
 use ahc_ipc::{Group, Pub, Sub, connected, describe, latest, send};
-use ahc_msg::{HeaveSample, PlantSample, TruthSample, ValveCommand};
+use ahc_msg::{BrakeCause, HeaveSample, PlantSample, TruthSample, ValveCommand};
 use ahc_node::{Context, LOCKSTEP_TIMEOUT_NS, ProcessArgs, TICK_NS, TICK_S, WaitEnd, wait_seq};
 use ahc_plant::{Plant, PlantInput, PlantState};
 use ahc_rt::{Periodic, StopFlag, now_ns};
+use ahc_task::ramp_to_neutral;
 use anyhow::Result;
 use clap::Parser;
 use std::sync::Arc;
@@ -34,7 +35,7 @@ fn sample(
     x: &PlantState,
     seq: u64,
     s2a_ns: u64,
-    brake: bool,
+    brake: Option<BrakeCause>,
     (stale, rejected): (u32, u32),
 ) -> PlantSample {
     let y = plant.outputs(x);
@@ -51,10 +52,10 @@ fn sample(
         energy_pump_j: x.e_pump_j,
         energy_diss_j: x.e_diss_j,
         s2a_ns,
-        brake: u32::from(brake),
+        brake: brake.map_or(0, |c| c as u32),
         stale_commands: stale,
         rejected_commands: rejected,
-        _pad: 0,
+        origin: std::process::id(),
     }
 }
 
@@ -107,12 +108,12 @@ struct Winch<'a> {
 }
 
 impl Winch<'_> {
-    /// Integrates tick k with `input` and publishes plant(k+1).
+    /// Integrates tick k with `input` and publishes plant(k+1) (`brake`: why `input` brakes).
     #[inline]
-    fn step(&mut self, k: u64, input: &PlantInput, s2a_ns: u64) {
+    fn step(&mut self, k: u64, input: &PlantInput, s2a_ns: u64, brake: Option<BrakeCause>) {
         self.plant.step(&mut self.x, input, TICK_S, SUBSTEPS);
         let counts = (self.stale, self.rejected);
-        let y = sample(&self.plant, &self.x, k + 1, s2a_ns, input.brake, counts);
+        let y = sample(&self.plant, &self.x, k + 1, s2a_ns, brake, counts);
         send(&self.publ, y);
     }
 }
@@ -175,7 +176,7 @@ fn main() -> Result<()> {
         rejected: 0,
     };
     if !ctx.restarted {
-        send(&w.publ, sample(&w.plant, &w.x, 0, 0, false, (0, 0)));
+        send(&w.publ, sample(&w.plant, &w.x, 0, 0, None, (0, 0)));
     }
     match ctx.mode {
         Mode::Realtime => run_realtime(&mut w, t0),
@@ -186,15 +187,10 @@ fn main() -> Result<()> {
     Ok(())
 }
 
-/// `valve_a` one tick nearer neutral at the envelope's slew `slew_a` (A per tick).
-#[inline]
-fn ramp_to_neutral(valve_a: f64, slew_a: f64) -> f64 {
-    valve_a - valve_a.clamp(-slew_a, slew_a)
-}
-
 /// Realtime, at the plant's phase of every 1 ms tick. While the command is missing or stale for
-/// `stale_ticks` ticks (refused ones count as missing) or asks for the brake, the brake is applied
-/// with the valve at neutral; before the first command the current that holds the load.
+/// the ride-through (refused ones count as missing) or asks for the brake, the brake is applied
+/// with the valve ramped to neutral; a shorter gap is bridged on the last command's set-point
+/// buffer; before the first command the current that holds the load.
 fn run_realtime(w: &mut Winch, t0: u64) {
     let ctx = w.ctx;
     let stale_ticks = u64::from(ctx.run.stale_ticks);
@@ -211,7 +207,7 @@ fn run_realtime(w: &mut Winch, t0: u64) {
         episode.clone(),
         reporter_done.clone(),
         |cause| {
-            if cause == 1 {
+            if cause == BrakeCause::NoCommand as u32 {
                 "command missing or stale: brake applied, valve neutral"
             } else {
                 "the controller asks for the brake (its safe state): brake applied, valve neutral"
@@ -226,11 +222,14 @@ fn run_realtime(w: &mut Winch, t0: u64) {
     // The next tick to integrate, and the input of the last one (held through skipped ticks).
     // (None until the first wake-up: a restarted process joins at the group's current tick.)
     let mut next_k: Option<u64> = None;
-    let mut held = PlantInput {
-        valve_a: i_eq,
-        heave_acc_m_s2: 0.0,
-        brake: false,
-    };
+    let mut held = (
+        PlantInput {
+            valve_a: i_eq,
+            heave_acc_m_s2: 0.0,
+            brake: false,
+        },
+        None,
+    );
     while !ctx.stop.is_set() {
         let wake = clock.wait();
         let k = wake.k;
@@ -240,7 +239,7 @@ fn run_realtime(w: &mut Winch, t0: u64) {
         // Ticks a late wake-up skipped are integrated with the input held (as a drive holds its
         // set-point), each published: the physics keeps its time and every tick is recorded.
         for j in next_k.unwrap_or(k)..k {
-            w.step(j, &held, 0);
+            w.step(j, &held.0, 0, held.1);
         }
         last_acc = w.motion.latest_acc().unwrap_or(last_acc);
         // A refused command (non-finite, absurd, stale time stamp) is a missing one.
@@ -259,14 +258,22 @@ fn run_realtime(w: &mut Winch, t0: u64) {
         }
         // Age in ticks of the newest good command; none yet counts from the start.
         let age = last_cmd.map_or(k + 1, |c| k.saturating_sub(c.seq));
-        let brake = age >= safe_after || last_cmd.is_some_and(|c| c.brake_request != 0);
-        episode.set(brake, k, if age >= safe_after { 1 } else { 2 });
+        let cause = if age >= safe_after {
+            Some(BrakeCause::NoCommand)
+        } else {
+            last_cmd
+                .filter(|c| c.brake_request != 0)
+                .map(|_| BrakeCause::Requested)
+        };
+        let brake = cause.is_some();
+        episode.set(brake, k, cause.map_or(0, |c| c as u32));
         // Until the first command arrives, hold the current that holds the load; a fresh command
-        // is applied as it is (in the controller's safe state it ramps to neutral itself); with
-        // none for the ride-through the drive ramps its own current to neutral.
+        // is applied as it is (in the controller's safe state it ramps to neutral itself), a late
+        // one through its set-point buffer; with none for the ride-through the drive ramps its own
+        // current to neutral.
         let valve_a = match last_cmd {
             _ if age >= safe_after => ramp_to_neutral(applied, slew),
-            Some(c) => c.valve_a,
+            Some(c) => c.valve_at(k),
             None => i_eq,
         };
         applied = valve_a;
@@ -281,8 +288,8 @@ fn run_realtime(w: &mut Winch, t0: u64) {
             }
             _ => 0,
         };
-        w.step(k, &input, s2a);
-        held = input;
+        w.step(k, &input, s2a, cause);
+        held = (input, cause);
         next_k = Some(k + 1);
     }
     reporter_done.store(true, Ordering::Relaxed);
@@ -313,13 +320,15 @@ fn run_lockstep(w: &mut Winch) {
                     brake: true,
                 };
                 w.stale += 1;
-                w.step(k, &input, 0);
+                w.step(k, &input, 0, Some(BrakeCause::NoCommand));
                 break;
             }
         };
         let refused = c.check(&w.plausible).is_err();
         w.rejected += u32::from(refused);
-        let brake = refused || c.brake_request != 0 || acc.is_none();
+        let brake = (refused || acc.is_none())
+            .then_some(BrakeCause::NoCommand)
+            .or((c.brake_request != 0).then_some(BrakeCause::Requested));
         // A refused command is not applied: the drive ramps its current to neutral.
         applied = if refused {
             ramp_to_neutral(applied, slew)
@@ -329,8 +338,8 @@ fn run_lockstep(w: &mut Winch) {
         let input = PlantInput {
             valve_a: applied,
             heave_acc_m_s2: acc.unwrap_or(0.0),
-            brake,
+            brake: brake.is_some(),
         };
-        w.step(k, &input, 0);
+        w.step(k, &input, 0, brake);
     }
 }

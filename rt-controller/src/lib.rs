@@ -14,8 +14,8 @@ use ahc_msg::{HeaveSample, PlantSample, Plausible, Refusal, Telemetry, ValveComm
 use ahc_node::{LOCKSTEP_TIMEOUT_NS, WaitEnd, wait_seq};
 use ahc_rt::{StopFlag, now_ns};
 pub use ahc_task::{
-    Ack, Change, ControlEnd, ControllerTask, HeaveIn, MAILBOX, Mailbox, PlantIn, Scheduled,
-    TaskConfig, mailbox,
+    Ack, Change, ControlEnd, ControllerTask, HeaveIn, Input, MAILBOX, Mailbox, PLAN_TICKS, PlantIn,
+    Scheduled, TaskConfig, mailbox,
 };
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -129,39 +129,55 @@ impl ControllerNode {
         r.map_err(|why| self.refused.count(why)).is_ok()
     }
 
-    /// The heave sample as the task takes it, if admitted and not marked invalid by the feeder.
+    /// The heave sample as the task takes it: admitted, refused, or marked invalid by the feeder.
     #[inline]
-    fn heave_in(&mut self, h: HeaveSample, wake_ns: u64) -> Option<HeaveIn> {
-        (self.admit(h.check(&self.plausible), h.t_ns, wake_ns) && h.is_usable()).then_some(
-            HeaveIn {
+    fn heave_in(&mut self, h: Option<HeaveSample>, wake_ns: u64) -> Input<HeaveIn> {
+        let Some(h) = h else {
+            return Input::Missing;
+        };
+        if !self.admit(h.check(&self.plausible), h.t_ns, wake_ns) {
+            Input::Refused
+        } else if !h.is_usable() {
+            Input::Invalid
+        } else {
+            Input::Admitted(HeaveIn {
                 seq: h.seq,
                 t_ns: h.t_ns,
                 heave_m: h.heave_m,
                 rate_m_s: h.heave_rate_m_s,
                 acc_m_s2: h.heave_acc_m_s2,
-            },
-        )
+                origin: h.origin,
+            })
+        }
     }
 
     #[inline]
-    fn plant_in(&mut self, p: PlantSample, wake_ns: u64) -> Option<PlantIn> {
-        self.admit(p.check(&self.plausible), p.t_ns, wake_ns)
-            .then_some(PlantIn {
-                seq: p.seq,
-                t_ns: p.t_ns,
-                payout_m: p.payout_m,
-                winch_speed_rad_s: p.winch_speed_rad_s,
-                piston_m: p.piston_m,
-            })
+    fn plant_in(&mut self, p: Option<PlantSample>, wake_ns: u64) -> Input<PlantIn> {
+        let Some(p) = p else {
+            return Input::Missing;
+        };
+        if !self.admit(p.check(&self.plausible), p.t_ns, wake_ns) {
+            return Input::Refused;
+        }
+        Input::Admitted(PlantIn {
+            seq: p.seq,
+            t_ns: p.t_ns,
+            payout_m: p.payout_m,
+            winch_speed_rad_s: p.winch_speed_rad_s,
+            piston_m: p.piston_m,
+            origin: p.origin,
+        })
     }
 
     /// Realtime: one tick `k` at its wake-up; inputs are the freshest samples.
     #[inline]
     pub fn tick_realtime(&mut self, k: u64, t: TickTiming) {
-        let h = latest(&self.ports.heave).and_then(|h| self.heave_in(h, t.wake_ns));
-        let p = latest(&self.ports.plant).and_then(|p| self.plant_in(p, t.wake_ns));
+        let h = self.heave_in(latest(&self.ports.heave), t.wake_ns);
+        let p = self.plant_in(latest(&self.ports.plant), t.wake_ns);
         let cmd = self.task.tick(k, h, p);
-        self.publish(k, &cmd, t);
+        // The drive plays the buffer if the next commands are late (never in lockstep).
+        let plan = self.task.plan(k);
+        self.publish(k, &cmd, plan, t);
         self.shared.overruns.store(t.overruns, Ordering::Relaxed);
     }
 
@@ -174,19 +190,19 @@ impl ControllerNode {
             (Ok(h), Ok(p)) => (h, p),
             (Err(e), _) | (_, Err(e)) => {
                 let cmd = self.task.fail_safe(k);
-                self.publish(k, &cmd, TickTiming::default());
+                self.publish(k, &cmd, [0.0; PLAN_TICKS], TickTiming::default());
                 return Err(e);
             }
         };
         // Virtual time: values checked, time stamps not.
-        let (h, p) = (self.heave_in(h, 0), self.plant_in(p, 0));
+        let (h, p) = (self.heave_in(Some(h), 0), self.plant_in(Some(p), 0));
         let cmd = self.task.tick(k, h, p);
-        self.publish(k, &cmd, TickTiming::default());
+        self.publish(k, &cmd, [0.0; PLAN_TICKS], TickTiming::default());
         Ok(())
     }
 
     #[inline]
-    fn publish(&mut self, k: u64, cmd: &ahc_task::Command, t: TickTiming) {
+    fn publish(&mut self, k: u64, cmd: &ahc_task::Command, plan: [f64; PLAN_TICKS], t: TickTiming) {
         let woke = if t.wake_ns == 0 { now_ns() } else { t.wake_ns };
         let sent = now_ns();
         let msg = ValveCommand {
@@ -198,6 +214,7 @@ impl ControllerNode {
             input_t_ns: cmd.from.map_or(0, |(h, p)| h.t_ns.max(p.t_ns)),
             brake_request: u32::from(cmd.brake_request),
             _pad: 0,
+            plan_valve_a: plan,
         };
         send(&self.ports.cmd, msg);
         self.telemetry(k, woke, t, &msg, cmd.from);
@@ -246,6 +263,7 @@ impl ControllerNode {
                 rejected_absurd: self.refused.absurd,
                 rejected_time: self.refused.time,
                 stale_inputs: n.stale_inputs,
+                bridged_ticks: n.bridged_ticks,
                 winch_speed_ref_rad_s: cmd.winch_speed_ref_rad_s,
                 piston_ref_m: cmd.piston_ref_m,
                 changes: n.changes,
@@ -257,7 +275,8 @@ impl ControllerNode {
                 active_controller: self.task.active() as u32,
                 safe_state: u32::from(self.task.safe_state()),
                 rt_flags: self.rt_flags,
-                _pad: 0,
+                safe_episodes: n.accounts.safe_episodes,
+                stall_lengths: n.accounts.stall_lengths,
             },
         );
     }

@@ -270,6 +270,10 @@ fn a_restarted_peer_rejoins_and_the_controller_resumes_bumplessly() {
         .max_by_key(|(a, b)| b - a)
         .unwrap();
     assert!(long.1 - long.0 > 150, "no outage episode: {eps:?}");
+    // Its samples came back from another process: counted as a dead peer, not a stall.
+    let causes = &g["ride_through"]["controller_safe_state_episodes_by_cause"];
+    assert!(causes["dead_peer"].as_u64() >= Some(1), "{causes}");
+    assert_eq!(causes["refused_input"], 0, "{causes}");
     // Bumpless: the first commands after the resume stay near the neutral valve (5 % of I_max).
     let trace = out.join("trace.csv");
     let (ts, valve) = (column(&trace, "t_s"), column(&trace, "valve_a"));

@@ -13,7 +13,7 @@ use iceoryx2::prelude::*;
 /// Topic `heave`, from mru-feeder: the heave the controller gets at tick `seq` (the estimate of a
 /// motion reference unit's telegrams, or the truth itself under ideal sensing).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::HeaveSample.v3")]
+#[type_name("ahc::HeaveSample.v4")]
 #[repr(C)]
 pub struct HeaveSample {
     pub seq: u64,
@@ -31,7 +31,8 @@ pub struct HeaveSample {
     pub rejected: u64,
     /// [`Quality`] as u32. `Invalid` must be treated as a missing sample.
     pub quality: u32,
-    pub _pad: u32,
+    /// The publishing process (pid): samples from another process after a gap mean a restart.
+    pub origin: u32,
 }
 
 /// Topic `truth`, from mru-feeder, for a *simulated* plant only: the ship's true heave at tick
@@ -62,7 +63,7 @@ pub enum Quality {
 
 /// Topic `plant`, from plant-process (or the winch's hardware I/O): the sensors at tick `seq`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::PlantSample.v2")]
+#[type_name("ahc::PlantSample.v3")]
 #[repr(C)]
 pub struct PlantSample {
     pub seq: u64,
@@ -80,18 +81,29 @@ pub struct PlantSample {
     /// Sensor-to-actuator latency of the command applied over the previous tick, ns: from the
     /// publication of the newest input of that command to its application here. 0 if none.
     pub s2a_ns: u64,
-    /// 1 while the brake is applied.
+    /// While the brake is applied, why ([`BrakeCause`]); 0 while it is released.
     pub brake: u32,
     /// Ticks for which the command was missing or stale, cumulative.
     pub stale_commands: u32,
     /// Commands refused (non-finite, absurd or stale time stamp), cumulative.
     pub rejected_commands: u32,
-    pub _pad: u32,
+    /// As [`HeaveSample::origin`].
+    pub origin: u32,
+}
+
+/// Why the drive applies the brake ([`PlantSample::brake`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum BrakeCause {
+    /// No fresh command for the ride-through: the drive's own watchdog.
+    NoCommand = 1,
+    /// The controller asks for it (its safe state).
+    Requested = 2,
 }
 
 /// Topic `command`, from rt-controller: the valve command for tick `seq`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::ValveCommand.v1")]
+#[type_name("ahc::ValveCommand.v2")]
 #[repr(C)]
 pub struct ValveCommand {
     pub seq: u64,
@@ -106,11 +118,14 @@ pub struct ValveCommand {
     /// 1: apply the brake (safe state).
     pub brake_request: u32,
     pub _pad: u32,
+    /// The set-point buffer: the valve currents, A, the controller would publish at ticks
+    /// `seq + 1 ..= seq + PLAN_TICKS` if its inputs stopped now (`ahc_task::plan`).
+    pub plan_valve_a: [f64; ahc_task::PLAN_TICKS],
 }
 
 /// Topic `telemetry`, from rt-controller, one per tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::ControllerTelemetry.v3")]
+#[type_name("ahc::ControllerTelemetry.v4")]
 #[repr(C)]
 pub struct Telemetry {
     pub seq: u64,
@@ -134,6 +149,8 @@ pub struct Telemetry {
     pub rejected_time: u64,
     /// Ticks on which an input was missing or stale, cumulative.
     pub stale_inputs: u64,
+    /// Ticks the controller ran on an older sample than the tick's (ridden through), cumulative.
+    pub bridged_ticks: u64,
     /// Loop set-points.
     pub winch_speed_ref_rad_s: f64,
     pub piston_ref_m: f64,
@@ -149,11 +166,14 @@ pub struct Telemetry {
     pub last_requester: u32,
     /// Index of the active controller in the run's controller bank.
     pub active_controller: u32,
-    /// 1 once the safe state is commanded (latched).
+    /// 1 while the safe state is commanded.
     pub safe_state: u32,
     /// [`RtFlags`] bits: which real-time settings took effect.
     pub rt_flags: u32,
-    pub _pad: u32,
+    /// Safe-state episodes by cause (`ahc_task::SafeCause` as index), cumulative.
+    pub safe_episodes: [u32; 5],
+    /// Gaps in the controller's inputs by length (`ahc_task::STALL_BINS_TICKS`), cumulative.
+    pub stall_lengths: [u32; 9],
 }
 
 /// Which real-time settings took effect in a process (bits of [`Telemetry::rt_flags`]).
@@ -303,15 +323,28 @@ impl PlantSample {
 }
 
 impl ValveCommand {
+    /// The current and the whole buffer are finite.
     pub fn is_finite(&self) -> bool {
-        self.valve_a.is_finite()
+        self.valve_a.is_finite() && self.plan_valve_a.iter().all(|v| v.is_finite())
+    }
+
+    /// The valve current for tick `k` (`k ≥ seq`) from this command: its own, then its buffer,
+    /// then the buffer's last entry held, A.
+    #[inline]
+    pub fn valve_at(&self, k: u64) -> f64 {
+        match k.saturating_sub(self.seq) {
+            0 => self.valve_a,
+            j => self.plan_valve_a[(j as usize - 1).min(ahc_task::PLAN_TICKS - 1)],
+        }
     }
 
     #[inline]
     pub fn check(&self, p: &Plausible) -> Result<(), Refusal> {
         if !self.is_finite() {
             Err(Refusal::NonFinite)
-        } else if self.valve_a.abs() > p.valve_a {
+        } else if self.valve_a.abs() > p.valve_a
+            || self.plan_valve_a.iter().any(|v| v.abs() > p.valve_a)
+        {
             Err(Refusal::Absurd)
         } else {
             Ok(())

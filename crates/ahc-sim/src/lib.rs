@@ -303,6 +303,7 @@ impl Driver {
                     heave_m: m.pos_m,
                     rate_m_s: m.vel_m_s,
                     acc_m_s2: m.acc_m_s2,
+                    origin: 0,
                 });
                 let p = PlantIn {
                     seq: k,
@@ -310,8 +311,11 @@ impl Driver {
                     payout_m: y.payout_m,
                     winch_speed_rad_s: y.winch_speed_rad_s,
                     piston_m: y.piston_m,
+                    origin: 0,
                 };
-                let c = task.tick(k, h, Some(p));
+                // No heave: the modelled or replayed unit's output is invalid.
+                let h = h.map_or(ahc_task::Input::Invalid, ahc_task::Input::Admitted);
+                let c = task.tick(k, h, ahc_task::Input::Admitted(p));
                 let out = ControlOutputs {
                     valve_a: c.valve_a,
                     winch_speed_ref_rad_s: c.winch_speed_ref_rad_s,

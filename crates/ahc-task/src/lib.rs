@@ -5,7 +5,8 @@
 //!
 //! One tick, [`ControllerTask::tick`]`(k, heave, plant)`:
 //! 1. The samples handed in are the ones admitted this tick (the caller has checked their values
-//!    and, in real time, their time stamps; a refused or invalid sample is handed in as `None`).
+//!    and, in real time, their time stamps); for an input with none the caller says why
+//!    ([`Input`]: nothing came, refused, marked invalid), which names the cause of a safe state.
 //! 2. **Staleness** (the one rule of the group, written here only): the newest good heave and
 //!    plant samples are `k - seq` ticks old; when either is as old as the ride-through
 //!    (`TaskConfig::safe_after_ticks`) or older, or none has come yet for that long, the task is
@@ -21,10 +22,20 @@
 //!    commanded, run on a copy of its state) is measured. Replaced controllers go back through the
 //!    queue, so nothing is freed here.
 //!
+//! 5. **Accounts** ([`account`]): gaps by length, ticks bridged, safe-state episodes by cause.
+//! 6. **The set-point buffer** ([`plan`]): what the task would publish over the next ticks if no
+//!    sample came, for the drive to play through a stall of this process.
+//!
 //! Deadline: the whole tick is ≈ 0.2 µs of compute (see `ahc bench`); it allocates, locks and
 //! does I/O nothing (rt-controller's counting-allocator test).
 
 use ahc_control::{ControlInputs, ControlOutputs, Controller, ControllerState, OperatingPoint};
+
+pub mod account;
+pub mod plan;
+pub use account::{Accounts, Input, STALL_BINS_TICKS, SafeCause};
+use account::{Bookkeeper, InputSeen};
+pub use plan::PLAN_TICKS;
 
 /// The control period, s, and in ns: one tick constant for every process and the simulator.
 pub const TICK_S: f64 = 1e-3;
@@ -86,6 +97,9 @@ pub struct HeaveIn {
     pub heave_m: f64,
     pub rate_m_s: f64,
     pub acc_m_s2: f64,
+    /// The process it came from (its pid; 0 in simulation): a gap after which the samples come
+    /// from another process was a dead peer, restarted.
+    pub origin: u32,
 }
 
 /// The winch's sensors at a tick: payout m (positive paying out), winch speed rad/s (positive
@@ -98,6 +112,8 @@ pub struct PlantIn {
     pub payout_m: f64,
     pub winch_speed_rad_s: f64,
     pub piston_m: f64,
+    /// As [`HeaveIn::origin`].
+    pub origin: u32,
 }
 
 /// What the task commands for a tick.
@@ -359,6 +375,9 @@ pub struct TaskCounters {
     /// Ticks at which the command had to be cut to the [`Envelope`].
     pub envelope_cuts: u64,
     pub changes: u64,
+    /// Ticks the controller ran on an older sample than the tick's (a gap ridden through).
+    pub bridged_ticks: u64,
+    pub accounts: Accounts,
 }
 
 /// The controller task (module docs).
@@ -386,6 +405,9 @@ pub struct ControllerTask {
     last_valve_a: f64,
     /// After the safe state: the engagement under way.
     engage: Option<Engage>,
+    /// What came for the heave and the plant since their last good samples.
+    seen: [InputSeen; 2],
+    book: Bookkeeper,
 }
 
 impl ControllerTask {
@@ -429,6 +451,8 @@ impl ControllerTask {
             last_change: LastChange::default(),
             last_valve_a: start.outputs.valve_a,
             engage: None,
+            seen: [InputSeen::default(); 2],
+            book: Bookkeeper::default(),
         }
     }
 
@@ -441,6 +465,8 @@ impl ControllerTask {
     /// brake, so the first fresh inputs prime the controller where it is).
     pub fn start_safe(&mut self) {
         self.safe_state = true;
+        // This process is the peer that died.
+        self.book.enter(SafeCause::DeadPeer, self.origins());
     }
 
     pub fn active(&self) -> usize {
@@ -455,6 +481,7 @@ impl ControllerTask {
     /// A peer is gone (lockstep: its sample will never come): the safe state, now.
     pub fn fail_safe(&mut self, k: u64) -> Command {
         self.safe_state = true;
+        self.book.enter(SafeCause::DeadPeer, self.origins());
         self.safe_command(k)
     }
 
@@ -463,16 +490,35 @@ impl ControllerTask {
     }
 
     pub fn counters(&self) -> TaskCounters {
-        self.counters
+        TaskCounters {
+            accounts: self.book.accounts,
+            ..self.counters
+        }
+    }
+
+    /// The processes the newest good heave and plant samples came from.
+    fn origins(&self) -> [u32; 2] {
+        [self.seen[0].origin, self.seen[1].origin]
     }
 
     pub fn last_change(&self) -> LastChange {
         self.last_change
     }
 
-    /// One tick `k` (module docs). `heave` and `plant` are the samples admitted this tick, if any.
+    /// One tick `k` (module docs): what the caller had for the heave and the plant this tick.
     #[inline]
-    pub fn tick(&mut self, k: u64, heave: Option<HeaveIn>, plant: Option<PlantIn>) -> Command {
+    pub fn tick(&mut self, k: u64, heave: Input<HeaveIn>, plant: Input<PlantIn>) -> Command {
+        self.seen[0].see(&heave, |h| h.origin);
+        self.seen[1].see(&plant, |p| p.origin);
+        // A gap: nothing (or only an older sample) came for an input this tick.
+        let late = |i: &Input<u64>| match i {
+            Input::Missing => true,
+            Input::Admitted(seq) => *seq != k,
+            Input::Refused | Input::Invalid => false,
+        };
+        self.book
+            .gap(late(&heave.map(|h| h.seq)) || late(&plant.map(|p| p.seq)));
+        let (heave, plant) = (heave.admitted(), plant.admitted());
         if let Some(h) = heave {
             self.last_heave = Some(h);
         }
@@ -480,21 +526,17 @@ impl ControllerTask {
             self.prev_plant = self.last_plant;
             self.last_plant = Some(p);
         }
-        if heave.is_none_or(|h| h.seq != k) || plant.is_none_or(|p| p.seq != k) {
-            self.counters.stale_inputs += 1;
-        }
-        // Age in ticks of the newest good sample; a sample never received counts from the start.
-        let age = |seq: Option<u64>| seq.map_or(k + 1, |s| k.saturating_sub(s));
-        let limit = self.cfg.safe_after_ticks();
-        let stale = age(self.last_heave.map(|h| h.seq)) >= limit
-            || age(self.last_plant.map(|p| p.seq)) >= limit;
+        let missing = heave.is_none_or(|h| h.seq != k) || plant.is_none_or(|p| p.seq != k);
+        self.counters.stale_inputs += u64::from(missing);
+        let stale = self.stale_input(k);
         let change = self.take_change(k);
-        if stale {
+        if let Some(cause) = stale {
             self.safe_state = true;
+            self.book.enter(cause, self.origins());
         }
         match (self.safe_state, self.last_heave, self.last_plant) {
             (false, Some(h), Some(p)) => self.run(k, h, p, change),
-            (true, Some(h), Some(p)) if !stale => {
+            (true, Some(h), Some(p)) if stale.is_none() => {
                 self.resume(k, &h, &p);
                 self.run(k, h, p, change)
             }
@@ -503,10 +545,26 @@ impl ControllerTask {
         }
     }
 
+    /// The staleness rule: `Some(why)` when the newest good heave or plant sample is as old as
+    /// the ride-through at tick `k` (a sample never received counts from the start).
+    #[inline]
+    fn stale_input(&self, k: u64) -> Option<SafeCause> {
+        let age = |seq: Option<u64>| seq.map_or(k + 1, |s| k.saturating_sub(s));
+        let limit = self.cfg.safe_after_ticks();
+        if age(self.last_heave.map(|h| h.seq)) >= limit {
+            Some(self.seen[0].cause())
+        } else if age(self.last_plant.map(|p| p.seq)) >= limit {
+            Some(self.seen[1].cause())
+        } else {
+            None
+        }
+    }
+
     /// Runs the active controller (applying a change first, if one is due).
     #[inline]
     fn run(&mut self, k: u64, h: HeaveIn, p: PlantIn, change: Option<Box<Change>>) -> Command {
-        let h = bridged(&h, k);
+        self.counters.bridged_ticks += u64::from(h.seq != k || p.seq != k);
+        let (h, p) = (bridged(&h, k), self.bridged_plant(&p, k));
         let inputs = self.inputs_at(k, &h, &p);
         let out = match change {
             Some(c) => {
@@ -522,6 +580,7 @@ impl ControllerTask {
         {
             self.counters.nonfinite_outputs += 1;
             self.safe_state = true;
+            self.book.enter(SafeCause::NonFiniteOutput, self.origins());
             return self.safe_command(k);
         }
         self.published(k, out, Some((h, p)))
@@ -578,9 +637,7 @@ impl ControllerTask {
     /// envelope's slew (a step would jerk the piston; the brake grips only after its delay).
     #[inline]
     fn safe_command(&mut self, k: u64) -> Command {
-        let slew = self.cfg.envelope.valve_slew_a;
-        let v = self.last_valve_a;
-        self.last_valve_a = v - v.clamp(-slew, slew);
+        self.last_valve_a = ramp_to_neutral(self.last_valve_a, self.cfg.envelope.valve_slew_a);
         Command {
             seq: k,
             valve_a: self.last_valve_a,
@@ -642,6 +699,34 @@ impl ControllerTask {
         }
     }
 
+    /// The plant sample of an earlier tick carried to tick `k` (a gap being ridden through): the
+    /// drum speed and the piston along their rates over the last two samples (held if those are
+    /// not consecutive), the payout along the drum speed (−rope_ratio·ω). Holding them instead
+    /// made the loops wind up against a winch that seemed not to move: a drive playing the
+    /// plan through 10-tick stalls then did worse than one holding the last command (the test
+    /// `the_buffer_rides_through_a_controller_stall_better_than_holding`).
+    #[inline]
+    fn bridged_plant(&self, p: &PlantIn, k: u64) -> PlantIn {
+        if p.seq >= k {
+            return *p;
+        }
+        let n = (k - p.seq) as f64;
+        let (dw, dx) = match self.prev_plant {
+            Some(q) if q.seq + 1 == p.seq => (
+                p.winch_speed_rad_s - q.winch_speed_rad_s,
+                p.piston_m - q.piston_m,
+            ),
+            _ => (0.0, 0.0),
+        };
+        PlantIn {
+            payout_m: p.payout_m
+                - self.cfg.rope_ratio * n * TICK_S * (p.winch_speed_rad_s + 0.5 * n * dw),
+            winch_speed_rad_s: p.winch_speed_rad_s + n * dw,
+            piston_m: p.piston_m + n * dx,
+            ..*p
+        }
+    }
+
     /// Leaves the safe state: primes the active controller at the measured operating point,
     /// continuing from the neutral valve and the winch's current speed and piston position.
     fn resume(&mut self, k: u64, h: &HeaveIn, p: &PlantIn) {
@@ -661,6 +746,7 @@ impl ControllerTask {
         op.rates.piston_m = 0.0;
         self.bank[self.active].prime(&mut self.state, &op);
         self.safe_state = false;
+        self.book.leave(self.origins());
     }
 
     /// The next change due: the schedule's (by tick) first, else one from the mailbox.
@@ -808,6 +894,13 @@ pub fn control_inputs(h: &HeaveIn, p: &PlantIn) -> ControlInputs {
         winch_speed_rad_s: p.winch_speed_rad_s,
         piston_m: p.piston_m,
     }
+}
+
+/// `valve_a` one tick nearer neutral at the slew `slew_a` (A per tick): the safe state's valve,
+/// and the drive's when its commands stop.
+#[inline]
+pub fn ramp_to_neutral(valve_a: f64, slew_a: f64) -> f64 {
+    valve_a - valve_a.clamp(-slew_a, slew_a)
 }
 
 /// The heave sample of an earlier tick carried to tick `k` (a gap being ridden through): its

@@ -1,0 +1,236 @@
+//! The controller task through gaps (issue 12): its set-point buffer is exactly what it would
+//! publish without inputs, and a drive playing it rides through a stall of the controller
+//! better than one holding the last command; the accounts name what happened.
+
+use ahc_config::{ConfigDir, load_controller, load_plant, load_scenario};
+use ahc_control::StabilityPolicy;
+use ahc_heave::HeaveGenerator;
+use ahc_plant::{Plant, PlantInput, PlantState};
+use ahc_task::{
+    ControllerTask, HeaveIn, Input, PLAN_TICKS, PlantIn, SafeCause, TICK_S, TaskConfig,
+    equilibrium_operating_point,
+};
+
+fn cfg() -> ConfigDir {
+    ConfigDir::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../config"))
+}
+
+/// The sea scenario's plant, heave and the shipped ADRC in a task with the default ride-through.
+fn setup() -> (Plant, HeaveGenerator, ControllerTask) {
+    let c = cfg();
+    let plant = load_plant(&c.plant_file()).unwrap();
+    let sc = load_scenario(&c.resolve("scenarios", "sea").unwrap(), TICK_S).unwrap();
+    let heave = HeaveGenerator::new(&sc.heave).unwrap();
+    (plant.clone(), heave, task(&plant))
+}
+
+fn task(plant: &Plant) -> ControllerTask {
+    let ctl = load_controller(
+        &cfg().resolve("controllers", "adrc").unwrap(),
+        StabilityPolicy::Refuse,
+    )
+    .unwrap()
+    .controller;
+    let tc = TaskConfig::for_plant(plant, ahc_task::DEFAULT_STALE_TICKS)
+        .with_ride_through(ahc_task::DEFAULT_RIDE_THROUGH_TICKS);
+    ControllerTask::new(vec![ctl], &equilibrium_operating_point(plant), tc, vec![])
+}
+
+fn heave_in(k: u64, h: &ahc_heave::HeaveSample) -> Input<HeaveIn> {
+    Input::Admitted(HeaveIn {
+        seq: k,
+        heave_m: h.pos_m,
+        rate_m_s: h.vel_m_s,
+        acc_m_s2: h.acc_m_s2,
+        ..Default::default()
+    })
+}
+
+fn plant_in(k: u64, plant: &Plant, x: &PlantState) -> Input<PlantIn> {
+    let y = plant.outputs(x);
+    Input::Admitted(PlantIn {
+        seq: k,
+        payout_m: y.payout_m,
+        winch_speed_rad_s: y.winch_speed_rad_s,
+        piston_m: y.piston_m,
+        ..Default::default()
+    })
+}
+
+fn step(plant: &Plant, x: &mut PlantState, valve_a: f64, acc: f64) {
+    let u = PlantInput {
+        valve_a,
+        heave_acc_m_s2: acc,
+        brake: false,
+    };
+    plant.step(x, &u, TICK_S, 10);
+}
+
+/// Two twin tasks in closed loop on the sea: fresh inputs up to `fresh_until`, then the heave
+/// missing for `heave_stops` ticks with the plant still fresh. Then one twin's plan is compared
+/// with what the other publishes when both its inputs stop.
+fn plan_against_twin(fresh_until: u64, heave_stops: u64) {
+    let (plant, mut heave, mut a) = setup();
+    let mut b = task(&plant);
+    let mut x = plant.equilibrium();
+    let last = fresh_until + heave_stops - 1;
+    for k in 0..=last {
+        let t = heave.next_tick();
+        let h = if k < fresh_until {
+            heave_in(k, &t.measured)
+        } else {
+            Input::Missing
+        };
+        let p = plant_in(k, &plant, &x);
+        let ca = a.tick(k, h, p);
+        assert_eq!(ca.valve_a.to_bits(), b.tick(k, h, p).valve_a.to_bits());
+        step(&plant, &mut x, ca.valve_a, t.load_acc_mid_m_s2);
+    }
+    let plan = a.plan(last);
+    for (j, planned) in plan.iter().enumerate() {
+        let k = last + 1 + j as u64;
+        let published = b.tick(k, Input::Missing, Input::Missing).valve_a;
+        assert_eq!(published.to_bits(), planned.to_bits(), "tick {k}");
+    }
+    // (The plan moved: it is not the last command repeated.)
+    assert!(plan.iter().any(|v| (v - plan[0]).abs() > 1e-7), "{plan:?}");
+}
+
+#[test]
+fn the_plan_is_what_the_task_publishes_when_its_inputs_stop() {
+    plan_against_twin(20_000, 1);
+    // The heave already 8 ticks old: the plan runs into the ride-through and ramps to neutral.
+    plan_against_twin(20_000, 8);
+}
+
+/// How the drive bridges ticks without a command.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Drive {
+    /// Holds the last command's current.
+    Hold,
+    /// Plays the last command's set-point buffer, then holds its last entry.
+    Plan,
+}
+
+/// 120 s of the sea with the controller stalled for `stall` ticks every 500 (it is not run, as
+/// after a late wake-up; the drive bridges): the RMS and peak of the load's motion, m, from 20 s.
+fn stalled_sea(stall: u64, drive: Drive) -> (f64, f64) {
+    let (plant, mut heave, mut a) = setup();
+    let mut x = plant.equilibrium();
+    let (mut last_valve, mut plan, mut last_k) = (0.0, [0.0; PLAN_TICKS], 0u64);
+    let (mut sum2, mut n, mut peak) = (0.0, 0u64, 0.0f64);
+    let payout0 = plant.outputs(&x).payout_m;
+    for k in 0..120_000u64 {
+        let t = heave.next_tick();
+        let stalled = stall > 0 && k % 500 >= 500 - stall;
+        let valve = if stalled {
+            let j = (k - last_k) as usize;
+            match drive {
+                Drive::Hold => last_valve,
+                Drive::Plan => plan[(j - 1).min(PLAN_TICKS - 1)],
+            }
+        } else {
+            let c = a.tick(k, heave_in(k, &t.measured), plant_in(k, &plant, &x));
+            (last_valve, last_k) = (c.valve_a, k);
+            plan = a.plan(k);
+            c.valve_a
+        };
+        step(&plant, &mut x, valve, t.load_acc_mid_m_s2);
+        if t.t_s >= 20.0 {
+            let load = t.measured.pos_m - (plant.outputs(&x).payout_m - payout0);
+            sum2 += load * load;
+            n += 1;
+            peak = peak.max(load.abs());
+        }
+    }
+    let counters = a.counters();
+    assert_eq!(counters.accounts.safe_episodes, [0; 5]);
+    ((sum2 / n as f64).sqrt(), peak)
+}
+
+#[test]
+fn the_buffer_rides_through_a_controller_stall_better_than_holding() {
+    // (Printed: with --nocapture. Figures in the closing note of issue 12.)
+    let (rms0, peak0) = stalled_sea(0, Drive::Hold);
+    println!(
+        "no stall: load motion rms {:.2} mm, peak {:.2} mm",
+        rms0 * 1e3,
+        peak0 * 1e3
+    );
+    for stall in [3, 5, 10, 15, 19] {
+        let (rms_h, peak_h) = stalled_sea(stall, Drive::Hold);
+        let (rms_p, peak_p) = stalled_sea(stall, Drive::Plan);
+        println!(
+            "{stall} ticks every 500: hold rms {:.2} mm peak {:.2} mm; buffer rms {:.2} mm peak {:.2} mm",
+            rms_h * 1e3,
+            peak_h * 1e3,
+            rms_p * 1e3,
+            peak_p * 1e3
+        );
+        // Measured: the same within 0.1 % up to 5 ticks; from 10 ticks on, 1-7 % less (the
+        // controller's extrapolation follows the sea where a held current does not).
+        if stall >= 10 {
+            assert!(rms_p < 0.99 * rms_h, "{stall}: buffer {rms_p} hold {rms_h}");
+        } else {
+            assert!(
+                rms_p < 1.002 * rms_h,
+                "{stall}: buffer {rms_p} hold {rms_h}"
+            );
+        }
+    }
+}
+
+#[test]
+fn safe_state_episodes_are_counted_by_cause_and_gaps_by_length() {
+    let plant = load_plant(&cfg().plant_file()).unwrap();
+    let mut t = task(&plant);
+    let x = plant.equilibrium();
+    let fresh_h = |k: u64| {
+        Input::Admitted(HeaveIn {
+            seq: k,
+            origin: 1,
+            ..Default::default()
+        })
+    };
+    let fresh_p = |k: u64, origin: u32| match plant_in(k, &plant, &x) {
+        Input::Admitted(p) => Input::Admitted(PlantIn { origin, ..p }),
+        other => other,
+    };
+    let mut k = 0u64;
+    let mut ticks = |n: u64, h: Option<Input<HeaveIn>>, p: Option<u32>, origin: u32| {
+        for _ in 0..n {
+            let h = h.unwrap_or_else(|| fresh_h(k));
+            let p = p.map_or(Input::Missing, |_| fresh_p(k, origin));
+            t.tick(k, h, p);
+            k += 1;
+        }
+        t.safe_state()
+    };
+    assert!(!ticks(100, None, Some(2), 2));
+    // Bridged: 5 ticks without a heave.
+    assert!(!ticks(5, Some(Input::Missing), Some(2), 2));
+    assert!(!ticks(100, None, Some(2), 2));
+    // A stall past the ride-through, then the same feeder again.
+    assert!(ticks(30, Some(Input::Missing), Some(2), 2));
+    assert!(!ticks(100, None, Some(2), 2));
+    // Heaves that come and are refused, then marked invalid.
+    assert!(ticks(30, Some(Input::Refused), Some(2), 2));
+    assert!(!ticks(100, None, Some(2), 2));
+    assert!(ticks(30, Some(Input::Invalid), Some(2), 2));
+    assert!(!ticks(100, None, Some(2), 2));
+    // The plant stops for 200 ticks and comes back from another process.
+    assert!(ticks(200, None, None, 2));
+    assert!(!ticks(100, None, Some(3), 3));
+
+    let n = t.counters();
+    let by_cause = |c: SafeCause| n.accounts.safe_episodes[c as usize];
+    assert_eq!(by_cause(SafeCause::Stall), 1);
+    assert_eq!(by_cause(SafeCause::DeadPeer), 1);
+    assert_eq!(by_cause(SafeCause::RefusedInput), 1);
+    assert_eq!(by_cause(SafeCause::MruInvalid), 1);
+    assert_eq!(by_cause(SafeCause::NonFiniteOutput), 0);
+    // Gaps where nothing came: 5, 30 and 200 ticks (bins from 5, 20 and 100).
+    assert_eq!(n.accounts.stall_lengths, [0, 0, 0, 1, 0, 1, 0, 1, 0]);
+    // 5, then 19 ticks of each of the four longer gaps ridden through before the safe state.
+    assert_eq!(n.bridged_ticks, 5 + 4 * 19);
+}

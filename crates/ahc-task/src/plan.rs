@@ -1,0 +1,66 @@
+//! The set-point buffer: with each command the task publishes the valve currents it would itself
+//! publish at the next [`PLAN_TICKS`] ticks if no sample came in the meantime (the same bridging
+//! as [`ControllerTask::tick`]: the heave and the plant samples extrapolated, the envelope's
+//! bounds, and the ramp to neutral once the ride-through is up). A drive with cyclic synchronous
+//! set-points plays such a buffer when its master is late; plant-process, standing in for the
+//! drive, plays it through a stall of rt-controller and holds its last entry after it.
+//!
+//! Cost: [`PLAN_TICKS`] more runs of the controller on a copy of its state per tick (ADRC
+//! ≈ 0.11 µs each in `ahc bench`; the controller's tick in a default run went from a p50 of
+//! ≈ 1.8 µs to 3.9 µs on this VM, far inside its 300 µs), in real time only: `ahc sim` and
+//! lockstep never miss a command and do not plan.
+
+use crate::{ControllerTask, bridged, control_inputs, ramp_to_neutral};
+
+/// Length of the set-point buffer, ticks. Measured on this VM, the controller's stalls are
+/// mostly under 10 ms (`summary.json`'s `stall_lengths`); 16 covers them and stays under the
+/// default ride-through (20), after which the drive ramps to neutral on its own anyway.
+pub const PLAN_TICKS: usize = 16;
+
+impl ControllerTask {
+    /// The valve currents, A, that [`ControllerTask::tick`] would return at ticks
+    /// `k + 1 ..= k + PLAN_TICKS` if every input were [`crate::Input::Missing`] meanwhile (called
+    /// after the tick `k`). Exact, except when a scheduled or requested change falls in the window
+    /// (not foreseen), or when the task is in its safe state with fresh enough samples (it would
+    /// resume; the plan keeps ramping to neutral).
+    pub fn plan(&self, k: u64) -> [f64; PLAN_TICKS] {
+        let mut state = self.state;
+        let mut valve = self.last_valve_a;
+        let mut safe = self.safe_state;
+        let limit = self.cfg.safe_after_ticks();
+        let slew = self.cfg.envelope.valve_slew_a;
+        let controller = &self.bank[self.active];
+        let mut plan = [0.0; PLAN_TICKS];
+        for (j, slot) in plan.iter_mut().enumerate() {
+            let k = k + 1 + j as u64;
+            let age = |seq: Option<u64>| seq.map_or(k + 1, |s| k.saturating_sub(s));
+            safe |= age(self.last_heave.map(|h| h.seq)) >= limit
+                || age(self.last_plant.map(|p| p.seq)) >= limit;
+            valve = match (safe, self.last_heave, self.last_plant) {
+                (false, Some(h), Some(p)) => {
+                    let mut inputs = control_inputs(&bridged(&h, k), &self.bridged_plant(&p, k));
+                    if let Some(e) = self.engage {
+                        let _ = e.apply(k, &mut inputs);
+                    }
+                    let out = controller.process(&mut state, &inputs);
+                    if out.valve_a.is_finite()
+                        && out.winch_speed_ref_rad_s.is_finite()
+                        && out.piston_ref_m.is_finite()
+                    {
+                        self.cfg.envelope.apply(out, valve).0.valve_a
+                    } else {
+                        safe = true;
+                        ramp_to_neutral(valve, slew)
+                    }
+                }
+                (false, _, _) => {
+                    let out = controller.last_output(&state);
+                    self.cfg.envelope.apply(out, valve).0.valve_a
+                }
+                (true, _, _) => ramp_to_neutral(valve, slew),
+            };
+            *slot = valve;
+        }
+        plan
+    }
+}
