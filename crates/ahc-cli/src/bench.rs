@@ -86,9 +86,14 @@ fn print_table(title: &str, rows: &[&Dist]) {
     }
 }
 
+/// The line that says where the bench is, rewritten in place: on a terminal only (redirected,
+/// stderr would fill with escape codes; the parts' results are printed at the end either way).
 fn progress(msg: &str) {
-    eprint!("\r\x1b[2Kahc bench: {msg}");
-    let _ = std::io::stderr().flush();
+    use std::io::IsTerminal;
+    if std::io::stderr().is_terminal() {
+        eprint!("\r\x1b[2Kahc bench: {msg}");
+        let _ = std::io::stderr().flush();
+    }
 }
 
 /// What this machine is.
@@ -345,6 +350,64 @@ fn system(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value, Va
     Ok((d, json!(rss), summary["timing"]["rt_flags"].clone()))
 }
 
+/// The controller task's tick with the ADRC (admission of the two samples, staleness, envelope),
+/// with or without the set-point buffer rt-controller publishes in real time, for `budget` s.
+fn task_tick(
+    cfg: &ahc_config::ConfigDir,
+    plant: &ahc_plant::Plant,
+    plan: bool,
+    budget: f64,
+) -> Result<Dist> {
+    let c = ahc_config::load_controller(
+        &cfg.resolve("controllers", "adrc")?,
+        ahc_control::StabilityPolicy::Refuse,
+    )?
+    .controller;
+    let start = ahc_task::equilibrium_operating_point(plant);
+    let tc = ahc_task::TaskConfig::for_plant(plant, ahc_task::DEFAULT_STALE_TICKS)
+        .with_ride_through(ahc_task::DEFAULT_RIDE_THROUGH_TICKS);
+    let mut task = ahc_task::ControllerTask::new(vec![c], &start, tc, vec![]);
+    let (mut h, t0, mut k) = (hist(), Instant::now(), 0u64);
+    while t0.elapsed().as_secs_f64() < budget {
+        let a = now_ns();
+        for _ in 0..100 {
+            let x = (k as f64 * 1e-3).sin() * 1e-3;
+            let heave = ahc_task::HeaveIn {
+                seq: k,
+                heave_m: x,
+                ..Default::default()
+            };
+            let p = ahc_task::PlantIn {
+                seq: k,
+                payout_m: x,
+                winch_speed_rad_s: x,
+                piston_m: start.inputs.piston_m + x,
+                ..Default::default()
+            };
+            let cmd = task.tick(
+                k,
+                ahc_task::Input::Admitted(heave),
+                ahc_task::Input::Admitted(p),
+            );
+            std::hint::black_box(cmd);
+            if plan {
+                std::hint::black_box(task.plan(k));
+            }
+            k += 1;
+        }
+        h.saturating_record(((now_ns() - a) / 100).max(1));
+    }
+    Ok(Dist {
+        name: if plan {
+            format!("compute: adrc task tick + plan ({})", ahc_task::PLAN_TICKS)
+        } else {
+            "compute: adrc task tick".into()
+        },
+        h,
+        overruns: None,
+    })
+}
+
 /// Part 4: nanoseconds per tick of each controller and of the plant, simulated seconds per wall
 /// second for `ahc sim` and a lockstep group.
 fn compute(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value)> {
@@ -389,6 +452,9 @@ fn compute(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value)> 
             h,
             overruns: None,
         });
+    }
+    for plan in [false, true] {
+        dists.push(task_tick(&cfg, &plant, plan, budget)?);
     }
     let mut x = plant.equilibrium();
     let u = ahc_plant::PlantInput {
@@ -506,7 +572,7 @@ pub fn main(args: BenchArgs) -> Result<()> {
     }
     progress("compute");
     let (comp, speed) = compute(&base, &out, n)?;
-    eprintln!("\r\x1b[2Kahc bench: done");
+    progress("done\n");
 
     let mut base_rows = vec![&b_late, &b_period];
     if let Some(c) = &cyc {
