@@ -88,7 +88,7 @@ fn main() -> Result<()> {
             names,
             refused: ctx.run.bank_refused.clone(),
             mirror: bank,
-            envelope: ctx.run.task_config().envelope,
+            admission: ahc_task::check::Admission::for_plant(&ctx.run.plant),
         };
         let rt_core = ctx.run.controller_rt.core;
         std::thread::Builder::new()
@@ -201,12 +201,13 @@ impl RateLimit {
 }
 
 /// What the control service knows: the bank (names, descriptions, a mirror of the controllers to
-/// retune from), the controllers refused at load, and the plant's envelope a retune must keep.
+/// retune from), the controllers refused at load, and the admission a retune must pass (the
+/// plant's envelope and the closed-loop check, ≈ 25 ms on this thread).
 struct ControlService {
     names: Vec<(String, String)>,
     refused: Vec<(String, String)>,
     mirror: Vec<Controller>,
-    envelope: ahc_task::Envelope,
+    admission: ahc_task::check::Admission,
 }
 
 /// The control service: runs on an ordinary thread; everything that allocates or can fail is here.
@@ -221,7 +222,7 @@ fn serve_control(
         names,
         refused,
         mut mirror,
-        envelope,
+        admission,
     } = service;
     let group = Group::join(prefix, "rt-controller-control")?;
     let svc = group.control()?;
@@ -332,9 +333,9 @@ fn serve_control(
                             .with_param(path, r.value)
                             .map_err(|e| format!("{name}.{e}"));
                         match checked.and_then(|c| {
-                            envelope
-                                .admits(&c)
-                                .map(|()| c)
+                            admission
+                                .admit(&c)
+                                .map(|_| c)
                                 .map_err(|e| format!("{name}: {e}"))
                         }) {
                             Ok(c) => Some(c),

@@ -458,6 +458,12 @@ fn ahc_ctl_switches_a_running_group() {
             "exceeds the plant's rated valve current",
         ),
         (["set", "adrc.outer.h1", "-0.1"], "must be > 0"),
+        // Inside every domain, but the loop does not settle on the plant.
+        (
+            ["set", "pid-overshoot.middle.kd", "0.001"],
+            "the load moves more than the ship",
+        ),
+        (["set", "adrc.middle.b0", "1e4"], "closed-loop check"),
     ] {
         let (ok, text) = ctl(&args);
         assert!(!ok && text.contains(expect), "{args:?}: {text}");

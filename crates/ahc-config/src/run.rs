@@ -206,10 +206,11 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
         scenario.measurement = Some(ahc_mru::chain::Measurement { model, receiver });
     }
     let plant = load_plant(&dir.root.join(&r.plant))?;
-    // Nothing a controller says may exceed the plant's limits (the task cuts to them as well).
-    let envelope = ahc_task::Envelope::for_plant(plant.params());
-    let (controller, bank, bank_refused) = run_bank(file, &r, &dir, &envelope, tick_s)?;
-    let schedule = run_schedule(file, &r, &bank, &envelope, scenario.duration_s, tick_s)?;
+    // Nothing a controller says may exceed the plant's limits (the task cuts to them as well), and
+    // every controller, retune included, must settle on the plant (the closed-loop check).
+    let admission = ahc_task::check::Admission::for_plant(&plant);
+    let (controller, bank, bank_refused) = run_bank(file, &r, &dir, &admission, tick_s)?;
+    let schedule = run_schedule(file, &r, &bank, &admission, scenario.duration_s, tick_s)?;
     check_run_settings(file, &r, tick_s)?;
     let supervision = run_supervision(file, &r)?;
     let mut live = false;
@@ -324,21 +325,21 @@ fn run_scenario(
 /// with the reason.
 type Bank = (NamedController, Vec<NamedController>, Vec<(String, String)>);
 
-/// The active controller (checked: period, envelope), and the bank: the active one first, then the
+/// The active controller (checked: period, admission), and the bank: the active one first, then the
 /// others named; a refused one is reported, not fatal, unless the schedule needs it.
 fn run_bank(
     file: &Path,
     r: &raw::RunFile,
     dir: &ConfigDir,
-    envelope: &ahc_task::Envelope,
+    admission: &ahc_task::check::Admission,
     tick_s: f64,
 ) -> Result<Bank, ConfigError> {
     let controller = load_controller(
         &beside(dir, dir.resolve("controllers", &r.controller)?),
         StabilityPolicy::Refuse,
     )?;
-    envelope
-        .admits(&controller.controller)
+    admission
+        .admit(&controller.controller)
         .map_err(|e| invalid(file, "controller", format!("{}: {e}", controller.name)))?;
     if (controller.controller.period_s() - tick_s).abs() > 1e-12 {
         return Err(invalid(
@@ -375,8 +376,8 @@ fn run_bank(
                     c.controller.period_s()
                 ),
             )),
-            Ok(c) => match envelope.admits(&c.controller) {
-                Ok(()) => bank.push(c),
+            Ok(c) => match admission.admit(&c.controller) {
+                Ok(_) => bank.push(c),
                 Err(e) => bank_refused.push((c.name, e.to_string())),
             },
             Err(e) => bank_refused.push((stem.to_string(), e.to_string())),
@@ -385,12 +386,12 @@ fn run_bank(
     Ok((controller, bank, bank_refused))
 }
 
-/// The `[[schedule]]`, each change prepared (a retune built and checked against the envelope).
+/// The `[[schedule]]`, each change prepared (a retune built and admitted).
 fn run_schedule(
     file: &Path,
     r: &raw::RunFile,
     bank: &[NamedController],
-    envelope: &ahc_task::Envelope,
+    admission: &ahc_task::check::Admission,
     duration_s: f64,
     tick_s: f64,
 ) -> Result<Vec<ScheduledChange>, ConfigError> {
@@ -453,8 +454,8 @@ fn run_schedule(
                 let new = current[target]
                     .with_param(param, value)
                     .map_err(|e| invalid(file, key("set"), e.to_string()))?;
-                envelope
-                    .admits(&new)
+                admission
+                    .admit(&new)
                     .map_err(|e| invalid(file, key("set"), e.to_string()))?;
                 current[target] = new.clone();
                 ScheduledChange {

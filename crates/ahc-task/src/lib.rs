@@ -32,6 +32,7 @@
 use ahc_control::{ControlInputs, ControlOutputs, Controller, ControllerState, OperatingPoint};
 
 pub mod account;
+pub mod check;
 pub mod plan;
 pub use account::{Accounts, Input, STALL_BINS_TICKS, SafeCause};
 use account::{Bookkeeper, InputSeen};
