@@ -63,8 +63,11 @@ pub fn clean(_: CleanArgs) -> Result<()> {
     let l = ahc_ipc::scan_leftovers(true);
     println!("ahc clean: {}", describe_leftovers(&l, true));
     if l.dead_nodes_failed > 0 || !l.orphaned_groups.is_empty() {
+        let g = &ahc_ipc::config().global;
         println!(
-            "  what is left belongs to processes that may still be running (see `ahc doctor`); stop them, or remove the files in /tmp/iceoryx2 and /dev/shm (iox2_*) by hand"
+            "  what is left belongs to processes that may still be running (see `ahc doctor`); stop them, or remove the files in {} and /dev/shm ({}*) by hand",
+            g.root_path(),
+            g.prefix
         );
     }
     Ok(())

@@ -391,3 +391,47 @@ fn duration_is_applied_before_the_record_is_checked() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 15, item 10: a user other than root runs a group on a machine where root's iceoryx2
+/// folder exists (mode 0750), in a folder and with shared-memory files of their own. Needs root
+/// (to create root's folder and to become `nobody`); skipped, and says so, otherwise.
+#[test]
+fn another_user_runs_a_group_beside_roots_iceoryx2_folder() {
+    // SAFETY: plain syscall.
+    if unsafe { libc::getuid() } != 0 || Command::new("runuser").arg("--help").output().is_err() {
+        println!("skipped: needs root and runuser");
+        return;
+    }
+    // Root's folder, as a group run by root leaves it; nobody's not there yet.
+    std::fs::create_dir_all("/tmp/iceoryx2").unwrap();
+    let _ = std::fs::remove_dir_all("/tmp/iceoryx2-65534");
+    let out = tmp("nobody");
+    std::fs::create_dir_all(&out).unwrap();
+    let st = Command::new("chmod").arg("777").arg(&out).status().unwrap();
+    assert!(st.success());
+    let o = Command::new("runuser")
+        .args(["-u", "nobody", "--"])
+        .arg(env!("CARGO_BIN_EXE_ahc"))
+        .args(["run", "--mode", "lockstep", "--out"])
+        .arg(out.join("run"))
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // The build tree must be readable by nobody (a clone under /root is not): then say so.
+    if text.contains("Permission denied") && !out.join("run").exists() {
+        println!("skipped: nobody cannot read the build tree:\n{text}");
+        return;
+    }
+    assert!(o.status.success(), "{text}");
+    assert!(text.contains("ζ = "), "{text}");
+    let uid = 65534;
+    assert!(
+        std::path::Path::new(&format!("/tmp/iceoryx2-{uid}")).is_dir(),
+        "{text}"
+    );
+}

@@ -96,6 +96,30 @@ pub struct Group {
     pub prefix: String,
 }
 
+/// iceoryx2's settings for this user, written once: iceoryx2's own (its config file if it finds
+/// one, else its defaults), except that a user other than root, with iceoryx2's default folder,
+/// gets a folder and a file prefix of their own (`/tmp/iceoryx2-<uid>/`, `iox2_<uid>_` in
+/// `/dev/shm`): two users on one machine then never share, or block, each other's nodes and
+/// shared memory (root's folder is mode 0750: another user's processes failed in it with an
+/// `InternalError`). Root keeps iceoryx2's defaults, where iceoryx2's own tools look.
+pub fn config() -> &'static Config {
+    static CONFIG: std::sync::OnceLock<Config> = std::sync::OnceLock::new();
+    CONFIG.get_or_init(|| {
+        let mut c = Config::global_config().clone();
+        // SAFETY: plain syscall.
+        let uid = unsafe { libc::getuid() };
+        if uid != 0 && c.global.root_path() == "/tmp/iceoryx2/" {
+            let root = Path::new(format!("/tmp/iceoryx2-{uid}/").as_bytes());
+            let prefix = FileName::new(format!("iox2_{uid}_").as_bytes());
+            if let (Ok(root), Ok(prefix)) = (root, prefix) {
+                c.global.set_root_path(&root);
+                c.global.prefix = prefix;
+            }
+        }
+        c
+    })
+}
+
 impl Group {
     /// Creates the node `name` (creation also cleans up the resources of dead nodes). Signal
     /// handling is left to the process (it stops at a tick boundary).
@@ -106,6 +130,7 @@ impl Group {
         let node_name =
             NodeName::new(name).map_err(|e| IpcError::Name(name.into(), format!("{e:?}")))?;
         let node = NodeBuilder::new()
+            .config(config())
             .name(&node_name)
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
@@ -165,12 +190,8 @@ impl Group {
         let name = self.control_name();
         let sn =
             ServiceName::new(&name).map_err(|e| IpcError::Name(name.clone(), format!("{e:?}")))?;
-        let exists = ipc::Service::does_exist(
-            &sn,
-            Config::global_config(),
-            MessagingPattern::RequestResponse,
-        )
-        .map_err(|e| IpcError::Service(name.clone(), format!("{e:?}")))?;
+        let exists = ipc::Service::does_exist(&sn, config(), MessagingPattern::RequestResponse)
+            .map_err(|e| IpcError::Service(name.clone(), format!("{e:?}")))?;
         if !exists {
             return Ok(None);
         }
@@ -256,7 +277,7 @@ pub fn next<T: Topic>(s: &Sub<T>) -> Option<T> {
 pub fn cleanup_dead_nodes() -> (usize, usize) {
     set_log_level_from_env_or(LogLevel::Error);
     let (mut ok, mut failed) = (0, 0);
-    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+    let _ = Node::<ipc::Service>::list(config(), |state| {
         if let NodeState::Dead(view) = state {
             // Bounded: a cleanup that cannot get the node's lock gives up instead of hanging.
             match view.blocking_remove_stale_resources(Duration::from_millis(500)) {
@@ -274,7 +295,7 @@ pub fn cleanup_dead_nodes() -> (usize, usize) {
 /// process fail with an `InternalError`. `Err` names the folder, its owner and its mode.
 pub fn check_root_access() -> Result<std::path::PathBuf, String> {
     use std::os::unix::fs::MetadataExt;
-    let root = std::path::PathBuf::from(Config::global_config().global.root_path().to_string());
+    let root = std::path::PathBuf::from(config().global.root_path().to_string());
     let Ok(meta) = std::fs::metadata(&root) else {
         return Ok(root); // not there yet: the first node creates it
     };
@@ -299,7 +320,7 @@ pub fn check_root_access() -> Result<std::path::PathBuf, String> {
 /// first; `ahc doctor` reports and removes nothing).
 pub fn running_groups() -> Vec<String> {
     let mut out = Vec::new();
-    let _ = ipc::Service::list(Config::global_config(), |s| {
+    let _ = ipc::Service::list(config(), |s| {
         let name = s.static_details.name().as_str().to_string();
         // Only the control service is named `<prefix>/control`.
         if let Some(prefix) = name.strip_suffix("/control") {
@@ -351,14 +372,14 @@ pub fn scan_leftovers(remove: bool) -> Leftovers {
     if remove {
         (out.dead_nodes_cleaned, out.dead_nodes_failed) = cleanup_dead_nodes();
     } else {
-        let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        let _ = Node::<ipc::Service>::list(config(), |state| {
             if let NodeState::Dead(_) = state {
                 out.dead_nodes_failed += 1;
             }
             CallbackProgression::Continue
         });
     }
-    let global = &Config::global_config().global;
+    let global = &config().global;
     let prefix = global.prefix.to_string();
     let old = |m: &std::fs::Metadata| {
         m.modified().ok().and_then(|t| t.elapsed().ok()) >= Some(LEFTOVER_AGE)
@@ -401,7 +422,7 @@ pub fn scan_leftovers(remove: bool) -> Leftovers {
     // Groups named after their launcher's pid whose launcher is gone (their nodes are dead and were
     // cleaned above, so their services are normally gone too; any left are listed here).
     let mut groups = Vec::new();
-    let _ = ipc::Service::list(Config::global_config(), |s| {
+    let _ = ipc::Service::list(config(), |s| {
         let name = s.static_details.name().as_str().to_string();
         if let Some((prefix, _)) = name.split_once('/')
             && let Some(pid) = prefix
