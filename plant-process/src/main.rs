@@ -1,4 +1,5 @@
-//! plant-process: applies `command(k)` over [t_k, t_k+1] (10 RK4 substeps, current held) with the
+//! plant-process: applies `command(k)` over [t_k, t_k+1] (the run's integrator: 10 RK4 substeps,
+//! or the exact step; current held) with the
 //! ship's true mid-tick heave acceleration of `truth(k)` (the measured `heave(k)` when the group
 //! has no truth), then publishes `plant(k+1)`. On a vessel the winch's
 //! hardware I/O serves the same topics.
@@ -13,7 +14,7 @@ use ahc_config::Mode;
 use ahc_ipc::{Group, Pub, Sub, connected, describe, latest, send};
 use ahc_msg::{BrakeCause, HeaveSample, PlantSample, TruthSample, ValveCommand};
 use ahc_node::{Context, LOCKSTEP_TIMEOUT_NS, ProcessArgs, TICK_NS, TICK_S, WaitEnd, wait_seq};
-use ahc_plant::{Plant, PlantInput, PlantState};
+use ahc_plant::{Plant, PlantInput, PlantState, Stepper};
 use ahc_rt::{Periodic, StopFlag, now_ns};
 use ahc_task::ramp_to_neutral;
 use anyhow::Result;
@@ -27,8 +28,6 @@ struct Args {
     #[command(flatten)]
     p: ProcessArgs,
 }
-
-const SUBSTEPS: u32 = 10;
 
 fn sample(
     plant: &Plant,
@@ -98,6 +97,7 @@ impl Motion {
 struct Winch<'a> {
     ctx: &'a Context,
     plant: Plant,
+    stepper: Stepper,
     x: PlantState,
     publ: Pub<PlantSample>,
     cmd: Sub<ValveCommand>,
@@ -111,7 +111,7 @@ impl Winch<'_> {
     /// Integrates tick k with `input` and publishes plant(k+1) (`brake`: why `input` brakes).
     #[inline]
     fn step(&mut self, k: u64, input: &PlantInput, s2a_ns: u64, brake: Option<BrakeCause>) {
-        self.plant.step(&mut self.x, input, TICK_S, SUBSTEPS);
+        self.stepper.step(&self.plant, &mut self.x, input);
         let counts = (self.stale, self.rejected);
         let y = sample(&self.plant, &self.x, k + 1, s2a_ns, brake, counts);
         send(&self.publ, y);
@@ -167,6 +167,7 @@ fn main() -> Result<()> {
     let mut w = Winch {
         ctx: &ctx,
         x: plant.equilibrium(),
+        stepper: Stepper::new(&plant, ctx.run.integrator, TICK_S),
         plant,
         publ,
         cmd,

@@ -1,6 +1,7 @@
-//! Simulated seconds per wall second of `ahc sim`'s loop: 600 s of JONSWAP sea, closed loop, RK4 at
-//! 0.1 ms, no trace written. Printed beside the floor of the scheme measured in the same run (the
-//! bare plant RK4 loop, no controller, no heave) and the cost of each part of a tick.
+//! Simulated seconds per wall second of `ahc sim`'s loop: 600 s of JONSWAP sea, closed loop, with
+//! RK4 at 0.1 ms (the reference) and with the exact step, no trace written. Printed beside the
+//! floor of each integrator measured in the same run (the bare plant loop, no controller, no
+//! heave) and the cost of each part of a tick.
 //! Run: `cargo bench -p ahc-cli --bench sim_speed`. Medians of repeated runs; this is a shared VM.
 
 use ahc_config::{ConfigDir, load_controller, load_plant, load_scenario};
@@ -29,28 +30,37 @@ fn main() {
         "sim_speed: {SIM_S} s of sea per run, {REPS} runs each, medians (simulated s per wall s)"
     );
 
-    // Floor: the plant's RK4 alone, 10 substeps per tick.
-    let floor = median(
-        (0..REPS)
-            .map(|_| {
-                let mut x = plant.equilibrium();
-                let u = PlantInput {
-                    valve_a: plant.equilibrium_current_a(),
-                    ..Default::default()
-                };
-                let t0 = Instant::now();
-                for _ in 0..ticks {
-                    plant.step(&mut x, black_box(&u), 1e-3, 10);
-                }
-                black_box(x);
-                SIM_S / t0.elapsed().as_secs_f64()
-            })
-            .collect(),
-    );
-    println!(
-        "  plant RK4 alone (10 x 0.1 ms):      {floor:>8.0}x   ({:.0} ns/tick)",
-        1e6 / floor
-    );
+    // Floors: the plant alone, each integrator, alternated.
+    let integrators = [
+        ("rk4", ahc_plant::Integrator::default()),
+        ("exact", ahc_plant::Integrator::EXACT),
+    ];
+    let mut floors = [0.0; 2];
+    for (i, (name, integrator)) in integrators.iter().enumerate() {
+        floors[i] = median(
+            (0..REPS)
+                .map(|_| {
+                    let mut stepper = ahc_plant::Stepper::new(&plant, *integrator, 1e-3);
+                    let mut x = plant.equilibrium();
+                    let u = PlantInput {
+                        valve_a: plant.equilibrium_current_a(),
+                        ..Default::default()
+                    };
+                    let t0 = Instant::now();
+                    for _ in 0..ticks {
+                        stepper.step(&plant, &mut x, black_box(&u));
+                    }
+                    black_box(x);
+                    SIM_S / t0.elapsed().as_secs_f64()
+                })
+                .collect(),
+        );
+        println!(
+            "  plant alone, {name:>5}:               {:>8.0}x   ({:.0} ns/tick)",
+            floors[i],
+            1e6 / floors[i]
+        );
+    }
 
     // The heave source alone (including the rescale pass of target_max_m).
     let heave = median(
@@ -104,34 +114,36 @@ fn main() {
             "  {name:>13} controller alone:     {ctl:>8.0}x   ({:.0} ns/tick)",
             1e6 / ctl
         );
-        let run = Run {
-            plant: plant.clone(),
-            drive: Drive::Closed(c.clone()),
-            heave: sea.heave.clone(),
-            eval_start_s: sea.eval_start_s,
-            step_at_s: None,
-            substeps: 10,
-            sensing: ahc_sim::Sensing::Ideal,
-            stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
-            ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
-        };
-        let full = median(
-            (0..REPS)
-                .map(|_| {
-                    let t0 = Instant::now();
-                    let s = simulate(&run, SIM_S, |r| {
-                        black_box(r);
+        for (i, (iname, integrator)) in integrators.iter().enumerate() {
+            let run = Run {
+                plant: plant.clone(),
+                drive: Drive::Closed(c.clone()),
+                heave: sea.heave.clone(),
+                eval_start_s: sea.eval_start_s,
+                step_at_s: None,
+                integrator: *integrator,
+                sensing: ahc_sim::Sensing::Ideal,
+                stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+                ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
+            };
+            let full = median(
+                (0..REPS)
+                    .map(|_| {
+                        let t0 = Instant::now();
+                        let s = simulate(&run, SIM_S, |r| {
+                            black_box(r);
+                        })
+                        .unwrap();
+                        black_box(s);
+                        SIM_S / t0.elapsed().as_secs_f64()
                     })
-                    .unwrap();
-                    black_box(s);
-                    SIM_S / t0.elapsed().as_secs_f64()
-                })
-                .collect(),
-        );
-        println!(
-            "  closed loop, sea, {name:>13}:     {full:>8.0}x   ({:.0} ns/tick; {:.2} of the RK4 floor)",
-            1e6 / full,
-            full / floor
-        );
+                    .collect(),
+            );
+            println!(
+                "  closed loop, sea, {name:>13}, {iname:>5}: {full:>8.0}x   ({:.0} ns/tick; {:.2} of its floor)",
+                1e6 / full,
+                full / floors[i]
+            );
+        }
     }
 }

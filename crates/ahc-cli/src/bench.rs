@@ -408,6 +408,37 @@ fn task_tick(
     })
 }
 
+/// `ahc sim`'s speed on 600 s of the JONSWAP sea under the ADRC, no trace: simulated seconds per
+/// wall second.
+fn sim_factor(
+    cfg: &ahc_config::ConfigDir,
+    plant: &ahc_plant::Plant,
+    integrator: ahc_plant::Integrator,
+) -> Result<f64> {
+    let sea = ahc_config::load_scenario(&cfg.resolve("scenarios", "sea")?, 1e-3)?;
+    let ctl = ahc_config::load_controller(
+        &cfg.resolve("controllers", "adrc")?,
+        ahc_control::StabilityPolicy::Refuse,
+    )?
+    .controller;
+    let mut heave = sea.heave.clone();
+    heave.duration_s = 600.0;
+    let run = ahc_sim::Run {
+        plant: plant.clone(),
+        drive: ahc_sim::Drive::Closed(ctl),
+        heave,
+        eval_start_s: sea.eval_start_s,
+        step_at_s: None,
+        integrator,
+        sensing: ahc_sim::Sensing::Ideal,
+        stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+        ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
+    };
+    let t0 = Instant::now();
+    ahc_sim::simulate(&run, 600.0, |_| {})?;
+    Ok(600.0 / t0.elapsed().as_secs_f64())
+}
+
 /// Part 4: nanoseconds per tick of each controller and of the plant, simulated seconds per wall
 /// second for `ahc sim` and a lockstep group.
 fn compute(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value)> {
@@ -476,29 +507,15 @@ fn compute(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value)> 
         overruns: None,
     });
 
-    // ahc sim: 600 s of sea, no trace.
-    let sea = ahc_config::load_scenario(&cfg.resolve("scenarios", "sea")?, 1e-3)?;
-    let ctl = ahc_config::load_controller(
-        &cfg.resolve("controllers", "adrc")?,
-        ahc_control::StabilityPolicy::Refuse,
-    )?
-    .controller;
-    let mut heave = sea.heave.clone();
-    heave.duration_s = 600.0;
-    let run = ahc_sim::Run {
-        plant: plant.clone(),
-        drive: ahc_sim::Drive::Closed(ctl),
-        heave,
-        eval_start_s: sea.eval_start_s,
-        step_at_s: None,
-        substeps: 10,
-        sensing: ahc_sim::Sensing::Ideal,
-        stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
-        ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
-    };
-    let t0 = Instant::now();
-    ahc_sim::simulate(&run, 600.0, |_| {})?;
-    let sim_factor = 600.0 / t0.elapsed().as_secs_f64();
+    // ahc sim: 600 s of sea, no trace, with each integrator, alternated (rk4, exact, rk4, exact)
+    // so both see the same machine; the better of each pair is kept.
+    let (mut rk4, mut exact) = (0.0f64, 0.0f64);
+    for _ in 0..2 {
+        rk4 = rk4.max(sim_factor(&cfg, &plant, ahc_plant::Integrator::default())?);
+        let e = ahc_plant::Integrator::EXACT;
+        exact = exact.max(sim_factor(&cfg, &plant, e)?);
+    }
+    let sim_factor = rk4;
     // A lockstep group: the four processes on the bench sea, trace and all.
     let sim_s = (seconds * 6.0).clamp(6.0, 600.0);
     let run = bench_run_file(base, out, sim_s, "lockstep")?;
@@ -517,7 +534,7 @@ fn compute(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value)> 
     let lockstep_factor = sim_s / t0.elapsed().as_secs_f64();
     Ok((
         dists,
-        json!({ "sim_realtime_factor": sim_factor, "sim_seconds": 600.0, "lockstep_group_realtime_factor": lockstep_factor, "lockstep_seconds": sim_s }),
+        json!({ "sim_realtime_factor": sim_factor, "sim_exact_realtime_factor": exact, "sim_seconds": 600.0, "lockstep_group_realtime_factor": lockstep_factor, "lockstep_seconds": sim_s }),
     ))
 }
 
@@ -636,8 +653,9 @@ pub fn main(args: BenchArgs) -> Result<()> {
     );
     println!("  controller compute p99 <= 2 µs: {ctl_p99:.3} µs (ADRC, three loops)");
     println!(
-        "  ahc sim >= 1000x real time: {:.0}x",
-        speed["sim_realtime_factor"].as_f64().unwrap_or(0.0)
+        "  ahc sim >= 1000x real time (rk4): {:.0}x; >= 5000x with the exact integrator: {:.0}x (alternated in this run)",
+        speed["sim_realtime_factor"].as_f64().unwrap_or(0.0),
+        speed["sim_exact_realtime_factor"].as_f64().unwrap_or(0.0)
     );
     println!(
         "  lockstep group >= 20x real time: {:.0}x (bounded by hand-offs between processes: each tick crosses feeder -> controller -> plant -> monitor)",

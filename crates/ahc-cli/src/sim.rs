@@ -43,9 +43,38 @@ pub struct SimArgs {
     /// Run all the paper's cases with the ADRC and both PIDs and print them beside the paper's figures.
     #[arg(long)]
     pub paper: bool,
-    /// RK4 substeps per 1 ms tick.
-    #[arg(long, default_value_t = 10)]
-    pub substeps: u32,
+    /// How the plant is integrated: `rk4` (the reference) or `exact` (the zero-order-hold
+    /// transition matrices where the plant is linear, RK4 for a tick where an event falls).
+    /// Default: a run file's `[sim] integrator`, else rk4.
+    #[arg(long, value_enum)]
+    pub integrator: Option<IntegratorArg>,
+    /// RK4 substeps per 1 ms tick: every tick's with rk4 (default 10), the fallback ticks' with
+    /// exact (default 40).
+    #[arg(long)]
+    pub substeps: Option<u32>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum IntegratorArg {
+    Rk4,
+    Exact,
+}
+
+impl SimArgs {
+    /// The integrator asked for on the command line, else the run file's (`from_run`), else RK4.
+    pub fn integrator(&self, from_run: Option<ahc_plant::Integrator>) -> ahc_plant::Integrator {
+        use ahc_plant::Integrator;
+        let chosen = match (self.integrator, from_run) {
+            (Some(IntegratorArg::Rk4), _) | (None, None) => Integrator::default(),
+            (Some(IntegratorArg::Exact), _) => Integrator::EXACT,
+            (None, Some(i)) => i,
+        };
+        match (chosen, self.substeps) {
+            (Integrator::Rk4 { .. }, Some(substeps)) => Integrator::Rk4 { substeps },
+            (Integrator::Exact { .. }, Some(substeps)) => Integrator::Exact { substeps },
+            (i, None) => i,
+        }
+    }
 }
 
 pub fn main(args: SimArgs) -> Result<()> {
@@ -68,7 +97,7 @@ pub fn main(args: SimArgs) -> Result<()> {
             case.controller_label()
         ))
     });
-    let summary = case.run(&out, args.substeps)?;
+    let summary = case.run(&out, args.integrator(case.integrator))?;
     print_summary(&summary, &out);
     Ok(())
 }
@@ -106,6 +135,8 @@ pub struct Case {
     pub sensing: Sensing,
     pub stale_ticks: u64,
     pub ride_through_ticks: u64,
+    /// A run file's `[sim] integrator` (`None`: not a run file).
+    pub integrator: Option<ahc_plant::Integrator>,
 }
 
 impl Case {
@@ -153,6 +184,7 @@ impl Case {
             schedule: Vec::new(),
             stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
             ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
+            integrator: None,
         })
     }
 
@@ -181,6 +213,7 @@ impl Case {
             sensing,
             stale_ticks: u64::from(run.stale_ticks),
             ride_through_ticks: run.ride_through_ticks,
+            integrator: Some(run.integrator),
         })
     }
 
@@ -191,7 +224,7 @@ impl Case {
     }
 
     /// Runs the case and writes its run folder.
-    pub fn run(&self, out: &Path, substeps: u32) -> Result<SummaryJson> {
+    pub fn run(&self, out: &Path, integrator: ahc_plant::Integrator) -> Result<SummaryJson> {
         let sc = &self.scenario;
         let drive = match (&self.controller, sc.bump) {
             (Some(c), _) => Drive::Bank {
@@ -210,7 +243,7 @@ impl Case {
             heave: self.truth.clone(),
             eval_start_s: sc.eval_start_s,
             step_at_s: sc.step_at_s,
-            substeps,
+            integrator,
             sensing: self.sensing.clone(),
             stale_ticks: self.stale_ticks,
             ride_through_ticks: self.ride_through_ticks,

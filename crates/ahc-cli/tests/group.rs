@@ -721,7 +721,8 @@ fn seapath_record_replayed_through_the_mru_chain() {
 
 /// `ahc sim RUN.toml` runs what `ahc run RUN.toml --mode lockstep` runs (the scenario with its
 /// modelled unit, the controller bank and its `[[schedule]]`, or an `[mru]` recording replayed
-/// with the record as the truth) and writes the same trace, byte for byte.
+/// with the record as the truth), with either integrator, and writes the same trace, byte for
+/// byte.
 #[test]
 fn sim_of_a_run_file_equals_its_lockstep_run() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
@@ -739,10 +740,13 @@ fn sim_of_a_run_file_equals_its_lockstep_run() {
     let modelled = format!(
         "{common}scenario = \"{c}/scenarios/sine.toml\"\ncontroller = \"{c}/controllers/adrc.toml\"\ncontrollers = [\"{c}/controllers/adrc.toml\"]\nduration_s = 20.0\n[mru_model]\nformat = \"tss1\"\nrate_hz = 20.0\nlatency_s = 0.01\nheave_noise_m = 0.01\nacc_noise_m_s2 = 0.01\nseed = 7\n"
     );
+    // The exact integrator: plant-process and `ahc sim` both take it from `[sim]`.
+    let exact = format!("{modelled}[sim]\nintegrator = \"exact\"\n");
     for (name, text) in [
         ("scheduled", scheduled),
         ("record", record),
         ("modelled", modelled),
+        ("exact", exact),
     ] {
         let run = dir.join(format!("{name}.toml"));
         std::fs::write(&run, text).unwrap();
@@ -771,7 +775,7 @@ fn sim_of_a_run_file_equals_its_lockstep_run() {
             assert_eq!(g[key], s[key], "{name}: {key}");
         }
         assert_eq!(g["truth_known"], true, "{name}");
-        if name == "modelled" {
+        if name == "modelled" || name == "exact" {
             assert!(
                 g["heave_estimate"]["rms_error_m"].as_f64().unwrap() > 0.0,
                 "{g}"

@@ -45,6 +45,7 @@ pub fn default_run() -> raw::RunFile {
         },
         mru: None,
         mru_model: None,
+        sim: None,
         supervision: Default::default(),
     }
 }

@@ -347,6 +347,25 @@ pub struct RunFile {
     /// scenario's own (so a run file can put any scenario through a modelled unit).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mru_model: Option<MruModel>,
+    /// How the simulated plant is integrated (plant-process and `ahc sim` alike).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sim: Option<Sim>,
+}
+
+/// `[sim]`.
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sim {
+    /// "rk4" (the reference, 10 substeps a tick; the default) or "exact" (the zero-order-hold
+    /// transition matrices where the plant is linear, RK4 for a tick where an event falls).
+    pub integrator: IntegratorName,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum IntegratorName {
+    Rk4,
+    Exact,
 }
 
 /// `[supervision.<process>]`.

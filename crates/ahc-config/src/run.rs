@@ -49,6 +49,8 @@ pub struct RunConfig {
     /// What the launcher does when a process dies or hangs, by process name (absent: stop the
     /// group).
     pub supervision: std::collections::BTreeMap<String, Supervision>,
+    /// How plant-process and `ahc sim` integrate the plant (`[sim] integrator`).
+    pub integrator: ahc_plant::Integrator,
 }
 
 /// The launcher's policy for one process.
@@ -247,9 +249,18 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
         mru,
         truth,
         supervision,
+        integrator: integrator(r.sim.as_ref()),
     };
     run.check_mode(run.mode)?;
     Ok(run)
+}
+
+/// `[sim] integrator`: the reference (RK4, 10 substeps) or the exact step (its fallback at 40).
+fn integrator(sim: Option<&raw::Sim>) -> ahc_plant::Integrator {
+    match sim.map(|s| s.integrator) {
+        Some(raw::IntegratorName::Exact) => ahc_plant::Integrator::EXACT,
+        Some(raw::IntegratorName::Rk4) | None => ahc_plant::Integrator::default(),
+    }
 }
 
 /// The run file with its `base` files laid under it, as raw values.

@@ -1,7 +1,9 @@
 //! The winch plant of Li et al., J. Mar. Sci. Eng. 2024, 12, 346 (eqs. 1-11), as plain Rust.
 //!
 //! Knows nothing of configuration files, IPC or time: [`Plant::step`] advances a [`PlantState`] by one
-//! control tick under a held [`PlantInput`], with fixed-step RK4 substeps.
+//! control tick under a held [`PlantInput`], with fixed-step RK4 substeps (the reference);
+//! [`ExactStep`] advances it exactly where the plant is linear (the zero-order-hold transition
+//! matrices of each regime), and [`Stepper`] is either, as a run chooses ([`Integrator`]).
 //!
 //! # Frame and signs (used everywhere in this project)
 //! * Ship heave `x_h` is positive **up**; its acceleration `a_h` likewise.
@@ -17,9 +19,11 @@
 //! * Secondary unit, eqs. 7-8 as one signed equation: `J w' = p_s D - B w - (R/i) T`. The unit is a
 //!   motor (draws flow from the network) when `p_s D w > 0` and a pump (returns flow) when `< 0`.
 
+mod exact;
 mod params;
 mod state;
 
+pub use exact::{ExactCounts, ExactStep, Integrator, Regime, Stepper};
 pub use params::{PlantError, PlantParams, ValveModel};
 pub use state::PlantState;
 
@@ -211,7 +215,6 @@ impl Plant {
         let s_ddot = p.g_m_s2 - tension * self.inv_m_eq + u.heave_acc_m_s2;
         // Secondary unit, eqs. 7-8 (signed), eq. 6 for the displacement.
         let d = self.displacement(x.x_g);
-        let power = p.p_s_pa * d * x.omega;
         // The unit's torque on the shaft less the rope's (eqs. 7-8), N·m, and the brake's.
         let drive = p.p_s_pa * d - p.b_er * x.omega - self.rope_ratio * tension;
         let (theta_dot, omega_dot, brake_loss) = match self.brake_mode(x, u, drive) {
@@ -226,16 +229,7 @@ impl Plant {
                 )
             }
         };
-        let (e_motor, e_pump) = if theta_dot == 0.0 {
-            (0.0, 0.0)
-        } else {
-            (power.max(0.0), (-power).max(0.0))
-        };
-        let rope_loss = if tension > 0.0 {
-            p.c_l_n_s_per_m * dl_dot * dl_dot
-        } else {
-            0.0
-        };
+        let [e_motor, e_pump, e_diss] = self.energy_rates(x, theta_dot);
         PlantState {
             x_g: x.v_g,
             v_g: a_g,
@@ -248,9 +242,30 @@ impl Plant {
             s_dot: s_ddot,
             e_motor_j: e_motor,
             e_pump_j: e_pump,
-            e_diss_j: p.b_er * theta_dot * theta_dot + rope_loss + brake_loss,
+            e_diss_j: e_diss + brake_loss,
             brake_s: if u.brake { 1.0 } else { 0.0 },
         }
+    }
+
+    /// The energy integrals' rates, W: drawn in motor mode, returned in pump mode (the sign of
+    /// the power p_s D ω), dissipated in the unit's viscous loss and the rope's damper, with the
+    /// drum turning at `w` rad/s (0 while the brake holds it). The brake's own loss is the
+    /// caller's.
+    #[inline]
+    pub(crate) fn energy_rates(&self, x: &PlantState, w: f64) -> [f64; 3] {
+        let p = &self.p;
+        let power = p.p_s_pa * self.displacement(x.x_g) * w;
+        let (dl, dl_dot) = self.stretch(x);
+        let rope_loss = if p.k_l_n_per_m * dl + p.c_l_n_s_per_m * dl_dot > 0.0 {
+            p.c_l_n_s_per_m * dl_dot * dl_dot
+        } else {
+            0.0
+        };
+        [
+            power.max(0.0),
+            (-power).max(0.0),
+            p.b_er * w * w + rope_loss,
+        ]
     }
 
     /// What the brake does in state `x` under `u`, with the shaft's other torques `drive`, N·m.
@@ -338,7 +353,7 @@ enum Brake {
 
 /// Sign with `sign(0) = 0` (Rust's `f64::signum(0.0)` is 1.0).
 #[inline]
-fn sign(x: f64) -> f64 {
+pub(crate) fn sign(x: f64) -> f64 {
     if x > 0.0 {
         1.0
     } else if x < 0.0 {

@@ -138,8 +138,8 @@ pub struct Run {
     pub eval_start_s: f64,
     /// For a step scenario: the step time, s, for the step-response figures of the payout.
     pub step_at_s: Option<f64>,
-    /// RK4 substeps per tick.
-    pub substeps: u32,
+    /// How the plant is advanced over a tick.
+    pub integrator: ahc_plant::Integrator,
     /// What the controller gets of the true heave (`heave`).
     pub sensing: Sensing,
     /// The controller task's staleness rule, ticks (the run file's `stale_ticks`), and its
@@ -192,6 +192,7 @@ pub fn simulate(
         ticks: n,
     });
     let mut x: PlantState = plant.equilibrium();
+    let mut stepper = ahc_plant::Stepper::new(plant, run.integrator, h);
 
     for k in 0..n {
         let tick = heave.next_tick();
@@ -234,7 +235,7 @@ pub fn simulate(
             heave_acc_m_s2: load_acc,
             brake,
         };
-        plant.step(&mut x, &input, h, run.substeps);
+        stepper.step(plant, &mut x, &input);
 
         if let Some(what) = diverged(&x, &out, y.payout_m, omega_limit) {
             return Err(SimError::Diverged {
