@@ -4,6 +4,7 @@ mod bench;
 mod bench_transport;
 mod ctl;
 mod doctor;
+mod envelope;
 mod mru_sim;
 mod paper;
 mod run;
@@ -30,6 +31,9 @@ struct Cli {
 enum Cmd {
     /// Run a scenario offline, in one process, faster than real time; write a run folder.
     Sim(sim::SimArgs),
+    /// A compensator's operability envelope: ζ and Δmax over a grid of JONSWAP seas (Hs × Tp,
+    /// several seeds), on all cores; writes envelope.json and an SVG heat map.
+    Envelope(envelope::EnvelopeArgs),
     /// Run the four real-time processes (mru-feeder, rt-controller, plant-process, monitor) over
     /// iceoryx2 at 1 kHz as one process group.
     Run(run::RunArgs),
@@ -69,6 +73,7 @@ fn main() -> std::process::ExitCode {
     };
     let result = match cmd {
         Cmd::Sim(args) => sim::main(args),
+        Cmd::Envelope(args) => envelope::main(args),
         Cmd::Run(args) => run::main(args),
         Cmd::Ctl(args) => ctl::main(args),
         Cmd::MruSim(args) => mru_sim::main(args),

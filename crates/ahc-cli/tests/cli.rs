@@ -435,3 +435,59 @@ fn another_user_runs_a_group_beside_roots_iceoryx2_folder() {
         "{text}"
     );
 }
+
+/// `ahc envelope` on a small grid: the same results on one thread as on two, the winch's rope
+/// speed limit flagged where the sea is too fast for it, and a heat map with a cell per sea state.
+#[test]
+fn envelope_results_do_not_depend_on_the_threads() {
+    let run = |threads: &str, out: &std::path::Path| {
+        let o = ahc()
+            .args(["envelope", "--heights", "0.5,1.5", "--periods", "6,10"])
+            .args([
+                "--seeds",
+                "2",
+                "--duration",
+                "60",
+                "--threads",
+                threads,
+                "--out",
+            ])
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = String::from_utf8_lossy(&o.stdout).to_string();
+        assert!(text.contains("8 runs of 60 s"), "{text}");
+        // Redirected: no progress bar, no escape codes.
+        assert!(!String::from_utf8_lossy(&o.stderr).contains('\u{1b}'));
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("envelope.json")).unwrap())
+                .unwrap();
+        let o = v.as_object_mut().unwrap();
+        o.remove("wall_s");
+        o.remove("threads");
+        v
+    };
+    let (a, b) = (tmp("envelope-1"), tmp("envelope-2"));
+    let (one, two) = (run("1", &a), run("2", &b));
+    assert_eq!(one, two);
+    let cells = one["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 4);
+    // 1.5 m at 6 s: its typical wave moves at about (Hs / 2)·(2π / Tp) ≈ 0.8 m/s; the rope, 0.5.
+    let fast = cells
+        .iter()
+        .find(|c| c["hs_m"] == 1.5 && c["tp_s"] == 6.0)
+        .unwrap();
+    assert_eq!(fast["seeds_reaching"]["rope_speed"], 2, "{fast}");
+    assert!(fast["zeta_mean"].as_f64().unwrap() < 0.7, "{fast}");
+    let calm = cells
+        .iter()
+        .find(|c| c["hs_m"] == 0.5 && c["tp_s"] == 10.0)
+        .unwrap();
+    assert!(calm["zeta_mean"].as_f64().unwrap() > 0.9, "{calm}");
+    let svg = std::fs::read_to_string(a.join("envelope.svg")).unwrap();
+    assert!(
+        svg.starts_with("<svg") && svg.matches("<rect").count() == 1 + 2 * 4,
+        "{svg}"
+    );
+}

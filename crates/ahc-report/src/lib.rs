@@ -1,6 +1,7 @@
 //! Writing a run folder: `trace.csv` (1 kHz, header row, SI), `summary.json`, `plot.svg`.
 //! Files are written to a temporary name and renamed, so a folder never holds a half-written file.
 
+pub mod heatmap;
 pub mod svg;
 
 /// The plot of a run in the style of the paper's Fig. 8: the true heave (and the heave the

@@ -17,6 +17,7 @@
 //! current commanded at t. ζ and Δmax are scored against the true heave (the load's height in the
 //! earth frame); `zeta_measured` against the heave the controller got.
 
+pub mod envelope;
 use ahc_control::{ControlOutputs, Controller};
 use ahc_heave::{HeaveConfig, HeaveError, HeaveGenerator, HeaveSample};
 use ahc_mru::chain::ModelledUnit;

@@ -1,0 +1,142 @@
+//! An operability envelope: one compensator, one measuring unit, over a grid of JONSWAP seas
+//! (significant height × peak period, several seeds each), every run on its own core (rayon).
+//! What a user qualifies a compensator for is a range of sea states, not one record.
+//!
+//! Each run is the template [`Run`] with its heave replaced by the cell's sea, unscaled (the
+//! height is the sea's own), and is deterministic: the results are the same whatever the number
+//! of threads (a test).
+
+use crate::{Run, SimError, Summary, simulate};
+use ahc_heave::{HeaveConfig, HeaveSpec, JonswapSpec, Scale};
+use rayon::prelude::*;
+
+/// The grid of seas.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    /// Significant wave heights H_s, m.
+    pub heights_m: Vec<f64>,
+    /// Peak periods T_p, s.
+    pub periods_s: Vec<f64>,
+    /// Seeds of the sea's random phases (the same seed, the same sea).
+    pub seeds: Vec<u64>,
+    /// Length of each run, s.
+    pub duration_s: f64,
+}
+
+impl Grid {
+    /// 5 heights × 6 periods × 3 seeds of 600 s around the paper's sea (a sea state 3 of
+    /// H_s ≈ 0.75 m, T_p 8 s, whose measured peak was 0.374 m of heave): from calm to beyond
+    /// what the winch's 0.5 m/s of rope can follow.
+    pub fn paper_default() -> Self {
+        Self {
+            heights_m: vec![0.25, 0.5, 0.75, 1.0, 1.5],
+            periods_s: vec![5.0, 6.0, 7.0, 8.0, 10.0, 12.0],
+            seeds: vec![1, 2, 3],
+            duration_s: 600.0,
+        }
+    }
+
+    pub fn runs(&self) -> usize {
+        self.heights_m.len() * self.periods_s.len() * self.seeds.len()
+    }
+
+    /// Every (H_s, T_p, seed), heights outermost.
+    fn points(&self) -> Vec<(f64, f64, u64)> {
+        let mut v = Vec::with_capacity(self.runs());
+        for &h in &self.heights_m {
+            for &t in &self.periods_s {
+                for &s in &self.seeds {
+                    v.push((h, t, s));
+                }
+            }
+        }
+        v
+    }
+}
+
+/// The winch's limits a run may reach.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Rope speed at n_max, m/s.
+    pub rope_speed_m_s: f64,
+    /// Piston stroke at full displacement, m.
+    pub piston_m: f64,
+    /// Rated valve current, A.
+    pub valve_a: f64,
+}
+
+impl Limits {
+    pub fn of(plant: &ahc_plant::Plant) -> Self {
+        Self {
+            rope_speed_m_s: plant.max_rope_speed_m_s(),
+            piston_m: plant.params().x_gmax_m,
+            valve_a: plant.params().i_max_a,
+        }
+    }
+}
+
+/// Which limits a run reached (within 1 % of it; the valve: saturated at any tick).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Reached {
+    pub rope_speed: bool,
+    pub piston_stroke: bool,
+    pub valve: bool,
+}
+
+/// One run of the grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridRun {
+    pub hs_m: f64,
+    pub tp_s: f64,
+    pub seed: u64,
+    /// `Err`: the run diverged (said why); the rest of the grid goes on.
+    pub summary: Result<Summary, String>,
+    /// Largest |rope speed| (m/s) and |piston| (m) over the run.
+    pub peak_rope_speed_m_s: f64,
+    pub peak_piston_m: f64,
+    pub reached: Reached,
+}
+
+/// Runs `template` on every sea of `grid`, on rayon's threads; `done` is called after each run
+/// (from the thread that ran it). The result is in the order of the grid, whatever the threads.
+pub fn run_grid(template: &Run, grid: &Grid, done: impl Fn() + Sync) -> Vec<GridRun> {
+    let limits = Limits::of(&template.plant);
+    let rope_ratio = template.plant.rope_ratio();
+    grid.points()
+        .into_par_iter()
+        .map(|(hs_m, tp_s, seed)| {
+            let run = Run {
+                heave: HeaveConfig {
+                    spec: HeaveSpec::Jonswap(JonswapSpec::new(hs_m, tp_s, seed)),
+                    scale: Scale::Factor(1.0),
+                    duration_s: grid.duration_s,
+                    ..template.heave.clone()
+                },
+                ..template.clone()
+            };
+            let (mut speed, mut piston) = (0.0f64, 0.0f64);
+            let summary = simulate(&run, grid.duration_s, |r| {
+                speed = speed.max(r.winch_speed_rad_s.abs() * rope_ratio);
+                piston = piston.max(r.piston_m.abs());
+            })
+            .map_err(|e: SimError| e.to_string());
+            done();
+            let saturated = summary
+                .as_ref()
+                .is_ok_and(|s| s.valve_saturated_fraction > 0.0);
+            GridRun {
+                hs_m,
+                tp_s,
+                seed,
+                summary,
+                peak_rope_speed_m_s: speed,
+                peak_piston_m: piston,
+                reached: Reached {
+                    rope_speed: speed >= 0.99 * limits.rope_speed_m_s,
+                    piston_stroke: piston >= 0.99 * limits.piston_m,
+                    valve: saturated,
+                },
+            }
+        })
+        .collect()
+}
