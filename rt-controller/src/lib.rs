@@ -115,9 +115,16 @@ impl ControllerNode {
         self.task.safe_state()
     }
 
-    /// A sample's values, and in real time its time stamp (none checked before the first wake-up).
+    /// A sample's values, and in real time its time stamp (none checked before the first
+    /// wake-up): `None` if admitted, else what the task is told. A sample time-stamped too long
+    /// ago is late, not bad: `Missing` (a stall), counted as a time refusal all the same.
     #[inline]
-    fn admit(&mut self, values: Result<(), Refusal>, t_ns: u64, wake_ns: u64) -> bool {
+    fn admit<T>(
+        &mut self,
+        values: Result<(), Refusal>,
+        t_ns: u64,
+        wake_ns: u64,
+    ) -> Option<Input<T>> {
         let max_age = self.stale_ticks * ahc_task::TICK_NS;
         let r = values.and_then(|()| {
             if wake_ns > 0 {
@@ -126,7 +133,12 @@ impl ControllerNode {
                 Ok(())
             }
         });
-        r.map_err(|why| self.refused.count(why)).is_ok()
+        let why = r.err()?;
+        self.refused.count(why);
+        Some(match why {
+            Refusal::StaleTime => Input::Missing,
+            Refusal::NonFinite | Refusal::Absurd => Input::Refused,
+        })
     }
 
     /// The heave sample as the task takes it: admitted, refused, or marked invalid by the feeder.
@@ -135,8 +147,8 @@ impl ControllerNode {
         let Some(h) = h else {
             return Input::Missing;
         };
-        if !self.admit(h.check(&self.plausible), h.t_ns, wake_ns) {
-            Input::Refused
+        if let Some(refused) = self.admit(h.check(&self.plausible), h.t_ns, wake_ns) {
+            refused
         } else if !h.is_usable() {
             Input::Invalid
         } else {
@@ -156,8 +168,8 @@ impl ControllerNode {
         let Some(p) = p else {
             return Input::Missing;
         };
-        if !self.admit(p.check(&self.plausible), p.t_ns, wake_ns) {
-            return Input::Refused;
+        if let Some(refused) = self.admit(p.check(&self.plausible), p.t_ns, wake_ns) {
+            return refused;
         }
         Input::Admitted(PlantIn {
             seq: p.seq,

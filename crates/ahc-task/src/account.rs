@@ -7,9 +7,10 @@
 pub enum Input<T> {
     /// A sample admitted this tick (possibly of an earlier tick: its `seq` says).
     Admitted(T),
-    /// Nothing new came: a stall of the host or of the peer, or a peer that is gone.
+    /// Nothing new came, or only a sample time-stamped too long ago: a stall of the host or of
+    /// the peer, or a peer that is gone.
     Missing,
-    /// A sample came and was refused (values implausible or non-finite, time stamp stale).
+    /// A sample came and was refused (values implausible or non-finite).
     Refused,
     /// A heave came that the feeder marks invalid (the unit's own status, a lost unit).
     Invalid,
