@@ -161,7 +161,7 @@ fn publish(p: &Published, heave: &Pub<HeaveSample>, truth: Option<&Pub<TruthSamp
         heave,
         HeaveSample {
             t_ns: now,
-            origin: std::process::id(),
+            origin: ahc_node::origin(),
             ..p.heave
         },
     );

@@ -1,14 +1,14 @@
 //! plant-process: applies `command(k)` over [t_k, t_k+1] (the run's integrator: 10 RK4 substeps,
-//! or the exact step; current held) with the
-//! ship's true mid-tick heave acceleration of `truth(k)` (the measured `heave(k)` when the group
-//! has no truth), then publishes `plant(k+1)`. On a vessel the winch's
-//! hardware I/O serves the same topics.
+//! or the exact step; current held) with the ship's true mid-tick heave acceleration of
+//! `truth(k)` (the measured `heave(k)` when the group has no truth), then publishes `plant(k+1)`.
+//! On a vessel the winch's hardware I/O serves the same topics.
 //!
 //! Safety: while the command is missing or stale for the group's ride-through (`ride_through_s`,
 //! at least `stale_ticks` ticks; meanwhile the drive plays the last command's set-point buffer,
-//! then holds its last entry; a non-finite one counts as missing) or requests the brake, the brake is asked for and the valve goes to neutral; fresh commands
-//! release it (the valve ramps to neutral at the envelope's slew, never steps). Before the first
-//! command the current that holds the load is applied.
+//! then holds its last entry; a non-finite one counts as missing) or requests the brake, the
+//! brake is asked for and the valve goes to neutral; fresh commands release it (the valve ramps
+//! to neutral at the envelope's slew, never steps). Before the first command the current that
+//! holds the load is applied.
 
 use ahc_config::Mode;
 use ahc_ipc::{Group, Pub, Sub, connected, describe, latest, send};
@@ -54,7 +54,7 @@ fn sample(
         brake: brake.map_or(0, |c| c as u32),
         stale_commands: stale,
         rejected_commands: rejected,
-        origin: std::process::id(),
+        origin: ahc_node::origin(),
     }
 }
 
@@ -221,8 +221,9 @@ fn run_realtime(w: &mut Winch, t0: u64) {
     let slew = ctx.run.task_config().envelope.valve_slew_a;
     let mut applied = i_eq;
     // The next tick to integrate, and the input of the last one (held through skipped ticks).
-    // (None until the first wake-up: a restarted process joins at the group's current tick.)
-    let mut next_k: Option<u64> = None;
+    // From tick 0 at the start, so that a late first wake-up still publishes every tick (a soak
+    // lost its first 115 rows to one); a restarted process joins at the group's current tick.
+    let mut next_k: Option<u64> = (!ctx.restarted).then_some(0);
     let mut held = (
         PlantInput {
             valve_a: i_eq,

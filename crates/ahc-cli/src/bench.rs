@@ -331,9 +331,10 @@ fn system(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value, Va
         ));
         std::thread::sleep(Duration::from_millis(250));
     }
-    let summary: Value =
+    let summary: ahc_report::SummaryView =
         serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json"))?)?;
-    let overruns = summary["timing"]["overruns"].as_u64();
+    let timing = summary.timing.unwrap_or_default();
+    let overruns = timing.overruns;
     let mut d = Vec::new();
     for (m, label) in [
         ("wake_lateness", "system wake-up lateness"),
@@ -347,7 +348,7 @@ fn system(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value, Va
             overruns: if m == "wake_lateness" { overruns } else { None },
         });
     }
-    Ok((d, json!(rss), summary["timing"]["rt_flags"].clone()))
+    Ok((d, json!(rss), timing.rt_flags))
 }
 
 /// The controller task's tick with the ADRC (admission of the two samples, staleness, envelope),

@@ -79,17 +79,44 @@ enum Verdict {
     Fail,
 }
 
-fn line(v: Verdict, what: &str, detail: String, fix: Option<&str>) -> bool {
-    let (tag, bad) = match v {
-        Verdict::Ok => ("ok  ", false),
-        Verdict::Warn => ("WARN", false),
-        Verdict::Fail => ("FAIL", true),
-    };
-    println!("[{tag}] {what}: {detail}");
-    if let Some(f) = fix {
-        println!("       fix: {f}");
+/// One line of the doctor's report: what was checked, what was found, and how to fix it.
+struct Finding {
+    verdict: Verdict,
+    what: &'static str,
+    detail: String,
+    fix: Option<&'static str>,
+}
+
+impl Finding {
+    fn new(verdict: Verdict, what: &'static str, detail: impl Into<String>) -> Self {
+        Self {
+            verdict,
+            what,
+            detail: detail.into(),
+            fix: None,
+        }
     }
-    bad
+
+    fn fix(self, fix: &'static str) -> Self {
+        Self {
+            fix: Some(fix),
+            ..self
+        }
+    }
+
+    /// Prints the line; true for a failure.
+    fn print(&self) -> bool {
+        let (tag, bad) = match self.verdict {
+            Verdict::Ok => ("ok  ", false),
+            Verdict::Warn => ("WARN", false),
+            Verdict::Fail => ("FAIL", true),
+        };
+        println!("[{tag}] {}: {}", self.what, self.detail);
+        if let Some(f) = self.fix {
+            println!("       fix: {f}");
+        }
+        bad
+    }
 }
 
 fn read(p: &str) -> Option<String> {
@@ -99,9 +126,32 @@ fn read(p: &str) -> Option<String> {
 }
 
 pub fn doctor(_: DoctorArgs) -> Result<()> {
+    let checks: [fn() -> Option<Finding>; 9] = [
+        || Some(fifo()),
+        || Some(memlock()),
+        || Some(dev_shm()),
+        || Some(rt_throttling()),
+        || Some(preemption()),
+        || Some(cpus()),
+        || Some(iceoryx2_folder()),
+        || Some(leftovers()),
+        running_groups,
+    ];
     let mut failed = false;
-    // SCHED_FIFO: try it on a throw-away thread.
-    let fifo = std::thread::spawn(|| {
+    for check in checks {
+        if let Some(f) = check() {
+            failed |= f.print();
+        }
+    }
+    if failed {
+        anyhow::bail!("this machine cannot run the group as configured (see FAIL above)");
+    }
+    Ok(())
+}
+
+/// SCHED_FIFO: tried on a throw-away thread.
+fn fifo() -> Finding {
+    let failures = std::thread::spawn(|| {
         let st = ahc_rt::apply(&ahc_rt::RtConfig {
             core: None,
             fifo_priority: Some(80),
@@ -113,110 +163,84 @@ pub fn doctor(_: DoctorArgs) -> Result<()> {
     })
     .join()
     .unwrap_or_else(|_| vec!["the probe thread panicked".into()]);
-    failed |= if fifo.is_empty() {
-        line(
-            Verdict::Ok,
-            "SCHED_FIFO",
-            "priority 80 allowed".into(),
-            None,
-        )
+    if failures.is_empty() {
+        Finding::new(Verdict::Ok, "SCHED_FIFO", "priority 80 allowed")
     } else {
-        line(
-            Verdict::Fail,
-            "SCHED_FIFO",
-            fifo.join("; "),
-            Some(
-                "run as root, or give the binaries CAP_SYS_NICE (setcap cap_sys_nice+ep target/release/rt-controller …), or raise `ulimit -r` (rtprio in /etc/security/limits.conf)",
-            ),
+        Finding::new(Verdict::Fail, "SCHED_FIFO", failures.join("; ")).fix(
+            "run as root, or give the binaries CAP_SYS_NICE (setcap cap_sys_nice+ep target/release/rt-controller …), or raise `ulimit -r` (rtprio in /etc/security/limits.conf)",
         )
-    };
-    // Memory locking.
+    }
+}
+
+fn memlock() -> Finding {
+    const WHAT: &str = "memlock limit";
     let mut lim = libc::rlimit {
         rlim_cur: 0,
         rlim_max: 0,
     };
     // SAFETY: getrlimit fills the struct we pass.
     let ok = unsafe { libc::getrlimit(libc::RLIMIT_MEMLOCK, &mut lim) } == 0;
+    // SAFETY: plain syscall.
     let root = unsafe { libc::geteuid() } == 0;
-    failed |= if !ok {
-        line(Verdict::Warn, "memlock limit", "unreadable".into(), None)
-    } else if lim.rlim_cur == libc::RLIM_INFINITY || root {
-        line(
-            Verdict::Ok,
-            "memlock limit",
-            if root {
-                "root: mlockall allowed".into()
-            } else {
-                "unlimited".into()
-            },
-            None,
-        )
+    if !ok {
+        Finding::new(Verdict::Warn, WHAT, "unreadable")
+    } else if root {
+        Finding::new(Verdict::Ok, WHAT, "root: mlockall allowed")
+    } else if lim.rlim_cur == libc::RLIM_INFINITY {
+        Finding::new(Verdict::Ok, WHAT, "unlimited")
     } else if lim.rlim_cur >= 256 << 20 {
-        line(
-            Verdict::Ok,
-            "memlock limit",
-            format!("{} MiB", lim.rlim_cur >> 20),
-            None,
-        )
+        Finding::new(Verdict::Ok, WHAT, format!("{} MiB", lim.rlim_cur >> 20))
     } else {
-        line(
-            Verdict::Warn,
-            "memlock limit",
-            format!(
-                "{} KiB: mlockall of a process (about 20 MiB each) will fail",
-                lim.rlim_cur >> 10
-            ),
-            Some("`ulimit -l unlimited`, or memlock in /etc/security/limits.conf"),
-        )
-    };
-    // /dev/shm.
+        let detail = format!(
+            "{} KiB: mlockall of a process (about 20 MiB each) will fail",
+            lim.rlim_cur >> 10
+        );
+        Finding::new(Verdict::Warn, WHAT, detail)
+            .fix("`ulimit -l unlimited`, or memlock in /etc/security/limits.conf")
+    }
+}
+
+fn dev_shm() -> Finding {
+    // SAFETY: a zeroed statvfs is a valid argument; statvfs fills it; the path is a C string.
     let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
-    // SAFETY: statvfs fills the struct; the path is a valid C string.
     let ok = unsafe { libc::statvfs(c"/dev/shm".as_ptr(), &mut st) } == 0;
     let free_mib = (st.f_bavail as u64 * st.f_frsize as u64) >> 20;
-    failed |= if !ok {
-        line(
-            Verdict::Fail,
-            "/dev/shm",
-            "missing".into(),
-            Some("mount -t tmpfs -o size=256m tmpfs /dev/shm"),
-        )
+    if !ok {
+        Finding::new(Verdict::Fail, "/dev/shm", "missing")
+            .fix("mount -t tmpfs -o size=256m tmpfs /dev/shm")
     } else if free_mib < 64 {
-        line(
-            Verdict::Fail,
-            "/dev/shm",
-            format!("{free_mib} MiB free; a group needs about 10"),
-            Some("remount it larger (mount -o remount,size=256m /dev/shm) or `ahc clean`"),
-        )
+        let detail = format!("{free_mib} MiB free; a group needs about 10");
+        Finding::new(Verdict::Fail, "/dev/shm", detail)
+            .fix("remount it larger (mount -o remount,size=256m /dev/shm) or `ahc clean`")
     } else {
-        line(
-            Verdict::Ok,
-            "/dev/shm",
-            format!("{free_mib} MiB free"),
-            None,
-        )
-    };
-    // RT throttling.
+        Finding::new(Verdict::Ok, "/dev/shm", format!("{free_mib} MiB free"))
+    }
+}
+
+fn rt_throttling() -> Finding {
+    const WHAT: &str = "RT throttling";
     let rt_runtime = read("/proc/sys/kernel/sched_rt_runtime_us");
     let rt_period = read("/proc/sys/kernel/sched_rt_period_us");
-    failed |= match (rt_runtime.as_deref(), rt_period.as_deref()) {
-        (Some("-1"), _) => line(
+    match (rt_runtime.as_deref(), rt_period.as_deref()) {
+        (Some("-1"), _) => Finding::new(
             Verdict::Warn,
-            "RT throttling",
-            "off: a runaway FIFO thread can starve the machine".into(),
-            None,
+            WHAT,
+            "off: a runaway FIFO thread can starve the machine",
         ),
-        (Some(r), Some(p)) => line(
+        (Some(r), Some(p)) => Finding::new(
             Verdict::Ok,
-            "RT throttling",
+            WHAT,
             format!(
                 "FIFO threads get {r} µs per {p} µs; a loop that sleeps each tick never meets it"
             ),
-            None,
         ),
-        _ => line(Verdict::Warn, "RT throttling", "unknown".into(), None),
-    };
-    // Kernel preemption model and CPUs.
+        _ => Finding::new(Verdict::Warn, WHAT, "unknown"),
+    }
+}
+
+/// The kernel's preemption model.
+fn preemption() -> Finding {
+    const WHAT: &str = "kernel preemption";
     let preempt = read("/sys/kernel/debug/sched/preempt")
         .or_else(|| {
             read("/proc/version").map(|v| {
@@ -228,73 +252,68 @@ pub fn doctor(_: DoctorArgs) -> Result<()> {
             })
         })
         .unwrap_or_default();
-    let rt_kernel = preempt.contains("PREEMPT_RT") || preempt.contains("(full)");
-    failed |= line(
-        if rt_kernel {
-            Verdict::Ok
-        } else {
-            Verdict::Warn
-        },
-        "kernel preemption",
-        if rt_kernel {
-            "full / PREEMPT_RT".into()
-        } else {
-            "not PREEMPT_RT: expect wake-up tails of a few ms (see BENCHMARKS.md)".into()
-        },
-        (!rt_kernel).then_some("a PREEMPT_RT kernel, or boot with preempt=full"),
-    );
+    if preempt.contains("PREEMPT_RT") || preempt.contains("(full)") {
+        Finding::new(Verdict::Ok, WHAT, "full / PREEMPT_RT")
+    } else {
+        Finding::new(
+            Verdict::Warn,
+            WHAT,
+            "not PREEMPT_RT: expect wake-up tails of a few ms (see BENCHMARKS.md)",
+        )
+        .fix("a PREEMPT_RT kernel, or boot with preempt=full")
+    }
+}
+
+fn cpus() -> Finding {
     let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
-    failed |= line(
-        if cpus >= 2 {
-            Verdict::Ok
-        } else {
-            Verdict::Fail
-        },
-        "CPUs",
-        format!("{cpus} (rt-controller is pinned to CPU 1, the peers to CPU 0 by default)"),
-        (cpus < 2).then_some("set controller_rt.core and peers_rt.core to 0 in the run file"),
-    );
-    // iceoryx2's folder: another user's makes every process fail.
-    failed |= match ahc_ipc::check_root_access() {
-        Ok(dir) => line(
+    let detail =
+        format!("{cpus} (rt-controller is pinned to CPU 1, the peers to CPU 0 by default)");
+    if cpus >= 2 {
+        Finding::new(Verdict::Ok, "CPUs", detail)
+    } else {
+        Finding::new(Verdict::Fail, "CPUs", detail)
+            .fix("set controller_rt.core and peers_rt.core to 0 in the run file")
+    }
+}
+
+/// iceoryx2's folder: another user's makes every process fail.
+fn iceoryx2_folder() -> Finding {
+    match ahc_ipc::check_root_access() {
+        Ok(dir) => Finding::new(
             Verdict::Ok,
             "iceoryx2 folder",
             format!("{} writable", dir.display()),
-            None,
         ),
-        Err(why) => line(Verdict::Fail, "iceoryx2 folder", why, None),
-    };
-    // Stale iceoryx2 resources.
+        Err(why) => Finding::new(Verdict::Fail, "iceoryx2 folder", why),
+    }
+}
+
+/// Stale iceoryx2 resources (reported only: `ahc clean` removes them).
+fn leftovers() -> Finding {
     let l = ahc_ipc::scan_leftovers(false);
-    failed |= if l.is_empty() {
-        line(
-            Verdict::Ok,
-            "iceoryx2 resources",
-            "no stale ones".into(),
-            None,
-        )
+    if l.is_empty() {
+        Finding::new(Verdict::Ok, "iceoryx2 resources", "no stale ones")
     } else {
-        line(
+        Finding::new(
             Verdict::Warn,
             "iceoryx2 resources",
             describe_leftovers(&l, false),
-            Some("`ahc clean` (ahc run does it too before it starts)"),
         )
-    };
+        .fix("`ahc clean` (ahc run does it too before it starts)")
+    }
+}
+
+/// Groups running now (a second realtime group shares the pinned CPUs).
+fn running_groups() -> Option<Finding> {
     let groups = ahc_ipc::running_groups();
-    if !groups.is_empty() {
-        line(
+    (!groups.is_empty()).then(|| {
+        Finding::new(
             Verdict::Warn,
             "running groups",
             format!(
                 "{}: a second realtime group shares the pinned CPUs (a killed one counts until `ahc clean`)",
                 groups.join(", ")
             ),
-            None,
-        );
-    }
-    if failed {
-        anyhow::bail!("this machine cannot run the group as configured (see FAIL above)");
-    }
-    Ok(())
+        )
+    })
 }

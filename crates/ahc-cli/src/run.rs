@@ -711,69 +711,63 @@ fn stop_group(pgid: i32, procs: &mut [Proc]) {
 }
 
 fn print_headline(text: &str, out: &Path) {
-    let Ok(v) = serde_json::from_str::<serde_json::Value>(text) else {
+    let Ok(s) = serde_json::from_str::<ahc_report::SummaryView>(text) else {
         println!("ahc run: summary.json unreadable");
         return;
     };
-    let f = |p: &str| v.pointer(p).and_then(|x| x.as_f64());
+    let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
     println!("ahc run: run folder {}", out.display());
-    match f("/zeta") {
+    match s.zeta {
         Some(z) => println!(
             "  ζ = {:.2} %, Δmax = {:.4} m over {:.1} s",
             100.0 * z,
-            f("/delta_max_m").unwrap_or(f64::NAN),
-            f("/duration_s").unwrap_or(0.0)
+            nan(s.delta_max_m),
+            s.duration_s
         ),
-        None if v.get("truth_known").and_then(|t| t.as_bool()) == Some(false) => println!(
+        None if s.truth_known == Some(false) => println!(
             "  ζ against the true heave: unknown (heave from a unit: the group has only what it measured); against the measured heave ζ = {:.2} %, Δmax = {:.4} m over {:.1} s",
-            100.0 * f("/zeta_measured").unwrap_or(f64::NAN),
-            f("/delta_max_measured_m").unwrap_or(f64::NAN),
-            f("/duration_s").unwrap_or(0.0)
+            100.0 * nan(s.zeta_measured),
+            nan(s.delta_max_measured_m),
+            s.duration_s
         ),
-        None if f("/duration_s").unwrap_or(0.0) < f("/eval_start_s").unwrap_or(0.0) => println!(
+        None if s.duration_s < s.eval_start_s => println!(
             "  ζ and Δmax: none, the run ended ({:.1} s) before the evaluation window (from {} s)",
-            f("/duration_s").unwrap_or(0.0),
-            f("/eval_start_s").unwrap_or(0.0)
+            s.duration_s, s.eval_start_s
         ),
         None => println!("  ζ and Δmax: none (no evaluated samples: see summary.json)"),
     }
-    if v.get("timing").is_some() {
+    if let Some(t) = &s.timing {
+        let w = &t.wake_lateness;
         println!(
             "  controller wake-up lateness p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; overruns {}; wake-ups > 500 µs {}",
-            f("/timing/wake_lateness/p50_us").unwrap_or(f64::NAN),
-            f("/timing/wake_lateness/p99_us").unwrap_or(f64::NAN),
-            f("/timing/wake_lateness/p99_9_us").unwrap_or(f64::NAN),
-            f("/timing/wake_lateness/max_us").unwrap_or(f64::NAN),
-            v.pointer("/timing/overruns")
-                .and_then(|x| x.as_u64())
-                .unwrap_or(0),
-            v.pointer("/timing/wakeups_over_500us")
-                .and_then(|x| x.as_u64())
-                .unwrap_or(0)
+            nan(w.p50_us),
+            nan(w.p99_us),
+            nan(w.p99_9_us),
+            nan(w.max_us),
+            t.overruns.unwrap_or(0),
+            t.wakeups_over_500us.unwrap_or(0)
         );
     }
-    if let Some(g) = v.get("group") {
-        if let Some(why) = g.get("ended").and_then(|e| e.as_str()) {
-            println!(
-                "  INCOMPLETE run ({why}): {} rows kept in trace.csv",
-                g["rows_in_trace"]
-            );
-        } else if g.get("complete") == Some(&serde_json::Value::Bool(false)) {
-            println!(
-                "  INCOMPLETE run: {} of {} ticks recorded",
-                g["rows_recorded"], g["ticks_planned"]
-            );
-        }
-        if !g["plant_brake_tick"].is_null() || !g["controller_safe_state_tick"].is_null() {
-            let tick = |v: &serde_json::Value| {
-                v.as_u64()
-                    .map_or("none".to_string(), |t| format!("tick {t}"))
-            };
-            println!(
-                "  safe state: controller {}, plant brake {} (first occurrence)",
-                tick(&g["controller_safe_state_tick"]),
-                tick(&g["plant_brake_tick"])
-            );
-        }
+    let Some(g) = &s.group else { return };
+    let count = |v: Option<u64>| v.map_or("?".to_string(), |n| n.to_string());
+    if let Some(why) = &g.ended {
+        println!(
+            "  INCOMPLETE run ({why}): {} rows kept in trace.csv",
+            count(g.rows_in_trace)
+        );
+    } else if g.complete == Some(false) {
+        println!(
+            "  INCOMPLETE run: {} of {} ticks recorded",
+            count(g.rows_recorded),
+            count(g.ticks_planned)
+        );
+    }
+    if g.plant_brake_tick.is_some() || g.controller_safe_state_tick.is_some() {
+        let tick = |v: Option<u64>| v.map_or("none".to_string(), |t| format!("tick {t}"));
+        println!(
+            "  safe state: controller {}, plant brake {} (first occurrence)",
+            tick(g.controller_safe_state_tick),
+            tick(g.plant_brake_tick)
+        );
     }
 }

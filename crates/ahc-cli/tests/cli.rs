@@ -491,3 +491,43 @@ fn envelope_results_do_not_depend_on_the_threads() {
         "{svg}"
     );
 }
+
+/// Issue 15, item 9: with /dev/shm nearly full, `ahc run` refuses to start and names /dev/shm
+/// (it used to start, and rt-controller died of SIGBUS). The test gives the launcher a /dev/shm of
+/// 8 MB of its own: a tmpfs mounted over it in a private mount namespace (needs root and
+/// `unshare`; skipped, and says so, otherwise). Nothing of the machine's /dev/shm is touched.
+#[test]
+fn a_nearly_full_dev_shm_is_refused_before_anything_starts() {
+    // SAFETY: plain syscall.
+    if unsafe { libc::getuid() } != 0 || Command::new("unshare").arg("--help").output().is_err() {
+        println!("skipped: needs root and unshare");
+        return;
+    }
+    let out = tmp("shm-full");
+    let script = format!(
+        "mount -t tmpfs -o size=8m tmpfs /dev/shm && exec {} run --mode lockstep --out {}",
+        env!("CARGO_BIN_EXE_ahc"),
+        out.join("run").display()
+    );
+    let o = Command::new("unshare")
+        .args(["-m", "--propagation", "private", "sh", "-c", &script])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    if text.contains("mount:") || text.contains("unshare:") {
+        println!("skipped: no private mount namespace here:\n{text}");
+        return;
+    }
+    assert!(!o.status.success(), "{text}");
+    assert!(
+        text.contains("/dev/shm has") && text.contains("MB free"),
+        "{text}"
+    );
+    // Refused before any process started.
+    assert!(!text.contains("started"), "{text}");
+}

@@ -503,4 +503,28 @@ mod tests {
         let p = Plausible::for_plant(0.01, 69.5, 0.01);
         assert!((p.piston_m - 0.02).abs() < 1e-15 && (p.valve_a - 0.1).abs() < 1e-15);
     }
+
+    #[test]
+    fn the_drive_plays_the_buffer_then_holds_its_last_entry() {
+        let mut plan = [0.0; ahc_task::PLAN_TICKS];
+        for (j, v) in plan.iter_mut().enumerate() {
+            *v = 1e-4 * (j + 1) as f64;
+        }
+        let c = ValveCommand {
+            seq: 100,
+            valve_a: 5e-5,
+            plan_valve_a: plan,
+            ..Default::default()
+        };
+        assert_eq!(c.valve_at(100), 5e-5);
+        assert_eq!(c.valve_at(101), 1e-4);
+        assert_eq!(c.valve_at(116), plan[15]);
+        assert_eq!(c.valve_at(500), plan[15]);
+        // A buffer entry beyond what a valve can take makes the whole command absurd.
+        let mut bad = c;
+        bad.plan_valve_a[7] = 1.0;
+        assert_eq!(bad.check(&P), Err(Refusal::Absurd));
+        bad.plan_valve_a[7] = f64::NAN;
+        assert_eq!(bad.check(&P), Err(Refusal::NonFinite));
+    }
 }

@@ -14,6 +14,11 @@
 //! it is stepped with the RK4 substeps of [`Plant::step`], the reference, from the same start.
 //! The energy integrals (quadratic in the state) are integrated by Simpson's rule over the start,
 //! middle and end of the exact trajectory.
+//!
+//! Cost: ≈ 53 ns a tick on this project's VM (two 9 × 12 matrix-vector products and the checks),
+//! against ≈ 760 ns for the reference's 10 RK4 substeps (`cargo bench --bench sim_speed`).
+//! Accuracy: within 4.2e-7 of each trace signal's swing of a converged RK4 on every shipped
+//! scenario (`crates/ahc-cli/tests/exact.rs`).
 
 use crate::{Plant, PlantInput, PlantState, ValveModel, sign};
 use nalgebra::{SMatrix, SVector};

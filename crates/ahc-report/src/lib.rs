@@ -54,7 +54,7 @@ pub fn fig8_svg(title: &str, plot: &Plot, eval_start_s: f64, markers: &[(f64, St
 }
 
 use ahc_record::{Plot, Summary, TraceRow};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, thiserror::Error)]
@@ -192,6 +192,57 @@ impl TraceWriter {
         std::fs::rename(&self.tmp, &self.path).map_err(io(&self.path))?;
         Ok(self.path)
     }
+}
+
+/// What the launcher and the bench read back of a `summary.json`, typed (a key that is missing,
+/// as in a summary salvaged from a killed monitor, is `None` or its default).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct SummaryView {
+    pub zeta: Option<f64>,
+    pub delta_max_m: Option<f64>,
+    pub zeta_measured: Option<f64>,
+    pub delta_max_measured_m: Option<f64>,
+    pub duration_s: f64,
+    pub eval_start_s: f64,
+    pub truth_known: Option<bool>,
+    pub timing: Option<TimingView>,
+    pub group: Option<GroupView>,
+}
+
+/// `summary.json` → `timing` (realtime runs).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct TimingView {
+    pub wake_lateness: LatencyView,
+    pub overruns: Option<u64>,
+    pub wakeups_over_500us: Option<u64>,
+    /// Which real-time settings took effect, as the monitor wrote them.
+    pub rt_flags: serde_json::Value,
+}
+
+/// Percentiles of one latency, µs.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct LatencyView {
+    pub p50_us: Option<f64>,
+    pub p99_us: Option<f64>,
+    pub p99_9_us: Option<f64>,
+    pub max_us: Option<f64>,
+}
+
+/// `summary.json` → `group` (what the launcher says at the end of a run).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct GroupView {
+    /// Why a salvaged run ended early.
+    pub ended: Option<String>,
+    pub rows_in_trace: Option<u64>,
+    pub complete: Option<bool>,
+    pub rows_recorded: Option<u64>,
+    pub ticks_planned: Option<u64>,
+    pub controller_safe_state_tick: Option<u64>,
+    pub plant_brake_tick: Option<u64>,
 }
 
 /// `summary.json`: the figures of one run. Keys are stable; consumers may rely on them.
@@ -386,5 +437,48 @@ mod trace_tests {
         assert_eq!(kept.lines().count(), 11, "{kept}");
         assert!(kept.ends_with('\n'));
         let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+#[cfg(test)]
+mod view_tests {
+    use super::*;
+
+    #[test]
+    fn a_salvaged_summary_reads_back_with_what_it_has() {
+        let text = r#"{"duration_s": 12.5, "group": {"complete": false, "ended": "the monitor was killed", "rows_in_trace": 12000, "last_status": {}}}"#;
+        let v: SummaryView = serde_json::from_str(text).unwrap();
+        assert_eq!((v.zeta, v.duration_s, v.truth_known), (None, 12.5, None));
+        let g = v.group.unwrap();
+        assert_eq!(g.ended.as_deref(), Some("the monitor was killed"));
+        assert_eq!((g.rows_in_trace, g.complete), (Some(12000), Some(false)));
+        assert!(v.timing.is_none());
+    }
+
+    #[test]
+    fn heat_map_has_a_cell_per_grid_point() {
+        let map = heatmap::HeatMap {
+            title: "ζ".into(),
+            rows: vec!["1 m".into(), "0.5 m".into()],
+            row_axis: "Hs".into(),
+            cols: vec!["6 s".into(), "8 s".into(), "10 s".into()],
+            col_axis: "Tp".into(),
+            values: vec![
+                vec![Some(0.9), None, Some(0.99)],
+                vec![Some(0.5), Some(0.8), Some(1.0)],
+            ],
+            text: vec![vec!["90 %".into(), "—".into(), "99 %".into()]; 2],
+            flags: vec![vec!["S".into(), String::new(), "<X>".into()]; 2],
+            good: 1.0,
+            bad: 0.8,
+        };
+        let svg = heatmap::render(&[map], "a note\nand another");
+        assert_eq!(svg.matches("<rect").count(), 1 + 6);
+        // No value: grey; the flags are escaped.
+        assert!(
+            svg.contains("#bbbbbb") && svg.contains("&lt;X&gt;"),
+            "{svg}"
+        );
+        assert!(svg.contains("a note") && svg.contains("and another"));
     }
 }

@@ -186,8 +186,11 @@ impl Bookkeeper {
     /// The episode ends on samples from `origins`: a stall whose samples now come from another
     /// process was a dead peer.
     pub(crate) fn leave(&mut self, origins: [u32; 2]) {
+        // (An origin 0 is not known yet: the first samples after a late start are no restart.)
+        let restarted =
+            |before: [u32; 2]| before.iter().zip(origins).any(|(&b, o)| b != 0 && b != o);
         if let Some((SafeCause::Stall, before)) = self.open
-            && before != origins
+            && restarted(before)
         {
             self.accounts.safe_episodes[SafeCause::Stall as usize] -= 1;
             self.accounts.safe_episodes[SafeCause::DeadPeer as usize] += 1;
@@ -224,7 +227,10 @@ mod tests {
         b.leave([7, 9]);
         b.enter(SafeCause::MruInvalid, [7, 9]);
         b.leave([10, 9]);
-        assert_eq!(b.accounts.safe_episodes, [1, 1, 0, 1, 0]);
+        // A late start: no sample seen before the episode, so no restart after it.
+        b.enter(SafeCause::Stall, [0, 0]);
+        b.leave([7, 9]);
+        assert_eq!(b.accounts.safe_episodes, [2, 1, 0, 1, 0]);
     }
 
     #[test]

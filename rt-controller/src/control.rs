@@ -1,0 +1,316 @@
+//! The control service of `ahc ctl` (iceoryx2 request-response on `<prefix>/control`), on an
+//! ordinary thread at SCHED_OTHER off the real-time core: everything that allocates or can fail
+//! is here. It answers list and status from what the real-time thread shares (atomics), and for
+//! a switch or a retune builds and admits the change, hands it to the real-time thread through
+//! the wait-free mailbox, waits for the tick at which it took effect and replies.
+
+use ahc_control::Controller;
+use ahc_ipc::Group;
+use ahc_msg::{CtlOp, CtlRequest, CtlResponse, Requester};
+use anyhow::Result;
+use rt_controller::{Ack, Change, ControlEnd, Shared};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// Requests answered in any one second, at most.
+const REQUESTS_PER_S: u32 = 100;
+/// How long a change may take to be taken by the real-time thread before it is given up.
+const ACK_TIMEOUT: Duration = Duration::from_secs(2);
+
+/// What the control service knows: the bank (names, descriptions, a mirror of the controllers to
+/// retune from), the controllers refused at load, and the admission a retune must pass (the
+/// plant's envelope and the closed-loop check, ≈ 25 ms on this thread).
+pub struct ControlService {
+    pub names: Vec<(String, String)>,
+    pub refused: Vec<(String, String)>,
+    pub mirror: Vec<Controller>,
+    pub admission: ahc_task::check::Admission,
+}
+
+/// Serves requests until `stop`.
+pub fn serve_control(
+    prefix: &str,
+    service: ControlService,
+    end: ControlEnd,
+    shared: &Shared,
+    stop: &AtomicBool,
+) -> Result<()> {
+    let group = Group::join(prefix, "rt-controller-control")?;
+    let svc = group.control()?;
+    let server = svc
+        .server_builder()
+        .create()
+        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let mut s = Server {
+        s: service,
+        end,
+        shared,
+        next_id: 1,
+    };
+    let mut rate = RateLimit::new(REQUESTS_PER_S);
+    while !stop.load(Ordering::Relaxed) {
+        // Replaced controllers are dropped here, never on the real-time thread.
+        while s.end.returned.pop().is_ok() {}
+        while let Ok(Some(req)) = server.receive() {
+            let replies = if rate.admit(Instant::now()) {
+                s.respond(req.payload())
+            } else {
+                let why = format!("refused: more than {REQUESTS_PER_S} requests a second");
+                vec![Reply::refused(s.tick(), why)]
+            };
+            for r in replies {
+                let _ = req.send_copy(CtlResponse::new(r.accepted, r.last, r.tick, &r.text));
+            }
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    Ok(())
+}
+
+/// One reply: accepted, the last of its request's replies, the tick it speaks of, its text.
+struct Reply {
+    accepted: bool,
+    last: bool,
+    tick: u64,
+    text: String,
+}
+
+impl Reply {
+    fn done(tick: u64, text: impl Into<String>) -> Self {
+        Self {
+            accepted: true,
+            last: true,
+            tick,
+            text: text.into(),
+        }
+    }
+
+    fn refused(tick: u64, text: impl Into<String>) -> Self {
+        Self {
+            accepted: false,
+            ..Self::done(tick, text)
+        }
+    }
+}
+
+/// The service's state between requests.
+struct Server<'a> {
+    s: ControlService,
+    end: ControlEnd,
+    shared: &'a Shared,
+    next_id: u64,
+}
+
+impl Server<'_> {
+    fn tick(&self) -> u64 {
+        self.shared.tick.load(Ordering::Relaxed)
+    }
+
+    fn active(&self) -> usize {
+        self.shared.active.load(Ordering::Relaxed) as usize
+    }
+
+    /// The replies to one request.
+    fn respond(&mut self, r: &CtlRequest) -> Vec<Reply> {
+        match r.op {
+            x if x == CtlOp::List as u32 => self.list(),
+            x if x == CtlOp::Status as u32 => vec![Reply::done(self.tick(), self.status())],
+            x if x == CtlOp::Switch as u32 => vec![self.change(r.arg(), None)],
+            x if x == CtlOp::Set as u32 => vec![self.change(r.arg(), Some(r.value))],
+            other => vec![Reply::refused(
+                self.tick(),
+                format!("unknown request op {other}"),
+            )],
+        }
+    }
+
+    /// Every controller of the bank (the active one marked), then those refused at load.
+    fn list(&self) -> Vec<Reply> {
+        let (names, refused, active, tick) =
+            (&self.s.names, &self.s.refused, self.active(), self.tick());
+        let mut out = Vec::with_capacity(names.len() + refused.len());
+        for (i, ((name, desc), c)) in names.iter().zip(&self.s.mirror).enumerate() {
+            let mark = if i == active { " (active)" } else { "" };
+            out.push(Reply {
+                last: i + 1 == names.len() && refused.is_empty(),
+                ..Reply::done(
+                    tick,
+                    format!("{name}{mark}: {} — {desc}\n{}", c.kind(), c.describe()),
+                )
+            });
+        }
+        for (i, (name, why)) in refused.iter().enumerate() {
+            out.push(Reply {
+                last: i + 1 == refused.len(),
+                ..Reply::done(tick, format!("{name} (not in the bank): {why}"))
+            });
+        }
+        out
+    }
+
+    fn status(&self) -> String {
+        let sh = self.shared;
+        let n = sh.changes.load(Ordering::Relaxed);
+        let last = if n == 0 {
+            "none".to_string()
+        } else {
+            let from = sh.last_change_from.load(Ordering::Relaxed) as usize;
+            format!(
+                "tick {} from {} (valve bump {:.3e} A)",
+                sh.last_change_tick.load(Ordering::Relaxed),
+                self.s.names.get(from).map_or("?", |n| n.0.as_str()),
+                f64::from_bits(sh.last_bump_bits.load(Ordering::Relaxed))
+            )
+        };
+        let safe = if sh.safe_state.load(Ordering::Relaxed) {
+            "yes"
+        } else {
+            "no"
+        };
+        format!(
+            "active: {}\ntick: {}\noverruns: {}\nsafe state: {safe}\nchanges: {n}, last: {last}",
+            self.s.names[self.active()].0,
+            self.tick(),
+            sh.overruns.load(Ordering::Relaxed),
+        )
+    }
+
+    /// A switch to controller `arg` (`value` None), or the retune `arg` = NAME.loop.param to
+    /// `value`: built, admitted, handed over, and answered at the tick it took effect.
+    fn change(&mut self, arg: &str, value: Option<f64>) -> Reply {
+        let name = match value {
+            None => arg,
+            Some(_) => arg.split_once('.').map_or(arg, |(n, _)| n),
+        };
+        let Some(target) = self.s.names.iter().position(|n| n.0 == name) else {
+            let known: Vec<&str> = self.s.names.iter().map(|n| n.0.as_str()).collect();
+            let why = format!(
+                "unknown controller '{name}' (the bank: {})",
+                known.join(", ")
+            );
+            return Reply::refused(self.tick(), why);
+        };
+        let replacement = match value {
+            None if target == self.active() => {
+                return Reply::refused(self.tick(), format!("'{name}' is already active"));
+            }
+            None => None,
+            Some(v) => match self.retuned(target, name, arg, v) {
+                Ok(c) => Some(c),
+                Err(e) => return Reply::refused(self.tick(), format!("refused: {e}")),
+            },
+        };
+        let id = self.next_id;
+        self.next_id += 1;
+        let change = Box::new(Change {
+            id,
+            requester: Requester::Operator,
+            target,
+            replacement: replacement.clone(),
+        });
+        if self.end.changes.push(change).is_err() {
+            return Reply::refused(self.tick(), "refused: too many changes pending");
+        }
+        match self.await_ack(id) {
+            Some(a) if a.refused.is_none() => {
+                if let Some(c) = replacement {
+                    self.s.mirror[target] = c;
+                }
+                let what = match value {
+                    None => format!("switched to {name}"),
+                    Some(v) => format!("set {arg} = {v}"),
+                };
+                let text = format!("{what} at tick {} (valve bump {:.3e} A)", a.tick, a.bump_a);
+                Reply::done(a.tick, text)
+            }
+            Some(a) => Reply::refused(a.tick, format!("refused: {}", a.refused.unwrap_or("?"))),
+            None => Reply::refused(
+                self.tick(),
+                "refused: the controller did not take the change within 2 s (is the run over?)",
+            ),
+        }
+    }
+
+    /// `bank[target]` with `path` (of `arg` = NAME.path) set to `value`, admitted: the
+    /// parameter's domain, the plant's envelope, the closed-loop check.
+    fn retuned(
+        &self,
+        target: usize,
+        name: &str,
+        arg: &str,
+        value: f64,
+    ) -> Result<Controller, String> {
+        let path = arg.split_once('.').map_or("", |(_, p)| p);
+        let c = self.s.mirror[target]
+            .with_param(path, value)
+            .map_err(|e| format!("{name}.{e}"))?;
+        self.s
+            .admission
+            .admit(&c)
+            .map_err(|e| format!("{name}: {e}"))?;
+        Ok(c)
+    }
+
+    /// The real-time thread's answer to change `id`, given at the tick boundary where it took
+    /// it (at most [`ACK_TIMEOUT`]); answers to other changes are dropped.
+    fn await_ack(&mut self, id: u64) -> Option<Ack> {
+        let t0 = Instant::now();
+        loop {
+            if let Ok(a) = self.end.acks.pop()
+                && a.id == id
+            {
+                return Some(a);
+            }
+            if t0.elapsed() > ACK_TIMEOUT {
+                return None;
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        }
+    }
+}
+
+/// At most `per_s` requests in any one-second window (a fixed window, restarted by the first
+/// request after it ends): an operator types a few a second, a script in a loop is held off.
+struct RateLimit {
+    per_s: u32,
+    window: Option<(Instant, u32)>,
+}
+
+impl RateLimit {
+    fn new(per_s: u32) -> Self {
+        Self {
+            per_s,
+            window: None,
+        }
+    }
+
+    fn admit(&mut self, now: Instant) -> bool {
+        match &mut self.window {
+            Some((start, n)) if now.duration_since(*start) < Duration::from_secs(1) => {
+                *n += 1;
+                *n <= self.per_s
+            }
+            w => {
+                *w = Some((now, 1));
+                true
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn at_most_per_s_requests_in_a_second() {
+        let mut r = RateLimit::new(3);
+        let t0 = Instant::now();
+        let admitted: Vec<bool> = (0..5)
+            .map(|i| r.admit(t0 + Duration::from_millis(i)))
+            .collect();
+        assert_eq!(admitted, [true, true, true, false, false]);
+        // The next second opens a new window.
+        assert!(r.admit(t0 + Duration::from_millis(1001)));
+    }
+}
