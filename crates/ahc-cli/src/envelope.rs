@@ -135,17 +135,13 @@ fn template(args: &EnvelopeArgs, plan: &Plan) -> Result<Run> {
         &cfg.resolve("controllers", &plan.controller)?,
         ahc_control::StabilityPolicy::Refuse,
     )?;
-    let integrator = match args.integrator {
-        IntegratorArg::Rk4 => ahc_plant::Integrator::default(),
-        IntegratorArg::Exact => ahc_plant::Integrator::EXACT,
-    };
     Ok(Run {
         plant,
         drive: Drive::Closed(c.controller),
         heave: sc.heave.clone(),
         eval_start_s: sc.eval_start_s,
         step_at_s: None,
-        integrator,
+        integrator: args.integrator.integrator(),
         sensing: sc.measurement.into(),
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
         ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,

@@ -60,14 +60,24 @@ pub enum IntegratorArg {
     Exact,
 }
 
+impl IntegratorArg {
+    /// The integrator with its default substeps (RK4: 10; exact: its fallback's 40).
+    pub fn integrator(self) -> ahc_plant::Integrator {
+        match self {
+            Self::Rk4 => ahc_plant::Integrator::default(),
+            Self::Exact => ahc_plant::Integrator::EXACT,
+        }
+    }
+}
+
 impl SimArgs {
     /// The integrator asked for on the command line, else the run file's (`from_run`), else RK4.
     pub fn integrator(&self, from_run: Option<ahc_plant::Integrator>) -> ahc_plant::Integrator {
         use ahc_plant::Integrator;
         let chosen = match (self.integrator, from_run) {
-            (Some(IntegratorArg::Rk4), _) | (None, None) => Integrator::default(),
-            (Some(IntegratorArg::Exact), _) => Integrator::EXACT,
+            (Some(arg), _) => arg.integrator(),
             (None, Some(i)) => i,
+            (None, None) => Integrator::default(),
         };
         match (chosen, self.substeps) {
             (Integrator::Rk4 { .. }, Some(substeps)) => Integrator::Rk4 { substeps },

@@ -9,6 +9,15 @@ fn ahc() -> Command {
     c
 }
 
+/// What a command printed, stdout then stderr.
+fn printed(o: &std::process::Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("ahc-cli-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -417,11 +426,7 @@ fn another_user_runs_a_group_beside_roots_iceoryx2_folder() {
         .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
         .output()
         .unwrap();
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let text = printed(&o);
     // The build tree must be readable by nobody (a clone under /root is not): then say so.
     if text.contains("Permission denied") && !out.join("run").exists() {
         println!("skipped: nobody cannot read the build tree:\n{text}");
@@ -514,11 +519,7 @@ fn a_nearly_full_dev_shm_is_refused_before_anything_starts() {
         .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
         .output()
         .unwrap();
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let text = printed(&o);
     if text.contains("mount:") || text.contains("unshare:") {
         println!("skipped: no private mount namespace here:\n{text}");
         return;

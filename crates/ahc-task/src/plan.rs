@@ -5,10 +5,10 @@
 //! set-points plays such a buffer when its master is late; plant-process, standing in for the
 //! drive, plays it through a stall of rt-controller and holds its last entry after it.
 //!
-//! Cost: [`PLAN_TICKS`] more runs of the controller on a copy of its state per tick (ADRC
-//! ≈ 0.11 µs each in `ahc bench`; the controller's tick in a default run went from a p50 of
-//! ≈ 1.8 µs to 3.9 µs on this VM, far inside its 300 µs), in real time only: `ahc sim` and
-//! lockstep never miss a command and do not plan.
+//! Cost: [`PLAN_TICKS`] more runs of the controller on a copy of its state per tick: the task's
+//! tick takes 1.80 µs p50 with its plan against 0.16 µs without (`ahc bench`, the two rows of
+//! one run on this project's VM), far inside the 300 µs between the controller's phase and the
+//! plant's. In real time only: `ahc sim` and lockstep never miss a command and do not plan.
 
 use crate::{ControllerTask, bridged, control_inputs, ramp_to_neutral};
 
