@@ -16,7 +16,7 @@ use ahc_msg::{BrakeCause, HeaveSample, PlantSample, TruthSample, ValveCommand};
 use ahc_node::{Context, LOCKSTEP_TIMEOUT_NS, ProcessArgs, TICK_NS, TICK_S, WaitEnd, wait_seq};
 use ahc_plant::{Plant, PlantInput, PlantState, Stepper};
 use ahc_rt::{Periodic, StopFlag, now_ns};
-use ahc_task::ramp_to_neutral;
+use ahc_task::{Applied, Drive, ramp_to_neutral};
 use anyhow::Result;
 use clap::Parser;
 use std::sync::Arc;
@@ -188,6 +188,31 @@ fn main() -> Result<()> {
     Ok(())
 }
 
+/// The plant's input for a tick the drive applies `a` to, with the heave acceleration `acc`.
+fn input(a: Applied, acc: f64) -> PlantInput {
+    PlantInput {
+        valve_a: a.valve_a,
+        heave_acc_m_s2: acc,
+        brake: a.brake.is_some(),
+    }
+}
+
+/// The newest command, if it is good: a refused one (non-finite, absurd, stale time stamp) is a
+/// missing one, counted.
+fn fresh_command(w: &mut Winch, now_ns: u64, stale_ticks: u64) -> Option<ValveCommand> {
+    let c = latest(&w.cmd)?;
+    match c
+        .check(&w.plausible)
+        .and_then(|()| ahc_msg::check_time(c.t_ns, now_ns, stale_ticks * TICK_NS))
+    {
+        Ok(()) => Some(c),
+        Err(_) => {
+            w.rejected += 1;
+            None
+        }
+    }
+}
+
 /// Realtime, at the plant's phase of every 1 ms tick. While the command is missing or stale for
 /// the ride-through (refused ones count as missing) or asks for the brake, the brake is applied
 /// with the valve ramped to neutral; a shorter gap is bridged on the last command's set-point
@@ -195,10 +220,6 @@ fn main() -> Result<()> {
 fn run_realtime(w: &mut Winch, t0: u64) {
     let ctx = w.ctx;
     let stale_ticks = u64::from(ctx.run.stale_ticks);
-    // The same rule as the controller's: a gap shorter than this is ridden through on the last
-    // command (a drive bridging a late set-point), then the brake.
-    let safe_after = ctx.run.task_config().safe_after_ticks();
-    let i_eq = w.plant.equilibrium_current_a();
     let mut clock = Periodic::new(t0, TICK_NS, u64::from(ctx.run.phases_us[2]) * 1000);
     // Brake transitions are printed by a reporter thread, not from this loop.
     let episode = Arc::new(ahc_node::Episode::default());
@@ -216,82 +237,39 @@ fn run_realtime(w: &mut Winch, t0: u64) {
         },
         "fresh commands again: brake released",
     );
-    let mut last_cmd: Option<ValveCommand> = None;
+    let drive = Drive::new(&ctx.run.task_config(), w.plant.equilibrium_current_a());
+    let mut ds = drive.state();
     let mut last_acc = 0.0;
-    let slew = ctx.run.task_config().envelope.valve_slew_a;
-    let mut applied = i_eq;
-    // The next tick to integrate, and the input of the last one (held through skipped ticks).
-    // From tick 0 at the start, so that a late first wake-up still publishes every tick (a soak
-    // lost its first 115 rows to one); a restarted process joins at the group's current tick.
+    // The next tick to integrate. From tick 0 at the start, so that a late first wake-up still
+    // publishes every tick (a soak lost its first 115 rows to one); a restarted process joins at
+    // the group's current tick.
     let mut next_k: Option<u64> = (!ctx.restarted).then_some(0);
-    let mut held = (
-        PlantInput {
-            valve_a: i_eq,
-            heave_acc_m_s2: 0.0,
-            brake: false,
-        },
-        None,
-    );
     while !ctx.stop.is_set() {
         let wake = clock.wait();
         let k = wake.k;
         if k >= ctx.ticks {
             break;
         }
-        // Ticks a late wake-up skipped are integrated with the input held (as a drive holds its
-        // set-point), each published: the physics keeps its time and every tick is recorded.
+        // Ticks a late wake-up skipped: the physics keeps its time, and the drive's rule runs for
+        // each with no new command (the buffer, its end held, past the ride-through the brake), as
+        // a real drive would have done while this process was not running; each is published.
         for j in next_k.unwrap_or(k)..k {
-            w.step(j, &held.0, 0, held.1);
+            let a = drive.tick(&mut ds, j, None);
+            w.stale += 1;
+            w.step(j, &input(a, last_acc), 0, a.brake);
         }
         last_acc = w.motion.latest_acc().unwrap_or(last_acc);
-        // A refused command (non-finite, absurd, stale time stamp) is a missing one.
-        if let Some(c) = latest(&w.cmd) {
-            let max_age = stale_ticks * TICK_NS;
-            match c
-                .check(&w.plausible)
-                .and_then(|()| ahc_msg::check_time(c.t_ns, wake.now_ns, max_age))
-            {
-                Ok(()) => last_cmd = Some(c),
-                Err(_) => w.rejected += 1,
-            }
-        }
-        if last_cmd.is_none_or(|c| c.seq != k) {
-            w.stale += 1;
-        }
-        // Age in ticks of the newest good command; none yet counts from the start.
-        let age = last_cmd.map_or(k + 1, |c| k.saturating_sub(c.seq));
-        let cause = if age >= safe_after {
-            Some(BrakeCause::NoCommand)
-        } else {
-            last_cmd
-                .filter(|c| c.brake_request != 0)
-                .map(|_| BrakeCause::Requested)
-        };
-        let brake = cause.is_some();
-        episode.set(brake, k, cause.map_or(0, |c| c as u32));
-        // Until the first command arrives, hold the current that holds the load; a fresh command
-        // is applied as it is (in the controller's safe state it ramps to neutral itself), a late
-        // one through its set-point buffer; with none for the ride-through the drive ramps its own
-        // current to neutral.
-        let valve_a = match last_cmd {
-            _ if age >= safe_after => ramp_to_neutral(applied, slew),
-            Some(c) => c.valve_at(k),
-            None => i_eq,
-        };
-        applied = valve_a;
-        let input = PlantInput {
-            valve_a,
-            heave_acc_m_s2: last_acc,
-            brake,
-        };
-        let s2a = match (brake, last_cmd) {
-            (false, Some(c)) if c.seq == k && c.input_t_ns > 0 => {
+        let fresh = fresh_command(w, wake.now_ns, stale_ticks);
+        let a = drive.tick(&mut ds, k, fresh.map(|c| c.set_point()));
+        w.stale += u32::from(!Drive::fresh_at(&ds, k));
+        episode.set(a.brake.is_some(), k, a.brake.map_or(0, |c| c as u32));
+        let s2a = match (a.brake, fresh) {
+            (None, Some(c)) if c.seq == k && c.input_t_ns > 0 => {
                 wake.now_ns.saturating_sub(c.input_t_ns)
             }
             _ => 0,
         };
-        w.step(k, &input, s2a, cause);
-        held = (input, cause);
+        w.step(k, &input(a, last_acc), s2a, a.brake);
         next_k = Some(k + 1);
     }
     reporter_done.store(true, Ordering::Relaxed);

@@ -7,8 +7,8 @@ use ahc_control::StabilityPolicy;
 use ahc_heave::HeaveGenerator;
 use ahc_plant::{Plant, PlantInput, PlantState};
 use ahc_task::{
-    ControllerTask, HeaveIn, Input, PLAN_TICKS, PlantIn, SafeCause, TICK_S, TaskConfig,
-    equilibrium_operating_point,
+    Command, ControllerTask, HeaveIn, Input, PLAN_TICKS, PlantIn, SafeCause, SetPoint, TICK_S,
+    TaskConfig, equilibrium_operating_point,
 };
 
 fn cfg() -> ConfigDir {
@@ -31,9 +31,18 @@ fn task(plant: &Plant) -> ControllerTask {
     )
     .unwrap()
     .controller;
-    let tc = TaskConfig::for_plant(plant, ahc_task::DEFAULT_STALE_TICKS)
-        .with_ride_through(ahc_task::DEFAULT_RIDE_THROUGH_TICKS);
-    ControllerTask::new(vec![ctl], &equilibrium_operating_point(plant), tc, vec![])
+    ControllerTask::new(
+        vec![ctl],
+        &equilibrium_operating_point(plant),
+        task_config(plant),
+        vec![],
+    )
+}
+
+/// The group's defaults: staleness and ride-through.
+fn task_config(plant: &Plant) -> TaskConfig {
+    TaskConfig::for_plant(plant, ahc_task::DEFAULT_STALE_TICKS)
+        .with_ride_through(ahc_task::DEFAULT_RIDE_THROUGH_TICKS)
 }
 
 fn heave_in(k: u64, h: &ahc_heave::HeaveSample) -> Input<HeaveIn> {
@@ -58,10 +67,14 @@ fn plant_in(k: u64, plant: &Plant, x: &PlantState) -> Input<PlantIn> {
 }
 
 fn step(plant: &Plant, x: &mut PlantState, valve_a: f64, acc: f64) {
+    step_braked(plant, x, valve_a, acc, false);
+}
+
+fn step_braked(plant: &Plant, x: &mut PlantState, valve_a: f64, acc: f64, brake: bool) {
     let u = PlantInput {
         valve_a,
         heave_acc_m_s2: acc,
-        brake: false,
+        brake,
     };
     plant.step(x, &u, TICK_S, 10);
 }
@@ -116,36 +129,74 @@ enum Drive {
 /// after a late wake-up; the drive bridges): the RMS and peak of the load's motion, m, from 20 s.
 fn stalled_sea(stall: u64, drive: Drive) -> (f64, f64) {
     let (plant, mut heave, mut a) = setup();
+    let rule = ahc_task::Drive::new(&task_config(&plant), plant.equilibrium_current_a());
+    let mut ds = rule.state();
     let mut x = plant.equilibrium();
-    let (mut last_valve, mut plan, mut last_k) = (0.0, [0.0; PLAN_TICKS], 0u64);
-    let (mut sum2, mut n, mut peak) = (0.0, 0u64, 0.0f64);
-    let payout0 = plant.outputs(&x).payout_m;
+    let mut last_valve = 0.0;
+    let mut motion = LoadMotion::new(&plant, &x, 20.0);
     for k in 0..120_000u64 {
         let t = heave.next_tick();
         let stalled = stall > 0 && k % 500 >= 500 - stall;
-        let valve = if stalled {
-            let j = (k - last_k) as usize;
-            match drive {
-                Drive::Hold => last_valve,
-                Drive::Plan => plan[(j - 1).min(PLAN_TICKS - 1)],
-            }
-        } else {
+        let fresh = (!stalled).then(|| {
             let c = a.tick(k, heave_in(k, &t.measured), plant_in(k, &plant, &x));
-            (last_valve, last_k) = (c.valve_a, k);
-            plan = a.plan(k);
-            c.valve_a
+            set_point(&c, a.plan(k))
+        });
+        let applied = rule.tick(&mut ds, k, fresh);
+        let valve = match (drive, fresh) {
+            (Drive::Hold, None) => last_valve,
+            _ => applied.valve_a,
         };
+        last_valve = valve;
         step(&plant, &mut x, valve, t.load_acc_mid_m_s2);
-        if t.t_s >= 20.0 {
-            let load = t.measured.pos_m - (plant.outputs(&x).payout_m - payout0);
-            sum2 += load * load;
-            n += 1;
-            peak = peak.max(load.abs());
-        }
+        motion.add(&plant, &x, &t);
     }
     let counters = a.counters();
     assert_eq!(counters.accounts.safe_episodes, [0; 5]);
-    ((sum2 / n as f64).sqrt(), peak)
+    (motion.rms(), motion.peak)
+}
+
+/// The command as the drive keeps it, with the task's plan.
+fn set_point(c: &Command, plan: [f64; PLAN_TICKS]) -> SetPoint {
+    SetPoint {
+        seq: c.seq,
+        valve_a: c.valve_a,
+        plan_valve_a: plan,
+        brake_request: c.brake_request,
+    }
+}
+
+/// The load's motion in the earth frame (heave − payout change), m, scored from `from_s`.
+struct LoadMotion {
+    payout0: f64,
+    from_s: f64,
+    sum2: f64,
+    n: u64,
+    peak: f64,
+}
+
+impl LoadMotion {
+    fn new(plant: &Plant, x: &PlantState, from_s: f64) -> Self {
+        Self {
+            payout0: plant.outputs(x).payout_m,
+            from_s,
+            sum2: 0.0,
+            n: 0,
+            peak: 0.0,
+        }
+    }
+
+    fn add(&mut self, plant: &Plant, x: &PlantState, t: &ahc_heave::HeaveTick) {
+        if t.t_s >= self.from_s {
+            let load = t.measured.pos_m - (plant.outputs(x).payout_m - self.payout0);
+            self.sum2 += load * load;
+            self.n += 1;
+            self.peak = self.peak.max(load.abs());
+        }
+    }
+
+    fn rms(&self) -> f64 {
+        (self.sum2 / self.n as f64).sqrt()
+    }
 }
 
 #[test]
@@ -233,4 +284,86 @@ fn safe_state_episodes_are_counted_by_cause_and_gaps_by_length() {
     assert_eq!(n.accounts.stall_lengths, [0, 0, 0, 1, 0, 1, 0, 1, 0]);
     // 5, then 19 ticks of each of the four longer gaps ridden through before the safe state.
     assert_eq!(n.bridged_ticks, 5 + 4 * 19);
+}
+
+/// Which process the scheduler runs first when the group wakes from a host freeze.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum WakeOrder {
+    /// plant-process catches up first: the controller's first sample is fresh.
+    PlantFirst,
+    /// The controller first: its newest plant sample is from before the freeze (too old: the
+    /// safe state for one tick, then the resume).
+    ControllerFirst,
+}
+
+/// 120 s of the sea in which the whole group freezes for `freeze` ticks every 10 s (a host pause
+/// of the VM, as the hour's soak saw: 20-100 ms every few minutes): neither process runs, then
+/// plant-process catches up on the ticks it missed with the drive's rule (`ahc_task::drive`:
+/// the buffer, its end held, the brake) and the controller runs again (`order`). The RMS and
+/// peak of the load's motion from 20 s, m, and the task's accounts.
+fn frozen_group(freeze: u64, order: WakeOrder) -> (f64, f64, ahc_task::Accounts) {
+    let (plant, mut heave, mut a) = setup();
+    let rule = ahc_task::Drive::new(&task_config(&plant), plant.equilibrium_current_a());
+    let mut ds = rule.state();
+    let mut x = plant.equilibrium();
+    let mut motion = LoadMotion::new(&plant, &x, 20.0);
+    // Each freeze starts at a different phase of the sea's cycle.
+    let frozen = |k: u64| freeze > 0 && k >= 20_000 && (k - 20_000) % 10_007 < freeze;
+    for k in 0..120_000u64 {
+        let t = heave.next_tick();
+        let fresh = (!frozen(k)).then(|| {
+            let p = match order {
+                WakeOrder::ControllerFirst if k > 0 && frozen(k - 1) => Input::Missing,
+                _ => plant_in(k, &plant, &x),
+            };
+            let c = a.tick(k, heave_in(k, &t.measured), p);
+            set_point(&c, a.plan(k))
+        });
+        let d = rule.tick(&mut ds, k, fresh);
+        step_braked(
+            &plant,
+            &mut x,
+            d.valve_a,
+            t.load_acc_mid_m_s2,
+            d.brake.is_some(),
+        );
+        motion.add(&plant, &x, &t);
+    }
+    (motion.rms(), motion.peak, a.counters().accounts)
+}
+
+#[test]
+fn the_group_comes_back_from_a_host_freeze() {
+    // (Printed: with --nocapture.) Before the task resumed after its own long gaps, a freeze
+    // with fresh samples after it (PlantFirst) gave peaks of 29.6, 61.8 and 180 mm at 50, 80
+    // and 120 ms: the loops carried on from states that old.
+    let (rms0, peak0, _) = frozen_group(0, WakeOrder::PlantFirst);
+    println!(
+        "no freeze: rms {:.2} mm peak {:.2} mm",
+        rms0 * 1e3,
+        peak0 * 1e3
+    );
+    for freeze in [10, 30, 50, 80, 120] {
+        for order in [WakeOrder::PlantFirst, WakeOrder::ControllerFirst] {
+            let (rms, peak, acc) = frozen_group(freeze, order);
+            println!(
+                "{freeze} ms freeze, {order:?}: rms {:.2} mm peak {:.2} mm, {:?} episodes, gaps {:?}",
+                rms * 1e3,
+                peak * 1e3,
+                acc.safe_episodes,
+                acc.stall_lengths
+            );
+            // Measured: peaks 16.57-21.32 mm, RMS 3.89-4.42 mm.
+            assert!(peak < 1.5 * peak0 && rms < 1.2 * rms0, "{freeze} {order:?}");
+            // Ten freezes; each past the ride-through is one stall episode, and a gap.
+            let stalls: u32 = if freeze >= 20 { 10 } else { 0 };
+            assert_eq!(acc.safe_episodes[SafeCause::Stall as usize], stalls);
+            assert_eq!(acc.safe_episodes.iter().sum::<u32>(), stalls);
+            assert_eq!(
+                acc.stall_lengths.iter().sum::<u32>(),
+                10,
+                "{freeze} {order:?}"
+            );
+        }
+    }
 }

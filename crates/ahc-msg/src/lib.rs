@@ -91,15 +91,8 @@ pub struct PlantSample {
     pub origin: u32,
 }
 
-/// Why the drive applies the brake ([`PlantSample::brake`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum BrakeCause {
-    /// No fresh command for the ride-through: the drive's own watchdog.
-    NoCommand = 1,
-    /// The controller asks for it (its safe state).
-    Requested = 2,
-}
+/// Why the drive applies the brake ([`PlantSample::brake`]): the drive's rule, `ahc_task::drive`.
+pub use ahc_task::BrakeCause;
 
 /// Topic `command`, from rt-controller: the valve command for tick `seq`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
@@ -328,13 +321,13 @@ impl ValveCommand {
         self.valve_a.is_finite() && self.plan_valve_a.iter().all(|v| v.is_finite())
     }
 
-    /// The valve current for tick `k` (`k ≥ seq`) from this command: its own, then its buffer,
-    /// then the buffer's last entry held, A.
-    #[inline]
-    pub fn valve_at(&self, k: u64) -> f64 {
-        match k.saturating_sub(self.seq) {
-            0 => self.valve_a,
-            j => self.plan_valve_a[(j as usize - 1).min(ahc_task::PLAN_TICKS - 1)],
+    /// The command as the drive keeps it (`ahc_task::drive`).
+    pub fn set_point(&self) -> ahc_task::SetPoint {
+        ahc_task::SetPoint {
+            seq: self.seq,
+            valve_a: self.valve_a,
+            plan_valve_a: self.plan_valve_a,
+            brake_request: self.brake_request != 0,
         }
     }
 
@@ -516,10 +509,10 @@ mod tests {
             plan_valve_a: plan,
             ..Default::default()
         };
-        assert_eq!(c.valve_at(100), 5e-5);
-        assert_eq!(c.valve_at(101), 1e-4);
-        assert_eq!(c.valve_at(116), plan[15]);
-        assert_eq!(c.valve_at(500), plan[15]);
+        assert_eq!(c.set_point().valve_at(100), 5e-5);
+        assert_eq!(c.set_point().valve_at(101), 1e-4);
+        assert_eq!(c.set_point().valve_at(116), plan[15]);
+        assert_eq!(c.set_point().valve_at(500), plan[15]);
         // A buffer entry beyond what a valve can take makes the whole command absurd.
         let mut bad = c;
         bad.plan_valve_a[7] = 1.0;

@@ -161,6 +161,11 @@ pub(crate) struct Bookkeeper {
 }
 
 impl Bookkeeper {
+    /// Ticks the task did not run (its process woke late): part of the gap open, or one.
+    pub(crate) fn skipped(&mut self, ticks: u64) {
+        self.gap_ticks += ticks;
+    }
+
     /// Tick by tick: whether an input of this tick was missing.
     pub(crate) fn gap(&mut self, missing: bool) {
         if missing {

@@ -11,7 +11,8 @@
 //!    plant samples are `k - seq` ticks old; when either is as old as the ride-through
 //!    (`TaskConfig::safe_after_ticks`) or older, or none has come yet for that long, the task is
 //!    in its safe state: the valve ramped to neutral (0 A) and a brake request. Younger gaps are
-//!    bridged on the newest samples (the heave extrapolated).
+//!    bridged on the newest samples (the heave extrapolated). A task that did not run itself for
+//!    the ride-through (its process woke that late) resumes as from a safe state.
 //! 3. **Resume**: leaving the safe state, the active controller is primed from the current
 //!    measurements (bumplessly, continuing from the neutral valve and the winch's current speed).
 //! 4. **Changes** (ros2_control style: prepared off this thread, applied at a tick boundary): a
@@ -33,9 +34,11 @@ use ahc_control::{ControlInputs, ControlOutputs, Controller, ControllerState, Op
 
 pub mod account;
 pub mod check;
+pub mod drive;
 pub mod plan;
 pub use account::{Accounts, Input, STALL_BINS_TICKS, SafeCause};
 use account::{Bookkeeper, InputSeen};
+pub use drive::{Applied, BrakeCause, Drive, DriveState, SetPoint};
 pub use plan::PLAN_TICKS;
 
 /// The control period, s, and in ns: one tick constant for every process and the simulator.
@@ -409,6 +412,8 @@ pub struct ControllerTask {
     /// What came for the heave and the plant since their last good samples.
     seen: [InputSeen; 2],
     book: Bookkeeper,
+    /// The tick this task ran last (its own late wake-ups skip ticks).
+    last_k: Option<u64>,
 }
 
 impl ControllerTask {
@@ -454,6 +459,7 @@ impl ControllerTask {
             engage: None,
             seen: [InputSeen::default(); 2],
             book: Bookkeeper::default(),
+            last_k: None,
         }
     }
 
@@ -509,6 +515,10 @@ impl ControllerTask {
     /// One tick `k` (module docs): what the caller had for the heave and the plant this tick.
     #[inline]
     pub fn tick(&mut self, k: u64, heave: Input<HeaveIn>, plant: Input<PlantIn>) -> Command {
+        // Ticks this task did not run (a late wake-up of its own process): a gap in its inputs.
+        let skipped = self.last_k.map_or(0, |j| k.saturating_sub(j + 1));
+        self.last_k = Some(k);
+        self.book.skipped(skipped);
         self.seen[0].see(&heave, |h| h.origin);
         self.seen[1].see(&plant, |p| p.origin);
         // A gap: nothing (or only an older sample) came for an input this tick.
@@ -534,6 +544,15 @@ impl ControllerTask {
         if let Some(cause) = stale {
             self.safe_state = true;
             self.book.enter(cause, self.origins());
+        } else if skipped >= self.cfg.safe_after_ticks() && !self.safe_state {
+            // Not run for the ride-through: the drive has braked meanwhile (`drive`), and the
+            // loops' states are that many ticks old. Carrying on from them after a host freeze
+            // (a freeze of the whole VM: the first samples after it are fresh) threw the load
+            // 60 mm off after 80 ms and 180 mm after 120 ms, where a resume keeps it within
+            // 5 mm of an undisturbed run (`ride_through.rs`, `the_group_comes_back_from_a_host_freeze`).
+            // So an episode, and a resume at once on the fresh samples.
+            self.safe_state = true;
+            self.book.enter(SafeCause::Stall, self.origins());
         }
         match (self.safe_state, self.last_heave, self.last_plant) {
             (false, Some(h), Some(p)) => self.run(k, h, p, change),
