@@ -2,7 +2,8 @@
 # Issue 15, items 13 and 14: the controller's wake-up lateness with `ahc ctl status` in two tight
 # loops, or with a flood of 64 KB datagrams (1 000 a second) into the UDP unit, against a quiet
 # run, interleaved (quiet, loaded, quiet, loaded…) so that the host's noise falls on both alike.
-# LOAD=ctl (default) or LOAD=flood (then every run takes its heave from `ahc mru-sim` over UDP).
+# LOAD=ctl (default) or LOAD=flood (then every run takes its heave from `ahc mru-sim` over UDP),
+# or LOAD=top (issue 14: `ahc top` attached in a tmux session for the whole run).
 # Optionally against another build (BEFORE=/path/to/its/target/release).
 #   scripts/interference.sh [ROUNDS] [SECONDS]
 set -euo pipefail
@@ -57,6 +58,11 @@ while time.time() < end:
 PY
     loops+=($!)
   fi
+  local top=""
+  if [ "$load" = top ]; then
+    top="top-$prefix"
+    tmux new-session -d -s "$top" -x 200 -y 50 "$bin/ahc top --prefix $prefix"
+  fi
   if [ "$load" = ctl ]; then
     for _ in 1 2; do
       ( while kill -0 $launcher 2>/dev/null; do "$bin/ahc" ctl --prefix "$prefix" status > /dev/null 2>&1 || true; done ) &
@@ -64,6 +70,7 @@ PY
     done
   fi
   wait $launcher || true
+  if [ -n "$top" ]; then tmux kill-session -t "$top" 2>/dev/null || true; fi
   for l in "${loops[@]}"; do kill "$l" 2>/dev/null || true; done
   python3 - "$dir/summary.json" "$label" "$load" "$round" <<'PY'
 import json, sys

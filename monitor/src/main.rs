@@ -12,6 +12,7 @@
 //! samples) and does its file I/O there; in lockstep it consumes samples in order and tells the
 //! feeder how far it got, so nothing is ever dropped and the trace equals `ahc sim`'s bit for bit.
 
+mod live;
 mod record;
 mod rows;
 mod timing;
@@ -73,6 +74,7 @@ fn main() -> Result<()> {
         telemetry: group.subscriber(&ts)?,
     };
     let progress = group.publisher(&gs)?;
+    let live = live::LivePorts::new(&group)?;
     drop(creating);
     let t0_ns = ctx.handshake(
         || {
@@ -103,7 +105,12 @@ fn main() -> Result<()> {
 
     let mut streams = Streams::new(ctx.run.truth.is_some());
     let mut rec = GroupRecord::new(&ctx)?;
-    let end = record_rows(&ctx, &subs, &progress, &mut streams, &mut rec)?;
+    let ports = Ports {
+        subs: &subs,
+        progress: &progress,
+        live: &live,
+    };
+    let end = record_rows(&ctx, &ports, &mut streams, &mut rec)?;
     let wall = wall0.elapsed().as_secs_f64();
 
     let complete = end.k >= ctx.ticks;
@@ -148,10 +155,7 @@ fn main() -> Result<()> {
             .as_bytes(),
     )?;
     if !complete {
-        ctx.say(format!(
-            "run incomplete: {} of {} ticks recorded",
-            end.k, ctx.ticks
-        ));
+        ahc_log::warn!("run incomplete: {} of {} ticks recorded", end.k, ctx.ticks);
     }
     Ok(())
 }
@@ -171,15 +175,38 @@ struct End {
     held: u64,
 }
 
+/// What the recording loop reads and writes on the group.
+struct Ports<'a> {
+    subs: &'a Subs,
+    progress: &'a Pub<Progress>,
+    live: &'a live::LivePorts,
+}
+
+/// Row `s` into the record, and out to the live topics (`rows`: recorded and given up so far).
+fn record_row(
+    rec: &mut GroupRecord,
+    live: &live::LivePorts,
+    streams: &Streams,
+    s: &rows::TickSamples,
+    rows: (u64, u64),
+) -> Result<()> {
+    let (row, window) = rec.push(s)?;
+    live.row(&row, s);
+    if let Some(w) = window {
+        live.window(rec.window_summary(&w, streams, rows));
+    }
+    Ok(())
+}
+
 /// Records every complete row, in order, until the run ends, the group stops or goes silent.
 /// Realtime: a row that cannot complete (an overrun skipped a sample) is given up as missing.
 fn record_rows(
     ctx: &Context,
-    subs: &Subs,
-    progress: &Pub<Progress>,
+    ports: &Ports,
     streams: &mut Streams,
     rec: &mut GroupRecord,
 ) -> Result<End> {
+    let (subs, progress) = (ports.subs, ports.progress);
     let realtime = ctx.mode == Mode::Realtime;
     let (mut k, mut missing, mut held) = (0u64, 0u64, 0u64);
     let mut prev: Option<rows::TickSamples> = None;
@@ -195,7 +222,7 @@ fn record_rows(
         while k < ctx.ticks {
             match streams.row(k) {
                 Some(s) => {
-                    rec.push(&s)?;
+                    record_row(rec, ports.live, streams, &s, (k - missing, missing))?;
                     prev = Some(s);
                 }
                 None => {
@@ -209,7 +236,7 @@ fn record_rows(
                     // only a tick without heave or plant is a hole.
                     match prev.as_ref().and_then(|p| streams.row_held(k, p)) {
                         Some(s) => {
-                            rec.push(&s)?;
+                            record_row(rec, ports.live, streams, &s, (k - missing, missing))?;
                             held += 1;
                         }
                         None => missing += 1,

@@ -5,7 +5,11 @@
 use crate::rows::{Streams, TickSamples};
 use crate::timing::Metric;
 use ahc_config::Mode;
-use ahc_msg::{BrakeCause, ChangeKind, HeaveSample, PlantSample, Requester, Telemetry};
+use ahc_metrics::Compensation;
+use ahc_msg::{
+    BrakeCause, ChangeKind, HeaveSample, LATENESS_BINS_US, PlantSample, Requester, Telemetry,
+    WindowSummary,
+};
 use ahc_node::{Context, TICK_S};
 use ahc_record::{
     Energy, MeasuredHeave, Plot, Recorder, RecorderConfig, Segments, TraceRow, Window, Windows,
@@ -72,6 +76,30 @@ impl Timing {
 
     fn p99_us(&self) -> f64 {
         self.metrics[0].total.value_at_quantile(0.99) as f64 / 1000.0
+    }
+
+    /// Wake-up lateness over the run, µs: p50, p99, p99.9, max.
+    fn lateness_us(&self) -> [f64; 4] {
+        let h = &self.metrics[0].total;
+        let us = |ns: u64| ns as f64 / 1000.0;
+        [
+            us(h.value_at_quantile(0.5)),
+            us(h.value_at_quantile(0.99)),
+            us(h.value_at_quantile(0.999)),
+            us(h.max()),
+        ]
+    }
+
+    /// Wake-ups by lateness, in the bins of [`LATENESS_BINS_US`].
+    fn lateness_hist(&self) -> [u64; 8] {
+        let h = &self.metrics[0].total;
+        std::array::from_fn(|i| {
+            let lo = LATENESS_BINS_US[i] * 1000;
+            let hi = LATENESS_BINS_US
+                .get(i + 1)
+                .map_or(u64::MAX, |e| e * 1000 - 1);
+            h.count_between(lo, hi)
+        })
     }
 
     /// `summary.json`'s `timing`, and the `.hlog`/`.hgrm`/`.hdr` files of each figure.
@@ -196,8 +224,9 @@ impl GroupRecord {
             .unwrap_or_else(|| format!("#{i}"))
     }
 
-    /// Tick k: its trace row (the truth where the group has one), its scores and the rest.
-    pub fn push(&mut self, s: &TickSamples) -> Result<()> {
+    /// Tick k: its trace row (the truth where the group has one), its scores and the rest; the
+    /// row, and the 10-s window when a second ends with it.
+    pub fn push(&mut self, s: &TickSamples) -> Result<(TraceRow, Option<Window>)> {
         let (h, p, c, t) = (&s.heave, &s.plant, &s.command, &s.telemetry);
         let heave_m = s.truth.map_or(h.heave_m, |x| x.heave_m);
         let row = TraceRow {
@@ -238,14 +267,59 @@ impl GroupRecord {
                 row.heave_measured_m - row.payout_m,
             )
         });
-        if let Some(w) = self.windows.push(s.k, row.heave_m, row.load_m) {
+        let window = self.windows.push(s.k, row.heave_m, row.load_m);
+        if let Some(w) = window {
             self.window_list.push(w);
             if self.realtime {
                 self.print_line(&w, measured_window.as_ref(), t);
             }
         }
         self.last_tel = Some(*t);
-        Ok(())
+        Ok((row, window))
+    }
+
+    /// The `window` topic's message for the second that window `w` ends; `rows`: recorded and
+    /// given up so far.
+    pub fn window_summary(&self, w: &Window, streams: &Streams, rows: (u64, u64)) -> WindowSummary {
+        let tel = self.last_tel.unwrap_or_default();
+        let zeta = |c: &Compensation| if c.samples > 0 { c.zeta } else { f64::NAN };
+        let run = self.scores.so_far();
+        let (segment_from_s, seg) = self.segments.current(TICK_S).unwrap_or_default();
+        let h = self.heave.last.unwrap_or_default();
+        let plant = streams.plant.newest.and_then(|n| streams.plant.get(n));
+        WindowSummary {
+            seq: ((w.t_end_s / TICK_S).round() as u64).saturating_sub(1),
+            t_end_s: w.t_end_s,
+            zeta_10s: w.zeta,
+            delta_max_10s_m: w.delta_max_m,
+            zeta_run: zeta(&run),
+            delta_max_run_m: run.delta_max_m,
+            zeta_segment: zeta(&seg),
+            delta_max_segment_m: seg.delta_max_m,
+            segment_from_s,
+            lateness_us: self.timing.as_ref().map_or([0.0; 4], Timing::lateness_us),
+            lateness_hist: self.timing.as_ref().map_or([0; 8], Timing::lateness_hist),
+            overruns: tel.overruns,
+            bridged_ticks: tel.bridged_ticks,
+            drive_bridged_ticks: plant.map_or(0, |p| u64::from(p.stale_commands)),
+            safe_episodes: tel.safe_episodes,
+            brake_episodes: u32::try_from(streams.brake.count).unwrap_or(u32::MAX),
+            active_controller: tel.active_controller,
+            safe_state: tel.safe_state,
+            brake: plant.map_or(0, |p| p.brake),
+            heave_quality: h.quality,
+            telegram_age_s: h.telegram_age_s,
+            telegrams_rejected: h.rejected_by_kind.map(u64::from),
+            changes: tel.changes,
+            last_change_tick: tel.last_change_tick,
+            last_bump_a: tel.last_bump_a,
+            last_change_from: tel.last_change_from,
+            last_change_kind: tel.last_change_kind,
+            last_requester: tel.last_requester,
+            _pad: 0,
+            rows_recorded: rows.0,
+            rows_missing: rows.1,
+        }
     }
 
     fn see_change(&mut self, k: u64, t: &Telemetry) {
@@ -301,8 +375,8 @@ impl GroupRecord {
         let before = self.trace.failure().is_some();
         self.trace.flush();
         if let (false, Some(why)) = (before, self.trace.failure()) {
-            eprintln!(
-                "monitor: THE RECORD CANNOT BE WRITTEN ({why}); trace.csv keeps the rows up to now, the group keeps compensating"
+            ahc_log::error!(
+                "THE RECORD CANNOT BE WRITTEN ({why}); trace.csv keeps the rows up to now, the group keeps compensating"
             );
         }
     }
@@ -324,7 +398,7 @@ impl GroupRecord {
         let record_error = self.trace.failure().map(str::to_string);
         let rows_lost = self.trace.rows_lost;
         if let Err(e) = self.trace.finish() {
-            eprintln!("monitor: {e}");
+            ahc_log::error!("{e}");
         }
         // The energy integrals at the end of the last recorded tick.
         let end_plant = streams

@@ -16,8 +16,7 @@ pub struct Metric {
 
 impl Metric {
     pub fn new(name: &'static str) -> Self {
-        // 1 ns .. 100 s, 3 significant digits; bounded up front, so recording never allocates.
-        let h = Histogram::new_with_bounds(1, 100_000_000_000, 3).expect("valid bounds");
+        let h = ahc_report::hdr::new_histogram();
         Self {
             name,
             total: h.clone(),
@@ -59,38 +58,12 @@ impl Metric {
 
     /// The whole-run histogram in HdrHistogram's V2 encoding (`<metric>.hdr`; `ahc bench` merges it).
     pub fn hdr(&self) -> Vec<u8> {
-        use hdrhistogram::serialization::{Serializer, V2Serializer};
-        let mut out = Vec::new();
-        let _ = V2Serializer::new().serialize(&self.total, &mut out);
-        out
+        ahc_report::hdr::hdr_bytes(&self.total)
     }
 
-    /// The `.hgrm` percentile table (HdrHistogram's outputPercentileDistribution layout), in µs.
+    /// The `.hgrm` percentile table, in µs.
     pub fn hgrm(&self) -> String {
-        let h = &self.total;
-        let mut s = String::from("       Value     Percentile TotalCount 1/(1-Percentile)\n\n");
-        for v in h.iter_quantiles(5) {
-            let q = v.quantile_iterated_to();
-            let inv = if q < 1.0 {
-                format!("{:14.2}", 1.0 / (1.0 - q))
-            } else {
-                String::new()
-            };
-            s.push_str(&format!(
-                "{:12.3} {:14.12} {:10} {inv}\n",
-                v.value_iterated_to() as f64 / 1000.0,
-                q,
-                v.count_since_last_iteration()
-            ));
-        }
-        s.push_str(&format!(
-            "#[Mean    = {:12.3}, StdDeviation   = {:12.3}]\n#[Max     = {:12.3}, Total count    = {:12}]\n",
-            h.mean() / 1000.0,
-            h.stdev() / 1000.0,
-            h.max() as f64 / 1000.0,
-            h.len()
-        ));
-        s
+        ahc_report::hdr::hgrm(&self.total)
     }
 
     /// p50 … max in µs, and the count.

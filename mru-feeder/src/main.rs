@@ -55,8 +55,15 @@ struct Published {
 }
 
 impl Source {
-    fn new(run: &RunConfig, unit: Option<mru::MruHeave>) -> Result<Self> {
-        let truth = run.truth.as_ref().map(HeaveGenerator::new).transpose()?;
+    /// `truth`: the run's truth generator, built before the group starts (`HeaveGenerator::new`
+    /// scans the whole duration for a `target_max_m` scale: 0.35 s for an hour, which, done after
+    /// START at FIFO priority, starved plant-process and the monitor on the same core: the soaks'
+    /// first 115 rows were lost to it).
+    fn new(
+        run: &RunConfig,
+        truth: Option<HeaveGenerator>,
+        unit: Option<mru::MruHeave>,
+    ) -> Result<Self> {
         Ok(match (unit, truth, &run.scenario.measurement) {
             (Some(u), truth, _) => Source::Unit {
                 truth,
@@ -106,14 +113,14 @@ impl Source {
                 let tick = truth.next_tick();
                 let s = unit.tick(tick.t_s, tick.measured.pos_m, tick.measured.acc_m_s2);
                 Published {
-                    heave: measured_sample(k, &s, 0.0, unit.counters().total()),
+                    heave: measured_sample(k, &s, 0.0, unit.counters()),
                     truth: Some(truth_sample(k, &tick)),
                 }
             }
             Source::Unit { truth, unit } => {
                 let s = unit.tick(t_s);
                 Published {
-                    heave: measured_sample(k, &s, unit.delay_s, unit.counters.total()),
+                    heave: measured_sample(k, &s, unit.delay_s, &unit.counters),
                     truth: truth.as_mut().map(|g| truth_sample(k, &g.next_tick())),
                 }
             }
@@ -132,7 +139,8 @@ fn truth_sample(k: u64, tick: &ahc_heave::HeaveTick) -> TruthSample {
     }
 }
 
-fn measured_sample(k: u64, s: &Resampled, delay_s: f64, rejected: u64) -> HeaveSample {
+fn measured_sample(k: u64, s: &Resampled, delay_s: f64, counters: &mru::Counters) -> HeaveSample {
+    let by_kind = counters.snapshot();
     HeaveSample {
         seq: k,
         heave_m: s.heave_m,
@@ -140,7 +148,8 @@ fn measured_sample(k: u64, s: &Resampled, delay_s: f64, rejected: u64) -> HeaveS
         heave_acc_m_s2: s.acc_m_s2,
         delay_s,
         telegram_age_s: s.age_s.min(1e9),
-        rejected,
+        rejected: by_kind.iter().sum(),
+        rejected_by_kind: by_kind.map(|n| n.min(u64::from(u32::MAX)) as u32),
         quality: match s.quality {
             SignalQuality::Good => Quality::Good,
             SignalQuality::Degraded => Quality::Degraded,
@@ -178,6 +187,13 @@ fn main() -> Result<()> {
     let args = Args::parse();
     let ctx = Context::new("mru-feeder", &args.p)?;
     ctx.run.check_mode(ctx.mode)?;
+    // What takes time is done before READY (see `Source::new`).
+    let truth = ctx
+        .run
+        .truth
+        .as_ref()
+        .map(HeaveGenerator::new)
+        .transpose()?;
 
     let creating = ctx.watchdog("creating the iceoryx2 node and services");
     let group = Group::join(&ctx.prefix, "mru-feeder")?;
@@ -207,7 +223,7 @@ fn main() -> Result<()> {
         None => None,
         Some(cfg) => Some(start_unit(&ctx, cfg, t0, &launcher_stop)?),
     };
-    let mut source = Source::new(&ctx.run, unit)?;
+    let mut source = Source::new(&ctx.run, truth, unit)?;
     let done = Arc::new(AtomicBool::new(false));
     let reporter = source.counters().map(|c| {
         let (interval, timeout) = report_intervals(&ctx.run);
@@ -261,7 +277,7 @@ fn start_unit(
         rt_core,
     )
     .context("starting the MRU source")?;
-    ctx.say(format!(
+    ahc_log::info!(
         "heave from {}; {}; invalid after {} s without a telegram; {}",
         describe_source(&cfg.source),
         describe_estimator(&cfg.estimator),
@@ -271,7 +287,7 @@ fn start_unit(
         } else {
             "no true heave (a live unit): the run is scored against what the unit measured"
         }
-    ));
+    );
     Ok(m)
 }
 
@@ -296,10 +312,7 @@ fn open_log(
     match log {
         Ok(l) => Some(l),
         Err(e) => {
-            ctx.say(format!(
-                "{}: {e}: the telegrams are not logged",
-                path.display()
-            ));
+            ahc_log::warn!("{}: {e}: the telegrams are not logged", path.display());
             None
         }
     }
@@ -359,13 +372,13 @@ fn write_totals(ctx: &Context, source: &Source) {
         Source::Unit { unit, .. } => unit.delay_s,
         _ => 0.0,
     };
-    ctx.say(mru::totals(c));
+    ahc_log::info!("{}", mru::totals(c));
     let (tmp, dst) = (ctx.out.join("mru.json.tmp"), ctx.out.join("mru.json"));
     if let Err(e) = std::fs::create_dir_all(&ctx.out)
         .and_then(|_| std::fs::write(&tmp, mru::totals_json(c, delay_s)))
         .and_then(|_| std::fs::rename(&tmp, &dst))
     {
-        ctx.say(format!("{}: {e}", dst.display()));
+        ahc_log::warn!("{}: {e}", dst.display());
     }
 }
 

@@ -158,7 +158,7 @@ impl MruHeave {
 /// the 1 kHz loop (it would inherit the feeder's SCHED_FIFO and pinning).
 fn demote(name: &str, rt_core: Option<usize>) {
     if let Err(e) = ahc_rt::demote_current_thread(rt_core) {
-        eprintln!("mru-feeder: the {name} thread stays real-time: {e}");
+        ahc_log::warn!("the {name} thread stays real-time: {e}");
     }
 }
 
@@ -200,7 +200,7 @@ impl Receiver {
             r = log.flush();
         }
         if let Err(e) = r {
-            eprintln!("mru-feeder: mru.log: {e}: the telegrams are no longer logged");
+            ahc_log::warn!("mru.log: {e}: the telegrams are no longer logged");
             self.log = None;
         }
     }
@@ -209,7 +209,7 @@ impl Receiver {
         if let Some(log) = &mut self.log
             && let Err(e) = log.flush()
         {
-            eprintln!("mru-feeder: mru.log: {e}: the telegrams are no longer logged");
+            ahc_log::warn!("mru.log: {e}: the telegrams are no longer logged");
             self.log = None;
         }
     }
@@ -313,7 +313,7 @@ pub fn report(
                         "INVALID: no usable telegram for {timeout_s} s; the controller treats heave as missing"
                     ),
                 };
-                eprintln!("mru-feeder: heave signal {what}");
+                ahc_log::warn!("heave signal {what}");
                 last_q = q;
             }
             if std::time::Instant::now() >= next {
@@ -326,8 +326,8 @@ pub fn report(
                     .collect();
                 let full = counters.queue_full.load(Relaxed);
                 if !parts.is_empty() || full > last_full {
-                    eprintln!(
-                        "mru-feeder: dropped in the last {interval_s} s: {}{} (total {})",
+                    ahc_log::warn!(
+                        "dropped in the last {interval_s} s: {}{} (total {})",
                         parts.join(", "),
                         if full > last_full {
                             format!(", {} lost to a full queue", full - last_full)

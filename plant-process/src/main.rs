@@ -11,7 +11,7 @@
 //! holds the load is applied.
 
 use ahc_config::Mode;
-use ahc_ipc::{Group, Pub, Sub, connected, describe, latest, send};
+use ahc_ipc::{Group, Pub, Sub, connected, describe, latest, next, send};
 use ahc_msg::{BrakeCause, HeaveSample, PlantSample, TruthSample, ValveCommand};
 use ahc_node::{Context, LOCKSTEP_TIMEOUT_NS, ProcessArgs, TICK_NS, TICK_S, WaitEnd, wait_seq};
 use ahc_plant::{Plant, PlantInput, PlantState, Stepper};
@@ -105,6 +105,7 @@ struct Winch<'a> {
     plausible: ahc_msg::Plausible,
     stale: u32,
     rejected: u32,
+    received: Received,
 }
 
 impl Winch<'_> {
@@ -175,6 +176,7 @@ fn main() -> Result<()> {
         plausible,
         stale: 0,
         rejected: 0,
+        received: Received::new(),
     };
     if !ctx.restarted {
         send(&w.publ, sample(&w.plant, &w.x, 0, 0, None, (0, 0)));
@@ -197,19 +199,60 @@ fn input(a: Applied, acc: f64) -> PlantInput {
     }
 }
 
-/// The newest command, if it is good: a refused one (non-finite, absurd, stale time stamp) is a
-/// missing one, counted.
-fn fresh_command(w: &mut Winch, now_ns: u64, stale_ticks: u64) -> Option<ValveCommand> {
-    let c = latest(&w.cmd)?;
-    match c
-        .check(&w.plausible)
-        .and_then(|()| ahc_msg::check_time(c.t_ns, now_ns, stale_ticks * TICK_NS))
-    {
-        Ok(()) => Some(c),
-        Err(_) => {
-            w.rejected += 1;
-            None
+/// The commands received, by tick, in a ring as long as the subscriber's buffer. After a late
+/// wake-up of this process the queue holds the commands the controller published for the ticks
+/// it slept through (when only this process was held up); the drive it stands in for would have
+/// applied each at its tick, and so each is applied to its tick here.
+struct Received {
+    slots: Box<[Option<ValveCommand>]>,
+    /// The newest command handed to the drive.
+    given: Option<u64>,
+}
+
+impl Received {
+    fn new() -> Self {
+        Self {
+            slots: vec![None; ahc_ipc::SUBSCRIBER_BUFFER].into_boxed_slice(),
+            given: None,
         }
+    }
+
+    /// Takes in every command waiting; one whose values are refused (non-finite, absurd) is
+    /// counted in `rejected`.
+    fn drain(&mut self, sub: &Sub<ValveCommand>, p: &ahc_msg::Plausible, rejected: &mut u32) {
+        while let Some(c) = next(sub) {
+            if c.check(p).is_ok() {
+                let n = self.slots.len();
+                self.slots[(c.seq as usize) % n] = Some(c);
+            } else {
+                *rejected += 1;
+            }
+        }
+    }
+
+    /// The newest command not handed over yet for a tick up to `k`, if its time stamp is fresh at
+    /// `now_ns` (tick k's time at the plant's phase); a stale one is counted in `rejected` and
+    /// counts as missing.
+    fn for_tick(
+        &mut self,
+        k: u64,
+        now_ns: u64,
+        max_age_ns: u64,
+        rejected: &mut u32,
+    ) -> Option<ValveCommand> {
+        let n = self.slots.len() as u64;
+        let from = self.given.map_or(0, |g| g + 1).max(k.saturating_sub(n - 1));
+        for j in (from..=k).rev() {
+            let Some(c) = self.slots[(j % n) as usize].take().filter(|c| c.seq == j) else {
+                continue;
+            };
+            if ahc_msg::check_time(c.t_ns, now_ns, max_age_ns).is_ok() {
+                self.given = Some(j);
+                return Some(c);
+            }
+            *rejected += 1;
+        }
+        None
     }
 }
 
@@ -219,13 +262,13 @@ fn fresh_command(w: &mut Winch, now_ns: u64, stale_ticks: u64) -> Option<ValveCo
 /// buffer; before the first command the current that holds the load.
 fn run_realtime(w: &mut Winch, t0: u64) {
     let ctx = w.ctx;
-    let stale_ticks = u64::from(ctx.run.stale_ticks);
-    let mut clock = Periodic::new(t0, TICK_NS, u64::from(ctx.run.phases_us[2]) * 1000);
+    let max_age = u64::from(ctx.run.stale_ticks) * TICK_NS;
+    let phase_ns = u64::from(ctx.run.phases_us[2]) * 1000;
+    let mut clock = Periodic::new(t0, TICK_NS, phase_ns);
     // Brake transitions are printed by a reporter thread, not from this loop.
     let episode = Arc::new(ahc_node::Episode::default());
     let reporter_done = Arc::new(AtomicBool::new(false));
     let reporter = ahc_node::report_episodes(
-        "plant-process",
         episode.clone(),
         reporter_done.clone(),
         |cause| {
@@ -250,16 +293,22 @@ fn run_realtime(w: &mut Winch, t0: u64) {
         if k >= ctx.ticks {
             break;
         }
+        w.received.drain(&w.cmd, &w.plausible, &mut w.rejected);
         // Ticks a late wake-up skipped: the physics keeps its time, and the drive's rule runs for
-        // each with no new command (the buffer, its end held, past the ride-through the brake), as
-        // a real drive would have done while this process was not running; each is published.
+        // each with the command that came for it, if one did (the buffer, its end held, past the
+        // ride-through the brake), as the drive would have done while this process was not
+        // running; each is published.
         for j in next_k.unwrap_or(k)..k {
-            let a = drive.tick(&mut ds, j, None);
-            w.stale += 1;
+            let at = t0 + j * TICK_NS + phase_ns;
+            let c = w.received.for_tick(j, at, max_age, &mut w.rejected);
+            let a = drive.tick(&mut ds, j, c.map(|c| c.set_point()));
+            w.stale += u32::from(!Drive::fresh_at(&ds, j));
             w.step(j, &input(a, last_acc), 0, a.brake);
         }
         last_acc = w.motion.latest_acc().unwrap_or(last_acc);
-        let fresh = fresh_command(w, wake.now_ns, stale_ticks);
+        let fresh = w
+            .received
+            .for_tick(k, wake.now_ns, max_age, &mut w.rejected);
         let a = drive.tick(&mut ds, k, fresh.map(|c| c.set_point()));
         w.stale += u32::from(!Drive::fresh_at(&ds, k));
         episode.set(a.brake.is_some(), k, a.brake.map_or(0, |c| c as u32));
@@ -289,11 +338,11 @@ fn run_lockstep(w: &mut Winch) {
             (Ok(c), Ok(a)) => (c, a),
             (Err(WaitEnd::Stopped), _) | (_, Err(WaitEnd::Stopped)) => break,
             (c, a) => {
-                ctx.say(format!(
+                ahc_log::error!(
                     "tick {k}: no command or heave ({:?}, {:?}): brake applied, stopping",
                     c.err(),
                     a.err()
-                ));
+                );
                 let input = PlantInput {
                     valve_a: 0.0,
                     heave_acc_m_s2: 0.0,

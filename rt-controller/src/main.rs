@@ -33,7 +33,7 @@ fn main() -> Result<()> {
     let ctx = Context::new("rt-controller", &args.p)?;
     let start = ahc_task::equilibrium_operating_point(&ctx.run.plant);
     for (name, why) in &ctx.run.bank_refused {
-        ctx.say(format!("controller '{name}' left out of the bank: {why}"));
+        ahc_log::warn!("controller '{name}' left out of the bank: {why}");
     }
 
     let creating = ctx.watchdog("creating the iceoryx2 node and services");
@@ -96,10 +96,10 @@ fn main() -> Result<()> {
                 // Requests are served at SCHED_OTHER off the real-time core: a loop of them must
                 // not delay the 1 kHz thread (it inherited FIFO 80 and the pinning).
                 if let Err(e) = ahc_rt::demote_current_thread(rt_core) {
-                    eprintln!("rt-controller: the control thread stays real-time: {e}");
+                    ahc_log::warn!("the control thread stays real-time: {e}");
                 }
                 if let Err(e) = serve_control(&prefix, service, end, &shared, &stop) {
-                    eprintln!("rt-controller: control service stopped: {e}");
+                    ahc_log::error!("control service stopped: {e}");
                 }
             })?
     };
@@ -125,7 +125,6 @@ fn main() -> Result<()> {
             let episode = Arc::new(ahc_node::Episode::default());
             let reporter_done = Arc::new(AtomicBool::new(false));
             let reporter = ahc_node::report_episodes(
-                "rt-controller",
                 episode.clone(),
                 reporter_done.clone(),
                 |_| "an input is missing or stale: safe state (valve neutral, brake requested)",
@@ -154,9 +153,9 @@ fn main() -> Result<()> {
             for k in 0..ctx.ticks {
                 if let Err(e) = node.tick_lockstep(k, &ctx.stop) {
                     if !ctx.stop.is_set() {
-                        ctx.say(format!(
+                        ahc_log::error!(
                             "tick {k}: {e:?} waiting for inputs: safe state published, stopping"
-                        ));
+                        );
                     }
                     break;
                 }

@@ -1,9 +1,10 @@
 //! `ahc bench`: latency and jitter of the 1 kHz loop against the machine's own floor, in one run.
 //! Figures are printed and written, never judged: this tool measures, the reader decides.
 
+use crate::dist::{Dist, hist};
 use ahc_config::{load_run, raw::ControllerRt};
 use ahc_rt::{Periodic, RtConfig, now_ns};
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use hdrhistogram::Histogram;
 use serde_json::{Value, json};
 use std::io::Write;
@@ -22,17 +23,10 @@ pub struct BenchArgs {
     /// Run configuration whose real-time settings are used (default: config/default.toml).
     #[arg(long)]
     pub config: Option<PathBuf>,
-}
-
-pub fn hist() -> Histogram<u64> {
-    Histogram::new_with_bounds(1, 100_000_000_000, 3).expect("valid bounds")
-}
-
-/// One measured distribution, ns.
-pub struct Dist {
-    pub name: String,
-    pub h: Histogram<u64>,
-    pub overruns: Option<u64>,
+    /// Baseline and system alternate in this many slice pairs (each `seconds / slices` long), so
+    /// that both see the same host.
+    #[arg(long, default_value_t = 4)]
+    pub slices: u32,
 }
 
 fn dist_json(d: &Dist) -> Value {
@@ -254,10 +248,7 @@ fn rss_of(needle: &str) -> Vec<(String, u64)> {
 }
 
 fn read_hdr(p: &Path) -> Result<Histogram<u64>> {
-    let bytes = std::fs::read(p).with_context(|| p.display().to_string())?;
-    hdrhistogram::serialization::Deserializer::new()
-        .deserialize(&mut bytes.as_slice())
-        .map_err(|e| anyhow::anyhow!("{}: {e:?}", p.display()))
+    Ok(ahc_report::hdr::read_hdr(p)?)
 }
 
 /// A run file for `ahc run` in `dir`: the bench scenario, `seconds`, `mode`, real-time settings of `base`.
@@ -296,11 +287,96 @@ fn bench_run_file(base: &Path, dir: &Path, seconds: f64, mode: &str) -> Result<P
     Ok(p)
 }
 
-/// Part 2: the four processes in realtime mode; returns the controller's distributions, RSS peaks.
-fn system(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value, Value)> {
+/// Parts 1 and 2, interleaved: the bare thread and the group alternate in `slices` pairs.
+struct Interleaved {
+    /// Pooled over the slices: baseline lateness and period; the system's distributions.
+    b_late: Dist,
+    b_period: Dist,
+    b_settings: Value,
+    sys: Vec<Dist>,
+    rss: Value,
+    sys_flags: Value,
+    /// Per slice pair: system / baseline wake-up lateness at p99 and p99.9.
+    pairs: Vec<[f64; 2]>,
+}
+
+/// Baseline slice, then system slice, `slices` times. The group is started afresh for each of
+/// its slices: pausing all four processes at a tick boundary and resuming them on the clock
+/// would need a protocol of its own in each, which the group does not have; a fresh group costs
+/// about a second of start-up per slice, outside the measured time (the monitor measures from
+/// the group's tick 0).
+fn interleaved(
+    rt: &ControllerRt,
+    base: &Path,
+    out: &Path,
+    seconds: f64,
+    slices: u32,
+) -> Result<Interleaved> {
+    let per = seconds / f64::from(slices.max(1));
+    let (mut b_late, mut b_period) = (hist(), hist());
+    let (mut b_overruns, mut b_settings) = (0, Value::Null);
+    let mut sys: Vec<Dist> = Vec::new();
+    let (mut rss, mut sys_flags, mut pairs) = (Value::Null, Value::Null, Vec::new());
+    for i in 0..slices.max(1) {
+        progress(&format!("baseline slice {} of {slices}", i + 1));
+        let (late, period, settings) = baseline(rt, per);
+        progress(&format!("system slice {} of {slices}", i + 1));
+        let (s, r, f) = system(base, out, per, i)?;
+        let q = |h: &Histogram<u64>, p: f64| h.value_at_quantile(p) as f64;
+        pairs.push([0.99, 0.999].map(|p| q(&s[0].h, p) / q(&late.h, p).max(1.0)));
+        let _ = b_late.add(&late.h);
+        let _ = b_period.add(&period.h);
+        b_overruns += late.overruns.unwrap_or(0);
+        (b_settings, rss, sys_flags) = (settings, r, f);
+        if sys.is_empty() {
+            sys = s;
+        } else {
+            for (pooled, d) in sys.iter_mut().zip(s) {
+                let _ = pooled.h.add(&d.h);
+                pooled.overruns = pooled.overruns.zip(d.overruns).map(|(a, b)| a + b);
+            }
+        }
+    }
+    Ok(Interleaved {
+        b_late: Dist {
+            name: "baseline wake-up lateness".into(),
+            h: b_late,
+            overruns: Some(b_overruns),
+        },
+        b_period: Dist {
+            name: "baseline period".into(),
+            h: b_period,
+            overruns: None,
+        },
+        b_settings,
+        sys,
+        rss,
+        sys_flags,
+        pairs,
+    })
+}
+
+/// The median, least and greatest of `v`.
+fn spread(mut v: Vec<f64>) -> [f64; 3] {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        return [f64::NAN; 3];
+    }
+    let median = if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    };
+    [median, v[0], v[n - 1]]
+}
+
+/// Part 2: the four processes in realtime mode (slice `slice` of the interleaving); returns the
+/// controller's distributions, RSS peaks.
+fn system(base: &Path, out: &Path, seconds: f64, slice: u32) -> Result<(Vec<Dist>, Value, Value)> {
     let run = bench_run_file(base, out, seconds, "realtime")?;
-    let folder = out.join("system");
-    let prefix = format!("ahc-bench-{}", std::process::id());
+    let folder = out.join(format!("system-{slice}"));
+    let prefix = format!("ahc-bench-{}-{slice}", std::process::id());
     let mut child = Command::new(std::env::current_exe()?)
         .arg("run")
         .arg(&run)
@@ -543,6 +619,13 @@ pub fn main(args: BenchArgs) -> Result<()> {
     if !(args.seconds.is_finite() && args.seconds >= 1.0) {
         bail!("--seconds {}: must be at least 1", args.seconds);
     }
+    if args.slices == 0 || args.seconds / f64::from(args.slices) < 1.0 {
+        bail!(
+            "--slices {}: must be at least 1, with slices of 1 s or more (--seconds {})",
+            args.slices,
+            args.seconds
+        );
+    }
     let base = args
         .config
         .clone()
@@ -564,8 +647,16 @@ pub fn main(args: BenchArgs) -> Result<()> {
         out.display()
     );
 
-    progress("baseline (bare periodic thread)");
-    let (b_late, b_period, b_settings) = baseline(&run.controller_rt, n);
+    let il = interleaved(&run.controller_rt, &base, &out, n, args.slices)?;
+    let Interleaved {
+        b_late,
+        b_period,
+        b_settings,
+        sys,
+        rss,
+        sys_flags,
+        pairs,
+    } = il;
     let refused = b_settings["refused"]
         .as_array()
         .cloned()
@@ -578,9 +669,6 @@ pub fn main(args: BenchArgs) -> Result<()> {
     }
     progress("baseline: cyclictest (if installed)");
     let cyc = cyclictest(&run.controller_rt, n);
-
-    progress("system (the four processes, realtime)");
-    let (sys, rss, sys_flags) = system(&base, &out, n)?;
 
     let per = (n / 4.0).max(0.25);
     let mut transport = Vec::new();
@@ -597,13 +685,14 @@ pub fn main(args: BenchArgs) -> Result<()> {
         base_rows.push(c);
     }
     print_table(
-        "1. baseline: bare periodic thread, the controller's real-time settings",
+        "1. baseline: bare periodic thread, the controller's real-time settings (slices pooled)",
         &base_rows,
     );
     print_table(
-        "2. system: rt-controller in the four-process group, realtime",
+        "2. system: rt-controller in the four-process group, realtime (slices pooled)",
         &sys.iter().collect::<Vec<_>>(),
     );
+    let [p99, p999] = print_interleaved(&pairs, n / f64::from(args.slices));
     print_table(
         "3. transport: round trip of a Telemetry sample between two processes, 1 kHz",
         &transport.iter().collect::<Vec<_>>(),
@@ -613,58 +702,8 @@ pub fn main(args: BenchArgs) -> Result<()> {
         &comp.iter().collect::<Vec<_>>(),
     );
 
-    let q = |d: &Dist, p: f64| d.h.value_at_quantile(p) as f64;
-    let ratio = |a: f64, b: f64| if b > 0.0 { json!(a / b) } else { Value::Null };
-    let over = |d: &Dist| dist_json(d)["over_500us"].as_u64().unwrap_or(0);
-    let poll = &transport[0];
-    let ratios = json!({
-        "system_over_baseline_wake_lateness_p99": ratio(q(&sys[0], 0.99), q(&b_late, 0.99)),
-        "system_over_baseline_wake_lateness_p99_9": ratio(q(&sys[0], 0.999), q(&b_late, 0.999)),
-        "system_wakeups_over_500us": over(&sys[0]), "baseline_wakeups_over_500us": over(&b_late),
-        // Sensor-to-actuator includes the 500 µs the phases put between heave(k) and the plant by
-        // design; what transport and wake-ups add is its spread, p99 - p50.
-        "system_sensor_to_actuator_p99_minus_p50_us": (q(&sys[3], 0.99) - q(&sys[3], 0.5)) / 1000.0,
-        "bare_iceoryx2_poll_round_trip_p99_us": q(poll, 0.99) / 1000.0,
-        "iceoryx2_event_over_poll_p50": ratio(q(&transport[1], 0.5), q(poll, 0.5)),
-        "uds_over_iceoryx2_poll_p50": ratio(q(&transport[2], 0.5), q(poll, 0.5)),
-        "udp_over_iceoryx2_poll_p50": ratio(q(&transport[3], 0.5), q(poll, 0.5)),
-    });
-    println!("\nratios (same run):");
-    for (k, v) in ratios.as_object().unwrap() {
-        println!(
-            "  {k:58} {}",
-            v.as_f64().map_or(v.to_string(), |x| format!("{x:.2}"))
-        );
-    }
-    let ctl_p99 = q(&comp[0], 0.99) / 1000.0;
-    println!("\ntargets (printed, not asserted):");
-    println!(
-        "  controller wake-up lateness within 1.1x the baseline at p99/p99.9: {:.2}x / {:.2}x",
-        ratios["system_over_baseline_wake_lateness_p99"]
-            .as_f64()
-            .unwrap_or(f64::NAN),
-        ratios["system_over_baseline_wake_lateness_p99_9"]
-            .as_f64()
-            .unwrap_or(f64::NAN)
-    );
-    println!(
-        "  wake-ups over 500 µs, system vs baseline: {} vs {}",
-        over(&sys[0]),
-        over(&b_late)
-    );
-    println!("  controller compute p99 <= 2 µs: {ctl_p99:.3} µs (ADRC, three loops)");
-    println!(
-        "  ahc sim >= 1000x real time (rk4): {:.0}x; >= 5000x with the exact integrator: {:.0}x (alternated in this run)",
-        speed["sim_realtime_factor"].as_f64().unwrap_or(0.0),
-        speed["sim_exact_realtime_factor"].as_f64().unwrap_or(0.0)
-    );
-    println!(
-        "  lockstep group >= 20x real time: {:.0}x (bounded by hand-offs between processes: each tick crosses feeder -> controller -> plant -> monitor)",
-        speed["lockstep_group_realtime_factor"]
-            .as_f64()
-            .unwrap_or(0.0)
-    );
-    println!("  resident memory, kB (peak while running): {rss}");
+    let ratios = ratios_json(&sys, &b_late, &transport);
+    print_ratios_and_targets(&ratios, (&sys, &b_late), &comp, &speed, &rss);
 
     // Files: percentile tables, bench.json, the percentile-distribution plot.
     let all: Vec<&Dist> = base_rows
@@ -681,28 +720,15 @@ pub fn main(args: BenchArgs) -> Result<()> {
             .name
             .replace([' ', ':', '(', ')', '/'], "_")
             .replace("__", "_");
-        let mut s = String::from("       Value     Percentile TotalCount 1/(1-Percentile)\n\n");
-        for v in d.h.iter_quantiles(5) {
-            let qv = v.quantile_iterated_to();
-            let inv = if qv < 1.0 {
-                format!("{:14.2}", 1.0 / (1.0 - qv))
-            } else {
-                String::new()
-            };
-            s.push_str(&format!(
-                "{:12.3} {:14.12} {:10} {inv}\n",
-                v.value_iterated_to() as f64 / 1000.0,
-                qv,
-                v.count_since_last_iteration()
-            ));
-        }
+        let s = ahc_report::hdr::hgrm(&d.h);
         ahc_report::write_atomic(
             &out.join(format!("{}.hgrm", file.trim_matches('_'))),
             s.as_bytes(),
         )?;
     }
     let j = json!({
-        "seconds_per_part": n, "machine": m, "baseline_rt_settings": b_settings, "system_rt_flags": sys_flags,
+        "seconds_per_part": n, "slices": args.slices, "machine": m,
+        "interleaved": { "pairs_system_over_baseline_p99_p99_9": pairs, "median_p99": p99[0], "median_p99_9": p999[0] }, "baseline_rt_settings": b_settings, "system_rt_flags": sys_flags,
         "distributions": parts, "ratios": ratios, "speed": speed, "resident_memory_kb": rss,
         "cyclictest": cyc.is_some(),
     });
@@ -710,9 +736,6 @@ pub fn main(args: BenchArgs) -> Result<()> {
         &out.join("bench.json"),
         serde_json::to_string_pretty(&j)?.as_bytes(),
     )?;
-    let colors = [
-        "#000000", "#1f6fd1", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2",
-    ];
     let plotted: Vec<&Dist> = [
         &b_late,
         &sys[0],
@@ -725,6 +748,106 @@ pub fn main(args: BenchArgs) -> Result<()> {
     .into_iter()
     .chain(cyc.as_ref())
     .collect();
+    write_percentile_plot(&out, &plotted)?;
+    println!(
+        "\nahc bench: bench.json, percentiles.svg and .hgrm tables in {}",
+        out.display()
+    );
+    Ok(())
+}
+
+/// The interleaved pairs' ratios, and their median and range at p99 and p99.9.
+fn print_interleaved(pairs: &[[f64; 2]], slice_s: f64) -> [[f64; 3]; 2] {
+    let [p99, p999] = [0, 1].map(|j| spread(pairs.iter().map(|p| p[j]).collect()));
+    println!(
+        "\ninterleaved: {} pairs of {slice_s:.1} s (baseline slice, then system slice); system / baseline wake-up lateness per pair:",
+        pairs.len()
+    );
+    for (i, p) in pairs.iter().enumerate() {
+        println!("  pair {}: p99 {:.2}x  p99.9 {:.2}x", i + 1, p[0], p[1]);
+    }
+    println!(
+        "  median p99 {:.2}x (from {:.2} to {:.2}), median p99.9 {:.2}x (from {:.2} to {:.2})",
+        p99[0], p99[1], p99[2], p999[0], p999[1], p999[2]
+    );
+    [p99, p999]
+}
+
+fn q(d: &Dist, p: f64) -> f64 {
+    d.h.value_at_quantile(p) as f64
+}
+
+fn over_500us(d: &Dist) -> u64 {
+    dist_json(d)["over_500us"].as_u64().unwrap_or(0)
+}
+
+/// The ratios of one run: system against baseline (pooled slices), transports against the
+/// busy-polled iceoryx2 round trip.
+fn ratios_json(sys: &[Dist], b_late: &Dist, transport: &[Dist]) -> Value {
+    let ratio = |a: f64, b: f64| if b > 0.0 { json!(a / b) } else { Value::Null };
+    let poll = &transport[0];
+    json!({
+        "system_over_baseline_wake_lateness_p99": ratio(q(&sys[0], 0.99), q(b_late, 0.99)),
+        "system_over_baseline_wake_lateness_p99_9": ratio(q(&sys[0], 0.999), q(b_late, 0.999)),
+        "system_wakeups_over_500us": over_500us(&sys[0]), "baseline_wakeups_over_500us": over_500us(b_late),
+        // Sensor-to-actuator includes the 500 µs the phases put between heave(k) and the plant by
+        // design; what transport and wake-ups add is its spread, p99 - p50.
+        "system_sensor_to_actuator_p99_minus_p50_us": (q(&sys[3], 0.99) - q(&sys[3], 0.5)) / 1000.0,
+        "bare_iceoryx2_poll_round_trip_p99_us": q(poll, 0.99) / 1000.0,
+        "iceoryx2_event_over_poll_p50": ratio(q(&transport[1], 0.5), q(poll, 0.5)),
+        "uds_over_iceoryx2_poll_p50": ratio(q(&transport[2], 0.5), q(poll, 0.5)),
+        "udp_over_iceoryx2_poll_p50": ratio(q(&transport[3], 0.5), q(poll, 0.5)),
+    })
+}
+
+/// The ratios, then the targets with their figures (printed, never asserted).
+fn print_ratios_and_targets(
+    ratios: &Value,
+    (sys, b_late): (&[Dist], &Dist),
+    comp: &[Dist],
+    speed: &Value,
+    rss: &Value,
+) {
+    println!("\nratios (same run):");
+    for (k, v) in ratios.as_object().into_iter().flatten() {
+        println!(
+            "  {k:58} {}",
+            v.as_f64().map_or(v.to_string(), |x| format!("{x:.2}"))
+        );
+    }
+    let f = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
+    println!("\ntargets (printed, not asserted):");
+    println!(
+        "  controller wake-up lateness within 1.1x the baseline at p99/p99.9: {:.2}x / {:.2}x (slices pooled)",
+        f(&ratios["system_over_baseline_wake_lateness_p99"]),
+        f(&ratios["system_over_baseline_wake_lateness_p99_9"])
+    );
+    println!(
+        "  wake-ups over 500 µs, system vs baseline: {} vs {}",
+        over_500us(&sys[0]),
+        over_500us(b_late)
+    );
+    println!(
+        "  controller compute p99 <= 2 µs: {:.3} µs (ADRC, three loops)",
+        q(&comp[0], 0.99) / 1000.0
+    );
+    println!(
+        "  ahc sim >= 1000x real time (rk4): {:.0}x; >= 5000x with the exact integrator: {:.0}x (alternated in this run)",
+        f(&speed["sim_realtime_factor"]),
+        f(&speed["sim_exact_realtime_factor"])
+    );
+    println!(
+        "  lockstep group >= 20x real time: {:.0}x (bounded by hand-offs between processes: each tick crosses feeder -> controller -> plant -> monitor)",
+        f(&speed["lockstep_group_realtime_factor"])
+    );
+    println!("  resident memory, kB (peak while running): {rss}");
+}
+
+/// `percentiles.svg`: the percentile distribution of each of `plotted`.
+fn write_percentile_plot(out: &Path, plotted: &[&Dist]) -> Result<()> {
+    let colors = [
+        "#000000", "#1f6fd1", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2",
+    ];
     let series: Vec<ahc_report::svg::Series> = plotted
         .iter()
         .enumerate()
@@ -732,17 +855,7 @@ pub fn main(args: BenchArgs) -> Result<()> {
             label: d.name.as_str(),
             color: colors[i % colors.len()],
             dashed: i >= 3,
-            points: d
-                .h
-                .iter_quantiles(5)
-                .filter(|v| v.quantile_iterated_to() < 1.0)
-                .map(|v| {
-                    (
-                        1.0 / (1.0 - v.quantile_iterated_to()),
-                        v.value_iterated_to() as f64 / 1000.0,
-                    )
-                })
-                .collect(),
+            points: ahc_report::hdr::percentile_points(&d.h),
         })
         .collect();
     let chart = ahc_report::svg::Chart {
@@ -756,9 +869,5 @@ pub fn main(args: BenchArgs) -> Result<()> {
         markers: vec![],
     };
     ahc_report::write_atomic(&out.join("percentiles.svg"), chart.render().as_bytes())?;
-    println!(
-        "\nahc bench: bench.json, percentiles.svg and .hgrm tables in {}",
-        out.display()
-    );
     Ok(())
 }

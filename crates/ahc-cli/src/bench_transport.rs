@@ -6,7 +6,7 @@
 //! - `unix-socket`: a Unix datagram socket pair, blocking receive;
 //! - `udp`: UDP on 127.0.0.1, blocking receive.
 
-use crate::bench::{Dist, hist};
+use crate::dist::{Dist, hist};
 use ahc_ipc::{Group, send};
 use ahc_msg::Telemetry;
 use ahc_rt::{Periodic, now_ns};

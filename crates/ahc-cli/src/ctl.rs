@@ -29,31 +29,7 @@ pub enum CtlCmd {
 }
 
 pub fn main(args: CtlArgs) -> Result<()> {
-    let prefix = match args.prefix {
-        Some(p) => p,
-        None => {
-            ahc_ipc::cleanup_dead_nodes();
-            let groups = ahc_ipc::running_groups();
-            match groups.as_slice() {
-                [] => bail!(
-                    "no AHC group is running (no <prefix>/control service found); start one with `ahc run`"
-                ),
-                [one] => one.clone(),
-                many => bail!(
-                    "several groups are running ({}): choose one with --prefix",
-                    many.join(", ")
-                ),
-            }
-        }
-    };
-    let group = Group::join(&prefix, &format!("ahc-ctl-{}", std::process::id()))?;
-    let Some(svc) = group.control_if_running()? else {
-        bail!("no AHC group with prefix '{prefix}' is running");
-    };
-    let client = svc
-        .client_builder()
-        .create()
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let prefix = resolve_prefix(args.prefix)?;
     let arg = match &args.cmd {
         CtlCmd::Switch { name } => name.as_str(),
         CtlCmd::Set { path, .. } => path.as_str(),
@@ -72,19 +48,60 @@ pub fn main(args: CtlArgs) -> Result<()> {
         CtlCmd::Switch { name } => CtlRequest::new(CtlOp::Switch, name, 0.0),
         CtlCmd::Set { path, value } => CtlRequest::new(CtlOp::Set, path, *value),
     };
+    let replies = request(&prefix, req)?;
+    for r in &replies {
+        println!("{}", r.text());
+    }
+    if replies.iter().all(|r| r.accepted == 1) {
+        Ok(())
+    } else {
+        bail!("refused")
+    }
+}
+
+/// The group to talk to: `prefix` if given, else the one group running (an error naming them
+/// when there are several, or saying plainly that none runs).
+pub fn resolve_prefix(prefix: Option<String>) -> Result<String> {
+    if let Some(p) = prefix {
+        return Ok(p);
+    }
+    ahc_ipc::cleanup_dead_nodes();
+    let groups = ahc_ipc::running_groups();
+    match groups.as_slice() {
+        [] => bail!(
+            "no AHC group is running (no <prefix>/control service found); start one with `ahc run`"
+        ),
+        [one] => Ok(one.clone()),
+        many => bail!(
+            "several groups are running ({}): choose one with --prefix",
+            many.join(", ")
+        ),
+    }
+}
+
+/// Sends `req` to the rt-controller of group `prefix` and returns its replies (all of them, up to
+/// the one marked last), or an error if none comes within 3 s.
+pub fn request(prefix: &str, req: CtlRequest) -> Result<Vec<CtlResponse>> {
+    let group = Group::join(prefix, &format!("ahc-ctl-{}", std::process::id()))?;
+    let Some(svc) = group.control_if_running()? else {
+        bail!("no AHC group with prefix '{prefix}' is running");
+    };
+    let client = svc
+        .client_builder()
+        .create()
+        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
     let pending = client
         .send_copy(req)
         .map_err(|e| anyhow::anyhow!("sending the request: {e:?}"))?;
     let t0 = Instant::now();
-    let mut all_ok = true;
+    let mut replies = Vec::new();
     loop {
         match pending.receive() {
             Ok(Some(r)) => {
                 let r: CtlResponse = *r;
-                println!("{}", r.text());
-                all_ok &= r.accepted == 1;
+                replies.push(r);
                 if r.last == 1 {
-                    break;
+                    return Ok(replies);
                 }
             }
             Ok(None) => {
@@ -98,5 +115,4 @@ pub fn main(args: CtlArgs) -> Result<()> {
             Err(e) => return Err(anyhow::anyhow!("{e:?}")).context("receiving the reply"),
         }
     }
-    if all_ok { Ok(()) } else { bail!("refused") }
 }

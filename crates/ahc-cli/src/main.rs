@@ -3,12 +3,15 @@
 mod bench;
 mod bench_transport;
 mod ctl;
+mod dist;
 mod doctor;
 mod envelope;
 mod mru_sim;
 mod paper;
+mod report;
 mod run;
 mod sim;
+mod top;
 
 use clap::{Parser, Subcommand};
 
@@ -39,9 +42,14 @@ enum Cmd {
     Run(run::RunArgs),
     /// Inspect and change the controllers of a running group: list, status, switch, set.
     Ctl(ctl::CtlArgs),
+    /// A live terminal view of a running group: traces, scores, timing, safety, the bank (with
+    /// a confirmed switch); `q` quits.
+    Top(top::TopArgs),
     /// Checks this machine for the 1 kHz group (SCHED_FIFO, memlock, /dev/shm, RT throttling,
     /// stale iceoryx2 resources) and says what to fix.
     Doctor(doctor::DoctorArgs),
+    /// Writes a run folder's report.html: its figures, charts and timing on one self-contained page.
+    Report(report::ReportArgs),
     /// Removes what killed groups left behind in iceoryx2's folders.
     Clean(doctor::CleanArgs),
     /// A stand-in motion reference unit: a scenario or a recording as TSS1 or NMEA over UDP.
@@ -71,14 +79,22 @@ fn main() -> std::process::ExitCode {
         eprintln!("ahc: give a command (ahc --help lists them)");
         return std::process::ExitCode::FAILURE;
     };
+    // The launcher's lines go to stdout with its children's, which it forwards there.
+    match cmd {
+        Cmd::Run(_) => ahc_log::init_stdout("ahc run"),
+        _ => ahc_log::init("ahc"),
+    }
     let result = match cmd {
+        Cmd::Sim(args) if args.paper => paper::main(args),
         Cmd::Sim(args) => sim::main(args),
         Cmd::Envelope(args) => envelope::main(args),
         Cmd::Run(args) => run::main(args),
         Cmd::Ctl(args) => ctl::main(args),
+        Cmd::Top(args) => top::main(args),
         Cmd::MruSim(args) => mru_sim::main(args),
         Cmd::Doctor(args) => doctor::doctor(args),
         Cmd::Clean(args) => doctor::clean(args),
+        Cmd::Report(args) => report::main(args),
         Cmd::Bench(args) => bench::main(args),
         Cmd::BenchPong(args) => bench_transport::pong(args),
     };

@@ -66,8 +66,8 @@ pub fn main(a: MruSimArgs) -> Result<()> {
     let sock = UdpSocket::bind("0.0.0.0:0").context("binding a UDP socket")?;
     sock.connect(&a.to)
         .with_context(|| format!("--to {}: not an address:port", a.to))?;
-    eprintln!(
-        "ahc mru-sim: {} telegrams ({}) to {}, {} per datagram, {:.1} s",
+    ahc_log::info!(
+        "mru-sim: {} telegrams ({}) to {}, {} per datagram, {:.1} s",
         points.iter().filter(|p| p.0 <= end).count(),
         if nmea { "$PSXN,23" } else { "TSS1" },
         a.to,
@@ -77,7 +77,7 @@ pub fn main(a: MruSimArgs) -> Result<()> {
     let stop = ahc_rt::StopFlag::install()?;
     let t0 = ahc_rt::now_ns();
     // Printed so that a test can line the sent heave up with the group's record (same clock).
-    eprintln!("ahc mru-sim: clock start {t0} ns (CLOCK_MONOTONIC)");
+    ahc_log::info!("mru-sim: clock start {t0} ns (CLOCK_MONOTONIC)");
     let mut datagram = Vec::with_capacity(64 * a.per_datagram);
     let (mut sent, mut lost) = (0u64, 0u64);
     for (i, &(t, h, acc)) in points.iter().enumerate() {
@@ -116,7 +116,7 @@ pub fn main(a: MruSimArgs) -> Result<()> {
             datagram.clear();
         }
     }
-    eprintln!("ahc mru-sim: {sent} datagrams sent, {lost} refused");
+    ahc_log::info!("mru-sim: {sent} datagrams sent, {lost} refused");
     Ok(())
 }
 

@@ -56,7 +56,17 @@ fn paper(case: &str, controller: &str) -> Paper {
 const CASES: [&str; 4] = ["step", "sine", "sea", "seapath"];
 const CONTROLLERS: [&str; 3] = ["adrc", "pid-no-overshoot", "pid-overshoot"];
 
-pub fn run(cfg: &ConfigDir, args: &SimArgs, out: &Path) -> Result<()> {
+/// `ahc sim --paper [-o DIR]` (default `runs/paper`).
+pub fn main(args: SimArgs) -> Result<()> {
+    let cfg = crate::sim::config_dir(args.config_dir.as_deref());
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| std::path::PathBuf::from("runs/paper"));
+    run(&cfg, &args, &out)
+}
+
+fn run(cfg: &ConfigDir, args: &SimArgs, out: &Path) -> Result<()> {
     // Load and validate everything before running anything.
     let mut cases = Vec::new();
     for sc in CASES {

@@ -91,8 +91,8 @@ impl Spawner {
             }
             let _ = tx.send(Line::Closed);
         });
-        println!(
-            "ahc run: {} {name} (pid {})",
+        ahc_log::info!(
+            "{} {name} (pid {})",
             if restarted { "restarted" } else { "started" },
             child.id()
         );
@@ -251,15 +251,12 @@ pub fn main(args: RunArgs) -> Result<()> {
     // an unfinished service description) behind: remove them before creating ours.
     let left = ahc_ipc::scan_leftovers(true);
     if !left.is_empty() {
-        println!(
-            "ahc run: {}",
-            crate::doctor::describe_leftovers(&left, true)
-        );
+        ahc_log::info!("{}", crate::doctor::describe_leftovers(&left, true));
     }
     let _ = std::fs::remove_file(out.join("summary.json"));
     let stop = ahc_rt::StopFlag::install()?;
-    println!(
-        "ahc run: {} with {} for {:.0} s, {} mode, prefix {prefix}",
+    ahc_log::info!(
+        "{} with {} for {:.0} s, {} mode, prefix {prefix}",
         run.scenario.name,
         run.controller.name,
         run.scenario.duration_s,
@@ -340,7 +337,7 @@ pub fn main(args: RunArgs) -> Result<()> {
             }
         });
     }
-    println!("ahc run: all four connected; running (Ctrl-C stops)");
+    ahc_log::info!("all four connected; running (Ctrl-C stops)");
     let ticks = (run.scenario.duration_s / crate::sim::TICK_S).round() as u64;
     let mut heartbeat = Heartbeat::new(&prefix, t0, run.heartbeat_timeout_s, ticks)?;
     // A restarted process may take this long to create its node and join, ns.
@@ -360,7 +357,7 @@ pub fn main(args: RunArgs) -> Result<()> {
                         say(s, &format!("START {t0}"));
                     }
                     heartbeat.grace(i, ahc_rt::now_ns() + 1_000_000_000);
-                    println!("ahc run: {} is back in the group", PROCESSES[i]);
+                    ahc_log::info!("{} is back in the group", PROCESSES[i]);
                 }
                 _ => {}
             }
@@ -390,7 +387,7 @@ pub fn main(args: RunArgs) -> Result<()> {
         }
         if stop.is_set() && !signalled {
             signalled = true;
-            println!("ahc run: interrupted: stopping the group");
+            ahc_log::warn!("interrupted: stopping the group");
             signal_group(pgid, libc::SIGTERM);
         }
         // A death (or a hang, which is ended here) goes by the process's supervision policy.
@@ -418,8 +415,8 @@ pub fn main(args: RunArgs) -> Result<()> {
                     restarts_done += 1;
                     procs[i].restart_at = Some(Instant::now() + Duration::from_secs_f64(wait));
                     heartbeat.grace(i, ahc_rt::now_ns() + (wait * 1e9) as u64 + restart_grace_ns);
-                    println!(
-                        "ahc run: {f}: restarting it in {wait:.2} s (restart {} of {max_restarts}); the others hold their safe state",
+                    ahc_log::warn!(
+                        "{f}: restarting it in {wait:.2} s (restart {} of {max_restarts}); the others hold their safe state",
                         procs[i].restarts
                     );
                 }
@@ -448,7 +445,7 @@ pub fn main(args: RunArgs) -> Result<()> {
         std::thread::sleep(Duration::from_millis(2));
     }
     if let Some(f) = &failure {
-        println!("ahc run: {f}: stopping the group");
+        ahc_log::warn!("{f}: stopping the group");
         // Give the survivors a moment to see the loss and reach their safe state, and the monitor
         // to record it, before they are asked to stop.
         std::thread::sleep(Duration::from_millis(300));
@@ -461,23 +458,26 @@ pub fn main(args: RunArgs) -> Result<()> {
         } else {
             String::new()
         };
-        println!("ahc run: {} {s}{r}", p.name);
+        ahc_log::info!("{} {s}{r}", p.name);
     }
     if restarts_done > 0 {
-        println!("ahc run: {restarts_done} restart(s) during the run");
+        ahc_log::info!("{restarts_done} restart(s) during the run");
     }
     if procs[0].status.is_some_and(|s| !s.success()) {
         // The monitor died: keep what it had flushed (at most a second old), marked incomplete.
         match salvage_record(&out, failure.as_deref().unwrap_or("the monitor failed")) {
-            Ok(msg) => println!("ahc run: {msg}"),
-            Err(e) => println!("ahc run: the record could not be salvaged: {e:#}"),
+            Ok(msg) => ahc_log::info!("{msg}"),
+            Err(e) => ahc_log::warn!("the record could not be salvaged: {e:#}"),
         }
     }
     let summary_path = out.join("summary.json");
     match std::fs::read_to_string(&summary_path) {
-        Ok(text) => print_headline(&text, &out),
-        Err(_) => println!(
-            "ahc run: no summary was written ({} missing)",
+        Ok(text) => {
+            print_headline(&text, &out);
+            crate::report::write_and_say(&out);
+        }
+        Err(_) => ahc_log::warn!(
+            "no summary was written ({} missing)",
             summary_path.display()
         ),
     }
@@ -712,7 +712,7 @@ fn stop_group(pgid: i32, procs: &mut [Proc]) {
 
 fn print_headline(text: &str, out: &Path) {
     let Ok(s) = serde_json::from_str::<ahc_report::SummaryView>(text) else {
-        println!("ahc run: summary.json unreadable");
+        ahc_log::warn!("summary.json unreadable");
         return;
     };
     let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);

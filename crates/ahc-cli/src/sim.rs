@@ -89,13 +89,6 @@ impl SimArgs {
 
 pub fn main(args: SimArgs) -> Result<()> {
     let cfg = config_dir(args.config_dir.as_deref());
-    if args.paper {
-        let out = args
-            .out
-            .clone()
-            .unwrap_or_else(|| PathBuf::from("runs/paper"));
-        return crate::paper::run(&cfg, &args, &out);
-    }
     let case = match run_file(&args.scenario) {
         Some(file) => Case::from_run(&ahc_config::load_run(file, TICK_S)?)?,
         None => Case::load(&cfg, &args, &args.scenario, &args.controller)?,
@@ -109,6 +102,7 @@ pub fn main(args: SimArgs) -> Result<()> {
     });
     let summary = case.run(&out, args.integrator(case.integrator))?;
     print_summary(&summary, &out);
+    crate::report::write_and_say(&out);
     Ok(())
 }
 

@@ -1,5 +1,6 @@
-//! `ahc bench` plumbing on a 1-second run: every part produced a non-empty histogram and
-//! bench.json has every key. No thresholds: figures are for reading, not for asserting.
+//! `ahc bench` plumbing on 2-second parts (two interleaved slice pairs of 1 s): every part
+//! produced a non-empty histogram, each pair a ratio, and bench.json has every key. No
+//! thresholds: figures are for reading, not for asserting.
 
 use std::process::Command;
 
@@ -8,7 +9,7 @@ fn bench_plumbing_one_second() {
     let out = std::env::temp_dir().join(format!("ahc-bench-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let o = Command::new(env!("CARGO_BIN_EXE_ahc"))
-        .args(["bench", "--seconds", "1", "--config"])
+        .args(["bench", "--seconds", "2", "--slices", "2", "--config"])
         .arg(concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/../../config/default.toml"
@@ -30,6 +31,8 @@ fn bench_plumbing_one_second() {
         "4. compute",
         "ratios",
         "targets",
+        "interleaved: 2 pairs of 1.0 s",
+        "pair 2: p99",
     ] {
         assert!(stdout.contains(t), "no {t} in:\n{stdout}");
     }
@@ -44,9 +47,21 @@ fn bench_plumbing_one_second() {
         "ratios",
         "speed",
         "resident_memory_kb",
+        "interleaved",
     ] {
         assert!(!j[k].is_null(), "bench.json lacks {k}");
     }
+    let pairs = j["interleaved"]["pairs_system_over_baseline_p99_p99_9"]
+        .as_array()
+        .unwrap();
+    assert_eq!(pairs.len(), 2);
+    assert!(
+        pairs
+            .iter()
+            .filter_map(|p| p.as_array())
+            .flatten()
+            .all(|r| r.as_f64().is_some_and(|x| x > 0.0))
+    );
     let d = j["distributions"].as_object().unwrap();
     for name in [
         "baseline wake-up lateness",

@@ -207,7 +207,7 @@ fn no_child_outlives_the_launcher() {
         .lines()
         .map_while(Result::ok)
     {
-        if let Some(rest) = l.strip_prefix("ahc run: started ")
+        if let Some((_, rest)) = l.split_once("ahc run: started ")
             && let Some(pid) = rest.split("(pid ").nth(1)
         {
             pids.push(pid.trim_end_matches(')').parse::<i32>().unwrap());

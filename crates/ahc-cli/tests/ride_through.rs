@@ -286,14 +286,21 @@ fn safe_state_episodes_are_counted_by_cause_and_gaps_by_length() {
     assert_eq!(n.bridged_ticks, 5 + 4 * 19);
 }
 
-/// Which process the scheduler runs first when the group wakes from a host freeze.
+/// What the host froze, and in which order the processes ran again.
 #[derive(Clone, Copy, PartialEq, Debug)]
 enum WakeOrder {
-    /// plant-process catches up first: the controller's first sample is fresh.
+    /// The whole VM; plant-process catches up first: the controller's first sample is fresh.
     PlantFirst,
-    /// The controller first: its newest plant sample is from before the freeze (too old: the
-    /// safe state for one tick, then the resume).
+    /// The whole VM; the controller first: its newest plant sample is from before the freeze
+    /// (too old: the safe state for one tick, then the resume).
     ControllerFirst,
+    /// Only plant-process's vCPU: the controller ran on without plant samples (ride-through,
+    /// then its safe state); on waking, plant-process applies to each tick the command that came
+    /// for it, as the drive it stands in for would have.
+    PlantOnly,
+    /// As `PlantOnly`, but the ticks caught up on integrated with the input applied before the
+    /// freeze (what plant-process did before; printed for comparison, not a design).
+    PlantOnlyHeld,
 }
 
 /// 120 s of the sea in which the whole group freezes for `freeze` ticks every 10 s (a host pause
@@ -307,26 +314,28 @@ fn frozen_group(freeze: u64, order: WakeOrder) -> (f64, f64, ahc_task::Accounts)
     let mut ds = rule.state();
     let mut x = plant.equilibrium();
     let mut motion = LoadMotion::new(&plant, &x, 20.0);
+    let mut held = (0.0, false);
     // Each freeze starts at a different phase of the sea's cycle.
     let frozen = |k: u64| freeze > 0 && k >= 20_000 && (k - 20_000) % 10_007 < freeze;
+    let plant_only = matches!(order, WakeOrder::PlantOnly | WakeOrder::PlantOnlyHeld);
     for k in 0..120_000u64 {
         let t = heave.next_tick();
-        let fresh = (!frozen(k)).then(|| {
+        let fresh = (plant_only || !frozen(k)).then(|| {
             let p = match order {
                 WakeOrder::ControllerFirst if k > 0 && frozen(k - 1) => Input::Missing,
+                WakeOrder::PlantOnly | WakeOrder::PlantOnlyHeld if frozen(k) => Input::Missing,
                 _ => plant_in(k, &plant, &x),
             };
             let c = a.tick(k, heave_in(k, &t.measured), p);
             set_point(&c, a.plan(k))
         });
         let d = rule.tick(&mut ds, k, fresh);
-        step_braked(
-            &plant,
-            &mut x,
-            d.valve_a,
-            t.load_acc_mid_m_s2,
-            d.brake.is_some(),
-        );
+        let (valve, brake) = match order {
+            WakeOrder::PlantOnlyHeld if frozen(k) => held,
+            _ => (d.valve_a, d.brake.is_some()),
+        };
+        held = (valve, brake);
+        step_braked(&plant, &mut x, valve, t.load_acc_mid_m_s2, brake);
         motion.add(&plant, &x, &t);
     }
     (motion.rms(), motion.peak, a.counters().accounts)
@@ -344,7 +353,12 @@ fn the_group_comes_back_from_a_host_freeze() {
         peak0 * 1e3
     );
     for freeze in [10, 30, 50, 80, 120] {
-        for order in [WakeOrder::PlantFirst, WakeOrder::ControllerFirst] {
+        for order in [
+            WakeOrder::PlantFirst,
+            WakeOrder::ControllerFirst,
+            WakeOrder::PlantOnly,
+            WakeOrder::PlantOnlyHeld,
+        ] {
             let (rms, peak, acc) = frozen_group(freeze, order);
             println!(
                 "{freeze} ms freeze, {order:?}: rms {:.2} mm peak {:.2} mm, {:?} episodes, gaps {:?}",
@@ -353,6 +367,9 @@ fn the_group_comes_back_from_a_host_freeze() {
                 acc.safe_episodes,
                 acc.stall_lengths
             );
+            if order == WakeOrder::PlantOnlyHeld {
+                continue;
+            }
             // Measured: peaks 16.57-21.32 mm, RMS 3.89-4.42 mm.
             assert!(peak < 1.5 * peak0 && rms < 1.2 * rms0, "{freeze} {order:?}");
             // Ten freezes; each past the ride-through is one stall episode, and a gap.

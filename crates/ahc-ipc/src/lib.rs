@@ -5,8 +5,8 @@
 //! Service names are `<prefix>/<topic>`; two groups with different prefixes never see each other.
 
 use ahc_msg::{
-    CtlRequest, CtlResponse, HeaveSample, PlantSample, Progress, Telemetry, TruthSample,
-    ValveCommand,
+    CtlRequest, CtlResponse, HeaveSample, LiveRow, PlantSample, Progress, Telemetry, TruthSample,
+    ValveCommand, WindowSummary,
 };
 use core::fmt::Debug;
 use iceoryx2::port::publisher::Publisher;
@@ -49,6 +49,18 @@ impl Topic for Telemetry {
     /// monitor.
     const SUBSCRIBERS: usize = 1;
 }
+impl Topic for LiveRow {
+    const NAME: &'static str = "live";
+    /// None the group waits for: `ahc top` and the remote bridge come and go.
+    const SUBSCRIBERS: usize = 0;
+}
+
+impl Topic for WindowSummary {
+    const NAME: &'static str = "window";
+    /// As [`LiveRow`].
+    const SUBSCRIBERS: usize = 0;
+}
+
 impl Topic for Progress {
     const NAME: &'static str = "progress";
     /// mru-feeder (lockstep back-pressure).

@@ -13,7 +13,7 @@ use iceoryx2::prelude::*;
 /// Topic `heave`, from mru-feeder: the heave the controller gets at tick `seq` (the estimate of a
 /// motion reference unit's telegrams, or the truth itself under ideal sensing).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::HeaveSample.v4")]
+#[type_name("ahc::HeaveSample.v5")]
 #[repr(C)]
 pub struct HeaveSample {
     pub seq: u64,
@@ -27,8 +27,9 @@ pub struct HeaveSample {
     pub delay_s: f64,
     /// Time since the newest accepted MRU telegram, s (0 under ideal sensing).
     pub telegram_age_s: f64,
-    /// Telegrams the feeder has dropped so far, all kinds (its log and summary give them by kind).
+    /// Telegrams the feeder has dropped so far, all kinds, and by kind ([`MRU_REJECT_KINDS`]).
     pub rejected: u64,
+    pub rejected_by_kind: [u32; MRU_REJECT_KINDS],
     /// [`Quality`] as u32. `Invalid` must be treated as a missing sample.
     pub quality: u32,
     /// The publishing process (pid): samples from another process after a gap mean a restart.
@@ -187,6 +188,95 @@ impl RtFlags {
 pub struct Progress {
     pub seq: u64,
     pub t_ns: u64,
+}
+
+/// Topic `live`, from monitor (not a real-time process): every [`LIVE_STRIDE`]-th recorded row,
+/// for `ahc top` and the remote bridge. Readers attach to the monitor's topics only, so the
+/// real-time processes never see them.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("ahc::MonitorLive.v1")]
+#[repr(C)]
+pub struct LiveRow {
+    pub seq: u64,
+    /// Tick time, s.
+    pub t_s: f64,
+    /// The ship's true heave (the measured one where the group has no truth), m, up.
+    pub heave_m: f64,
+    /// The heave the controller got, m.
+    pub heave_measured_m: f64,
+    /// Payout, m (down), and the load's position in the earth frame (heave − payout), m.
+    pub payout_m: f64,
+    pub load_m: f64,
+    /// Servo-valve current, A; drum speed, rad/s; rope tension, N.
+    pub valve_a: f64,
+    pub winch_speed_rad_s: f64,
+    pub tension_n: f64,
+    pub active_controller: u32,
+    /// 1 while the controller commands its safe state; the drive's brake (`BrakeCause`, 0: none).
+    pub safe_state: u32,
+    pub brake: u32,
+    /// [`Quality`] of the heave sample, as u32.
+    pub heave_quality: u32,
+}
+
+/// One row in this many goes on `live` (50 Hz).
+pub const LIVE_STRIDE: u64 = 20;
+
+/// Edges of the wake-up lateness histogram of [`WindowSummary`], µs: bin i counts the wake-ups
+/// from edge i to edge i+1 (the last bin: from its edge up).
+pub const LATENESS_BINS_US: [u64; 8] = [0, 10, 20, 50, 100, 200, 500, 1000];
+
+/// Telegram reject kinds carried by number (`ahc_mru::Reject::ALL`, in that order).
+pub const MRU_REJECT_KINDS: usize = 11;
+
+/// Topic `window`, from monitor, once a second: the scores and the group's state, for `ahc top`
+/// and the remote bridge.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("ahc::MonitorWindow.v1")]
+#[repr(C)]
+pub struct WindowSummary {
+    /// The last tick of the second, and its end time, s.
+    pub seq: u64,
+    pub t_end_s: f64,
+    /// ζ (fraction, 1 = perfect) and Δmax, m, over the last 10 s, over the run so far (from the
+    /// evaluation start; NaN before it) and over the active controller's stretch.
+    pub zeta_10s: f64,
+    pub delta_max_10s_m: f64,
+    pub zeta_run: f64,
+    pub delta_max_run_m: f64,
+    pub zeta_segment: f64,
+    pub delta_max_segment_m: f64,
+    /// When the active controller's stretch began, s.
+    pub segment_from_s: f64,
+    /// Controller wake-up lateness over the run, µs: p50, p99, p99.9, max (0 in lockstep).
+    pub lateness_us: [f64; 4],
+    /// Wake-ups by lateness ([`LATENESS_BINS_US`]), over the run.
+    pub lateness_hist: [u64; 8],
+    pub overruns: u64,
+    /// Ticks bridged by the controller and by the drive.
+    pub bridged_ticks: u64,
+    pub drive_bridged_ticks: u64,
+    /// Controller safe-state episodes by cause (`ahc_task::SafeCause`), brake episodes.
+    pub safe_episodes: [u32; 5],
+    pub brake_episodes: u32,
+    pub active_controller: u32,
+    pub safe_state: u32,
+    pub brake: u32,
+    pub heave_quality: u32,
+    /// Time since the newest accepted telegram, s, and telegrams dropped by kind.
+    pub telegram_age_s: f64,
+    pub telegrams_rejected: [u64; MRU_REJECT_KINDS],
+    /// Controller changes so far, and the last one (as [`Telemetry`]).
+    pub changes: u64,
+    pub last_change_tick: u64,
+    pub last_bump_a: f64,
+    pub last_change_from: u32,
+    pub last_change_kind: u32,
+    pub last_requester: u32,
+    pub _pad: u32,
+    /// Rows recorded and given up so far.
+    pub rows_recorded: u64,
+    pub rows_missing: u64,
 }
 
 /// Why an input sample was refused (it is then treated as missing).

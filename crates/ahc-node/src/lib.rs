@@ -74,6 +74,7 @@ pub struct Context {
 impl Context {
     /// Loads and validates everything; no shared memory is touched yet.
     pub fn new(name: &'static str, args: &ProcessArgs) -> Result<Self, NodeError> {
+        ahc_log::init(name);
         if args.print_default_config {
             print!("{}", ahc_config::default_toml(ahc_config::DefaultFile::Run));
             std::process::exit(0);
@@ -162,9 +163,9 @@ impl Context {
             timer_slack_ns: rt.timer_slack_ns,
         });
         for f in &st.failures {
-            self.say(format!(
-                "WARNING: real-time setting not applied: {f}; running anyway, timing will be worse"
-            ));
+            ahc_log::warn!(
+                "real-time setting not applied: {f}; running anyway, timing will be worse"
+            );
         }
         Some(st)
     }
@@ -175,22 +176,17 @@ impl Context {
     /// of hanging. The launcher reports the exit.
     pub fn watchdog(&self, what: &'static str) -> Watchdog {
         let (tx, rx) = std::sync::mpsc::channel::<()>();
-        let name = self.name;
         let timeout = std::time::Duration::from_secs_f64(self.run.connect_timeout_s);
         std::thread::spawn(move || {
             if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(timeout) {
-                eprintln!(
-                    "{name}: {what} did not finish within {:.0} s: iceoryx2 is stuck on a leftover of a killed process; run `ahc clean` (or `ahc doctor`) and start again",
+                ahc_log::error!(
+                    "{what} did not finish within {:.0} s: iceoryx2 is stuck on a leftover of a killed process; run `ahc clean` (or `ahc doctor`) and start again",
                     timeout.as_secs_f64()
                 );
                 std::process::exit(3);
             }
         });
         Watchdog(tx)
-    }
-
-    pub fn say(&self, msg: impl std::fmt::Display) {
-        eprintln!("{}: {msg}", self.name);
     }
 }
 
@@ -353,7 +349,6 @@ impl Episode {
 /// Prints the first five episodes of `e` (polled every 5 ms; one shorter than that may go unseen
 /// here, the monitor's record counts them all) until `done` is set.
 pub fn report_episodes(
-    name: &'static str,
     e: std::sync::Arc<Episode>,
     done: std::sync::Arc<std::sync::atomic::AtomicBool>,
     on: fn(u32) -> &'static str,
@@ -371,8 +366,11 @@ pub fn report_episodes(
                 episodes += u32::from(now);
                 if episodes <= 5 {
                     let t = e.tick.load(Relaxed);
-                    let msg = if now { on(e.cause.load(Relaxed)) } else { off };
-                    eprintln!("{name}: tick {t}: {msg}");
+                    if now {
+                        ahc_log::warn!("tick {t}: {}", on(e.cause.load(Relaxed)));
+                    } else {
+                        ahc_log::info!("tick {t}: {off}");
+                    }
                 }
             }
             std::thread::sleep(std::time::Duration::from_millis(5));

@@ -196,6 +196,11 @@ impl Recorder {
         self.rows += 1;
     }
 
+    /// ζ and Δmax against the truth over the rows pushed so far (the live view's "run").
+    pub fn so_far(&self) -> Compensation {
+        self.truth.finish()
+    }
+
     /// The figures over the rows pushed, with the plant's energy integrals at the end.
     pub fn finish(&self, energy: Energy, ticks: u64) -> Summary {
         let step = match (&self.step_trace, self.step_at_s) {
@@ -316,6 +321,13 @@ impl Segments {
         if let Some(s) = self.list.last_mut() {
             s.2.push(row.t_s, row.heave_m, row.load_m);
         }
+    }
+
+    /// The stretch under way: its start, s, and its score so far.
+    pub fn current(&self, tick_s: f64) -> Option<(f64, Compensation)> {
+        self.list
+            .last()
+            .map(|(k, _, acc)| (*k as f64 * tick_s, acc.finish()))
     }
 
     /// The scores, the last stretch ending at tick `end`.

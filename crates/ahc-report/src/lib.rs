@@ -1,7 +1,9 @@
 //! Writing a run folder: `trace.csv` (1 kHz, header row, SI), `summary.json`, `plot.svg`.
 //! Files are written to a temporary name and renamed, so a folder never holds a half-written file.
 
+pub mod hdr;
 pub mod heatmap;
+pub mod page;
 pub mod svg;
 
 /// The plot of a run in the style of the paper's Fig. 8: the true heave (and the heave the
@@ -65,9 +67,13 @@ pub enum ReportError {
         #[source]
         source: std::io::Error,
     },
+    /// A file of the run folder that is not what its name says (a `.hdr`, `trace.csv`,
+    /// `summary.json`).
+    #[error("{path}: {why}")]
+    Decode { path: PathBuf, why: String },
 }
 
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
+pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
     move |source| ReportError::Io {
         path: path.to_path_buf(),
         source,

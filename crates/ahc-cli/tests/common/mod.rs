@@ -181,7 +181,8 @@ pub fn signal_at(
     loop {
         match rx.recv_timeout(Duration::from_millis(1)) {
             Ok(l) => {
-                if let Some(rest) = l.strip_prefix(&format!("ahc run: started {victim} (pid ")) {
+                // (The launcher's log line: time, level, then "ahc run: started …".)
+                if let Some((_, rest)) = l.split_once(&format!("ahc run: started {victim} (pid ")) {
                     pid = rest.trim_end_matches(')').parse().ok();
                     started = Some(Instant::now());
                 }

@@ -1,0 +1,127 @@
+//! `ahc top`: a live terminal view of a running group (ratatui over crossterm). It reads only
+//! the monitor's `live` and `window` topics (the monitor is not real-time; the real-time
+//! processes never see this reader), asks rt-controller for the bank once, and switches
+//! controllers through the same request-response as `ahc ctl`, after a confirmation.
+//!
+//! Refresh: every [`FRAME`] (12.5 Hz), or at once on a key.
+
+mod model;
+mod view;
+
+use crate::ctl;
+use ahc_ipc::{Group, Sub, next};
+use ahc_msg::{CtlOp, CtlRequest, LiveRow, WindowSummary};
+use anyhow::{Context, Result};
+use model::{Action, Key, Model};
+use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind, KeyModifiers};
+use std::time::{Duration, Instant};
+
+/// One screen refresh in this long at most.
+const FRAME: Duration = Duration::from_millis(80);
+/// Without a window for this long, the view says the group seems gone.
+const SILENT: Duration = Duration::from_secs(3);
+
+#[derive(clap::Args)]
+pub struct TopArgs {
+    /// The group's prefix (default: the one running group).
+    #[arg(long)]
+    pub prefix: Option<String>,
+}
+
+pub fn main(args: TopArgs) -> Result<()> {
+    let prefix = ctl::resolve_prefix(args.prefix)?;
+    let names = model::bank_names(
+        ctl::request(&prefix, CtlRequest::new(CtlOp::List, "", 0.0))?
+            .iter()
+            .map(|r| r.text()),
+    );
+    let group = Group::join(&prefix, &format!("ahc-top-{}", std::process::id()))?;
+    let (live_svc, window_svc) = (
+        group.service::<LiveRow>()?,
+        group.service::<WindowSummary>()?,
+    );
+    let live = group.subscriber(&live_svc)?;
+    let window = group.subscriber(&window_svc)?;
+    let mut model = Model::new(prefix, names);
+    let mut terminal = ratatui::try_init().context("setting up the terminal")?;
+    let result = run(&mut terminal, &mut model, &live, &window);
+    // The terminal is restored on every way out, an error included (ratatui's panic hook
+    // restores it on a panic).
+    ratatui::restore();
+    result
+}
+
+/// The refresh loop until `q` or Ctrl-C.
+fn run(
+    terminal: &mut ratatui::DefaultTerminal,
+    model: &mut Model,
+    live: &Sub<LiveRow>,
+    window: &Sub<WindowSummary>,
+) -> Result<()> {
+    let mut last_window = Instant::now();
+    let mut frames = (Instant::now(), 0u32);
+    loop {
+        while let Some(r) = next(live) {
+            model.push_row(r);
+        }
+        while let Some(w) = next(window) {
+            model.push_window(w);
+            last_window = Instant::now();
+        }
+        if last_window.elapsed() > SILENT {
+            model.reply = Some((
+                false,
+                format!(
+                    "no window from the group for {:.0} s: is it still running?",
+                    last_window.elapsed().as_secs_f64()
+                ),
+            ));
+        }
+        terminal.draw(|f| view::draw(f, model))?;
+        frames.1 += 1;
+        if frames.0.elapsed() >= Duration::from_secs(1) {
+            model.refresh_hz = f64::from(frames.1) / frames.0.elapsed().as_secs_f64();
+            frames = (Instant::now(), 0);
+        }
+        if event::poll(FRAME)?
+            && let Some(k) = key(&event::read()?)
+        {
+            match model.key(k) {
+                Action::Quit => return Ok(()),
+                Action::Switch(name) => switch(model, &name),
+                Action::None => {}
+            }
+        }
+    }
+}
+
+/// The model's key for a terminal event (key presses only; a resize just redraws).
+fn key(e: &Event) -> Option<Key> {
+    let Event::Key(k) = e else { return None };
+    if k.kind != KeyEventKind::Press {
+        return None;
+    }
+    match k.code {
+        KeyCode::Char('c') if k.modifiers.contains(KeyModifiers::CONTROL) => Some(Key::CtrlC),
+        KeyCode::Char(c) => Some(Key::Char(c)),
+        KeyCode::Enter => Some(Key::Enter),
+        KeyCode::Esc => Some(Key::Esc),
+        _ => None,
+    }
+}
+
+/// Asks the group to switch to `name`; its reply (or why there is none) goes on screen.
+fn switch(model: &mut Model, name: &str) {
+    let req = CtlRequest::new(CtlOp::Switch, name, 0.0);
+    model.reply = Some(match ctl::request(&model.prefix, req) {
+        Ok(replies) => (
+            replies.iter().all(|r| r.accepted == 1),
+            replies
+                .iter()
+                .map(|r| r.text())
+                .collect::<Vec<_>>()
+                .join(" "),
+        ),
+        Err(e) => (false, format!("{e:#}")),
+    });
+}

@@ -1,0 +1,531 @@
+//! `report.html`: one self-contained page of a run folder (`ahc report RUN_DIR`; `ahc sim` and
+//! `ahc run` write it too). Everything is inline (SVG charts, CSS; no script, no network): it
+//! can be mailed from a vessel and opened anywhere.
+//!
+//! What it shows, from the folder's own files:
+//! - `summary.json`: the headline figures, the controller segments and changes, the
+//!   ride-through accounts, the rest of its scalars in one table;
+//! - `trace.csv`: heave (true and measured), payout and load against time; the load's error;
+//!   valve current; pressure; winch speed with its set-point (each decimated to 2 000 bins by
+//!   min/max, so a peak survives);
+//! - `<metric>.hdr` (realtime runs): the timing percentile plot and a histogram per metric.
+
+use crate::svg::{Chart, Series, decimate};
+use crate::{ReportError, hdr};
+use serde_json::Value;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+/// The timing metrics the monitor writes, in the order shown.
+const METRICS: [&str; 6] = [
+    "wake_lateness",
+    "period",
+    "compute",
+    "sensor_to_actuator",
+    "heave_age",
+    "plant_age",
+];
+/// Bins per curve.
+const BINS: usize = 2000;
+/// Edges of the page's timing histograms, µs.
+const HIST_EDGES_US: [f64; 10] = [
+    0.0, 1.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 5000.0,
+];
+
+/// `trace.csv`'s columns, by name.
+struct Trace {
+    names: Vec<String>,
+    cols: Vec<Vec<f64>>,
+}
+
+impl Trace {
+    fn read(path: &Path) -> Result<Self, ReportError> {
+        let text = std::fs::read_to_string(path).map_err(crate::io(path))?;
+        let bad = |why: String| ReportError::Decode {
+            path: path.to_path_buf(),
+            why,
+        };
+        let mut lines = text.lines();
+        let names: Vec<String> = lines
+            .next()
+            .ok_or_else(|| bad("empty".into()))?
+            .split(',')
+            .map(str::to_string)
+            .collect();
+        let mut cols = vec![Vec::new(); names.len()];
+        for (i, line) in lines.enumerate() {
+            for (c, v) in cols.iter_mut().zip(line.split(',')) {
+                c.push(
+                    v.parse()
+                        .map_err(|e| bad(format!("row {}: {v}: {e}", i + 1)))?,
+                );
+            }
+        }
+        Ok(Self { names, cols })
+    }
+
+    /// (t, scale · column) of a column, if the trace has it.
+    fn points(&self, name: &str, scale: f64) -> Option<Vec<(f64, f64)>> {
+        let t = &self.cols[self.names.iter().position(|n| n == "t_s")?];
+        let c = &self.cols[self.names.iter().position(|n| n == name)?];
+        Some(t.iter().zip(c).map(|(&t, &v)| (t, scale * v)).collect())
+    }
+}
+
+/// Writes `report.html` into the run folder `dir` and returns its path.
+pub fn write_report(dir: &Path) -> Result<PathBuf, ReportError> {
+    let html = report_html(dir)?;
+    let path = dir.join("report.html");
+    crate::write_atomic(&path, html.as_bytes())?;
+    Ok(path)
+}
+
+/// The page of the run folder `dir`.
+pub fn report_html(dir: &Path) -> Result<String, ReportError> {
+    let sp = dir.join("summary.json");
+    let text = std::fs::read_to_string(&sp).map_err(crate::io(&sp))?;
+    let summary: Value = serde_json::from_str(&text).map_err(|e| ReportError::Decode {
+        path: sp.clone(),
+        why: e.to_string(),
+    })?;
+    let trace = Trace::read(&dir.join("trace.csv"))?;
+    let markers = markers(&summary);
+    let mut body = String::new();
+    body += &headline(&summary);
+    for chart in trace_charts(&trace, &summary, &markers) {
+        let _ = writeln!(body, "<figure>{chart}</figure>");
+    }
+    body += &segments_table(&summary);
+    body += &events_table(&summary);
+    body += &ride_through_table(&summary);
+    body += &timing_section(dir)?;
+    body += &scalars_table(&summary);
+    let title = format!(
+        "{} — {}",
+        summary["scenario"].as_str().unwrap_or("run"),
+        summary["controller"].as_str().unwrap_or("?")
+    );
+    Ok(format!(
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n<style>{CSS}</style>\n</head>\n<body>\n<h1>{}</h1>\n<p class=\"folder\">{}</p>\n{body}</body>\n</html>\n",
+        esc(&title),
+        esc(&title),
+        esc(&dir.display().to_string())
+    ))
+}
+
+const CSS: &str = "body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}\
+table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:2px 8px;text-align:left}\
+th{background:#f3f3f3}td.n{text-align:right;font-variant-numeric:tabular-nums}\
+figure{margin:1em 0}svg{max-width:100%;height:auto}.folder{color:#777}.big{font-size:1.4em}";
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The controller changes and the first safe state and brake, as chart markers (t, label).
+fn markers(s: &Value) -> Vec<(f64, String)> {
+    let tick_s = 1e-3;
+    let mut m: Vec<(f64, String)> = s["group"]["events"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|e| {
+            Some((
+                e["t_s"].as_f64()?,
+                format!("{} → {}", e["kind"].as_str()?, e["to"].as_str()?),
+            ))
+        })
+        .collect();
+    for (key, label) in [
+        ("controller_safe_state_tick", "safe state"),
+        ("plant_brake_tick", "brake"),
+    ] {
+        if let Some(k) = s["group"][key].as_f64() {
+            m.push((k * tick_s, label.into()));
+        }
+    }
+    m
+}
+
+fn headline(s: &Value) -> String {
+    let pct = |v: &Value| {
+        v.as_f64()
+            .map_or("—".into(), |z| format!("{:.2} %", 100.0 * z))
+    };
+    let mm = |v: &Value| {
+        v.as_f64()
+            .map_or("—".into(), |d| format!("{:.1} mm", 1e3 * d))
+    };
+    let mut out = format!(
+        "<p class=\"big\">ζ = {} &nbsp; Δmax = {} &nbsp; (against the measured heave: ζ = {}, Δmax = {})</p>\n",
+        pct(&s["zeta"]),
+        mm(&s["delta_max_m"]),
+        pct(&s["zeta_measured"]),
+        mm(&s["delta_max_measured_m"])
+    );
+    let _ = writeln!(
+        out,
+        "<p>{} s of <b>{}</b> under <b>{}</b>, scored from {} s{}.</p>",
+        s["duration_s"],
+        esc(s["scenario"].as_str().unwrap_or("?")),
+        esc(s["controller"].as_str().unwrap_or("?")),
+        s["eval_start_s"],
+        s["group"]["mode"]
+            .as_str()
+            .map_or(String::from(", ahc sim"), |m| format!(", ahc run ({m})"))
+    );
+    out
+}
+
+/// The trace's charts: positions, the load's error, valve current, pressure, winch speed.
+fn trace_charts(t: &Trace, s: &Value, markers: &[(f64, String)]) -> Vec<String> {
+    let series =
+        |label: &'static str, color: &'static str, dashed, pts: Option<Vec<(f64, f64)>>| {
+            pts.map(|p| Series {
+                label,
+                color,
+                dashed,
+                points: decimate(&p, BINS),
+            })
+        };
+    let measured_apart = match (t.points("heave_m", 1.0), t.points("heave_measured_m", 1.0)) {
+        (Some(a), Some(b)) => a.iter().zip(&b).any(|(x, y)| (x.1 - y.1).abs() > 1e-9),
+        _ => false,
+    };
+    let measured_load = measured_apart
+        .then(|| -> Option<Vec<(f64, f64)>> {
+            let (h, p) = (
+                t.points("heave_measured_m", 1e3)?,
+                t.points("payout_m", 1e3)?,
+            );
+            Some(h.iter().zip(&p).map(|(a, b)| (a.0, a.1 - b.1)).collect())
+        })
+        .flatten();
+    let truth = s["truth_known"].as_bool().unwrap_or(true);
+    let charts: Vec<(&str, &str, Vec<Option<Series>>)> = vec![
+        (
+            "heave, payout and load against time",
+            "position (m), up",
+            vec![
+                series(
+                    if truth {
+                        "ship heave (true)"
+                    } else {
+                        "heave (measured; no truth)"
+                    },
+                    "black",
+                    false,
+                    t.points("heave_m", 1.0),
+                ),
+                series(
+                    "heave the controller got",
+                    "#7f7f7f",
+                    true,
+                    measured_apart
+                        .then(|| t.points("heave_measured_m", 1.0))
+                        .flatten(),
+                ),
+                series(
+                    "compensation (payout)",
+                    "#1f6fd1",
+                    false,
+                    t.points("payout_m", 1.0),
+                ),
+                series("load position", "#d62728", true, t.points("load_m", 1.0)),
+            ],
+        ),
+        (
+            "load error (the load's position in the earth frame)",
+            "mm",
+            vec![
+                series(
+                    "against the true heave",
+                    "#d62728",
+                    false,
+                    t.points("load_m", 1e3),
+                ),
+                series("against the measured heave", "#7f7f7f", true, measured_load),
+            ],
+        ),
+        (
+            "servo-valve current",
+            "A",
+            vec![series(
+                "valve current",
+                "#2ca02c",
+                false,
+                t.points("valve_a", 1.0),
+            )],
+        ),
+        (
+            "system pressure",
+            "MPa",
+            vec![series(
+                "pressure",
+                "#9467bd",
+                false,
+                t.points("pressure_pa", 1e-6),
+            )],
+        ),
+        (
+            "winch speed",
+            "rad/s, hauling in",
+            vec![
+                series(
+                    "winch speed",
+                    "#1f6fd1",
+                    false,
+                    t.points("winch_speed_rad_s", 1.0),
+                ),
+                series(
+                    "set-point",
+                    "#ff7f0e",
+                    true,
+                    t.points("winch_speed_ref_rad_s", 1.0),
+                ),
+            ],
+        ),
+    ];
+    charts
+        .into_iter()
+        .map(|(title, y_label, series)| {
+            Chart {
+                title,
+                x_label: "time (s)",
+                y_label,
+                series: series.into_iter().flatten().collect(),
+                log_x: false,
+                log_y: false,
+                widen_earlier: false,
+                markers: markers.to_vec(),
+            }
+            .render()
+        })
+        .collect()
+}
+
+/// A table of `rows` under `headers` (cells already escaped; numbers right-aligned).
+fn table(caption: &str, headers: &[&str], rows: &[Vec<String>]) -> String {
+    let mut out = format!("<h2>{}</h2>\n<table>\n<tr>", esc(caption));
+    for h in headers {
+        let _ = write!(out, "<th>{}</th>", esc(h));
+    }
+    out += "</tr>\n";
+    for r in rows {
+        out += "<tr>";
+        for c in r {
+            let class = if c.parse::<f64>().is_ok() {
+                " class=\"n\""
+            } else {
+                ""
+            };
+            let _ = write!(out, "<td{class}>{c}</td>");
+        }
+        out += "</tr>\n";
+    }
+    out + "</table>\n"
+}
+
+fn num(v: &Value, scale: f64, decimals: usize) -> String {
+    v.as_f64()
+        .map_or("—".into(), |x| format!("{:.*}", decimals, scale * x))
+}
+
+fn segments_table(s: &Value) -> String {
+    let Some(segs) = s["group"]["segments"].as_array() else {
+        return String::new();
+    };
+    let rows: Vec<Vec<String>> = segs
+        .iter()
+        .map(|g| {
+            vec![
+                esc(g["controller"].as_str().unwrap_or("?")),
+                num(&g["from_s"], 1.0, 3),
+                num(&g["to_s"], 1.0, 3),
+                num(&g["zeta"], 100.0, 2),
+                num(&g["delta_max_m"], 1e3, 1),
+            ]
+        })
+        .collect();
+    table(
+        "controller segments",
+        &["controller", "from (s)", "to (s)", "ζ (%)", "Δmax (mm)"],
+        &rows,
+    )
+}
+
+fn events_table(s: &Value) -> String {
+    let Some(ev) = s["group"]["events"].as_array().filter(|e| !e.is_empty()) else {
+        return String::new();
+    };
+    let rows: Vec<Vec<String>> = ev
+        .iter()
+        .map(|e| {
+            let text = |k: &str| esc(e[k].as_str().unwrap_or("?"));
+            vec![
+                num(&e["t_s"], 1.0, 3),
+                text("kind"),
+                text("from"),
+                text("to"),
+                text("requester"),
+                e["valve_bump_a"]
+                    .as_f64()
+                    .map_or("—".into(), |b| format!("{b:.2e}")),
+            ]
+        })
+        .collect();
+    table(
+        "controller changes",
+        &["t (s)", "kind", "from", "to", "requester", "valve bump (A)"],
+        &rows,
+    )
+}
+
+fn ride_through_table(s: &Value) -> String {
+    let r = &s["group"]["ride_through"];
+    if r.is_null() {
+        return String::new();
+    }
+    let mut rows = Vec::new();
+    for (who, v) in r["bridged_ticks"].as_object().into_iter().flatten() {
+        rows.push(vec![
+            format!("ticks bridged by {}", esc(who)),
+            v.to_string(),
+        ]);
+    }
+    for (key, what) in [
+        (
+            "controller_safe_state_episodes_by_cause",
+            "controller safe-state episodes",
+        ),
+        ("plant_brake_episodes_by_cause", "brake episodes"),
+    ] {
+        for (cause, v) in r[key].as_object().into_iter().flatten() {
+            rows.push(vec![format!("{what}: {}", esc(cause)), v.to_string()]);
+        }
+    }
+    for b in r["stall_lengths"].as_array().into_iter().flatten() {
+        let to = b["to_ticks"]
+            .as_u64()
+            .map_or("…".into(), |t| (t - 1).to_string());
+        rows.push(vec![
+            format!("gaps of {}-{to} ticks", b["from_ticks"]),
+            b["count"].to_string(),
+        ]);
+    }
+    table("ride-through and safety", &["what", "count"], &rows)
+}
+
+/// The percentile plot of the timing metrics and their histograms (realtime runs: the `.hdr`
+/// files; none in a simulation).
+fn timing_section(dir: &Path) -> Result<String, ReportError> {
+    let mut hists = Vec::new();
+    for m in METRICS {
+        let p = dir.join(format!("{m}.hdr"));
+        if p.exists() {
+            hists.push((m, hdr::read_hdr(&p)?));
+        }
+    }
+    if hists.is_empty() {
+        return Ok(String::new());
+    }
+    let colors = [
+        "#1f6fd1", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#7f7f7f",
+    ];
+    let chart = Chart {
+        title: "timing by percentile (x: 1/(1-percentile): 100 = p99, 1000 = p99.9)",
+        x_label: "1 / (1 - percentile)",
+        y_label: "µs (log)",
+        series: hists
+            .iter()
+            .enumerate()
+            .map(|(i, (m, h))| Series {
+                label: m,
+                color: colors[i % colors.len()],
+                dashed: i >= 3,
+                points: hdr::percentile_points(h),
+            })
+            .collect(),
+        log_x: true,
+        log_y: true,
+        widen_earlier: false,
+        markers: vec![],
+    }
+    .render();
+    let mut headers = vec!["metric".to_string()];
+    for w in HIST_EDGES_US.windows(2) {
+        headers.push(format!("{}-{} µs", w[0], w[1]));
+    }
+    headers.push(format!("≥ {} µs", HIST_EDGES_US[HIST_EDGES_US.len() - 1]));
+    let rows: Vec<Vec<String>> = hists
+        .iter()
+        .map(|(m, h)| {
+            let mut r = vec![m.to_string()];
+            for (i, lo) in HIST_EDGES_US.iter().enumerate() {
+                let lo_ns = (lo * 1000.0) as u64;
+                let hi_ns = HIST_EDGES_US
+                    .get(i + 1)
+                    .map_or(u64::MAX, |hi| (hi * 1000.0) as u64 - 1);
+                r.push(h.count_between(lo_ns, hi_ns).to_string());
+            }
+            r
+        })
+        .collect();
+    let header_refs: Vec<&str> = headers.iter().map(String::as_str).collect();
+    Ok(format!(
+        "<h2>timing</h2>\n<figure>{chart}</figure>\n{}",
+        table("timing histograms (counts)", &header_refs, &rows)
+    ))
+}
+
+/// Every scalar of `summary.json` (nested ones by their path), for what the sections above do
+/// not show.
+fn scalars_table(s: &Value) -> String {
+    let mut rows = Vec::new();
+    flatten("", s, &mut rows);
+    table("summary.json", &["key", "value"], &rows)
+}
+
+fn flatten(prefix: &str, v: &Value, out: &mut Vec<Vec<String>>) {
+    match v {
+        Value::Object(m) => {
+            for (k, v) in m {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                // The lists have their own sections (or are too long for a table).
+                if !matches!(
+                    k.as_str(),
+                    "windows" | "events" | "segments" | "ride_through"
+                ) {
+                    flatten(&key, v, out);
+                }
+            }
+        }
+        Value::Array(a) if a.len() > 8 => {
+            out.push(vec![esc(prefix), format!("({} entries)", a.len())]);
+        }
+        other => out.push(vec![esc(prefix), esc(&other.to_string())]),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_scalars_are_flattened_by_path_and_lists_left_to_their_sections() {
+        let v: Value = serde_json::json!({"a": 1, "b": {"c": "x<y", "windows": [1, 2]}, "d": [1, 2, 3, 4, 5, 6, 7, 8, 9]});
+        let mut rows = Vec::new();
+        flatten("", &v, &mut rows);
+        let keys: Vec<&str> = rows.iter().map(|r| r[0].as_str()).collect();
+        assert_eq!(keys, ["a", "b.c", "d"]);
+        assert_eq!(rows[1][1], "&quot;x&lt;y&quot;");
+        assert_eq!(rows[2][1], "(9 entries)");
+    }
+}
