@@ -182,6 +182,8 @@ pub struct GroupRecord {
     names: Vec<String>,
     last_tel: Option<Telemetry>,
     realtime: bool,
+    /// `WindowSummary::controller_core`.
+    controller_core: i32,
 }
 
 impl GroupRecord {
@@ -214,6 +216,11 @@ impl GroupRecord {
             names,
             last_tel: None,
             realtime: ctx.mode == Mode::Realtime,
+            controller_core: run
+                .controller_rt
+                .core
+                .and_then(|c| i32::try_from(c).ok())
+                .unwrap_or(-1),
         })
     }
 
@@ -316,7 +323,7 @@ impl GroupRecord {
             last_change_from: tel.last_change_from,
             last_change_kind: tel.last_change_kind,
             last_requester: tel.last_requester,
-            _pad: 0,
+            controller_core: self.controller_core,
             rows_recorded: rows.0,
             rows_missing: rows.1,
         }

@@ -550,12 +550,11 @@ impl Heartbeat {
             let finished = seq + 100 >= self.ticks;
             if procs[i].status.is_none() && !finished && now > t + self.timeout_ns {
                 let pid = procs[i].child.id();
-                let state = std::fs::read_to_string(format!("/proc/{pid}/stat"))
-                    .ok()
-                    .and_then(|s| {
-                        s.rsplit_once(')')
-                            .and_then(|(_, r)| r.split_whitespace().next().map(str::to_string))
-                    })
+                let code = proc_state(pid);
+                if !is_hung(now, t, self.timeout_ns, code.as_deref()) {
+                    continue;
+                }
+                let state = code
                     .map(|c| match c.as_str() {
                         "T" | "t" => "stopped by a signal".to_string(),
                         "D" => "in uninterruptible sleep".into(),
@@ -575,6 +574,30 @@ impl Heartbeat {
         }
         None
     }
+}
+
+/// How much longer than the heartbeat timeout a process waiting on the disk (uninterruptible
+/// sleep) may stay silent before it counts as hung, ns. Its peers ride through or take their
+/// safe state meanwhile, as for any silent peer.
+const IO_WAIT_GRACE_NS: u64 = 10_000_000_000;
+
+/// Whether a process silent since `t` (ns) is hung at `now`, given its state letter: waiting on
+/// the disk is not being hung. An hour's soak lost the whole group to a 0.5 s disk stall of the
+/// monitor writing its record (and the record is not safety).
+fn is_hung(now: u64, t: u64, timeout_ns: u64, state: Option<&str>) -> bool {
+    let grace = if state == Some("D") {
+        IO_WAIT_GRACE_NS
+    } else {
+        0
+    };
+    now > t + timeout_ns + grace
+}
+
+/// The state letter of process `pid` (`/proc/<pid>/stat`: R, S, D, T, …).
+fn proc_state(pid: u32) -> Option<String> {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    let (_, rest) = s.rsplit_once(')')?;
+    rest.split_whitespace().next().map(str::to_string)
 }
 
 /// After the monitor's death: `trace.csv.tmp` (whole rows, flushed every second) becomes
@@ -769,5 +792,23 @@ fn print_headline(text: &str, out: &Path) {
             tick(g.controller_safe_state_tick),
             tick(g.plant_brake_tick)
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_process_waiting_on_the_disk_gets_longer_before_it_counts_as_hung() {
+        let (t, timeout) = (1_000_000_000, 500_000_000);
+        let after = |s: f64| t + (s * 1e9) as u64;
+        assert!(!is_hung(after(0.4), t, timeout, Some("S")));
+        assert!(is_hung(after(0.6), t, timeout, Some("S")));
+        assert!(is_hung(after(0.6), t, timeout, Some("T")));
+        assert!(is_hung(after(0.6), t, timeout, None));
+        assert!(!is_hung(after(0.6), t, timeout, Some("D")));
+        assert!(!is_hung(after(10.4), t, timeout, Some("D")));
+        assert!(is_hung(after(10.6), t, timeout, Some("D")));
     }
 }

@@ -90,6 +90,12 @@ impl SimArgs {
 pub fn main(args: SimArgs) -> Result<()> {
     let cfg = config_dir(args.config_dir.as_deref());
     let case = match run_file(&args.scenario) {
+        // A run file's duration is its own key (it also sizes the group's run); `--duration`
+        // was silently ignored here before.
+        Some(file) if args.duration.is_some() => bail!(
+            "--duration: {} sets its own duration_s; change it there (or give a scenario name)",
+            file.display()
+        ),
         Some(file) => Case::from_run(&ahc_config::load_run(file, TICK_S)?)?,
         None => Case::load(&cfg, &args, &args.scenario, &args.controller)?,
     };

@@ -398,6 +398,22 @@ fn duration_is_applied_before_the_record_is_checked() {
     assert!(!alone.status.success());
     let o = run(&["--duration", "50"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // A run file has its own duration_s: `--duration` is refused, not ignored (it was ignored).
+    let o = ahc()
+        .arg("sim")
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../config/default.toml"
+        ))
+        .args(["--duration", "5", "-o"])
+        .arg(dir.join("out-run"))
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && said.contains("sets its own duration_s"),
+        "{said}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

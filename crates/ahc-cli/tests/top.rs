@@ -138,6 +138,11 @@ fn ahc_top_shows_a_running_group_and_switches_its_controller() {
     let s = top.wait_for("(operator)");
     assert!(s.contains("4 pid-overshoot (active)"), "{s}");
     assert!(s.contains("switch adrc → pid-overshoot (operator)"), "{s}");
+    // Scores per controller stretch: the one that ended, the one under way.
+    assert!(
+        s.contains("adrc from 0 s") && s.contains("pid-overshoot since"),
+        "{s}"
+    );
     // The refresh rate it measures itself.
     let hz: f64 = s
         .split("refresh ")

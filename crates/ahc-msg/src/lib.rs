@@ -232,7 +232,7 @@ pub const MRU_REJECT_KINDS: usize = 11;
 /// Topic `window`, from monitor, once a second: the scores and the group's state, for `ahc top`
 /// and the remote bridge.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::MonitorWindow.v1")]
+#[type_name("ahc::MonitorWindow.v2")]
 #[repr(C)]
 pub struct WindowSummary {
     /// The last tick of the second, and its end time, s.
@@ -273,7 +273,8 @@ pub struct WindowSummary {
     pub last_change_from: u32,
     pub last_change_kind: u32,
     pub last_requester: u32,
-    pub _pad: u32,
+    /// The core the controller's loop is pinned to (-1: none), for readers to keep off it.
+    pub controller_core: i32,
     /// Rows recorded and given up so far.
     pub rows_recorded: u64,
     pub rows_missing: u64,

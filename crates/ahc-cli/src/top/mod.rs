@@ -65,6 +65,11 @@ fn run(
             model.push_row(r);
         }
         while let Some(w) = next(window) {
+            if model.window.is_none()
+                && let Err(e) = keep_off(w.controller_core)
+            {
+                model.reply = Some((false, e));
+            }
             model.push_window(w);
             last_window = Instant::now();
         }
@@ -93,6 +98,14 @@ fn run(
             }
         }
     }
+}
+
+/// Moves this process off the controller's core (`core` < 0: it has none), so that its drawing
+/// never shares a CPU with the 1 kHz loop. A failure is shown on screen, not fatal (a log line
+/// would land in the middle of the view).
+fn keep_off(core: i32) -> Result<(), String> {
+    ahc_rt::demote_current_thread(usize::try_from(core).ok())
+        .map_err(|e| format!("could not move off the controller's core: {e}"))
 }
 
 /// The model's key for a terminal event (key presses only; a resize just redraws).

@@ -45,6 +45,9 @@ pub struct Model {
     pub window: Option<WindowSummary>,
     /// Controller changes seen, newest last, as lines.
     pub events: VecDeque<String>,
+    /// The controller stretches that ended, newest last: controller, from s, ζ, Δmax m (their
+    /// scores as the last window before the change had them).
+    pub segments: VecDeque<(String, f64, f64, f64)>,
     changes_seen: u64,
     pub prompt: Prompt,
     /// The group's reply to the last request: accepted, text.
@@ -61,6 +64,7 @@ impl Model {
             rows: VecDeque::with_capacity((SPAN_S * 60.0) as usize),
             window: None,
             events: VecDeque::with_capacity(EVENTS + 1),
+            segments: VecDeque::with_capacity(EVENTS + 1),
             changes_seen: 0,
             prompt: Prompt::None,
             reply: None,
@@ -84,6 +88,17 @@ impl Model {
     pub fn push_window(&mut self, w: WindowSummary) {
         if w.changes > self.changes_seen {
             self.changes_seen = w.changes;
+            if let Some(prev) = self.window {
+                self.segments.push_back((
+                    self.name(prev.active_controller),
+                    prev.segment_from_s,
+                    prev.zeta_segment,
+                    prev.delta_max_segment_m,
+                ));
+                if self.segments.len() > EVENTS {
+                    self.segments.pop_front();
+                }
+            }
             let kind = if w.last_change_kind == ChangeKind::Retune as u32 {
                 format!("retune of {}", self.name(w.last_change_from))
             } else {
@@ -267,9 +282,17 @@ mod tests {
             last_change_kind: ChangeKind::Switch as u32,
             ..Default::default()
         };
+        m.push_window(WindowSummary {
+            zeta_segment: 0.97,
+            segment_from_s: 0.0,
+            ..Default::default()
+        });
         m.push_window(w);
         m.push_window(w);
         assert_eq!(m.events.len(), 1);
+        // The stretch that ended, with the score it had before the change.
+        assert_eq!(m.segments.len(), 1);
+        assert_eq!((m.segments[0].0.as_str(), m.segments[0].2), ("adrc", 0.97));
         assert!(
             m.events[0].contains("switch adrc → pid (operator)"),
             "{:?}",

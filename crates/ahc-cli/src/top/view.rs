@@ -141,7 +141,7 @@ fn y_axis(b: [f64; 2], decimals: usize) -> Axis<'static> {
 /// Scores, timing, ride-through and safety, the MRU.
 fn draw_figures(f: &mut Frame, m: &Model, area: Rect) {
     let [scores, timing, hist, safety] = Layout::vertical([
-        Constraint::Length(6),
+        Constraint::Length(8),
         Constraint::Length(4),
         Constraint::Min(6),
         Constraint::Length(8),
@@ -185,19 +185,25 @@ fn score_lines(m: &Model, w: &WindowSummary) -> Vec<Line<'static>> {
         Line::from(format!("{what:<28} ζ {z:>8}  Δmax {d:>8}"))
     };
     let active = m.active().map_or("?".into(), |i| m.name(i as u32));
-    vec![
+    let mut lines = vec![
         row("last 10 s".into(), w.zeta_10s, w.delta_max_10s_m),
         row("run".into(), w.zeta_run, w.delta_max_run_m),
-        row(
-            format!("{active} since {:.0} s", w.segment_from_s),
-            w.zeta_segment,
-            w.delta_max_segment_m,
-        ),
-        Line::from(format!(
-            "rows {} recorded, {} missing",
-            w.rows_recorded, w.rows_missing
-        )),
-    ]
+    ];
+    // The stretches that ended (the last two), then the one under way.
+    let ended = m.segments.len().saturating_sub(2);
+    for (name, from, zeta, dmax) in m.segments.iter().skip(ended) {
+        lines.push(row(format!("{name} from {from:.0} s"), *zeta, *dmax));
+    }
+    lines.push(row(
+        format!("{active} since {:.0} s", w.segment_from_s),
+        w.zeta_segment,
+        w.delta_max_segment_m,
+    ));
+    lines.push(Line::from(format!(
+        "rows {} recorded, {} missing",
+        w.rows_recorded, w.rows_missing
+    )));
+    lines
 }
 
 fn timing_lines(w: &WindowSummary) -> Vec<Line<'static>> {
