@@ -33,7 +33,7 @@ pub struct Event {
 /// The controller's timing (realtime only): HDR histograms of each figure, and the count of
 /// wake-ups later than 500 µs.
 struct Timing {
-    /// wake_lateness, period, compute, sensor_to_actuator, heave_age, plant_age.
+    /// In the order of `ahc_report::hdr::TIMING_METRICS`.
     metrics: [Metric; 6],
     over_500us: u64,
 }
@@ -41,14 +41,7 @@ struct Timing {
 impl Timing {
     fn new() -> Self {
         Self {
-            metrics: [
-                Metric::new("wake_lateness"),
-                Metric::new("period"),
-                Metric::new("compute"),
-                Metric::new("sensor_to_actuator"),
-                Metric::new("heave_age"),
-                Metric::new("plant_age"),
-            ],
+            metrics: ahc_report::hdr::TIMING_METRICS.map(Metric::new),
             over_500us: 0,
         }
     }

@@ -7,6 +7,17 @@ use crate::ReportError;
 use hdrhistogram::Histogram;
 use std::path::Path;
 
+/// The controller's timing figures the monitor records, each as `<name>.hdr`, `.hgrm`, `.hlog`
+/// in the run folder, in this order (the report page reads them by these names).
+pub const TIMING_METRICS: [&str; 6] = [
+    "wake_lateness",
+    "period",
+    "compute",
+    "sensor_to_actuator",
+    "heave_age",
+    "plant_age",
+];
+
 /// An empty histogram for a timing in ns: 1 ns to 100 s at 3 significant digits, bounded up front
 /// so that recording never allocates (the monitor's and the bench's).
 pub fn new_histogram() -> Histogram<u64> {

@@ -16,15 +16,6 @@ use serde_json::Value;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
-/// The timing metrics the monitor writes, in the order shown.
-const METRICS: [&str; 6] = [
-    "wake_lateness",
-    "period",
-    "compute",
-    "sensor_to_actuator",
-    "heave_age",
-    "plant_age",
-];
 /// Bins per curve.
 const BINS: usize = 2000;
 /// Edges of the page's timing histograms, µs.
@@ -423,7 +414,7 @@ fn ride_through_table(s: &Value) -> String {
 /// files; none in a simulation).
 fn timing_section(dir: &Path) -> Result<String, ReportError> {
     let mut hists = Vec::new();
-    for m in METRICS {
+    for m in hdr::TIMING_METRICS {
         let p = dir.join(format!("{m}.hdr"));
         if p.exists() {
             hists.push((m, hdr::read_hdr(&p)?));
