@@ -3,7 +3,9 @@
 # loops, or with a flood of 64 KB datagrams (1 000 a second) into the UDP unit, against a quiet
 # run, interleaved (quiet, loaded, quiet, loaded…) so that the host's noise falls on both alike.
 # LOAD=ctl (default) or LOAD=flood (then every run takes its heave from `ahc mru-sim` over UDP),
-# or LOAD=top (issue 14: `ahc top` attached in a tmux session for the whole run).
+# or LOAD=top (issue 14: `ahc top` attached in a tmux session for the whole run), or LOAD=remote
+# (issue 14: the loaded runs start the remote bridge, 50 live rows a second on loopback zenoh,
+# with `ahc top --remote` in tmux and `ahc watch --remote` attached).
 # Optionally against another build (BEFORE=/path/to/its/target/release).
 #   scripts/interference.sh [ROUNDS] [SECONDS]
 set -euo pipefail
@@ -13,6 +15,7 @@ SECONDS_RUN="${2:-20}"
 AFTER="$(pwd)/target/release"
 LOAD="${LOAD:-ctl}"
 PORT=5712
+RPORT=7457
 OUT=runs/interference
 mkdir -p "$OUT"
 builds=("after:$AFTER:$(pwd)/config")
@@ -35,6 +38,14 @@ TOML
 source = "udp"
 bind = "127.0.0.1:$PORT"
 format = "tss1"
+TOML
+  fi
+  if [ "$load" = remote ]; then
+    cat >> "$run" <<TOML
+[remote]
+enabled = true
+listen = ["tcp/127.0.0.1:$RPORT"]
+live_hz = 50
 TOML
   fi
   "$bin/ahc" run "$run" --prefix "$prefix" --out "$dir" > "$dir.log" 2>&1 &
@@ -62,6 +73,14 @@ PY
   if [ "$load" = top ]; then
     top="top-$prefix"
     tmux new-session -d -s "$top" -x 200 -y 50 "$bin/ahc top --prefix $prefix"
+  fi
+  if [ "$load" = remote ]; then
+    local ep="tcp/127.0.0.1:$RPORT"
+    until "$bin/ahc" ctl --remote "$ep" status > /dev/null 2>&1; do sleep 0.2; done
+    top="top-$prefix"
+    tmux new-session -d -s "$top" -x 200 -y 50 "$bin/ahc top --remote $ep"
+    "$bin/ahc" watch --remote "$ep" > "$dir-watch.txt" 2>&1 &
+    loops+=($!)
   fi
   if [ "$load" = ctl ]; then
     for _ in 1 2; do

@@ -319,6 +319,8 @@ impl GroupRecord {
             controller_core: self.controller_core,
             rows_recorded: rows.0,
             rows_missing: rows.1,
+            // Stamped as it goes out (`live::LivePorts::window`).
+            published_unix_ns: 0,
         }
     }
 

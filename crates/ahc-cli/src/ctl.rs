@@ -1,15 +1,20 @@
-//! `ahc ctl`: talks to the rt-controller of a running group over iceoryx2 request-response.
+//! `ahc ctl`: talks to the rt-controller of a running group, over iceoryx2 request-response on this
+//! machine, or through the group's remote bridge over zenoh (`--remote`, [`Link`]).
 
 use ahc_ipc::Group;
 use ahc_msg::{CtlOp, CtlRequest, CtlResponse};
-use anyhow::{Context, Result, bail};
-use std::time::{Duration, Instant};
+use ahc_remote::{CtlQuery, Reply};
+use anyhow::{Result, bail};
+use std::path::PathBuf;
+use std::time::Duration;
 
 #[derive(clap::Args)]
 pub struct CtlArgs {
     /// The group's prefix (default: the one running group).
     #[arg(long)]
     pub prefix: Option<String>,
+    #[command(flatten)]
+    pub remote: RemoteArgs,
     #[command(subcommand)]
     pub cmd: CtlCmd,
 }
@@ -28,8 +33,25 @@ pub enum CtlCmd {
     Set { path: String, value: f64 },
 }
 
+/// How to reach a group: a remote bridge's zenoh endpoint, and the TLS files for it.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct RemoteArgs {
+    /// Reach the group through its remote bridge (`[remote]` in its run file) at this zenoh
+    /// endpoint, `tcp/HOST:PORT` or `tls/HOST:PORT`, instead of on this machine.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub remote: Option<String>,
+    /// TLS: the CA that signed the bridge's certificate (PEM).
+    #[arg(long, value_name = "PEM", requires = "remote")]
+    pub tls_ca: Option<PathBuf>,
+    /// TLS: this client's certificate and private key (PEM), which a bridge with control on
+    /// requires.
+    #[arg(long, value_name = "PEM", requires_all = ["remote", "tls_key"])]
+    pub tls_cert: Option<PathBuf>,
+    #[arg(long, value_name = "PEM", requires = "tls_cert")]
+    pub tls_key: Option<PathBuf>,
+}
+
 pub fn main(args: CtlArgs) -> Result<()> {
-    let prefix = resolve_prefix(args.prefix)?;
     let arg = match &args.cmd {
         CtlCmd::Switch { name } => name.as_str(),
         CtlCmd::Set { path, .. } => path.as_str(),
@@ -42,20 +64,70 @@ pub fn main(args: CtlArgs) -> Result<()> {
             ahc_msg::CTL_TEXT
         );
     }
-    let req = match &args.cmd {
-        CtlCmd::List => CtlRequest::new(CtlOp::List, "", 0.0),
-        CtlCmd::Status => CtlRequest::new(CtlOp::Status, "", 0.0),
-        CtlCmd::Switch { name } => CtlRequest::new(CtlOp::Switch, name, 0.0),
-        CtlCmd::Set { path, value } => CtlRequest::new(CtlOp::Set, path, *value),
+    let query = match &args.cmd {
+        CtlCmd::List => CtlQuery::new(CtlOp::List, "", 0.0),
+        CtlCmd::Status => CtlQuery::new(CtlOp::Status, "", 0.0),
+        CtlCmd::Switch { name } => CtlQuery::new(CtlOp::Switch, name, 0.0),
+        CtlCmd::Set { path, value } => CtlQuery::new(CtlOp::Set, path, *value),
     };
-    let replies = request(&prefix, req)?;
+    let replies = Link::open(args.prefix, &args.remote)?.request(&query)?;
     for r in &replies {
-        println!("{}", r.text());
+        println!("{}", r.text);
     }
-    if replies.iter().all(|r| r.accepted == 1) {
+    if replies.iter().all(|r| r.accepted) {
         Ok(())
     } else {
         bail!("refused")
+    }
+}
+
+/// A running group, on this machine (iceoryx2) or through its remote bridge (zenoh).
+pub enum Link {
+    Local(String),
+    Remote(ahc_remote::Client),
+}
+
+impl Link {
+    /// The group `prefix` (or the one running), where `remote` says.
+    pub fn open(prefix: Option<String>, remote: &RemoteArgs) -> Result<Self> {
+        let Some(endpoint) = &remote.remote else {
+            return Ok(Self::Local(resolve_prefix(prefix)?));
+        };
+        let tls = ahc_remote::ClientTls {
+            ca: remote.tls_ca.clone(),
+            cert: remote.tls_cert.clone(),
+            key: remote.tls_key.clone(),
+        };
+        let client = ahc_remote::Client::connect(endpoint, &tls, prefix.as_deref(), REPLY_TIMEOUT)
+            .map_err(|e| match e {
+                ahc_remote::RemoteError::Connect(..) if remote.tls_cert.is_none() => {
+                    anyhow::anyhow!(
+                        "{e}\n(refused or unreachable: a bridge with control on takes only clients that present a certificate its CA signed, --tls-cert and --tls-key)"
+                    )
+                }
+                e => e.into(),
+            })?;
+        Ok(Self::Remote(client))
+    }
+
+    pub fn prefix(&self) -> &str {
+        match self {
+            Self::Local(p) => p,
+            Self::Remote(c) => &c.prefix,
+        }
+    }
+
+    /// rt-controller's replies to `q`.
+    pub fn request(&self, q: &CtlQuery) -> Result<Vec<Reply>> {
+        match self {
+            Self::Local(prefix) => {
+                let Some(req) = q.request() else {
+                    bail!("unknown operation '{}'", q.op);
+                };
+                Ok(request(prefix, req)?.iter().map(Reply::from).collect())
+            }
+            Self::Remote(c) => Ok(c.request(q, REPLY_TIMEOUT)?),
+        }
     }
 }
 
@@ -79,40 +151,12 @@ pub fn resolve_prefix(prefix: Option<String>) -> Result<String> {
     }
 }
 
+/// How long `ahc ctl` (and `ahc top`) wait for the group's replies.
+pub const REPLY_TIMEOUT: Duration = Duration::from_secs(3);
+
 /// Sends `req` to the rt-controller of group `prefix` and returns its replies (all of them, up to
-/// the one marked last), or an error if none comes within 3 s.
+/// the one marked last), or an error if none comes within [`REPLY_TIMEOUT`].
 pub fn request(prefix: &str, req: CtlRequest) -> Result<Vec<CtlResponse>> {
     let group = Group::join(prefix, &format!("ahc-ctl-{}", std::process::id()))?;
-    let Some(svc) = group.control_if_running()? else {
-        bail!("no AHC group with prefix '{prefix}' is running");
-    };
-    let client = svc
-        .client_builder()
-        .create()
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let pending = client
-        .send_copy(req)
-        .map_err(|e| anyhow::anyhow!("sending the request: {e:?}"))?;
-    let t0 = Instant::now();
-    let mut replies = Vec::new();
-    loop {
-        match pending.receive() {
-            Ok(Some(r)) => {
-                let r: CtlResponse = *r;
-                replies.push(r);
-                if r.last == 1 {
-                    return Ok(replies);
-                }
-            }
-            Ok(None) => {
-                if t0.elapsed() > Duration::from_secs(3) {
-                    bail!(
-                        "no reply from the group '{prefix}' within 3 s (is its rt-controller running?)"
-                    );
-                }
-                std::thread::sleep(Duration::from_millis(1));
-            }
-            Err(e) => return Err(anyhow::anyhow!("{e:?}")).context("receiving the reply"),
-        }
-    }
+    Ok(group.request(req, REPLY_TIMEOUT)?)
 }

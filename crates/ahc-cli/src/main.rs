@@ -12,6 +12,7 @@ mod report;
 mod run;
 mod sim;
 mod top;
+mod watch;
 
 use clap::{Parser, Subcommand};
 
@@ -45,6 +46,9 @@ enum Cmd {
     /// A live terminal view of a running group: traces, scores, timing, safety, the bank (with
     /// a confirmed switch); `q` quits.
     Top(top::TopArgs),
+    /// The windows and events of a group through its remote bridge (zenoh), each with how late
+    /// it arrived; the delays' percentiles at the end.
+    Watch(watch::WatchArgs),
     /// Checks this machine for the 1 kHz group (SCHED_FIFO, memlock, /dev/shm, RT throttling,
     /// stale iceoryx2 resources) and says what to fix.
     Doctor(doctor::DoctorArgs),
@@ -91,6 +95,7 @@ fn main() -> std::process::ExitCode {
         Cmd::Run(args) => run::main(args),
         Cmd::Ctl(args) => ctl::main(args),
         Cmd::Top(args) => top::main(args),
+        Cmd::Watch(args) => watch::main(args),
         Cmd::MruSim(args) => mru_sim::main(args),
         Cmd::Doctor(args) => doctor::doctor(args),
         Cmd::Clean(args) => doctor::clean(args),

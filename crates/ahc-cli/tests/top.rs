@@ -79,9 +79,13 @@ fn tmux_here() -> bool {
         .is_ok_and(|o| o.status.success())
 }
 
+/// One realtime group at a time in this file (each pins its controller to core 1).
+static ONE_GROUP: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 #[test]
 fn ahc_top_shows_a_running_group_and_switches_its_controller() {
     assert!(tmux_here(), "tmux is needed (.ci/run installs it)");
+    let _one = ONE_GROUP.lock().unwrap_or_else(|e| e.into_inner());
     let dir = tmp("top");
     let run = run_file(&dir, &short_sine(&dir), 12.0, "realtime");
     let prefix = format!("ahc-top-test-{}", std::process::id());
@@ -163,6 +167,75 @@ fn ahc_top_shows_a_running_group_and_switches_its_controller() {
     let html = std::fs::read_to_string(dir.join("out/report.html")).unwrap();
     assert!(html.contains("timing by percentile") && html.contains("wake_lateness"));
     assert!(html.contains("controller changes") && html.contains("pid-overshoot"));
+}
+
+#[test]
+fn ahc_top_reads_a_group_through_its_remote_bridge() {
+    assert!(tmux_here(), "tmux is needed (.ci/run installs it)");
+    let _one = ONE_GROUP.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tmp("top-remote");
+    let run = run_file(&dir, &short_sine(&dir), 12.0, "realtime");
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let text = std::fs::read_to_string(&run).unwrap()
+        + &format!("\n[remote]\nenabled = true\nlisten = [\"{endpoint}\"]\n");
+    std::fs::write(&run, text).unwrap();
+    let prefix = format!("ahc-top-remote-{}", std::process::id());
+    let mut launcher = ahc()
+        .arg("run")
+        .arg(&run)
+        .args(["--prefix", &prefix, "--out"])
+        .arg(dir.join("out"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(launcher.stdout.take().unwrap())
+        .lines()
+        .map_while(Result::ok);
+    assert!(lines.any(|l| l.contains("started remote-bridge")));
+    std::thread::spawn(move || lines.for_each(drop));
+    // The bridge opens its zenoh session once the group is up.
+    let t0 = Instant::now();
+    while !ahc()
+        .args(["ctl", "--remote", &endpoint, "status"])
+        .output()
+        .unwrap()
+        .status
+        .success()
+    {
+        assert!(t0.elapsed() < Duration::from_secs(15), "no bridge");
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    let top = Tmux::start(
+        &prefix,
+        &format!("{} top --remote {endpoint}", env!("CARGO_BIN_EXE_ahc")),
+    );
+    let s = top.wait_for("last 10 s");
+    for what in [
+        &format!("ahc top — group {prefix}"),
+        "heave and payout, m",
+        "last 10 s",
+        "wake-up lateness µs: p50",
+        "1 adrc (active)",
+        "compensating",
+    ] {
+        assert!(s.contains(what), "'{what}' not on the screen:\n{s}");
+    }
+    // This bridge has control off: a confirmed switch is refused, and says why.
+    top.keys("4");
+    top.wait_for("pid-overshoot? y");
+    top.keys("y");
+    let s = top.wait_for("reply:");
+    assert!(s.contains("control over the network is off"), "{s}");
+    top.keys("q");
+    let s = top.wait_for("TOP-EXITED-");
+    assert!(s.contains("TOP-EXITED-0"), "{s}");
+    assert!(launcher.wait().unwrap().success());
 }
 
 #[test]

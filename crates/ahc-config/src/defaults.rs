@@ -46,6 +46,7 @@ pub fn default_run() -> raw::RunFile {
         mru: None,
         mru_model: None,
         sim: None,
+        remote: None,
         supervision: Default::default(),
     }
 }

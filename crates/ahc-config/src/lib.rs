@@ -8,9 +8,11 @@
 mod defaults;
 mod mru;
 pub mod raw;
+mod remote;
 
 pub use defaults::{DefaultFile, default_plant, default_run, default_toml};
 pub use mru::{MruConfig, MruSource};
+pub use remote::{RemoteConfig, TlsFiles};
 
 use ahc_control::{
     AdrcConfig, Cascade, Compensation, ControlError, Controller, PidConfig, Shaping,

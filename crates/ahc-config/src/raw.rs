@@ -350,6 +350,48 @@ pub struct RunFile {
     /// How the simulated plant is integrated (plant-process and `ahc sim` alike).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sim: Option<Sim>,
+    /// The remote bridge (zenoh): off unless given with `enabled = true`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub remote: Option<Remote>,
+}
+
+/// `[remote]`: the group's telemetry, windows and events on zenoh, for another host.
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Remote {
+    #[serde(default)]
+    pub enabled: bool,
+    /// zenoh endpoints the bridge listens on, e.g. `tcp/0.0.0.0:7447`, `tls/0.0.0.0:7448`.
+    #[serde(default = "default_remote_listen")]
+    pub listen: Vec<String>,
+    /// Rows per second on `ahc/<prefix>/live` (the monitor's 50 Hz, decimated), Hz.
+    #[serde(default = "default_remote_live_hz")]
+    pub live_hz: f64,
+    /// Accept `ahc ctl --remote switch|set`. Needs `[remote.tls]` and only `tls/` endpoints: every
+    /// client must then present a certificate the CA signed.
+    #[serde(default)]
+    pub control: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tls: Option<RemoteTls>,
+}
+
+/// `[remote.tls]`: PEM files, relative to the run file.
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RemoteTls {
+    /// The CA that signed the clients' certificates (and the bridge's).
+    pub ca: String,
+    /// The bridge's certificate and private key.
+    pub cert: String,
+    pub key: String,
+}
+
+fn default_remote_listen() -> Vec<String> {
+    vec!["tcp/127.0.0.1:7447".into()]
+}
+
+fn default_remote_live_hz() -> f64 {
+    10.0
 }
 
 /// `[sim]`.

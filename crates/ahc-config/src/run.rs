@@ -51,6 +51,8 @@ pub struct RunConfig {
     pub supervision: std::collections::BTreeMap<String, Supervision>,
     /// How plant-process and `ahc sim` integrate the plant (`[sim] integrator`).
     pub integrator: ahc_plant::Integrator,
+    /// `Some`: the launcher also starts the remote bridge (`[remote] enabled = true`).
+    pub remote: Option<RemoteConfig>,
 }
 
 /// The launcher's policy for one process.
@@ -250,6 +252,7 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
         truth,
         supervision,
         integrator: integrator(r.sim.as_ref()),
+        remote: crate::remote::load_remote(file, &r.remote)?,
     };
     run.check_mode(run.mode)?;
     Ok(run)

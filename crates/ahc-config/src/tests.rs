@@ -309,3 +309,63 @@ fn committed_defaults_equal_the_built_in_ones() {
     let p = write("printed-plant.toml", &default_toml(DefaultFile::Plant));
     assert_eq!(load_plant(&p).unwrap().params(), &PlantParams::table2());
 }
+
+/// `[remote]`: off unless enabled; control only with mutual TLS on every endpoint; each refusal
+/// names its key.
+#[test]
+fn remote_control_needs_tls_on_every_endpoint() {
+    let root = config().root;
+    let dir = root.join("..").join("target").join("remote-test");
+    let _ = std::fs::create_dir_all(&dir);
+    for f in ["ca.pem", "bridge.pem", "bridge-key.pem"] {
+        std::fs::write(dir.join(f), "PEM").unwrap();
+    }
+    let cfg = root.display().to_string();
+    let p = dir.join("run.toml");
+    let load = |remote: &str| {
+        std::fs::write(
+            &p,
+            format!(
+                "base = \"{cfg}/default.toml\"\nscenario = \"{cfg}/scenarios/sine.toml\"\ncontroller = \"{cfg}/controllers/adrc.toml\"\ncontrollers = [\"{cfg}/controllers/adrc.toml\"]\nplant = \"{cfg}/plant.toml\"\n{remote}"
+            ),
+        )
+        .unwrap();
+        load_run(&p, 1e-3).map_err(|e| e.to_string())
+    };
+    assert_eq!(load("").unwrap().remote, None);
+    assert_eq!(
+        load("[remote]\nlisten = [\"tcp/0.0.0.0:7447\"]\n")
+            .unwrap()
+            .remote,
+        None
+    );
+    let r = load("[remote]\nenabled = true\n").unwrap().remote.unwrap();
+    assert_eq!(r.listen, ["tcp/127.0.0.1:7447"]);
+    assert_eq!((r.live_every, r.control, r.tls), (5, false, None));
+    let tls = "[remote.tls]\nca = \"ca.pem\"\ncert = \"bridge.pem\"\nkey = \"bridge-key.pem\"\n";
+    let r = load(&format!(
+        "[remote]\nenabled = true\nlisten = [\"tls/0.0.0.0:7448\"]\ncontrol = true\nlive_hz = 50\n{tls}"
+    ))
+    .unwrap()
+    .remote
+    .unwrap();
+    assert!(r.control && r.live_every == 1);
+    assert_eq!(r.tls.unwrap().ca, dir.join("ca.pem"));
+    let bad: [(String, &str); 5] = [
+        ("[remote]\nenabled = true\ncontrol = true\n".into(), "remote.control"),
+        (
+            format!("[remote]\nenabled = true\nlisten = [\"tls/0.0.0.0:7448\", \"tcp/0.0.0.0:7447\"]\ncontrol = true\n{tls}"),
+            "remote.listen",
+        ),
+        ("[remote]\nenabled = true\nlisten = [\"udp/0.0.0.0:7447\"]\n".into(), "remote.listen[0]"),
+        ("[remote]\nenabled = true\nlive_hz = 100\n".into(), "remote.live_hz"),
+        (
+            "[remote]\nenabled = true\n[remote.tls]\nca = \"none.pem\"\ncert = \"bridge.pem\"\nkey = \"bridge-key.pem\"\n".into(),
+            "remote.tls.ca",
+        ),
+    ];
+    for (remote, key) in &bad {
+        let e = load(remote).unwrap_err();
+        assert!(e.contains(key), "{key}: {e}");
+    }
+}

@@ -5,8 +5,8 @@
 //! Service names are `<prefix>/<topic>`; two groups with different prefixes never see each other.
 
 use ahc_msg::{
-    CtlRequest, CtlResponse, HeaveSample, LiveRow, PlantSample, Progress, Telemetry, TruthSample,
-    ValveCommand, WindowSummary,
+    CtlRequest, CtlResponse, GroupEvent, HeaveSample, LiveRow, PlantSample, Progress, Telemetry,
+    TruthSample, ValveCommand, WindowSummary,
 };
 use core::fmt::Debug;
 use iceoryx2::port::publisher::Publisher;
@@ -61,6 +61,12 @@ impl Topic for WindowSummary {
     const SUBSCRIBERS: usize = 0;
 }
 
+impl Topic for GroupEvent {
+    const NAME: &'static str = "event";
+    /// As [`LiveRow`].
+    const SUBSCRIBERS: usize = 0;
+}
+
 impl Topic for Progress {
     const NAME: &'static str = "progress";
     /// mru-feeder (lockstep back-pressure).
@@ -89,6 +95,12 @@ pub enum IpcError {
     Port(String, String),
     #[error("'{0}' did not get its peers within {1:?}: {2}")]
     NotConnected(String, Duration, String),
+    #[error("no AHC group with prefix '{0}' is running")]
+    NoGroup(String),
+    #[error("no reply from the group '{0}' within {1:?} (is its rt-controller running?)")]
+    NoReply(String, Duration),
+    #[error("request to the group '{0}': {1}")]
+    Request(String, String),
 }
 
 pub type Service<T> = PortFactory<ipc::Service, T, ()>;
@@ -208,6 +220,45 @@ impl Group {
             return Ok(None);
         }
         self.control().map(Some)
+    }
+
+    /// Sends `req` to the group's rt-controller and returns its replies (all of them, up to the
+    /// one marked last), or [`IpcError::NoReply`] if they do not come within `timeout`. Not for a
+    /// real-time path: it creates a client port and sleeps 1 ms between polls.
+    pub fn request(
+        &self,
+        req: CtlRequest,
+        timeout: Duration,
+    ) -> Result<Vec<CtlResponse>, IpcError> {
+        let failed = |e: String| IpcError::Request(self.prefix.clone(), e);
+        let Some(svc) = self.control_if_running()? else {
+            return Err(IpcError::NoGroup(self.prefix.clone()));
+        };
+        let client = svc
+            .client_builder()
+            .create()
+            .map_err(|e| failed(format!("{e:?}")))?;
+        let pending = client
+            .send_copy(req)
+            .map_err(|e| failed(format!("sending: {e:?}")))?;
+        let t0 = Instant::now();
+        let mut replies = Vec::new();
+        loop {
+            match pending.receive() {
+                Ok(Some(r)) => {
+                    let r: CtlResponse = *r;
+                    replies.push(r);
+                    if r.last == 1 {
+                        return Ok(replies);
+                    }
+                }
+                Ok(None) if t0.elapsed() > timeout => {
+                    return Err(IpcError::NoReply(self.prefix.clone(), timeout));
+                }
+                Ok(None) => std::thread::sleep(Duration::from_millis(1)),
+                Err(e) => return Err(failed(format!("receiving: {e:?}"))),
+            }
+        }
     }
 
     pub fn publisher<T: Topic>(&self, svc: &Service<T>) -> Result<Pub<T>, IpcError> {

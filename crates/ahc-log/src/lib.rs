@@ -1,5 +1,5 @@
-//! The log of the five binaries (`ahc`, `mru-feeder`, `rt-controller`, `plant-process`,
-//! `monitor`): `tracing` events written to stderr in one format,
+//! The log of the six binaries (`ahc`, `mru-feeder`, `rt-controller`, `plant-process`,
+//! `monitor`, `remote-bridge`): `tracing` events written to stderr in one format,
 //!
 //! ```text
 //! 2026-12-18T03:04:05.123456Z  WARN rt-controller: real-time setting not applied: …
@@ -22,8 +22,9 @@ use tracing_subscriber::registry::LookupSpan;
 
 pub use tracing::{debug, error, info, warn};
 
-/// The level shown when `RUST_LOG` is not set.
-pub const DEFAULT_FILTER: &str = "info";
+/// The level shown when `RUST_LOG` is not set: ours at info, the zenoh engine's (the remote
+/// bridge and the `--remote` clients) only from warn (its info lines are its session ids).
+pub const DEFAULT_FILTER: &str = "info,zenoh=warn";
 
 /// The format: time, level, process name, message and fields; plain text (no colours: the
 /// launcher forwards the lines, and a log on a vessel ends up in a file).

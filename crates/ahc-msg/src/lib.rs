@@ -194,6 +194,7 @@ pub struct Progress {
 /// for `ahc top` and the remote bridge. Readers attach to the monitor's topics only, so the
 /// real-time processes never see them.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[type_name("ahc::MonitorLive.v1")]
 #[repr(C)]
 pub struct LiveRow {
@@ -232,7 +233,8 @@ pub const MRU_REJECT_KINDS: usize = 11;
 /// Topic `window`, from monitor, once a second: the scores and the group's state, for `ahc top`
 /// and the remote bridge.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::MonitorWindow.v2")]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[type_name("ahc::MonitorWindow.v3")]
 #[repr(C)]
 pub struct WindowSummary {
     /// The last tick of the second, and its end time, s.
@@ -278,6 +280,73 @@ pub struct WindowSummary {
     /// Rows recorded and given up so far.
     pub rows_recorded: u64,
     pub rows_missing: u64,
+    /// When the monitor published it, CLOCK_REALTIME ns (wall clock, so that a reader on another
+    /// host can tell how late it got it, to the two clocks' agreement).
+    pub published_unix_ns: u64,
+}
+
+/// What happened, in a [`GroupEvent`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum EventKind {
+    /// The active controller changed: `from` → `to` (bank indices); `value` = the valve bump, A.
+    Switch = 1,
+    /// A parameter of controller `from` (= `to`) was retuned; `value` = the valve bump, A.
+    Retune = 2,
+    /// The controller took its safe state (`from` = the cause, `ahc_task::SafeCause`), or left it.
+    SafeStateEntered = 3,
+    SafeStateLeft = 4,
+    /// The drive set its brake (`from` = `BrakeCause`), or released it.
+    BrakeSet = 5,
+    BrakeReleased = 6,
+}
+
+impl EventKind {
+    pub const ALL: [EventKind; 6] = [
+        Self::Switch,
+        Self::Retune,
+        Self::SafeStateEntered,
+        Self::SafeStateLeft,
+        Self::BrakeSet,
+        Self::BrakeReleased,
+    ];
+
+    pub fn from_u32(v: u32) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| *k as u32 == v)
+    }
+
+    /// The name readers show (and the remote bridge's JSON carries).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Switch => "switch",
+            Self::Retune => "retune",
+            Self::SafeStateEntered => "safe-state-entered",
+            Self::SafeStateLeft => "safe-state-left",
+            Self::BrakeSet => "brake-set",
+            Self::BrakeReleased => "brake-released",
+        }
+    }
+}
+
+/// Topic `event`, from monitor: one per change of the group's state, as the monitor records it
+/// (for `ahc top` and the remote bridge; the run's `summary.json` lists the controller changes).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[type_name("ahc::MonitorEvent.v1")]
+#[repr(C)]
+pub struct GroupEvent {
+    /// The tick it happened at, and its time, s.
+    pub seq: u64,
+    pub t_s: f64,
+    /// [`EventKind`], as u32.
+    pub kind: u32,
+    pub from: u32,
+    pub to: u32,
+    /// Who asked, for a switch or retune (`Requester`).
+    pub requester: u32,
+    pub value: f64,
+    /// As [`WindowSummary::published_unix_ns`].
+    pub published_unix_ns: u64,
 }
 
 /// Why an input sample was refused (it is then treated as missing).

@@ -155,6 +155,18 @@ pub fn now_ns() -> u64 {
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
+/// The wall clock (CLOCK_REALTIME), ns since 1970: for time stamps read on another host. Never
+/// for periods (it steps when the clock is set).
+pub fn unix_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes into ts.
+    unsafe { libc::clock_gettime(libc::CLOCK_REALTIME, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
 /// Sleeps until CLOCK_MONOTONIC reaches `t_ns` (absolute: no drift from the time spent awake).
 #[inline]
 pub fn sleep_until_ns(t_ns: u64) {

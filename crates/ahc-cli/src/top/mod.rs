@@ -1,6 +1,7 @@
 //! `ahc top`: a live terminal view of a running group (ratatui over crossterm). It reads only
 //! the monitor's `live` and `window` topics (the monitor is not real-time; the real-time
-//! processes never see this reader), asks rt-controller for the bank once, and switches
+//! processes never see this reader), on this machine or through the group's remote bridge
+//! (`--remote`: the same topics on zenoh), asks rt-controller for the bank once, and switches
 //! controllers through the same request-response as `ahc ctl`, after a confirmation.
 //!
 //! Refresh: every [`FRAME`] (12.5 Hz), or at once on a key.
@@ -8,9 +9,12 @@
 mod model;
 mod view;
 
-use crate::ctl;
+pub use model::bank_names;
+
+use crate::ctl::{Link, RemoteArgs};
 use ahc_ipc::{Group, Sub, next};
-use ahc_msg::{CtlOp, CtlRequest, LiveRow, WindowSummary};
+use ahc_msg::{CtlOp, LiveRow, WindowSummary};
+use ahc_remote::{CtlQuery, Feed};
 use anyhow::{Context, Result};
 use model::{Action, Key, Model};
 use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind, KeyModifiers};
@@ -26,25 +30,72 @@ pub struct TopArgs {
     /// The group's prefix (default: the one running group).
     #[arg(long)]
     pub prefix: Option<String>,
+    #[command(flatten)]
+    pub remote: RemoteArgs,
+}
+
+/// The two topics top reads, from where the [`Link`] reaches the group.
+enum Feeds {
+    Local {
+        _group: Group,
+        live: Sub<LiveRow>,
+        window: Sub<WindowSummary>,
+    },
+    Remote {
+        live: Feed<LiveRow>,
+        window: Feed<WindowSummary>,
+    },
+}
+
+impl Feeds {
+    fn open(link: &Link) -> Result<Self> {
+        Ok(match link {
+            Link::Local(prefix) => {
+                let group = Group::join(prefix, &format!("ahc-top-{}", std::process::id()))?;
+                let (l, w) = (
+                    group.service::<LiveRow>()?,
+                    group.service::<WindowSummary>()?,
+                );
+                Self::Local {
+                    live: group.subscriber(&l)?,
+                    window: group.subscriber(&w)?,
+                    _group: group,
+                }
+            }
+            Link::Remote(c) => Self::Remote {
+                live: c.live()?,
+                window: c.windows()?,
+            },
+        })
+    }
+
+    /// The next row waiting (`Err`: one came that cannot be read).
+    fn row(&self) -> Option<Result<LiveRow, String>> {
+        match self {
+            Self::Local { live, .. } => next(live).map(Ok),
+            Self::Remote { live, .. } => live.try_next().map(|r| r.map_err(|e| e.to_string())),
+        }
+    }
+
+    fn window(&self) -> Option<Result<WindowSummary, String>> {
+        match self {
+            Self::Local { window, .. } => next(window).map(Ok),
+            Self::Remote { window, .. } => window.try_next().map(|r| r.map_err(|e| e.to_string())),
+        }
+    }
 }
 
 pub fn main(args: TopArgs) -> Result<()> {
-    let prefix = ctl::resolve_prefix(args.prefix)?;
+    let link = Link::open(args.prefix, &args.remote)?;
     let names = model::bank_names(
-        ctl::request(&prefix, CtlRequest::new(CtlOp::List, "", 0.0))?
+        link.request(&CtlQuery::new(CtlOp::List, "", 0.0))?
             .iter()
-            .map(|r| r.text()),
+            .map(|r| r.text.as_str()),
     );
-    let group = Group::join(&prefix, &format!("ahc-top-{}", std::process::id()))?;
-    let (live_svc, window_svc) = (
-        group.service::<LiveRow>()?,
-        group.service::<WindowSummary>()?,
-    );
-    let live = group.subscriber(&live_svc)?;
-    let window = group.subscriber(&window_svc)?;
-    let mut model = Model::new(prefix, names);
+    let feeds = Feeds::open(&link)?;
+    let mut model = Model::new(link.prefix().to_string(), names);
     let mut terminal = ratatui::try_init().context("setting up the terminal")?;
-    let result = run(&mut terminal, &mut model, &live, &window);
+    let result = run(&mut terminal, &mut model, &link, &feeds);
     // The terminal is restored on every way out, an error included (ratatui's panic hook
     // restores it on a panic).
     ratatui::restore();
@@ -55,17 +106,29 @@ pub fn main(args: TopArgs) -> Result<()> {
 fn run(
     terminal: &mut ratatui::DefaultTerminal,
     model: &mut Model,
-    live: &Sub<LiveRow>,
-    window: &Sub<WindowSummary>,
+    link: &Link,
+    feeds: &Feeds,
 ) -> Result<()> {
     let mut last_window = Instant::now();
     let mut frames = (Instant::now(), 0u32);
     loop {
-        while let Some(r) = next(live) {
-            model.push_row(r);
+        while let Some(r) = feeds.row() {
+            match r {
+                Ok(r) => model.push_row(r),
+                Err(e) => model.reply = Some((false, e)),
+            }
         }
-        while let Some(w) = next(window) {
+        while let Some(w) = feeds.window() {
+            let w = match w {
+                Ok(w) => w,
+                Err(e) => {
+                    model.reply = Some((false, e));
+                    continue;
+                }
+            };
+            // Only a group on this machine shares its CPUs with this process.
             if model.window.is_none()
+                && matches!(link, Link::Local(_))
                 && let Err(e) = keep_off(w.controller_core)
             {
                 model.reply = Some((false, e));
@@ -93,7 +156,7 @@ fn run(
         {
             match model.key(k) {
                 Action::Quit => return Ok(()),
-                Action::Switch(name) => switch(model, &name),
+                Action::Switch(name) => switch(model, link, &name),
                 Action::None => {}
             }
         }
@@ -124,14 +187,14 @@ fn key(e: &Event) -> Option<Key> {
 }
 
 /// Asks the group to switch to `name`; its reply (or why there is none) goes on screen.
-fn switch(model: &mut Model, name: &str) {
-    let req = CtlRequest::new(CtlOp::Switch, name, 0.0);
-    model.reply = Some(match ctl::request(&model.prefix, req) {
+fn switch(model: &mut Model, link: &Link, name: &str) {
+    let q = CtlQuery::new(CtlOp::Switch, name, 0.0);
+    model.reply = Some(match link.request(&q) {
         Ok(replies) => (
-            replies.iter().all(|r| r.accepted == 1),
+            replies.iter().all(|r| r.accepted),
             replies
                 .iter()
-                .map(|r| r.text())
+                .map(|r| r.text.as_str())
                 .collect::<Vec<_>>()
                 .join(" "),
         ),

@@ -1,0 +1,133 @@
+//! Liveness: a process that publishes nothing for the heartbeat timeout is hung.
+
+use super::procs::Proc;
+use anyhow::Result;
+
+/// Liveness of the four processes through iceoryx2: each publishes on its topic at least every
+/// 10 ms while it runs (heave, plant, telemetry: every tick; the monitor's progress: every drain).
+/// One that publishes nothing for `heartbeat_timeout_s` is hung (stopped by a signal, stuck in a
+/// loop or a lock), which its exit status would never show. The peers' own stale-sample checks
+/// bring the safe state within 3 ticks; this tells the operator which process and stops the group.
+pub struct Heartbeat {
+    _group: ahc_ipc::Group,
+    heave: ahc_ipc::Sub<ahc_msg::HeaveSample>,
+    plant: ahc_ipc::Sub<ahc_msg::PlantSample>,
+    telemetry: ahc_ipc::Sub<ahc_msg::Telemetry>,
+    progress: ahc_ipc::Sub<ahc_msg::Progress>,
+    /// Per process (in `PROCESSES` order): last time something came, ns; its newest seq.
+    seen: [(u64, u64); 4],
+    timeout_ns: u64,
+    ticks: u64,
+}
+
+impl Heartbeat {
+    pub fn new(prefix: &str, t0: u64, timeout_s: f64, ticks: u64) -> Result<Self> {
+        let g = ahc_ipc::Group::join(prefix, "ahc-run")?;
+        let sub_heave = g.subscriber(&g.service::<ahc_msg::HeaveSample>()?)?;
+        let sub_plant = g.subscriber(&g.service::<ahc_msg::PlantSample>()?)?;
+        let sub_tel = g.subscriber(&g.service::<ahc_msg::Telemetry>()?)?;
+        let sub_prog = g.subscriber(&g.service::<ahc_msg::Progress>()?)?;
+        // Nothing is due before t_0; allow the start a second more.
+        let start = t0 + 1_000_000_000;
+        Ok(Self {
+            _group: g,
+            heave: sub_heave,
+            plant: sub_plant,
+            telemetry: sub_tel,
+            progress: sub_prog,
+            seen: [(start, 0); 4],
+            timeout_ns: (timeout_s * 1e9) as u64,
+            ticks,
+        })
+    }
+
+    /// No heartbeat is expected from process `i` before `until_ns` (it is being restarted).
+    pub fn grace(&mut self, i: usize, until_ns: u64) {
+        self.seen[i].0 = self.seen[i].0.max(until_ns);
+    }
+
+    /// The first process found hung, if any: its index and a description.
+    pub fn check(&mut self, procs: &[Proc]) -> Option<(usize, String)> {
+        let now = ahc_rt::now_ns();
+        let newest = [
+            ahc_ipc::latest(&self.progress).map(|p| p.seq),
+            ahc_ipc::latest(&self.plant).map(|p| p.seq),
+            ahc_ipc::latest(&self.telemetry).map(|t| t.seq),
+            ahc_ipc::latest(&self.heave).map(|h| h.seq),
+        ];
+        for (i, n) in newest.into_iter().enumerate() {
+            if let Some(seq) = n {
+                self.seen[i] = (now.max(self.seen[i].0), seq);
+            }
+            let (t, seq) = self.seen[i];
+            // Near the planned end a process stops publishing by design.
+            let finished = seq + 100 >= self.ticks;
+            if procs[i].status.is_none() && !finished && now > t + self.timeout_ns {
+                let pid = procs[i].child.id();
+                let code = proc_state(pid);
+                if !is_hung(now, t, self.timeout_ns, code.as_deref()) {
+                    continue;
+                }
+                let state = code
+                    .map(|c| match c.as_str() {
+                        "T" | "t" => "stopped by a signal".to_string(),
+                        "D" => "in uninterruptible sleep".into(),
+                        "R" => "running but not publishing".into(),
+                        other => format!("state {other}"),
+                    })
+                    .unwrap_or_else(|| "state unknown".into());
+                return Some((
+                    i,
+                    format!(
+                        "{} (pid {pid}) has published nothing for {:.2} s (heartbeat timeout; {state}): hung",
+                        procs[i].name,
+                        (now - t) as f64 * 1e-9
+                    ),
+                ));
+            }
+        }
+        None
+    }
+}
+
+/// How much longer than the heartbeat timeout a process waiting on the disk (uninterruptible
+/// sleep) may stay silent before it counts as hung, ns. Its peers ride through or take their
+/// safe state meanwhile, as for any silent peer.
+const IO_WAIT_GRACE_NS: u64 = 10_000_000_000;
+
+/// Whether a process silent since `t` (ns) is hung at `now`, given its state letter: waiting on
+/// the disk is not being hung. An hour's soak lost the whole group to a 0.5 s disk stall of the
+/// monitor writing its record (and the record is not safety).
+fn is_hung(now: u64, t: u64, timeout_ns: u64, state: Option<&str>) -> bool {
+    let grace = if state == Some("D") {
+        IO_WAIT_GRACE_NS
+    } else {
+        0
+    };
+    now > t + timeout_ns + grace
+}
+
+/// The state letter of process `pid` (`/proc/<pid>/stat`: R, S, D, T, …).
+fn proc_state(pid: u32) -> Option<String> {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    let (_, rest) = s.rsplit_once(')')?;
+    rest.split_whitespace().next().map(str::to_string)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_process_waiting_on_the_disk_gets_longer_before_it_counts_as_hung() {
+        let (t, timeout) = (1_000_000_000, 500_000_000);
+        let after = |s: f64| t + (s * 1e9) as u64;
+        assert!(!is_hung(after(0.4), t, timeout, Some("S")));
+        assert!(is_hung(after(0.6), t, timeout, Some("S")));
+        assert!(is_hung(after(0.6), t, timeout, Some("T")));
+        assert!(is_hung(after(0.6), t, timeout, None));
+        assert!(!is_hung(after(0.6), t, timeout, Some("D")));
+        assert!(!is_hung(after(10.4), t, timeout, Some("D")));
+        assert!(is_hung(after(10.6), t, timeout, Some("D")));
+    }
+}
