@@ -398,19 +398,7 @@ fn ahc_ctl_switches_a_running_group() {
     let run = run_file(&dir, &short_sine(&dir), 5.0, "realtime");
     let prefix = format!("ahc-ctl-test-{}", std::process::id());
     let out = dir.join("out");
-    let mut launcher = ahc()
-        .arg("run")
-        .arg(&run)
-        .args(["--prefix", &prefix, "--out"])
-        .arg(&out)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut lines = BufReader::new(launcher.stdout.take().unwrap())
-        .lines()
-        .map_while(Result::ok);
-    assert!(lines.any(|l| l.contains("all four connected")));
+    let mut launcher = spawn_group(&run, &prefix, &out, "all four connected");
     std::thread::sleep(Duration::from_millis(1000));
     let ctl = |args: &[&str]| {
         let o = ahc()

@@ -6,7 +6,6 @@
 mod common;
 
 use common::*;
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::sync::Mutex;
@@ -38,29 +37,13 @@ fn certs(dir: &Path) -> PathBuf {
 }
 
 /// `ahc run` of a short realtime sine with `remote` appended to its run file, until the
-/// launcher has started the bridge; its output goes on being read (into the returned buffer).
+/// launcher has started the bridge; the launcher and the group's prefix.
 fn start_group(dir: &Path, remote: &str, duration_s: f64) -> (Child, String) {
     let run = run_file(dir, &short_sine(dir), duration_s, "realtime");
     let text = std::fs::read_to_string(&run).unwrap() + remote;
     std::fs::write(&run, text).unwrap();
     let prefix = format!("ahc-remote-test-{}-{}", std::process::id(), free_port());
-    let mut launcher = ahc()
-        .arg("run")
-        .arg(&run)
-        .args(["--prefix", &prefix, "--out"])
-        .arg(dir.join("out"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .unwrap();
-    let mut lines = BufReader::new(launcher.stdout.take().unwrap())
-        .lines()
-        .map_while(Result::ok);
-    assert!(
-        lines.any(|l| l.contains("started remote-bridge")),
-        "the launcher did not start the bridge"
-    );
-    std::thread::spawn(move || lines.for_each(drop));
+    let launcher = spawn_group(&run, &prefix, &dir.join("out"), "started remote-bridge");
     (launcher, prefix)
 }
 

@@ -4,8 +4,7 @@
 mod common;
 
 use common::*;
-use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 /// A tmux session of its own, killed when dropped.
@@ -89,21 +88,7 @@ fn ahc_top_shows_a_running_group_and_switches_its_controller() {
     let dir = tmp("top");
     let run = run_file(&dir, &short_sine(&dir), 12.0, "realtime");
     let prefix = format!("ahc-top-test-{}", std::process::id());
-    let mut launcher = ahc()
-        .arg("run")
-        .arg(&run)
-        .args(["--prefix", &prefix, "--out"])
-        .arg(dir.join("out"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut lines = BufReader::new(launcher.stdout.take().unwrap())
-        .lines()
-        .map_while(Result::ok);
-    assert!(lines.any(|l| l.contains("all four connected")));
-    // (The launcher's output goes on being read, so that it never blocks on a full pipe.)
-    std::thread::spawn(move || lines.for_each(drop));
+    let mut launcher = spawn_group(&run, &prefix, &dir.join("out"), "all four connected");
     let top = Tmux::start(
         &prefix,
         &format!("{} top --prefix {prefix}", env!("CARGO_BIN_EXE_ahc")),
@@ -185,20 +170,7 @@ fn ahc_top_reads_a_group_through_its_remote_bridge() {
         + &format!("\n[remote]\nenabled = true\nlisten = [\"{endpoint}\"]\n");
     std::fs::write(&run, text).unwrap();
     let prefix = format!("ahc-top-remote-{}", std::process::id());
-    let mut launcher = ahc()
-        .arg("run")
-        .arg(&run)
-        .args(["--prefix", &prefix, "--out"])
-        .arg(dir.join("out"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut lines = BufReader::new(launcher.stdout.take().unwrap())
-        .lines()
-        .map_while(Result::ok);
-    assert!(lines.any(|l| l.contains("started remote-bridge")));
-    std::thread::spawn(move || lines.for_each(drop));
+    let mut launcher = spawn_group(&run, &prefix, &dir.join("out"), "started remote-bridge");
     // The bridge opens its zenoh session once the group is up.
     let t0 = Instant::now();
     while !ahc()

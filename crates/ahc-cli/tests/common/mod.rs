@@ -71,6 +71,30 @@ pub fn short_sine(dir: &Path) -> String {
     p.display().to_string()
 }
 
+/// `ahc run RUN --prefix PREFIX --out OUT` in the background, until the launcher prints a line
+/// with `until` in it; the rest of its output is read and dropped (so that it never blocks on a
+/// full pipe). Its stderr is dropped.
+pub fn spawn_group(run: &Path, prefix: &str, out: &Path, until: &str) -> std::process::Child {
+    let mut launcher = ahc()
+        .arg("run")
+        .arg(run)
+        .args(["--prefix", prefix, "--out"])
+        .arg(out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(launcher.stdout.take().unwrap())
+        .lines()
+        .map_while(Result::ok);
+    assert!(
+        lines.any(|l| l.contains(until)),
+        "the launcher never said '{until}'"
+    );
+    std::thread::spawn(move || lines.for_each(drop));
+    launcher
+}
+
 pub fn ahc() -> Command {
     Command::new(env!("CARGO_BIN_EXE_ahc"))
 }
