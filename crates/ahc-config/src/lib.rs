@@ -12,7 +12,7 @@ mod remote;
 
 pub use defaults::{DefaultFile, default_plant, default_run, default_toml};
 pub use mru::{MruConfig, MruSource};
-pub use remote::{RemoteConfig, TlsFiles};
+pub use remote::{LIVE_HZ, RemoteConfig, TlsFiles};
 
 use ahc_control::{
     AdrcConfig, Cascade, Compensation, ControlError, Controller, PidConfig, Shaping,

@@ -4,8 +4,9 @@
 use crate::{ConfigError, invalid, raw};
 use std::path::{Path, PathBuf};
 
-/// The rate of the monitor's `live` topic, Hz (`ahc_msg::LIVE_STRIDE` at 1 kHz).
-const LIVE_HZ: f64 = 50.0;
+/// The rate of the monitor's `live` topic, Hz: one row in `ahc_msg::LIVE_STRIDE` at 1 kHz
+/// (this crate knows nothing of IPC; `ahc-remote`'s tests hold the two equal).
+pub const LIVE_HZ: f64 = 50.0;
 
 /// A validated `[remote]` table with `enabled = true`.
 #[derive(Debug, Clone, PartialEq)]

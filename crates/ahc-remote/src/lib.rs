@@ -254,6 +254,12 @@ mod tests {
     }
 
     #[test]
+    fn the_configured_live_rate_is_the_monitors() {
+        let monitor_hz = 1.0 / (ahc_msg::LIVE_STRIDE as f64 * ahc_task::TICK_S);
+        assert_eq!(ahc_config::LIVE_HZ, monitor_hz);
+    }
+
+    #[test]
     fn a_query_knows_which_ops_change_the_group() {
         for (op, changes) in [
             (CtlOp::List, false),
