@@ -567,12 +567,9 @@ pub fn window_json(w: &Window) -> serde_json::Value {
 }
 
 fn rt_flags_json(f: u32) -> serde_json::Value {
-    use ahc_msg::RtFlags;
-    serde_json::json!({
-        "affinity": f & RtFlags::AFFINITY != 0,
-        "sched_fifo": f & RtFlags::FIFO != 0,
-        "mlockall": f & RtFlags::MLOCKALL != 0,
-        "dma_latency": f & RtFlags::DMA_LATENCY != 0,
-        "timer_slack": f & RtFlags::TIMER_SLACK != 0,
-    })
+    ahc_rt::RtFlags::named(f)
+        .into_iter()
+        .map(|(name, on)| (name.to_string(), on.into()))
+        .collect::<serde_json::Map<_, _>>()
+        .into()
 }

@@ -2,7 +2,7 @@
 //! Figures are printed and written, never judged: this tool measures, the reader decides.
 
 use crate::dist::{Dist, hist};
-use ahc_config::{load_run, raw::ControllerRt};
+use ahc_config::load_run;
 use ahc_rt::{Periodic, RtConfig, now_ns};
 use anyhow::{Result, bail};
 use hdrhistogram::Histogram;
@@ -123,20 +123,10 @@ fn machine() -> Value {
     })
 }
 
-fn rt_config(r: &ControllerRt) -> RtConfig {
-    RtConfig {
-        core: r.core,
-        fifo_priority: r.fifo_priority,
-        lock_memory: r.lock_memory,
-        dma_latency: r.dma_latency,
-        timer_slack_ns: r.timer_slack_ns,
-    }
-}
-
 /// Part 1: a bare periodic thread with the controller's real-time settings, sleeping to absolute
 /// 1 ms deadlines (what cyclictest measures, by our own code).
-fn baseline(rt: &ControllerRt, seconds: f64) -> (Dist, Dist, Value) {
-    let cfg = rt_config(rt);
+fn baseline(rt: &RtConfig, seconds: f64) -> (Dist, Dist, Value) {
+    let cfg = rt.clone();
     let n = (seconds * 1000.0) as u64;
     let (late, period, flags, failures) = std::thread::spawn(move || {
         let st = ahc_rt::apply(&cfg);
@@ -176,15 +166,15 @@ fn baseline(rt: &ControllerRt, seconds: f64) -> (Dist, Dist, Value) {
 }
 
 fn rt_flags_json(f: u32) -> Value {
-    use ahc_msg::RtFlags;
-    json!({
-        "affinity": f & RtFlags::AFFINITY != 0, "sched_fifo": f & RtFlags::FIFO != 0, "mlockall": f & RtFlags::MLOCKALL != 0,
-        "dma_latency": f & RtFlags::DMA_LATENCY != 0, "timer_slack": f & RtFlags::TIMER_SLACK != 0,
-    })
+    ahc_rt::RtFlags::named(f)
+        .into_iter()
+        .map(|(name, on)| (name.to_string(), on.into()))
+        .collect::<serde_json::Map<_, _>>()
+        .into()
 }
 
 /// cyclictest with matching options, if it is installed: its histogram (µs buckets) as a Dist.
-fn cyclictest(rt: &ControllerRt, seconds: f64) -> Option<Dist> {
+fn cyclictest(rt: &RtConfig, seconds: f64) -> Option<Dist> {
     let mut c = Command::new("cyclictest");
     c.args(["-m", "-t", "1", "-i", "1000", "-q", "-h", "20000"])
         .arg(format!("-D{}", seconds.round().max(1.0) as u64));
@@ -306,7 +296,7 @@ struct Interleaved {
 /// about a second of start-up per slice, outside the measured time (the monitor measures from
 /// the group's tick 0).
 fn interleaved(
-    rt: &ControllerRt,
+    rt: &RtConfig,
     base: &Path,
     out: &Path,
     seconds: f64,

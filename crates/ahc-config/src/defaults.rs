@@ -29,7 +29,7 @@ pub fn default_run() -> raw::RunFile {
         schedule: Vec::new(),
         plant: "plant.toml".into(),
         duration_s: Some(60.0),
-        mode: raw::Mode::Realtime,
+        mode: crate::Mode::Realtime,
         prefix: String::new(),
         out: "runs/latest".into(),
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS as u32,

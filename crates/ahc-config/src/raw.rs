@@ -1,6 +1,7 @@
 //! The configuration files as they are written: serde structs, unknown keys refused. Units are
 //! those of the validated types (SI unless the key's comment says otherwise).
 
+use crate::Mode;
 use serde::{Deserialize, Serialize};
 
 /// `plant.toml`. Keys are the symbols of the paper.
@@ -559,13 +560,6 @@ pub enum MruFormat {
     Tss1,
     Nmea,
     Auto,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Mode {
-    Realtime,
-    Lockstep,
 }
 
 #[derive(Debug, Deserialize, Serialize)]

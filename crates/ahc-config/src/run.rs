@@ -4,11 +4,10 @@
 
 use crate::*;
 use ahc_control::StabilityPolicy;
+use ahc_heave::HeaveConfig;
+use ahc_plant::Plant;
+use ahc_rt::RtConfig;
 use std::path::{Path, PathBuf};
-
-/// The processes of the group, in the order the launcher starts them (the monitor first, so that
-/// nothing is published before it listens).
-pub const PROCESSES: [&str; 4] = ["monitor", "plant-process", "rt-controller", "mru-feeder"];
 
 /// A validated run configuration, and everything it names, loaded and checked.
 #[derive(Debug, Clone)]
@@ -35,9 +34,9 @@ pub struct RunConfig {
     pub connect_timeout_s: f64,
     /// s; see `raw::RunFile::heartbeat_timeout_s`.
     pub heartbeat_timeout_s: f64,
-    pub controller_rt: raw::ControllerRt,
+    pub controller_rt: RtConfig,
     /// Real-time settings of mru-feeder and plant-process.
-    pub peers_rt: raw::ControllerRt,
+    pub peers_rt: RtConfig,
     /// Phases within the tick, µs: feeder, controller, plant.
     pub phases_us: [u32; 3],
     /// `Some`: heave from a motion reference unit (`[mru]`), not the scenario's generator.
@@ -48,7 +47,7 @@ pub struct RunConfig {
     pub truth: Option<HeaveConfig>,
     /// What the launcher does when a process dies or hangs, by process name (absent: stop the
     /// group).
-    pub supervision: std::collections::BTreeMap<String, Supervision>,
+    pub supervision: std::collections::BTreeMap<ProcessName, Supervision>,
     /// How plant-process and `ahc sim` integrate the plant (`[sim] integrator`).
     pub integrator: ahc_plant::Integrator,
     /// `Some`: the launcher also starts the remote bridge (`[remote] enabled = true`).
@@ -90,9 +89,9 @@ impl RunConfig {
     }
 
     /// The policy for process `name`.
-    pub fn supervision_of(&self, name: &str) -> Supervision {
+    pub fn supervision_of(&self, name: ProcessName) -> Supervision {
         self.supervision
-            .get(name)
+            .get(&name)
             .copied()
             .unwrap_or(Supervision::StopGroup)
     }
@@ -124,16 +123,39 @@ impl RunConfig {
     }
 }
 
-impl Clone for raw::ControllerRt {
-    fn clone(&self) -> Self {
-        Self {
-            core: self.core,
-            fifo_priority: self.fifo_priority,
-            lock_memory: self.lock_memory,
-            dma_latency: self.dma_latency,
-            timer_slack_ns: self.timer_slack_ns,
+/// `[controller_rt]`, `[peers_rt]`: a priority the kernel accepts, a CPU this machine has.
+impl TryFrom<&raw::ControllerRt> for RtConfig {
+    type Error = FieldError;
+    fn try_from(rt: &raw::ControllerRt) -> Result<Self, FieldError> {
+        if let Some(p) = rt.fifo_priority
+            && !(1..=99).contains(&p)
+        {
+            return Err(FieldError::new(
+                "fifo_priority",
+                format!("must be in 1..=99 (got {p})"),
+            ));
         }
+        if let Some(c) = rt.core {
+            let n = std::thread::available_parallelism().map_or(1, |n| n.get());
+            if c >= n {
+                return Err(FieldError::new(
+                    "core",
+                    format!("this machine has CPUs 0..{} (got {c})", n - 1),
+                ));
+            }
+        }
+        Ok(RtConfig {
+            core: rt.core,
+            fifo_priority: rt.fifo_priority,
+            lock_memory: rt.lock_memory,
+            dma_latency: rt.dma_latency,
+            timer_slack_ns: rt.timer_slack_ns,
+        })
     }
+}
+
+fn rt_settings(file: &Path, table: &str, rt: &raw::ControllerRt) -> Result<RtConfig, ConfigError> {
+    RtConfig::try_from(rt).map_err(|e| e.under(table).in_file(file))
 }
 
 /// A scripted controller change, ready to apply.
@@ -246,8 +268,8 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
         ride_through_ticks: (r.ride_through_s / tick_s).round() as u64,
         connect_timeout_s: r.connect_timeout_s,
         heartbeat_timeout_s: r.heartbeat_timeout_s,
-        controller_rt: r.controller_rt,
-        peers_rt: r.peers_rt,
+        controller_rt: rt_settings(file, "controller_rt", &r.controller_rt)?,
+        peers_rt: rt_settings(file, "peers_rt", &r.peers_rt)?,
         mru,
         truth,
         supervision,
@@ -588,9 +610,16 @@ fn check_run_settings(file: &Path, r: &raw::RunFile, tick_s: f64) -> Result<(), 
 fn run_supervision(
     file: &Path,
     r: &raw::RunFile,
-) -> Result<std::collections::BTreeMap<String, Supervision>, ConfigError> {
+) -> Result<std::collections::BTreeMap<ProcessName, Supervision>, ConfigError> {
     let mut supervision = std::collections::BTreeMap::new();
     for (name, sv) in &r.supervision {
+        let process: ProcessName = name.parse().map_err(|_: UnknownProcess| {
+            invalid(
+                file,
+                format!("supervision.{name}"),
+                format!("not a process of the group ({})", ProcessName::list()),
+            )
+        })?;
         let key = |k: &str| format!("supervision.{name}.{k}");
         let policy = match sv.policy {
             raw::SupervisePolicy::StopGroup => {
@@ -604,7 +633,7 @@ fn run_supervision(
                 Supervision::StopGroup
             }
             raw::SupervisePolicy::Restart => {
-                if name == "monitor" {
+                if process == ProcessName::Monitor {
                     return Err(invalid(
                         file,
                         key("policy"),
@@ -629,14 +658,7 @@ fn run_supervision(
                 }
             }
         };
-        if !PROCESSES.contains(&name.as_str()) {
-            return Err(invalid(
-                file,
-                format!("supervision.{name}"),
-                format!("not a process of the group ({})", PROCESSES.join(", ")),
-            ));
-        }
-        supervision.insert(name.clone(), policy);
+        supervision.insert(process, policy);
     }
     Ok(supervision)
 }
@@ -646,11 +668,11 @@ fn check_sources(
     file: &Path,
     mru: &Option<MruConfig>,
     scenario: &Scenario,
-    supervision: &std::collections::BTreeMap<String, Supervision>,
+    supervision: &std::collections::BTreeMap<ProcessName, Supervision>,
 ) -> Result<(), ConfigError> {
     if matches!(mru.as_ref().map(|m| &m.source), Some(MruSource::Stdin))
         && matches!(
-            supervision.get("mru-feeder"),
+            supervision.get(&ProcessName::MruFeeder),
             Some(Supervision::Restart { .. })
         )
     {

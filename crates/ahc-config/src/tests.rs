@@ -1,4 +1,6 @@
 use super::*;
+use ahc_control::StabilityPolicy;
+use ahc_plant::PlantParams;
 
 fn config() -> ConfigDir {
     ConfigDir::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../config"))
@@ -368,4 +370,26 @@ fn remote_control_needs_tls_on_every_endpoint() {
         let e = load(remote).unwrap_err();
         assert!(e.contains(key), "{key}: {e}");
     }
+}
+
+/// A refusal keeps its key as data, whichever library refused the value (ahc-plant, ahc-control,
+/// ahc-heave), so a tool can point at the field without parsing the message.
+#[test]
+fn refusals_keep_their_key_as_data() {
+    let key_of = |e: ConfigError| match e {
+        ConfigError::Invalid { key, .. } => key,
+        other => panic!("not a field error: {other}"),
+    };
+    let plant = std::fs::read_to_string(config().plant_file()).unwrap();
+    let p = write("data-plant.toml", &plant.replace("m_eq = ", "m_eq = -"));
+    assert_eq!(key_of(load_plant(&p).unwrap_err()), "m_eq");
+    let adrc = std::fs::read_to_string(config().resolve("controllers", "adrc").unwrap()).unwrap();
+    let p = write("data-adrc.toml", &adrc.replace("b0 = 1.6e7", "b0 = nan"));
+    assert_eq!(
+        key_of(load_controller(&p, StabilityPolicy::Refuse).unwrap_err()),
+        "middle.b0"
+    );
+    let sea = std::fs::read_to_string(config().resolve("scenarios", "sea").unwrap()).unwrap();
+    let p = write("data-sea.toml", &sea.replace("hs_m = ", "hs_m = -"));
+    assert_eq!(key_of(load_scenario(&p, 1e-3).unwrap_err()), "heave.hs_m");
 }

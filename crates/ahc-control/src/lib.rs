@@ -42,21 +42,49 @@ pub trait Loop {
 }
 
 /// A parameter outside its domain, named by its field.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum ParamError {
-    #[error("{0}: must be a finite number")]
     NonFinite(&'static str),
-    #[error("{0}: must be > 0 (got {1})")]
     NotPositive(&'static str, f64),
-    #[error("{0}: must be >= 0 (got {1})")]
     Negative(&'static str, f64),
-    #[error("{field}: must be in {range} (got {value})")]
     OutOfRange {
         field: &'static str,
         value: f64,
         range: &'static str,
     },
 }
+
+impl ParamError {
+    /// The parameter refused (its key in a controller file's loop table).
+    pub fn field(&self) -> &'static str {
+        match self {
+            ParamError::NonFinite(f)
+            | ParamError::NotPositive(f, _)
+            | ParamError::Negative(f, _) => f,
+            ParamError::OutOfRange { field, .. } => field,
+        }
+    }
+
+    /// Why, without the field's name.
+    pub fn reason(&self) -> String {
+        match self {
+            ParamError::NonFinite(_) => "must be a finite number".into(),
+            ParamError::NotPositive(_, v) => format!("must be > 0 (got {v})"),
+            ParamError::Negative(_, v) => format!("must be >= 0 (got {v})"),
+            ParamError::OutOfRange { value, range, .. } => {
+                format!("must be in {range} (got {value})")
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.field(), self.reason())
+    }
+}
+
+impl std::error::Error for ParamError {}
 
 pub(crate) fn check_finite(name: &'static str, v: f64) -> Result<(), ParamError> {
     if v.is_finite() {
@@ -230,31 +258,65 @@ pub(crate) fn check_domain(table: &[Domain], name: &'static str, v: f64) -> Resu
 /// Names of the three loops, outermost first.
 pub const LOOP_NAMES: [&str; 3] = ["outer", "middle", "inner"];
 
-/// Why a controller was refused.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+/// Why a controller was refused. [`ControlError::key`] is the key in the controller file
+/// (`outer.td_r`), kept as data.
+#[derive(Debug, Clone, PartialEq)]
 pub enum ControlError {
-    #[error("{loop_name}.{source}")]
     Param {
         loop_name: &'static str,
-        #[source]
         source: ParamError,
     },
-    #[error(
-        "{loop_name}: the discrete ESO is unstable: spectral radius {spectral_radius:.3} >= 1 of its linearised error dynamics at h = {h} s (reduce beta01..03 or h)"
-    )]
     EsoUnstable {
         loop_name: &'static str,
         spectral_radius: f64,
         h: f64,
     },
-    #[error(
-        "{loop_name}.h: the loops run at one period; got {h} s, the outer loop has {h_outer} s"
-    )]
     PeriodMismatch {
         loop_name: &'static str,
         h: f64,
         h_outer: f64,
     },
+}
+
+impl ControlError {
+    /// The key refused: `loop.field`, or the loop for an unstable ESO.
+    pub fn key(&self) -> String {
+        match self {
+            ControlError::Param { loop_name, source } => format!("{loop_name}.{}", source.field()),
+            ControlError::EsoUnstable { loop_name, .. } => (*loop_name).to_string(),
+            ControlError::PeriodMismatch { loop_name, .. } => format!("{loop_name}.h"),
+        }
+    }
+
+    /// Why, without the key.
+    pub fn reason(&self) -> String {
+        match self {
+            ControlError::Param { source, .. } => source.reason(),
+            ControlError::EsoUnstable {
+                spectral_radius, h, ..
+            } => format!(
+                "the discrete ESO is unstable: spectral radius {spectral_radius:.3} >= 1 of its linearised error dynamics at h = {h} s (reduce beta01..03 or h)"
+            ),
+            ControlError::PeriodMismatch { h, h_outer, .. } => {
+                format!("the loops run at one period; got {h} s, the outer loop has {h_outer} s")
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for ControlError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.key(), self.reason())
+    }
+}
+
+impl std::error::Error for ControlError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            ControlError::Param { source, .. } => Some(source),
+            _ => None,
+        }
+    }
 }
 
 /// Three loops of one kind, outermost first.

@@ -87,25 +87,24 @@ impl JonswapSea {
             ("band", spec.band.0),
             ("band", spec.band.1),
         ];
-        for (name, v) in checks {
+        let refuse = |field, reason| Err(HeaveError::Jonswap { field, reason });
+        for (field, v) in checks {
             if !(v.is_finite() && v > 0.0) {
-                return Err(HeaveError::Jonswap(match name {
-                    "hs_m" => "hs_m: must be a finite number > 0",
-                    "tp_s" => "tp_s: must be a finite number > 0",
-                    "gamma" => "gamma: must be a finite number > 0",
-                    "sigma_a" => "sigma_a: must be a finite number > 0",
-                    "sigma_b" => "sigma_b: must be a finite number > 0",
-                    _ => "band: both ends must be finite numbers > 0",
-                }));
+                return refuse(
+                    field,
+                    if field == "band" {
+                        "both ends must be finite numbers > 0"
+                    } else {
+                        "must be a finite number > 0"
+                    },
+                );
             }
         }
         if spec.band.0 >= spec.band.1 {
-            return Err(HeaveError::Jonswap(
-                "band: the lower end must be below the upper",
-            ));
+            return refuse("band", "the lower end must be below the upper");
         }
         if spec.components == 0 {
-            return Err(HeaveError::Jonswap("components: must be at least 1"));
+            return refuse("components", "must be at least 1");
         }
         let wp = 2.0 * std::f64::consts::PI / spec.tp_s;
         let (lo, hi) = (spec.band.0 * wp, spec.band.1 * wp);

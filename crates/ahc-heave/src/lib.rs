@@ -69,25 +69,67 @@ pub struct HeaveConfig {
     pub duration_s: f64,
 }
 
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+/// A heave configuration refused. [`HeaveError::field`] names the field (relative to the heave's
+/// configuration: `scale.target_max_m`, `jonswap.hs_m`), kept as data.
+#[derive(Debug, Clone, PartialEq)]
 pub enum HeaveError {
-    #[error("{0}: must be a finite number")]
     NonFinite(&'static str),
-    #[error("{0}: must be > 0 (got {1})")]
     NotPositive(&'static str, f64),
-    #[error("{0}: must be >= 0 (got {1})")]
     Negative(&'static str, f64),
-    #[error(
-        "duration: {duration_s} s from the recording's start offset needs data the recording does not have (it covers {available_s:.3} s)"
-    )]
-    RecordingTooShort { duration_s: f64, available_s: f64 },
-    #[error(
-        "scale.target_max_m: the signal is identically zero over the run, it cannot be rescaled"
-    )]
+    /// The run needs `duration_s` of the recording; it covers `available_s`, s.
+    RecordingTooShort {
+        duration_s: f64,
+        available_s: f64,
+    },
+    /// `target_max_m` asked of a signal that is zero over the run.
     ZeroSignal,
-    #[error("jonswap.{0}")]
-    Jonswap(&'static str),
+    /// A JONSWAP field (`jonswap.<field>`).
+    Jonswap {
+        field: &'static str,
+        reason: &'static str,
+    },
 }
+
+impl HeaveError {
+    /// The field refused.
+    pub fn field(&self) -> String {
+        match self {
+            HeaveError::NonFinite(f)
+            | HeaveError::NotPositive(f, _)
+            | HeaveError::Negative(f, _) => (*f).to_string(),
+            HeaveError::RecordingTooShort { .. } => "duration".into(),
+            HeaveError::ZeroSignal => "scale.target_max_m".into(),
+            HeaveError::Jonswap { field, .. } => format!("jonswap.{field}"),
+        }
+    }
+
+    /// Why, without the field.
+    pub fn reason(&self) -> String {
+        match self {
+            HeaveError::NonFinite(_) => "must be a finite number".into(),
+            HeaveError::NotPositive(_, v) => format!("must be > 0 (got {v})"),
+            HeaveError::Negative(_, v) => format!("must be >= 0 (got {v})"),
+            HeaveError::RecordingTooShort {
+                duration_s,
+                available_s,
+            } => format!(
+                "{duration_s} s from the recording's start offset needs data the recording does not have (it covers {available_s:.3} s)"
+            ),
+            HeaveError::ZeroSignal => {
+                "the signal is identically zero over the run, it cannot be rescaled".into()
+            }
+            HeaveError::Jonswap { reason, .. } => (*reason).to_string(),
+        }
+    }
+}
+
+impl std::fmt::Display for HeaveError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.field(), self.reason())
+    }
+}
+
+impl std::error::Error for HeaveError {}
 
 /// Produces the heave of a run tick by tick.
 #[derive(Debug, Clone)]

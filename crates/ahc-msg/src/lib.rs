@@ -162,23 +162,12 @@ pub struct Telemetry {
     pub active_controller: u32,
     /// 1 while the safe state is commanded.
     pub safe_state: u32,
-    /// [`RtFlags`] bits: which real-time settings took effect.
+    /// `ahc_rt::RtFlags` bits: which real-time settings took effect.
     pub rt_flags: u32,
     /// Safe-state episodes by cause (`ahc_task::SafeCause` as index), cumulative.
     pub safe_episodes: [u32; 5],
     /// Gaps in the controller's inputs by length (`ahc_task::STALL_BINS_TICKS`), cumulative.
     pub stall_lengths: [u32; 9],
-}
-
-/// Which real-time settings took effect in a process (bits of [`Telemetry::rt_flags`]).
-pub struct RtFlags;
-
-impl RtFlags {
-    pub const AFFINITY: u32 = 1;
-    pub const FIFO: u32 = 2;
-    pub const MLOCKALL: u32 = 4;
-    pub const DMA_LATENCY: u32 = 8;
-    pub const TIMER_SLACK: u32 = 16;
 }
 
 /// Topic `progress`, from monitor: the last tick it has recorded (lockstep back-pressure).

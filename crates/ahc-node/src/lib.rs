@@ -20,9 +20,9 @@ pub struct ProcessArgs {
     /// iceoryx2 service prefix of the group (default: the configuration's, else "ahc").
     #[arg(long)]
     pub prefix: Option<String>,
-    /// "realtime" or "lockstep" (default: the configuration's).
-    #[arg(long)]
-    pub mode: Option<String>,
+    /// Default: the configuration's.
+    #[arg(long, value_enum)]
+    pub mode: Option<Mode>,
     /// Run folder (monitor).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -44,8 +44,6 @@ pub struct ProcessArgs {
 pub enum NodeError {
     #[error(transparent)]
     Config(#[from] ConfigError),
-    #[error("--mode {0}: must be \"realtime\" or \"lockstep\"")]
-    Mode(String),
     #[error("the launcher is gone: {0}")]
     Launcher(String),
     #[error("stdin: expected \"START <t0_ns>\", got {0:?}")]
@@ -85,12 +83,7 @@ impl Context {
         }
         let stop = StopFlag::install().map_err(NodeError::Signal)?;
         let run = load_run(&args.config, TICK_S)?;
-        let mode = match args.mode.as_deref() {
-            None => run.mode,
-            Some("realtime") => Mode::Realtime,
-            Some("lockstep") => Mode::Lockstep,
-            Some(other) => return Err(NodeError::Mode(other.into())),
-        };
+        let mode = args.mode.unwrap_or(run.mode);
         let prefix = args.prefix.clone().unwrap_or_else(|| {
             if run.prefix.is_empty() {
                 "ahc".into()
@@ -151,17 +144,11 @@ impl Context {
     }
 
     /// Applies real-time settings (realtime mode only); reports each failure once.
-    pub fn apply_rt(&self, rt: &ahc_config::raw::ControllerRt) -> Option<ahc_rt::RtState> {
+    pub fn apply_rt(&self, rt: &ahc_rt::RtConfig) -> Option<ahc_rt::RtState> {
         if self.mode != Mode::Realtime {
             return None;
         }
-        let st = ahc_rt::apply(&ahc_rt::RtConfig {
-            core: rt.core,
-            fifo_priority: rt.fifo_priority,
-            lock_memory: rt.lock_memory,
-            dma_latency: rt.dma_latency,
-            timer_slack_ns: rt.timer_slack_ns,
-        });
+        let st = ahc_rt::apply(rt);
         for f in &st.failures {
             ahc_log::warn!(
                 "real-time setting not applied: {f}; running anyway, timing will be worse"

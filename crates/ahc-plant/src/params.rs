@@ -74,20 +74,51 @@ pub struct PlantParams {
     pub brake_torque_nm: f64,
 }
 
-/// A plant parameter that is out of its domain, named by its field.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+/// A plant parameter that is out of its domain, named by its field ([`PlantError::field`]: the
+/// key of `plant.toml`, kept as data so that a loader can report it without parsing text).
+#[derive(Debug, Clone, PartialEq)]
 pub enum PlantError {
-    #[error("{0}: must be a finite number")]
     NonFinite(&'static str),
-    #[error("{0}: must be > 0 (got {1})")]
     NotPositive(&'static str, f64),
-    #[error("{0}: must be >= 0 (got {1})")]
     Negative(&'static str, f64),
-    #[error(
-        "m_eq: the static load needs {needed_n:.0} N but the winch pulls at most {max_n:.0} N at full displacement"
-    )]
-    LoadTooHeavy { needed_n: f64, max_n: f64 },
+    /// The static load is more than the winch can hold (`m_eq`), N.
+    LoadTooHeavy {
+        needed_n: f64,
+        max_n: f64,
+    },
 }
+
+impl PlantError {
+    /// The parameter refused.
+    pub fn field(&self) -> &'static str {
+        match self {
+            PlantError::NonFinite(f)
+            | PlantError::NotPositive(f, _)
+            | PlantError::Negative(f, _) => f,
+            PlantError::LoadTooHeavy { .. } => "m_eq",
+        }
+    }
+
+    /// Why, without the field's name.
+    pub fn reason(&self) -> String {
+        match self {
+            PlantError::NonFinite(_) => "must be a finite number".into(),
+            PlantError::NotPositive(_, v) => format!("must be > 0 (got {v})"),
+            PlantError::Negative(_, v) => format!("must be >= 0 (got {v})"),
+            PlantError::LoadTooHeavy { needed_n, max_n } => format!(
+                "the static load needs {needed_n:.0} N but the winch pulls at most {max_n:.0} N at full displacement"
+            ),
+        }
+    }
+}
+
+impl std::fmt::Display for PlantError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.field(), self.reason())
+    }
+}
+
+impl std::error::Error for PlantError {}
 
 impl PlantParams {
     /// Table 2 of the paper with the project's values for what it leaves out (as `config/plant.toml`).

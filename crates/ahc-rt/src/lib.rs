@@ -3,7 +3,28 @@
 //! [`apply`] makes each setting and says which failed (no privilege, no such core, not a Linux-RT
 //! kernel…) once, in words; the loop runs regardless and the flags go into telemetry.
 
-use ahc_msg::RtFlags;
+/// Which real-time settings took effect in a process ([`RtState::flags`], carried in telemetry).
+pub struct RtFlags;
+
+impl RtFlags {
+    pub const AFFINITY: u32 = 1;
+    pub const FIFO: u32 = 2;
+    pub const MLOCKALL: u32 = 4;
+    pub const DMA_LATENCY: u32 = 8;
+    pub const TIMER_SLACK: u32 = 16;
+
+    /// Each setting by name (as a summary names it) and whether `flags` has it.
+    pub fn named(flags: u32) -> [(&'static str, bool); 5] {
+        [
+            ("affinity", Self::AFFINITY),
+            ("sched_fifo", Self::FIFO),
+            ("mlockall", Self::MLOCKALL),
+            ("dma_latency", Self::DMA_LATENCY),
+            ("timer_slack", Self::TIMER_SLACK),
+        ]
+        .map(|(name, bit)| (name, flags & bit != 0))
+    }
+}
 use std::io::Write;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};

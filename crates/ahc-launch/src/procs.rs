@@ -1,8 +1,8 @@
 //! The group's processes: started (and started again) with the same arguments, their lines read,
 //! their exits noticed, stopped together; and the remote bridge beside them.
 
-use ahc_config::Mode;
-use anyhow::{Context, Result};
+use crate::LaunchError;
+use ahc_config::{Mode, ProcessName};
 use std::io::{BufRead, BufReader, Write};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::PathBuf;
@@ -12,14 +12,16 @@ use std::time::{Duration, Instant};
 
 /// What a child's stdout says to the launcher.
 pub enum Line {
-    Ready(usize),
-    Text(usize, String),
+    /// The process's services are connected.
+    Ready(ProcessName),
+    /// Anything else it printed.
+    Text(ProcessName, String),
     Closed,
 }
 
 /// One process of the group, as the launcher knows it.
 pub struct Proc {
-    pub name: &'static str,
+    pub name: ProcessName,
     /// Restarts so far, when the next is due, and whether a restarted one still owes its READY.
     pub restarts: u32,
     pub restart_at: Option<Instant>,
@@ -42,20 +44,11 @@ pub struct Spawner {
 
 impl Spawner {
     /// The command line of process `name`, in process group `pgid`, stdio piped.
-    fn command(&self, name: &str, pgid: i32) -> Command {
-        let mut cmd = Command::new(self.bin_dir.join(name));
+    fn command(&self, binary: &str, pgid: i32) -> Command {
+        let mut cmd = Command::new(self.bin_dir.join(binary));
         cmd.arg("--config")
             .arg(&self.cfg)
-            .args([
-                "--prefix",
-                &self.prefix,
-                "--mode",
-                if self.mode == Mode::Realtime {
-                    "realtime"
-                } else {
-                    "lockstep"
-                },
-            ])
+            .args(["--prefix", &self.prefix, "--mode", self.mode.as_str()])
             .arg("--out")
             .arg(&self.out)
             .args(["--parent-pid", &std::process::id().to_string()])
@@ -66,21 +59,33 @@ impl Spawner {
         cmd
     }
 
-    pub fn spawn(&self, i: usize, name: &'static str, pgid: i32, restarted: bool) -> Result<Proc> {
-        let mut cmd = self.command(name, pgid);
+    pub fn spawn(
+        &self,
+        name: ProcessName,
+        pgid: i32,
+        restarted: bool,
+    ) -> Result<Proc, LaunchError> {
+        let mut cmd = self.command(name.as_str(), pgid);
         if restarted {
             cmd.arg("--restarted");
         }
-        let mut child = cmd.spawn().with_context(|| format!("starting {name}"))?;
-        let stdout = child.stdout.take().expect("piped");
+        let spawn_error = |source| LaunchError::Spawn {
+            name: name.as_str(),
+            source,
+        };
+        let mut child = cmd.spawn().map_err(spawn_error)?;
+        let Some(stdout) = child.stdout.take() else {
+            let _ = child.kill();
+            return Err(spawn_error(std::io::Error::other("no stdout pipe")));
+        };
         let tx = self.tx.clone();
         std::thread::spawn(move || {
             for line in BufReader::new(stdout).lines() {
                 let Ok(line) = line else { break };
                 let msg = if line == "READY" {
-                    Line::Ready(i)
+                    Line::Ready(name)
                 } else {
-                    Line::Text(i, line)
+                    Line::Text(name, line)
                 };
                 if tx.send(msg).is_err() {
                     return;
@@ -173,16 +178,16 @@ pub fn say(s: &Mutex<ChildStdin>, line: &str) {
 }
 
 /// Records exits; returns every abnormal one since the last call, with its index.
-pub fn poll_children_all(procs: &mut [Proc]) -> Vec<(usize, String)> {
+pub fn poll_children_all(procs: &mut [Proc]) -> Vec<(ProcessName, String)> {
     let mut out = Vec::new();
-    for (i, p) in procs.iter_mut().enumerate() {
+    for p in procs.iter_mut() {
         if p.status.is_none()
             && let Ok(Some(s)) = p.child.try_wait()
         {
             p.status = Some(s);
             if !s.success() {
                 out.push((
-                    i,
+                    p.name,
                     format!("{} (pid {}) {}", p.name, p.child.id(), describe_status(s)),
                 ));
             }

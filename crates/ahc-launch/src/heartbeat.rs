@@ -1,7 +1,7 @@
 //! Liveness: a process that publishes nothing for the heartbeat timeout is hung.
 
-use super::procs::Proc;
-use anyhow::Result;
+use crate::procs::Proc;
+use ahc_config::ProcessName;
 
 /// Liveness of the four processes through iceoryx2: each publishes on its topic at least every
 /// 10 ms while it runs (heave, plant, telemetry: every tick; the monitor's progress: every drain).
@@ -14,14 +14,19 @@ pub struct Heartbeat {
     plant: ahc_ipc::Sub<ahc_msg::PlantSample>,
     telemetry: ahc_ipc::Sub<ahc_msg::Telemetry>,
     progress: ahc_ipc::Sub<ahc_msg::Progress>,
-    /// Per process (in `PROCESSES` order): last time something came, ns; its newest seq.
+    /// Per process (in [`ProcessName::ALL`] order): last time something came, ns; its newest seq.
     seen: [(u64, u64); 4],
     timeout_ns: u64,
     ticks: u64,
 }
 
 impl Heartbeat {
-    pub fn new(prefix: &str, t0: u64, timeout_s: f64, ticks: u64) -> Result<Self> {
+    pub fn new(
+        prefix: &str,
+        t0: u64,
+        timeout_s: f64,
+        ticks: u64,
+    ) -> Result<Self, ahc_ipc::IpcError> {
         let g = ahc_ipc::Group::join(prefix, "ahc-run")?;
         let sub_heave = g.subscriber(&g.service::<ahc_msg::HeaveSample>()?)?;
         let sub_plant = g.subscriber(&g.service::<ahc_msg::PlantSample>()?)?;
@@ -42,20 +47,27 @@ impl Heartbeat {
     }
 
     /// No heartbeat is expected from process `i` before `until_ns` (it is being restarted).
-    pub fn grace(&mut self, i: usize, until_ns: u64) {
-        self.seen[i].0 = self.seen[i].0.max(until_ns);
+    pub fn grace(&mut self, name: ProcessName, until_ns: u64) {
+        let seen = &mut self.seen[name.index()];
+        seen.0 = seen.0.max(until_ns);
     }
 
     /// The first process found hung, if any: its index and a description.
-    pub fn check(&mut self, procs: &[Proc]) -> Option<(usize, String)> {
+    /// The newest sequence number each process published since the last look.
+    fn newest(&self, name: ProcessName) -> Option<u64> {
+        match name {
+            ProcessName::Monitor => ahc_ipc::latest(&self.progress).map(|p| p.seq),
+            ProcessName::PlantProcess => ahc_ipc::latest(&self.plant).map(|p| p.seq),
+            ProcessName::RtController => ahc_ipc::latest(&self.telemetry).map(|t| t.seq),
+            ProcessName::MruFeeder => ahc_ipc::latest(&self.heave).map(|h| h.seq),
+        }
+    }
+
+    /// The first process found hung, and how. `procs` in [`ProcessName::ALL`] order.
+    pub fn check(&mut self, procs: &[Proc]) -> Option<(ProcessName, String)> {
         let now = ahc_rt::now_ns();
-        let newest = [
-            ahc_ipc::latest(&self.progress).map(|p| p.seq),
-            ahc_ipc::latest(&self.plant).map(|p| p.seq),
-            ahc_ipc::latest(&self.telemetry).map(|t| t.seq),
-            ahc_ipc::latest(&self.heave).map(|h| h.seq),
-        ];
-        for (i, n) in newest.into_iter().enumerate() {
+        for name in ProcessName::ALL {
+            let (i, n) = (name.index(), self.newest(name));
             if let Some(seq) = n {
                 self.seen[i] = (now.max(self.seen[i].0), seq);
             }
@@ -77,7 +89,7 @@ impl Heartbeat {
                     })
                     .unwrap_or_else(|| "state unknown".into());
                 return Some((
-                    i,
+                    name,
                     format!(
                         "{} (pid {pid}) has published nothing for {:.2} s (heartbeat timeout; {state}): hung",
                         procs[i].name,
