@@ -4,11 +4,11 @@
 //! a switch or a retune builds and admits the change, hands it to the real-time thread through
 //! the wait-free mailbox, waits for the tick at which it took effect and replies.
 
-use ahc_control::Controller;
+use crate::process::RunError;
+use crate::{Ack, Change, ControlEnd, Shared};
+use ahc_control::Law;
 use ahc_ipc::Group;
 use ahc_msg::{CtlOp, CtlRequest, CtlResponse, Requester};
-use anyhow::Result;
-use rt_controller::{Ack, Change, ControlEnd, Shared};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -20,27 +20,27 @@ const ACK_TIMEOUT: Duration = Duration::from_secs(2);
 /// What the control service knows: the bank (names, descriptions, a mirror of the controllers to
 /// retune from), the controllers refused at load, and the admission a retune must pass (the
 /// plant's envelope and the closed-loop check, ≈ 25 ms on this thread).
-pub struct ControlService {
+pub struct ControlService<C> {
     pub names: Vec<(String, String)>,
     pub refused: Vec<(String, String)>,
-    pub mirror: Vec<Controller>,
+    pub mirror: Vec<C>,
     pub admission: ahc_task::check::Admission,
 }
 
 /// Serves requests until `stop`.
-pub fn serve_control(
+pub fn serve_control<C: Law>(
     prefix: &str,
-    service: ControlService,
-    end: ControlEnd,
+    service: ControlService<C>,
+    end: ControlEnd<C>,
     shared: &Shared,
     stop: &AtomicBool,
-) -> Result<()> {
+) -> Result<(), RunError> {
     let group = Group::join(prefix, "rt-controller-control")?;
     let svc = group.control()?;
     let server = svc
         .server_builder()
         .create()
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        .map_err(|e| RunError::Server(format!("{e:?}")))?;
     let mut s = Server {
         s: service,
         end,
@@ -94,14 +94,14 @@ impl Reply {
 }
 
 /// The service's state between requests.
-struct Server<'a> {
-    s: ControlService,
-    end: ControlEnd,
+struct Server<'a, C> {
+    s: ControlService<C>,
+    end: ControlEnd<C>,
     shared: &'a Shared,
     next_id: u64,
 }
 
-impl Server<'_> {
+impl<C: Law> Server<'_, C> {
     fn tick(&self) -> u64 {
         self.shared.tick.load(Ordering::Relaxed)
     }
@@ -233,16 +233,10 @@ impl Server<'_> {
 
     /// `bank[target]` with `path` (of `arg` = NAME.path) set to `value`, admitted: the
     /// parameter's domain, the plant's envelope, the closed-loop check.
-    fn retuned(
-        &self,
-        target: usize,
-        name: &str,
-        arg: &str,
-        value: f64,
-    ) -> Result<Controller, String> {
+    fn retuned(&self, target: usize, name: &str, arg: &str, value: f64) -> Result<C, String> {
         let path = arg.split_once('.').map_or("", |(_, p)| p);
         let c = self.s.mirror[target]
-            .with_param(path, value)
+            .retuned(path, value)
             .map_err(|e| format!("{name}.{e}"))?;
         self.s
             .admission

@@ -8,7 +8,10 @@
 //! Deadline: the whole tick must finish well inside the 300 µs between the controller's phase
 //! (200 µs) and the plant's (500 µs); it takes ≈ 2 µs (`ahc bench`).
 
-use ahc_control::{Controller, OperatingPoint};
+pub mod control;
+pub mod process;
+
+use ahc_control::{Controller, Law, OperatingPoint};
 use ahc_ipc::{Pub, Sub, latest, send};
 use ahc_msg::{HeaveSample, PlantSample, Plausible, Refusal, Telemetry, ValveCommand, check_time};
 use ahc_node::{LOCKSTEP_TIMEOUT_NS, WaitEnd, wait_seq};
@@ -68,8 +71,8 @@ impl Refused {
     }
 }
 
-pub struct ControllerNode {
-    pub task: ControllerTask,
+pub struct ControllerNode<C: Law = Controller> {
+    pub task: ControllerTask<C>,
     ports: Ports,
     stale_ticks: u64,
     rt_flags: u32,
@@ -78,15 +81,15 @@ pub struct ControllerNode {
     pub shared: Arc<Shared>,
 }
 
-impl ControllerNode {
+impl<C: Law> ControllerNode<C> {
     /// `bank[0]` is active at the start, primed at `start`.
     pub fn new(
-        bank: Vec<Controller>,
+        bank: Vec<C>,
         start: &OperatingPoint,
         ports: Ports,
         cfg: TaskConfig,
         rt_flags: u32,
-        schedule: Vec<Scheduled>,
+        schedule: Vec<Scheduled<C>>,
     ) -> Self {
         Self {
             task: ControllerTask::new(bank, start, cfg, schedule),
@@ -106,7 +109,7 @@ impl ControllerNode {
         self
     }
 
-    pub fn with_mailbox(mut self, m: Mailbox) -> Self {
+    pub fn with_mailbox(mut self, m: Mailbox<C>) -> Self {
         self.task = self.task.with_mailbox(m);
         self
     }

@@ -511,80 +511,100 @@ fn sim_factor(
 fn compute(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value)> {
     let cfg = crate::sim::config_dir(None);
     let plant = ahc_config::load_plant(&cfg.plant_file())?;
-    let mut dists = Vec::new();
     let budget = (seconds / 4.0).max(0.2);
-    // Each sample is the mean of a batch of 100 ticks (a clock read per tick would cost as much as
-    // the tick itself).
+    let mut dists = Vec::new();
     for name in ["adrc", "pid-overshoot"] {
-        let c = ahc_config::load_controller(
-            &cfg.resolve("controllers", name)?,
-            ahc_control::StabilityPolicy::Refuse,
-        )?
-        .controller;
-        let mut st = ahc_control::ControllerState::default();
-        c.prime(&mut st, &ahc_sim::equilibrium_operating_point(&plant));
-        let mut h = hist();
-        let t0 = Instant::now();
-        let mut k = 0u64;
-        while t0.elapsed().as_secs_f64() < budget {
-            let a = now_ns();
-            for _ in 0..100 {
-                let x = (k as f64 * 1e-3).sin() * 1e-3;
-                k += 1;
-                std::hint::black_box(c.process(
-                    &mut st,
-                    std::hint::black_box(&ahc_control::ControlInputs {
-                        heave_m: x,
-                        heave_rate_m_s: 0.0,
-                        heave_acc_m_s2: 0.0,
-                        payout_m: x,
-                        winch_speed_rad_s: x,
-                        piston_m: 0.006 + x,
-                    }),
-                ));
-            }
-            h.saturating_record(((now_ns() - a) / 100).max(1));
-        }
-        dists.push(Dist {
-            name: format!("compute: {name} (3 loops)"),
-            h,
-            overruns: None,
-        });
+        dists.push(controller_tick(&cfg, &plant, name, budget)?);
     }
     for plan in [false, true] {
         dists.push(task_tick(&cfg, &plant, plan, budget)?);
     }
-    let mut x = plant.equilibrium();
-    let u = ahc_plant::PlantInput {
-        valve_a: plant.equilibrium_current_a(),
-        ..Default::default()
-    };
-    let mut h = hist();
-    let t0 = Instant::now();
-    while t0.elapsed().as_secs_f64() < budget {
-        let a = now_ns();
-        for _ in 0..100 {
-            plant.step(&mut x, std::hint::black_box(&u), 1e-3, 10);
-        }
-        h.saturating_record(((now_ns() - a) / 100).max(1));
-    }
-    dists.push(Dist {
-        name: "compute: plant tick (10 RK4)".into(),
-        h,
-        overruns: None,
-    });
-
+    dists.push(plant_tick(&plant, budget));
     // ahc sim: 600 s of sea, no trace, with each integrator, alternated (rk4, exact, rk4, exact)
     // so both see the same machine; the better of each pair is kept.
     let (mut rk4, mut exact) = (0.0f64, 0.0f64);
     for _ in 0..2 {
         rk4 = rk4.max(sim_factor(&cfg, &plant, ahc_plant::Integrator::default())?);
-        let e = ahc_plant::Integrator::EXACT;
-        exact = exact.max(sim_factor(&cfg, &plant, e)?);
+        exact = exact.max(sim_factor(&cfg, &plant, ahc_plant::Integrator::EXACT)?);
     }
-    let sim_factor = rk4;
-    // A lockstep group: the four processes on the bench sea, trace and all.
     let sim_s = (seconds * 6.0).clamp(6.0, 600.0);
+    let lockstep = lockstep_factor(base, out, sim_s)?;
+    Ok((
+        dists,
+        json!({ "sim_realtime_factor": rk4, "sim_exact_realtime_factor": exact, "sim_seconds": 600.0, "lockstep_group_realtime_factor": lockstep, "lockstep_seconds": sim_s }),
+    ))
+}
+
+/// Means of 100-tick batches of `tick`, for `budget` s (a clock read per tick would cost as much
+/// as the tick itself).
+fn batches(name: String, budget: f64, mut tick: impl FnMut()) -> Dist {
+    let mut h = hist();
+    let t0 = Instant::now();
+    while t0.elapsed().as_secs_f64() < budget {
+        let a = now_ns();
+        for _ in 0..100 {
+            tick();
+        }
+        h.saturating_record(((now_ns() - a) / 100).max(1));
+    }
+    Dist {
+        name,
+        h,
+        overruns: None,
+    }
+}
+
+/// One controller's three loops on a slow sine of inputs.
+fn controller_tick(
+    cfg: &ahc_config::ConfigDir,
+    plant: &ahc_plant::Plant,
+    name: &str,
+    budget: f64,
+) -> Result<Dist> {
+    let c = ahc_config::load_controller(
+        &cfg.resolve("controllers", name)?,
+        ahc_control::StabilityPolicy::Refuse,
+    )?
+    .controller;
+    let mut st = ahc_control::ControllerState::default();
+    c.prime(&mut st, &ahc_sim::equilibrium_operating_point(plant));
+    let mut k = 0u64;
+    Ok(batches(
+        format!("compute: {name} (3 loops)"),
+        budget,
+        || {
+            let x = (k as f64 * 1e-3).sin() * 1e-3;
+            k += 1;
+            std::hint::black_box(c.process(
+                &mut st,
+                std::hint::black_box(&ahc_control::ControlInputs {
+                    heave_m: x,
+                    heave_rate_m_s: 0.0,
+                    heave_acc_m_s2: 0.0,
+                    payout_m: x,
+                    winch_speed_rad_s: x,
+                    piston_m: 0.006 + x,
+                }),
+            ));
+        },
+    ))
+}
+
+/// The plant at its equilibrium current, RK4 at 10 substeps.
+fn plant_tick(plant: &ahc_plant::Plant, budget: f64) -> Dist {
+    let mut x = plant.equilibrium();
+    let u = ahc_plant::PlantInput {
+        valve_a: plant.equilibrium_current_a(),
+        ..Default::default()
+    };
+    batches("compute: plant tick (10 RK4)".into(), budget, || {
+        plant.step(&mut x, std::hint::black_box(&u), 1e-3, 10)
+    })
+}
+
+/// A lockstep group (the four processes on the bench sea, trace and all): simulated seconds per
+/// wall second.
+fn lockstep_factor(base: &Path, out: &Path, sim_s: f64) -> Result<f64> {
     let run = bench_run_file(base, out, sim_s, "lockstep")?;
     let t0 = Instant::now();
     let s = Command::new(std::env::current_exe()?)
@@ -598,14 +618,10 @@ fn compute(base: &Path, out: &Path, seconds: f64) -> Result<(Vec<Dist>, Value)> 
     if !s.success() {
         bail!("the lockstep group failed ({s})");
     }
-    let lockstep_factor = sim_s / t0.elapsed().as_secs_f64();
-    Ok((
-        dists,
-        json!({ "sim_realtime_factor": sim_factor, "sim_exact_realtime_factor": exact, "sim_seconds": 600.0, "lockstep_group_realtime_factor": lockstep_factor, "lockstep_seconds": sim_s }),
-    ))
+    Ok(sim_s / t0.elapsed().as_secs_f64())
 }
 
-pub fn main(args: BenchArgs) -> Result<()> {
+fn check_args(args: &BenchArgs) -> Result<()> {
     if !(args.seconds.is_finite() && args.seconds >= 1.0) {
         bail!("--seconds {}: must be at least 1", args.seconds);
     }
@@ -616,6 +632,11 @@ pub fn main(args: BenchArgs) -> Result<()> {
             args.seconds
         );
     }
+    Ok(())
+}
+
+pub fn main(args: BenchArgs) -> Result<()> {
+    check_args(&args)?;
     let base = args
         .config
         .clone()
@@ -636,30 +657,10 @@ pub fn main(args: BenchArgs) -> Result<()> {
         m["preemption"].as_str().unwrap_or("?"),
         out.display()
     );
-
     let il = interleaved(&run.controller_rt, &base, &out, n, args.slices)?;
-    let Interleaved {
-        b_late,
-        b_period,
-        b_settings,
-        sys,
-        rss,
-        sys_flags,
-        pairs,
-    } = il;
-    let refused = b_settings["refused"]
-        .as_array()
-        .cloned()
-        .unwrap_or_default();
-    for r in &refused {
-        println!(
-            "ahc bench: WARNING: real-time setting refused: {}",
-            r.as_str().unwrap_or("")
-        );
-    }
+    warn_refused(&il.b_settings);
     progress("baseline: cyclictest (if installed)");
     let cyc = cyclictest(&run.controller_rt, n);
-
     let per = (n / 4.0).max(0.25);
     let mut transport = Vec::new();
     for kind in crate::bench_transport::KINDS {
@@ -669,81 +670,121 @@ pub fn main(args: BenchArgs) -> Result<()> {
     progress("compute");
     let (comp, speed) = compute(&base, &out, n)?;
     progress("done\n");
-
-    let mut base_rows = vec![&b_late, &b_period];
-    if let Some(c) = &cyc {
-        base_rows.push(c);
-    }
-    print_table(
-        "1. baseline: bare periodic thread, the controller's real-time settings (slices pooled)",
-        &base_rows,
+    let parts = Parts {
+        il,
+        cyc,
+        transport,
+        comp,
+    };
+    let [p99, p999] = parts.print(n / f64::from(args.slices));
+    let ratios = ratios_json(&parts.il.sys, &parts.il.b_late, &parts.transport);
+    print_ratios_and_targets(
+        &ratios,
+        (&parts.il.sys, &parts.il.b_late),
+        &parts.comp,
+        &speed,
+        &parts.il.rss,
     );
-    print_table(
-        "2. system: rt-controller in the four-process group, realtime (slices pooled)",
-        &sys.iter().collect::<Vec<_>>(),
-    );
-    let [p99, p999] = print_interleaved(&pairs, n / f64::from(args.slices));
-    print_table(
-        "3. transport: round trip of a Telemetry sample between two processes, 1 kHz",
-        &transport.iter().collect::<Vec<_>>(),
-    );
-    print_table(
-        "4. compute: per tick (means of 100-tick batches)",
-        &comp.iter().collect::<Vec<_>>(),
-    );
-
-    let ratios = ratios_json(&sys, &b_late, &transport);
-    print_ratios_and_targets(&ratios, (&sys, &b_late), &comp, &speed, &rss);
-
-    // Files: percentile tables, bench.json, the percentile-distribution plot.
-    let all: Vec<&Dist> = base_rows
-        .iter()
-        .copied()
-        .chain(sys.iter())
-        .chain(transport.iter())
-        .chain(comp.iter())
-        .collect();
-    let mut parts = serde_json::Map::new();
-    for d in &all {
-        parts.insert(d.name.clone(), dist_json(d));
-        let file = d
-            .name
-            .replace([' ', ':', '(', ')', '/'], "_")
-            .replace("__", "_");
-        let s = ahc_report::hdr::hgrm(&d.h);
-        ahc_report::write_atomic(
-            &out.join(format!("{}.hgrm", file.trim_matches('_'))),
-            s.as_bytes(),
-        )?;
-    }
+    let il = &parts.il;
     let j = json!({
         "seconds_per_part": n, "slices": args.slices, "machine": m,
-        "interleaved": { "pairs_system_over_baseline_p99_p99_9": pairs, "median_p99": p99[0], "median_p99_9": p999[0] }, "baseline_rt_settings": b_settings, "system_rt_flags": sys_flags,
-        "distributions": parts, "ratios": ratios, "speed": speed, "resident_memory_kb": rss,
-        "cyclictest": cyc.is_some(),
+        "interleaved": { "pairs_system_over_baseline_p99_p99_9": il.pairs, "median_p99": p99[0], "median_p99_9": p999[0] }, "baseline_rt_settings": il.b_settings, "system_rt_flags": il.sys_flags,
+        "distributions": parts.write_hgrm(&out)?, "ratios": ratios, "speed": speed, "resident_memory_kb": il.rss,
+        "cyclictest": parts.cyc.is_some(),
     });
     ahc_report::write_atomic(
         &out.join("bench.json"),
         serde_json::to_string_pretty(&j)?.as_bytes(),
     )?;
-    let plotted: Vec<&Dist> = [
-        &b_late,
-        &sys[0],
-        &sys[3],
-        &transport[0],
-        &transport[1],
-        &transport[2],
-        &transport[3],
-    ]
-    .into_iter()
-    .chain(cyc.as_ref())
-    .collect();
-    write_percentile_plot(&out, &plotted)?;
+    write_percentile_plot(&out, &parts.plotted())?;
     println!(
         "\nahc bench: bench.json, percentiles.svg and .hgrm tables in {}",
         out.display()
     );
     Ok(())
+}
+
+fn warn_refused(settings: &Value) {
+    for r in settings["refused"].as_array().into_iter().flatten() {
+        println!(
+            "ahc bench: WARNING: real-time setting refused: {}",
+            r.as_str().unwrap_or("")
+        );
+    }
+}
+
+/// The measured distributions of the four parts.
+struct Parts {
+    il: Interleaved,
+    cyc: Option<Dist>,
+    transport: Vec<Dist>,
+    comp: Vec<Dist>,
+}
+
+impl Parts {
+    fn baseline(&self) -> Vec<&Dist> {
+        [&self.il.b_late, &self.il.b_period]
+            .into_iter()
+            .chain(self.cyc.as_ref())
+            .collect()
+    }
+
+    /// The four tables and the interleaved pairs; returns the pairs' spread at p99 and p99.9.
+    fn print(&self, slice_s: f64) -> [[f64; 3]; 2] {
+        print_table(
+            "1. baseline: bare periodic thread, the controller's real-time settings (slices pooled)",
+            &self.baseline(),
+        );
+        print_table(
+            "2. system: rt-controller in the four-process group, realtime (slices pooled)",
+            &self.il.sys.iter().collect::<Vec<_>>(),
+        );
+        let spread = print_interleaved(&self.il.pairs, slice_s);
+        print_table(
+            "3. transport: round trip of a Telemetry sample between two processes, 1 kHz",
+            &self.transport.iter().collect::<Vec<_>>(),
+        );
+        print_table(
+            "4. compute: per tick (means of 100-tick batches)",
+            &self.comp.iter().collect::<Vec<_>>(),
+        );
+        spread
+    }
+
+    /// Each distribution's `.hgrm` table in `out`; their percentiles, by name.
+    fn write_hgrm(&self, out: &Path) -> Result<serde_json::Map<String, Value>> {
+        let all = self
+            .baseline()
+            .into_iter()
+            .chain(&self.il.sys)
+            .chain(&self.transport)
+            .chain(&self.comp);
+        let mut parts = serde_json::Map::new();
+        for d in all {
+            parts.insert(d.name.clone(), dist_json(d));
+            let file = d
+                .name
+                .replace([' ', ':', '(', ')', '/'], "_")
+                .replace("__", "_");
+            let s = ahc_report::hdr::hgrm(&d.h);
+            ahc_report::write_atomic(
+                &out.join(format!("{}.hgrm", file.trim_matches('_'))),
+                s.as_bytes(),
+            )?;
+        }
+        Ok(parts)
+    }
+
+    /// What the percentile plot shows.
+    fn plotted(&self) -> Vec<&Dist> {
+        let (il, t) = (&self.il, &self.transport);
+        [
+            &il.b_late, &il.sys[0], &il.sys[3], &t[0], &t[1], &t[2], &t[3],
+        ]
+        .into_iter()
+        .chain(self.cyc.as_ref())
+        .collect()
+    }
 }
 
 /// The interleaved pairs' ratios, and their median and range at p99 and p99.9.

@@ -1,6 +1,7 @@
 //! `[mru]` of a run file, validated into the settings of mru-feeder's signal path.
 
-use crate::{ConfigError, invalid, raw};
+use crate::field::positive;
+use crate::{ConfigError, FieldError, invalid, raw};
 use ahc_heave::{HeaveConfig, HeaveSpec, Recording, Scale};
 use ahc_mru::chain::{EstimatorConfig, ReceiverConfig};
 use ahc_mru::estimate::KalmanConfig;
@@ -67,191 +68,198 @@ impl MruConfig {
     }
 }
 
-pub(crate) fn load_mru(
-    file: &Path,
-    m: &raw::Mru,
-    tick_s: f64,
-    live: &mut bool,
-) -> Result<MruConfig, ConfigError> {
-    let key = |k: &str| format!("mru.{k}");
-    let pos = |k: &str, v: Option<f64>, default: f64| -> Result<f64, ConfigError> {
-        let x = v.unwrap_or(default);
-        if x.is_finite() && x > 0.0 {
-            Ok(x)
-        } else {
-            Err(invalid(
-                file,
-                key(k),
-                format!("must be a finite number > 0 (got {x})"),
-            ))
-        }
-    };
-    let not_for = |k: &str, v: bool, src: &str| -> Result<(), ConfigError> {
-        if v {
-            Err(invalid(
-                file,
-                key(k),
-                format!("does not apply to source = \"{src}\""),
-            ))
-        } else {
-            Ok(())
-        }
-    };
+/// `[mru]`: where the telegrams come from (a recording read here), their conditioning, the
+/// receiver's limits and resampling, and the estimator.
+pub(crate) fn load_mru(file: &Path, m: &raw::Mru, tick_s: f64) -> Result<MruConfig, ConfigError> {
+    let in_file = |e: FieldError| e.under("mru").in_file(file);
     let format = match m.format {
         raw::MruFormat::Tss1 => Format::Tss1,
         raw::MruFormat::Nmea => Format::Nmea,
         raw::MruFormat::Auto => Format::Auto,
     };
-    let mut scale = pos("scale", m.scale.map(f64::abs), 1.0)?;
     if m.scale.is_some_and(|s| s < 0.0) {
-        return Err(invalid(
-            file,
-            key("scale"),
+        return Err(in_file(FieldError::new(
+            "scale",
             "must be > 0; use invert = true to flip the sign",
-        ));
+        )));
     }
+    let mut scale = or_default("scale", m.scale, 1.0).map_err(in_file)?;
     let source = match m.source {
-        raw::MruSource::Udp => {
-            not_for("file", m.file.is_some(), "udp")?;
-            not_for("rate_hz", m.rate_hz.is_some(), "udp")?;
-            not_for("target_max_m", m.target_max_m.is_some(), "udp")?;
-            let b = m.bind.as_deref().ok_or_else(|| {
-                invalid(file, key("bind"), "missing: the address:port to listen on")
-            })?;
-            let addr: SocketAddr = b.parse().map_err(|_| {
-                invalid(
-                    file,
-                    key("bind"),
-                    format!("'{b}' is not address:port (e.g. 0.0.0.0:5602)"),
-                )
-            })?;
-            *live = true;
-            MruSource::Udp(addr)
-        }
-        raw::MruSource::Stdin => {
-            not_for("file", m.file.is_some(), "stdin")?;
-            not_for("bind", m.bind.is_some(), "stdin")?;
-            not_for("rate_hz", m.rate_hz.is_some(), "stdin")?;
-            not_for("target_max_m", m.target_max_m.is_some(), "stdin")?;
-            *live = true;
-            MruSource::Stdin
-        }
+        raw::MruSource::Udp => udp(m).map_err(in_file)?,
+        raw::MruSource::Stdin => stdin(m).map_err(in_file)?,
         raw::MruSource::File => {
-            not_for("bind", m.bind.is_some(), "file")?;
-            let f = m
-                .file
-                .as_deref()
-                .ok_or_else(|| invalid(file, key("file"), "missing: the recording to replay"))?;
-            let path = file.parent().unwrap_or(Path::new(".")).join(f);
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| invalid(file, key("file"), format!("{}: {e}", path.display())))?;
-            let rate = pos("rate_hz", m.rate_hz, 10.0)?;
-            let replay = ahc_mru::prepare_replay(&text, format, rate)
-                .map_err(|e| invalid(file, key("file"), format!("{}: {e}", path.display())))?;
-            if let Some(t) = m.target_max_m {
-                if m.scale.is_some() {
-                    return Err(invalid(
-                        file,
-                        key("target_max_m"),
-                        "give scale or target_max_m, not both",
-                    ));
-                }
-                let t = pos("target_max_m", Some(t), 1.0)?;
-                if replay.peak_m <= 0.0 {
-                    return Err(invalid(
-                        file,
-                        key("target_max_m"),
-                        "the record's heave is zero throughout",
-                    ));
-                }
-                scale = t / replay.peak_m;
-            }
-            MruSource::File {
-                path,
-                replay: Arc::new(replay),
-            }
+            let (source, rescale) = replay(file, m, format)?;
+            scale = rescale.unwrap_or(scale);
+            source
         }
     };
+    let resample = resample(m, tick_s).map_err(in_file)?;
+    let unit = KalmanConfig {
+        latency_s: m.latency_s.unwrap_or(0.0),
+        jerk_psd: m.jerk_psd.unwrap_or(KalmanConfig::DEFAULT.jerk_psd),
+        heave_noise_m: m
+            .heave_noise_m
+            .unwrap_or(KalmanConfig::DEFAULT.heave_noise_m),
+        acc_noise_m_s2: m
+            .acc_noise_m_s2
+            .unwrap_or(KalmanConfig::DEFAULT.acc_noise_m_s2),
+        ..KalmanConfig::DEFAULT
+    };
+    Ok(MruConfig {
+        source,
+        format,
+        conditioning: conditioning(m, scale).map_err(in_file)?,
+        limits: limits(m, resample.timeout_s).map_err(in_file)?,
+        resample,
+        estimator: estimator_config(file, "mru", m.estimator, unit, resample)?,
+        log_interval_s: or_default("log_interval_s", m.log_interval_s, 5.0).map_err(in_file)?,
+    })
+}
+
+/// `v`, or `default` when absent, if it is finite and > 0.
+fn or_default(key: &str, v: Option<f64>, default: f64) -> Result<f64, FieldError> {
+    positive(key, v.unwrap_or(default))
+}
+
+/// A key that the source does not use, refused rather than ignored.
+fn not_for(key: &str, given: bool, source: &str) -> Result<(), FieldError> {
+    if given {
+        Err(FieldError::new(
+            key,
+            format!("does not apply to source = \"{source}\""),
+        ))
+    } else {
+        Ok(())
+    }
+}
+
+fn udp(m: &raw::Mru) -> Result<MruSource, FieldError> {
+    not_for("file", m.file.is_some(), "udp")?;
+    not_for("rate_hz", m.rate_hz.is_some(), "udp")?;
+    not_for("target_max_m", m.target_max_m.is_some(), "udp")?;
+    let b = m
+        .bind
+        .as_deref()
+        .ok_or_else(|| FieldError::new("bind", "missing: the address:port to listen on"))?;
+    let addr: SocketAddr = b.parse().map_err(|_| {
+        FieldError::new(
+            "bind",
+            format!("'{b}' is not address:port (e.g. 0.0.0.0:5602)"),
+        )
+    })?;
+    Ok(MruSource::Udp(addr))
+}
+
+fn stdin(m: &raw::Mru) -> Result<MruSource, FieldError> {
+    not_for("file", m.file.is_some(), "stdin")?;
+    not_for("bind", m.bind.is_some(), "stdin")?;
+    not_for("rate_hz", m.rate_hz.is_some(), "stdin")?;
+    not_for("target_max_m", m.target_max_m.is_some(), "stdin")?;
+    Ok(MruSource::Stdin)
+}
+
+/// A recording to replay, decoded here (relative to the run file's folder); with
+/// `target_max_m`, the scale that makes its largest heave that.
+fn replay(
+    file: &Path,
+    m: &raw::Mru,
+    format: Format,
+) -> Result<(MruSource, Option<f64>), ConfigError> {
+    let in_file = |e: FieldError| e.under("mru").in_file(file);
+    not_for("bind", m.bind.is_some(), "file").map_err(in_file)?;
+    let f = m
+        .file
+        .as_deref()
+        .ok_or_else(|| in_file(FieldError::new("file", "missing: the recording to replay")))?;
+    let path = file.parent().unwrap_or(Path::new(".")).join(f);
+    let unreadable =
+        |e: String| in_file(FieldError::new("file", format!("{}: {e}", path.display())));
+    let text = std::fs::read_to_string(&path).map_err(|e| unreadable(e.to_string()))?;
+    let rate = or_default("rate_hz", m.rate_hz, 10.0).map_err(in_file)?;
+    let replay =
+        ahc_mru::prepare_replay(&text, format, rate).map_err(|e| unreadable(e.to_string()))?;
+    let scale = match m.target_max_m {
+        None => None,
+        Some(_) if m.scale.is_some() => {
+            return Err(in_file(FieldError::new(
+                "target_max_m",
+                "give scale or target_max_m, not both",
+            )));
+        }
+        Some(_) if replay.peak_m <= 0.0 => {
+            return Err(in_file(FieldError::new(
+                "target_max_m",
+                "the record's heave is zero throughout",
+            )));
+        }
+        Some(t) => Some(positive("target_max_m", t).map_err(in_file)? / replay.peak_m),
+    };
+    let source = MruSource::File {
+        path,
+        replay: Arc::new(replay),
+    };
+    Ok((source, scale))
+}
+
+fn conditioning(m: &raw::Mru, scale: f64) -> Result<Conditioning, FieldError> {
     let offset_m = m.offset_m.unwrap_or(0.0);
     if !offset_m.is_finite() || offset_m.abs() > ahc_mru::MAX_HEAVE_M {
-        return Err(invalid(
-            file,
-            key("offset_m"),
+        return Err(FieldError::new(
+            "offset_m",
             "must be a finite number of metres within ±50",
         ));
     }
+    Ok(Conditioning {
+        scale,
+        invert: m.invert.unwrap_or(false),
+        offset_m,
+    })
+}
+
+/// The low-pass path's settings, checked against each other and the tick.
+fn resample(m: &raw::Mru, tick_s: f64) -> Result<ResampleConfig, FieldError> {
     let d = MruConfig::DEFAULT_RESAMPLE;
-    let resample = ResampleConfig {
+    let r = ResampleConfig {
         tick_s,
-        holdback_s: pos("holdback_s", m.holdback_s, d.holdback_s)?,
-        cutoff_hz: pos("cutoff_hz", m.cutoff_hz, d.cutoff_hz)?,
+        holdback_s: or_default("holdback_s", m.holdback_s, d.holdback_s)?,
+        cutoff_hz: or_default("cutoff_hz", m.cutoff_hz, d.cutoff_hz)?,
         lead_s: m.lead_s.unwrap_or(0.0),
-        degraded_after_s: pos("degraded_after_s", m.degraded_after_s, d.degraded_after_s)?,
-        timeout_s: pos("timeout_s", m.timeout_s, d.timeout_s)?,
+        degraded_after_s: or_default("degraded_after_s", m.degraded_after_s, d.degraded_after_s)?,
+        timeout_s: or_default("timeout_s", m.timeout_s, d.timeout_s)?,
     };
-    if resample.cutoff_hz >= 0.1 / tick_s {
-        return Err(invalid(
-            file,
-            key("cutoff_hz"),
+    if r.cutoff_hz >= 0.1 / tick_s {
+        return Err(FieldError::new(
+            "cutoff_hz",
             format!(
                 "must be below a tenth of the tick rate ({} Hz)",
                 0.1 / tick_s
             ),
         ));
     }
-    if !(resample.lead_s.is_finite()
-        && resample.lead_s >= 0.0
-        && resample.lead_s <= resample.holdback_s + resample.filter_delay_s())
-    {
-        return Err(invalid(
-            file,
-            key("lead_s"),
+    if !(r.lead_s.is_finite() && r.lead_s >= 0.0 && r.lead_s <= r.holdback_s + r.filter_delay_s()) {
+        return Err(FieldError::new(
+            "lead_s",
             "must be ≥ 0 and at most the chain's delay",
         ));
     }
-    if resample.degraded_after_s >= resample.timeout_s {
-        return Err(invalid(
-            file,
-            key("degraded_after_s"),
-            format!("must be shorter than timeout_s ({} s)", resample.timeout_s),
+    if r.degraded_after_s >= r.timeout_s {
+        return Err(FieldError::new(
+            "degraded_after_s",
+            format!("must be shorter than timeout_s ({} s)", r.timeout_s),
         ));
     }
-    let dl = MruConfig::DEFAULT_LIMITS;
-    let limits = Limits {
-        max_rate_m_s: pos("max_rate_m_s", m.max_rate_m_s, dl.max_rate_m_s)?,
-        max_acc_m_s2: pos("max_acc_m_s2", m.max_acc_m_s2, dl.max_acc_m_s2)?,
-        margin_m: pos("margin_m", m.margin_m, dl.margin_m)?,
-        min_interval_s: pos("min_interval_s", m.min_interval_s, dl.min_interval_s)?,
-        reacquire_s: resample.timeout_s,
-    };
-    Ok(MruConfig {
-        source,
-        format,
-        conditioning: Conditioning {
-            scale,
-            invert: m.invert.unwrap_or(false),
-            offset_m,
-        },
-        limits,
-        resample,
-        estimator: estimator_config(
-            file,
-            "mru",
-            m.estimator,
-            KalmanConfig {
-                latency_s: m.latency_s.unwrap_or(0.0),
-                jerk_psd: m.jerk_psd.unwrap_or(KalmanConfig::DEFAULT.jerk_psd),
-                heave_noise_m: m
-                    .heave_noise_m
-                    .unwrap_or(KalmanConfig::DEFAULT.heave_noise_m),
-                acc_noise_m_s2: m
-                    .acc_noise_m_s2
-                    .unwrap_or(KalmanConfig::DEFAULT.acc_noise_m_s2),
-                ..KalmanConfig::DEFAULT
-            },
-            resample,
-        )?,
-        log_interval_s: pos("log_interval_s", m.log_interval_s, 5.0)?,
+    Ok(r)
+}
+
+/// What the receiver accepts of a fix; a lost unit is taken back after `reacquire_s`.
+fn limits(m: &raw::Mru, reacquire_s: f64) -> Result<Limits, FieldError> {
+    let d = MruConfig::DEFAULT_LIMITS;
+    Ok(Limits {
+        max_rate_m_s: or_default("max_rate_m_s", m.max_rate_m_s, d.max_rate_m_s)?,
+        max_acc_m_s2: or_default("max_acc_m_s2", m.max_acc_m_s2, d.max_acc_m_s2)?,
+        margin_m: or_default("margin_m", m.margin_m, d.margin_m)?,
+        min_interval_s: or_default("min_interval_s", m.min_interval_s, d.min_interval_s)?,
+        reacquire_s,
     })
 }
 

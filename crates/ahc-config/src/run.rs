@@ -239,11 +239,10 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
     let schedule = run_schedule(file, &r, &bank, &admission, scenario.duration_s, tick_s)?;
     check_run_settings(file, &r, tick_s)?;
     let supervision = run_supervision(file, &r)?;
-    let mut live = false;
     let mru = r
         .mru
         .as_ref()
-        .map(|m| mru::load_mru(file, m, tick_s, &mut live))
+        .map(|m| mru::load_mru(file, m, tick_s))
         .transpose()?;
     check_sources(file, &mru, &scenario, &supervision)?;
     let truth = match &mru {

@@ -41,6 +41,86 @@ pub trait Loop {
     fn output(&self, st: &Self::State) -> f64;
 }
 
+/// A whole controller, as the controller task drives it: one tick from the measurements to the
+/// valve current, the outputs it applied last, a start from an operating point (bumpless: a
+/// switch or a resume primes the incoming law), and the limits of its three outputs (checked
+/// against the winch's envelope before it may run).
+///
+/// [`Controller`] (the shipped ADRC and PID) is one.
+/// `examples/custom_controller.rs` (crate `ahc-sim`) writes a new one and runs it in `ahc sim` and
+/// in the group. Rules of the 1 kHz path: `process` must not allocate, lock or do I/O, and the
+/// state is `Copy` so that the bump of a switch can be measured on a copy.
+pub trait Law: Clone + Send + 'static {
+    type State: Copy + Default + Send + core::fmt::Debug;
+    /// One control period (1 ms): inputs in SI units, signs as in the crate docs.
+    fn process(&self, st: &mut Self::State, inp: &ControlInputs) -> ControlOutputs;
+    /// The outputs last applied (what the law is commanding now).
+    fn last_output(&self, st: &Self::State) -> ControlOutputs;
+    /// Sets the state so that the law continues from `op.outputs` at `op`.
+    fn prime(&self, st: &mut Self::State, op: &OperatingPoint);
+    /// Limits of the outer (winch speed, rad/s), middle (piston, m) and inner (valve current, A)
+    /// outputs.
+    fn output_limits(&self) -> [f64; 3];
+    /// The outer loop's prediction horizon, s (0: none; the recorder scores the prediction).
+    fn predict_s(&self) -> f64 {
+        0.0
+    }
+    /// The spectral radii of the loops' discrete observers, if the law has any (named when a run
+    /// diverges).
+    fn eso_report(&self) -> Option<[f64; 3]> {
+        None
+    }
+    /// What kind of law it is, for `ahc ctl list`.
+    fn kind(&self) -> &'static str {
+        "custom"
+    }
+    /// Its parameters in a line or a few, for `ahc ctl list`.
+    fn describe(&self) -> String {
+        String::new()
+    }
+    /// A copy with the parameter `path` (`outer.kp`) set to `value`, validated (`ahc ctl set`;
+    /// off the real-time thread). Without an override, a law takes no retune while it runs.
+    fn retuned(&self, path: &str, value: f64) -> Result<Self, String> {
+        let _ = value;
+        Err(format!(
+            "'{path}': this {} controller takes no retune while it runs",
+            self.kind()
+        ))
+    }
+}
+
+impl Law for Controller {
+    type State = ControllerState;
+    #[inline]
+    fn process(&self, st: &mut ControllerState, inp: &ControlInputs) -> ControlOutputs {
+        Controller::process(self, st, inp)
+    }
+    fn last_output(&self, st: &ControllerState) -> ControlOutputs {
+        Controller::last_output(self, st)
+    }
+    fn prime(&self, st: &mut ControllerState, op: &OperatingPoint) {
+        Controller::prime(self, st, op)
+    }
+    fn output_limits(&self) -> [f64; 3] {
+        Controller::output_limits(self)
+    }
+    fn predict_s(&self) -> f64 {
+        Controller::predict_s(self)
+    }
+    fn eso_report(&self) -> Option<[f64; 3]> {
+        Controller::eso_report(self)
+    }
+    fn kind(&self) -> &'static str {
+        Controller::kind(self)
+    }
+    fn describe(&self) -> String {
+        Controller::describe(self)
+    }
+    fn retuned(&self, path: &str, value: f64) -> Result<Self, String> {
+        self.with_param(path, value).map_err(|e| e.to_string())
+    }
+}
+
 /// A parameter outside its domain, named by its field.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ParamError {

@@ -25,6 +25,9 @@ pub struct Launch {
     pub cfg_abs: PathBuf,
     /// The folder of the four binaries.
     pub bin_dir: PathBuf,
+    /// A binary of one's own in place of a process's: an rt-controller built around a control
+    /// law of one's own (`rt-controller/examples/custom_controller.rs`).
+    pub replace: Vec<(ProcessName, PathBuf)>,
     /// Called with each line a process prints (other than its READY).
     pub echo: fn(ProcessName, &str),
 }
@@ -65,6 +68,7 @@ impl Group {
                 prefix: l.prefix.clone(),
                 mode: l.mode,
                 out: l.out.clone(),
+                replace: l.replace.clone(),
                 tx,
             },
             rx,

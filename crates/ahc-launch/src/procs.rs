@@ -5,7 +5,7 @@ use crate::LaunchError;
 use ahc_config::{Mode, ProcessName};
 use std::io::{BufRead, BufReader, Write};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, ExitStatus, Stdio};
 use std::sync::{Arc, Mutex, mpsc};
 use std::time::{Duration, Instant};
@@ -39,13 +39,15 @@ pub struct Spawner {
     pub prefix: String,
     pub mode: Mode,
     pub out: PathBuf,
+    /// A binary of one's own in place of a process's (`bin_dir/<name>` otherwise).
+    pub replace: Vec<(ProcessName, PathBuf)>,
     pub tx: mpsc::Sender<Line>,
 }
 
 impl Spawner {
     /// The command line of process `name`, in process group `pgid`, stdio piped.
-    fn command(&self, binary: &str, pgid: i32) -> Command {
-        let mut cmd = Command::new(self.bin_dir.join(binary));
+    fn command(&self, program: &Path, pgid: i32) -> Command {
+        let mut cmd = Command::new(program);
         cmd.arg("--config")
             .arg(&self.cfg)
             .args(["--prefix", &self.prefix, "--mode", self.mode.as_str()])
@@ -65,7 +67,11 @@ impl Spawner {
         pgid: i32,
         restarted: bool,
     ) -> Result<Proc, LaunchError> {
-        let mut cmd = self.command(name.as_str(), pgid);
+        let program = match self.replace.iter().find(|(n, _)| *n == name) {
+            Some((_, p)) => p.clone(),
+            None => self.bin_dir.join(name.as_str()),
+        };
+        let mut cmd = self.command(&program, pgid);
         if restarted {
             cmd.arg("--restarted");
         }
@@ -122,7 +128,7 @@ pub struct RemoteBridge {
 
 impl RemoteBridge {
     pub fn start(spawner: &Spawner, pgid: i32) -> Option<Self> {
-        let mut cmd = spawner.command(REMOTE_BRIDGE, pgid);
+        let mut cmd = spawner.command(&spawner.bin_dir.join(REMOTE_BRIDGE), pgid);
         cmd.stdin(Stdio::null()).stdout(Stdio::inherit());
         match cmd.spawn() {
             Ok(child) => {

@@ -81,34 +81,86 @@ fn esc(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
+/// The plotted ranges (in axis units: log10 of the value on a log axis) and the mapping to pixels.
+struct Frame {
+    log_x: bool,
+    log_y: bool,
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+}
+
+impl Frame {
+    /// The ranges of every finite point, y padded by 5 %; a unit range when there is nothing.
+    fn of(c: &Chart) -> Self {
+        let mut f = Frame {
+            log_x: c.log_x,
+            log_y: c.log_y,
+            x0: f64::MAX,
+            x1: f64::MIN,
+            y0: f64::MAX,
+            y1: f64::MIN,
+        };
+        let pts = c.series.iter().flat_map(|s| s.points.iter()).filter(finite);
+        for &(x, y) in pts {
+            let (x, y) = (f.ax(x), f.ay(y));
+            (f.x0, f.x1) = (f.x0.min(x), f.x1.max(x));
+            (f.y0, f.y1) = (f.y0.min(y), f.y1.max(y));
+        }
+        if f.x0 > f.x1 {
+            (f.x0, f.x1, f.y0, f.y1) = (0.0, 1.0, 0.0, 1.0);
+        }
+        if f.x1 == f.x0 {
+            f.x1 = f.x0 + 1.0;
+        }
+        let pad = 0.05 * (f.y1 - f.y0).max(1e-12);
+        (f.y0, f.y1) = (f.y0 - pad, f.y1 + pad);
+        f
+    }
+
+    fn ax(&self, x: f64) -> f64 {
+        if self.log_x { x.max(1e-300).log10() } else { x }
+    }
+
+    fn ay(&self, y: f64) -> f64 {
+        if self.log_y { y.max(1e-300).log10() } else { y }
+    }
+
+    /// Pixel column of an axis value, and of a data value.
+    fn px_axis(&self, v: f64) -> f64 {
+        L + (v - self.x0) / (self.x1 - self.x0) * (W - L - R)
+    }
+
+    fn px(&self, x: f64) -> f64 {
+        self.px_axis(self.ax(x))
+    }
+
+    /// Pixel row of an axis value, and of a data value.
+    fn py_axis(&self, v: f64) -> f64 {
+        T + (self.y1 - v) / (self.y1 - self.y0) * (H - T - B)
+    }
+
+    fn py(&self, y: f64) -> f64 {
+        self.py_axis(self.ay(y))
+    }
+}
+
+fn finite(p: &&(f64, f64)) -> bool {
+    p.0.is_finite() && p.1.is_finite()
+}
+
+fn dash(ser: &Series) -> &'static str {
+    if ser.dashed {
+        r#" stroke-dasharray="6,4""#
+    } else {
+        ""
+    }
+}
+
 impl Chart<'_> {
     pub fn render(&self) -> String {
-        let fx = |x: f64| if self.log_x { x.max(1e-300).log10() } else { x };
-        let fy = |y: f64| if self.log_y { y.max(1e-300).log10() } else { y };
-        let pts = self
-            .series
-            .iter()
-            .flat_map(|s| s.points.iter())
-            .filter(|p| p.0.is_finite() && p.1.is_finite());
-        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for &(x, y) in pts {
-            let (x, y) = (fx(x), fy(y));
-            x0 = x0.min(x);
-            x1 = x1.max(x);
-            y0 = y0.min(y);
-            y1 = y1.max(y);
-        }
-        if x0 > x1 {
-            (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
-        }
-        if x1 == x0 {
-            x1 = x0 + 1.0;
-        }
-        let pad = 0.05 * (y1 - y0).max(1e-12);
-        let (y0, y1) = (y0 - pad, y1 + pad);
-        let sx = |x: f64| L + (fx(x) - x0) / (x1 - x0) * (W - L - R);
-        let sy = |y: f64| T + (y1 - fy(y)) / (y1 - y0) * (H - T - B);
-        let sy_raw = |v: f64| T + (y1 - v) / (y1 - y0) * (H - T - B);
+        let f = Frame::of(self);
         let mut s = String::new();
         let _ = write!(
             s,
@@ -119,69 +171,17 @@ impl Chart<'_> {
             W / 2.0,
             esc(self.title)
         );
-        // Grid and ticks.
-        if self.log_y {
-            let mut d = y0.ceil();
-            while d <= y1 {
-                let py = sy_raw(d);
-                let v = 10f64.powf(d);
-                let _ = writeln!(
-                    s,
-                    r##"<line x1="{L}" y1="{py:.1}" x2="{}" y2="{py:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" text-anchor="end">{}</text>"##,
-                    W - R,
-                    L - 6.0,
-                    py + 4.0,
-                    fmt_tick(v, v)
-                );
-                d += 1.0;
-            }
-        } else {
-            let ys = tick_step(y1 - y0, 6.0);
-            let mut y = (y0 / ys).ceil() * ys;
-            while y <= y1 {
-                let py = sy_raw(y);
-                let _ = writeln!(
-                    s,
-                    r##"<line x1="{L}" y1="{py:.1}" x2="{}" y2="{py:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" text-anchor="end">{}</text>"##,
-                    W - R,
-                    L - 6.0,
-                    py + 4.0,
-                    fmt_tick(y, ys)
-                );
-                y += ys;
-            }
-        }
-        if self.log_x {
-            let mut d = x0.floor();
-            while d <= x1 {
-                let px = L + (d - x0) / (x1 - x0) * (W - L - R);
-                if px >= L - 0.5 {
-                    let label = 10f64.powf(d);
-                    let _ = writeln!(
-                        s,
-                        r##"<line x1="{px:.1}" y1="{T}" x2="{px:.1}" y2="{}" stroke="#ddd"/><text x="{px:.1}" y="{}" text-anchor="middle">{}</text>"##,
-                        H - B,
-                        H - B + 18.0,
-                        fmt_tick(label, label)
-                    );
-                }
-                d += 1.0;
-            }
-        } else {
-            let xs = tick_step(x1 - x0, 10.0);
-            let mut x = (x0 / xs).ceil() * xs;
-            while x <= x1 {
-                let px = sx(x);
-                let _ = writeln!(
-                    s,
-                    r##"<line x1="{px:.1}" y1="{T}" x2="{px:.1}" y2="{}" stroke="#ddd"/><text x="{px:.1}" y="{}" text-anchor="middle">{}</text>"##,
-                    H - B,
-                    H - B + 18.0,
-                    fmt_tick(x, xs)
-                );
-                x += xs;
-            }
-        }
+        grid_y(&mut s, &f);
+        grid_x(&mut s, &f);
+        self.frame_and_labels(&mut s);
+        self.markers(&mut s, &f);
+        self.polylines(&mut s, &f);
+        self.legend(&mut s);
+        s.push_str("</svg>\n");
+        s
+    }
+
+    fn frame_and_labels(&self, s: &mut String) {
         let _ = writeln!(
             s,
             r##"<rect x="{L}" y="{T}" width="{}" height="{}" fill="none" stroke="#333"/>
@@ -195,8 +195,11 @@ impl Chart<'_> {
             (T + H - B) / 2.0,
             esc(self.y_label)
         );
+    }
+
+    fn markers(&self, s: &mut String, f: &Frame) {
         for (x, label) in &self.markers {
-            let px = sx(*x);
+            let px = f.px(*x);
             let _ = writeln!(
                 s,
                 r##"<line x1="{px:.1}" y1="{T}" x2="{px:.1}" y2="{}" stroke="#888" stroke-dasharray="2,3"/><text x="{:.1}" y="{}" font-size="10">{}</text>"##,
@@ -206,20 +209,14 @@ impl Chart<'_> {
                 esc(label)
             );
         }
+    }
+
+    fn polylines(&self, s: &mut String, f: &Frame) {
         for (i, ser) in self.series.iter().enumerate() {
             let mut d = String::with_capacity(ser.points.len() * 16);
-            for &(x, y) in ser
-                .points
-                .iter()
-                .filter(|p| p.0.is_finite() && p.1.is_finite())
-            {
-                let _ = write!(d, "{:.1},{:.1} ", sx(x), sy(y));
+            for &(x, y) in ser.points.iter().filter(finite) {
+                let _ = write!(d, "{:.1},{:.1} ", f.px(x), f.py(y));
             }
-            let dash = if ser.dashed {
-                r#" stroke-dasharray="6,4""#
-            } else {
-                ""
-            };
             // Earlier series are drawn wider, so a curve that another one follows closely still shows.
             let width = if self.widen_earlier {
                 1.4 + 1.2 * (self.series.len() - 1 - i) as f64
@@ -228,21 +225,18 @@ impl Chart<'_> {
             };
             let _ = writeln!(
                 s,
-                r#"<polyline fill="none" stroke="{}" stroke-width="{width:.1}"{dash} points="{}"/>"#,
+                r#"<polyline fill="none" stroke="{}" stroke-width="{width:.1}"{} points="{}"/>"#,
                 ser.color,
+                dash(ser),
                 d.trim_end()
             );
         }
-        // Legend, top right, on a white box.
-        let lw = 12.0
-            + 7.0
-                * self
-                    .series
-                    .iter()
-                    .map(|s| s.label.chars().count())
-                    .max()
-                    .unwrap_or(0) as f64
-            + 40.0;
+    }
+
+    /// Top right, on a white box.
+    fn legend(&self, s: &mut String) {
+        let longest = self.series.iter().map(|s| s.label.chars().count()).max();
+        let lw = 12.0 + 7.0 * longest.unwrap_or(0) as f64 + 40.0;
         let lx = W - R - lw - 8.0;
         let _ = writeln!(
             s,
@@ -251,25 +245,80 @@ impl Chart<'_> {
             8.0 + 16.0 * self.series.len() as f64
         );
         for (i, ser) in self.series.iter().enumerate() {
-            let dash = if ser.dashed {
-                r#" stroke-dasharray="6,4""#
-            } else {
-                ""
-            };
             let ly = T + 20.0 + 16.0 * i as f64;
             let _ = writeln!(
                 s,
-                r#"<line x1="{:.1}" y1="{ly}" x2="{:.1}" y2="{ly}" stroke="{}" stroke-width="2"{dash}/><text x="{:.1}" y="{}">{}</text>"#,
+                r#"<line x1="{:.1}" y1="{ly}" x2="{:.1}" y2="{ly}" stroke="{}" stroke-width="2"{}/><text x="{:.1}" y="{}">{}</text>"#,
                 lx + 8.0,
                 lx + 32.0,
                 ser.color,
+                dash(ser),
                 lx + 38.0,
                 ly + 4.0,
                 esc(ser.label)
             );
         }
-        s.push_str("</svg>\n");
-        s
+    }
+}
+
+/// Horizontal grid lines with their labels: each decade on a log axis, else a nice step.
+fn grid_y(s: &mut String, f: &Frame) {
+    let mut line = |v: f64, label: String| {
+        let py = f.py_axis(v);
+        let _ = writeln!(
+            s,
+            r##"<line x1="{L}" y1="{py:.1}" x2="{}" y2="{py:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" text-anchor="end">{}</text>"##,
+            W - R,
+            L - 6.0,
+            py + 4.0,
+            label
+        );
+    };
+    if f.log_y {
+        let mut d = f.y0.ceil();
+        while d <= f.y1 {
+            let v = 10f64.powf(d);
+            line(d, fmt_tick(v, v));
+            d += 1.0;
+        }
+    } else {
+        let ys = tick_step(f.y1 - f.y0, 6.0);
+        let mut y = (f.y0 / ys).ceil() * ys;
+        while y <= f.y1 {
+            line(y, fmt_tick(y, ys));
+            y += ys;
+        }
+    }
+}
+
+/// Vertical grid lines with their labels: each decade on a log axis, else a nice step.
+fn grid_x(s: &mut String, f: &Frame) {
+    let mut line = |px: f64, label: String| {
+        let _ = writeln!(
+            s,
+            r##"<line x1="{px:.1}" y1="{T}" x2="{px:.1}" y2="{}" stroke="#ddd"/><text x="{px:.1}" y="{}" text-anchor="middle">{}</text>"##,
+            H - B,
+            H - B + 18.0,
+            label
+        );
+    };
+    if f.log_x {
+        let mut d = f.x0.floor();
+        while d <= f.x1 {
+            let px = f.px_axis(d);
+            if px >= L - 0.5 {
+                let v = 10f64.powf(d);
+                line(px, fmt_tick(v, v));
+            }
+            d += 1.0;
+        }
+    } else {
+        let xs = tick_step(f.x1 - f.x0, 10.0);
+        let mut x = (f.x0 / xs).ceil() * xs;
+        while x <= f.x1 {
+            line(f.px(x), fmt_tick(x, xs));
+            x += xs;
+        }
     }
 }
 

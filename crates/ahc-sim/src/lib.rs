@@ -18,7 +18,7 @@
 //! earth frame); `zeta_measured` against the heave the controller got.
 
 pub mod envelope;
-use ahc_control::{ControlOutputs, Controller};
+use ahc_control::{ControlOutputs, Controller, Law};
 use ahc_heave::{HeaveConfig, HeaveError, HeaveGenerator, HeaveSample};
 use ahc_mru::chain::ModelledUnit;
 use ahc_mru::signal::SignalQuality;
@@ -117,23 +117,24 @@ pub use ahc_task::equilibrium_operating_point;
 /// What drives the valve. (Unboxed on purpose, like [`Controller`]: no allocation to build a run.)
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
-pub enum Drive {
+pub enum Drive<C = Controller> {
     /// Closed loop under a controller.
-    Closed(Controller),
+    Closed(C),
     /// Closed loop under a bank of controllers (the first active) and scripted changes.
     Bank {
-        bank: Vec<Controller>,
-        schedule: Vec<Scheduled>,
+        bank: Vec<C>,
+        schedule: Vec<Scheduled<C>>,
     },
     /// Open-loop bump test: the equilibrium current plus `step_a` from `at_s` on.
     Bump { step_a: f64, at_s: f64 },
 }
 
-/// A run: what it simulates, for how long, and what it evaluates.
+/// A run: what it simulates, for how long, and what it evaluates. `C`: the control law, the
+/// shipped [`Controller`] or any other [`Law`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct Run {
+pub struct Run<C = Controller> {
     pub plant: Plant,
-    pub drive: Drive,
+    pub drive: Drive<C>,
     pub heave: HeaveConfig,
     /// Evaluation of ζ and Δmax starts here, s (start-up excluded).
     pub eval_start_s: f64,
@@ -166,8 +167,8 @@ const MAX_PAYOUT_M: f64 = 100.0;
 const MAX_SPEED_FACTOR: f64 = 20.0;
 
 /// Runs `run` for `duration_s`, handing every row to `sink`.
-pub fn simulate(
-    run: &Run,
+pub fn simulate<C: Law>(
+    run: &Run<C>,
     duration_s: f64,
     mut sink: impl FnMut(&TraceRow),
 ) -> Result<Summary, SimError> {
@@ -257,13 +258,13 @@ pub fn simulate(
 /// What commands the valve: the controller task (as rt-controller runs it) or a bump test.
 /// (One value per run: the size difference does not matter.)
 #[allow(clippy::large_enum_variant)]
-enum Driver {
-    Task(Box<ControllerTask>),
+enum Driver<C: Law> {
+    Task(Box<ControllerTask<C>>),
     Bump { step_a: f64, at_s: f64, i_eq: f64 },
 }
 
-impl Driver {
-    fn new(run: &Run) -> Self {
+impl<C: Law> Driver<C> {
+    fn new(run: &Run<C>) -> Self {
         let (bank, schedule) = match &run.drive {
             Drive::Closed(c) => (vec![c.clone()], Vec::new()),
             Drive::Bank { bank, schedule } => (bank.clone(), schedule.clone()),

@@ -12,7 +12,7 @@
 //! real-time thread (the control thread, or the loading of a run file).
 
 use crate::{ControllerTask, HeaveIn, Input, PlantIn, TICK_S, TaskConfig};
-use ahc_control::Controller;
+use ahc_control::Law;
 use ahc_plant::{Plant, PlantInput};
 
 /// Length of the check, s (two periods of the sine: the first to start, the second scored).
@@ -54,7 +54,7 @@ pub enum UnstableLoop {
 }
 
 /// Runs the check (module docs).
-pub fn closed_loop(plant: &Plant, c: &Controller) -> Result<LoopCheck, UnstableLoop> {
+pub fn closed_loop<C: Law>(plant: &Plant, c: &C) -> Result<LoopCheck, UnstableLoop> {
     let start = crate::equilibrium_operating_point(plant);
     let cfg = TaskConfig::for_plant(plant, crate::DEFAULT_STALE_TICKS);
     let mut task = ControllerTask::new(vec![c.clone()], &start, cfg, vec![]);
@@ -143,7 +143,7 @@ impl Admission {
 
     /// What the check measured, or why the controller is refused. ≈ 25 ms: never on the
     /// real-time thread.
-    pub fn admit(&self, c: &Controller) -> Result<LoopCheck, NotAdmitted> {
+    pub fn admit<C: Law>(&self, c: &C) -> Result<LoopCheck, NotAdmitted> {
         self.envelope.admits(c)?;
         Ok(closed_loop(&self.plant, c)?)
     }

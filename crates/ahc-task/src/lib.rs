@@ -30,7 +30,7 @@
 //! Deadline: the whole tick is ≈ 0.2 µs of compute (see `ahc bench`); it allocates, locks and
 //! does I/O nothing (rt-controller's counting-allocator test).
 
-use ahc_control::{ControlInputs, ControlOutputs, Controller, ControllerState, OperatingPoint};
+use ahc_control::{ControlInputs, ControlOutputs, Controller, Law, OperatingPoint};
 
 pub mod account;
 pub mod check;
@@ -135,14 +135,14 @@ pub struct Command {
 
 /// A change, built off the real-time thread.
 #[derive(Debug)]
-pub struct Change {
+pub struct Change<C = Controller> {
     /// Identifies the reply.
     pub id: u64,
     pub requester: Requester,
     /// Index in the bank.
     pub target: usize,
     /// `Some`: replaces `bank[target]` (a retune); afterwards it holds the replaced controller.
-    pub replacement: Option<Controller>,
+    pub replacement: Option<C>,
 }
 
 /// Who asked for a change.
@@ -190,21 +190,21 @@ pub struct LastChange {
 pub const MAILBOX: usize = 16;
 
 /// The real-time end of the wait-free queues to the control thread.
-pub struct Mailbox {
-    pub changes: rtrb::Consumer<Box<Change>>,
-    pub returned: rtrb::Producer<Box<Change>>,
+pub struct Mailbox<C = Controller> {
+    pub changes: rtrb::Consumer<Box<Change<C>>>,
+    pub returned: rtrb::Producer<Box<Change<C>>>,
     pub acks: rtrb::Producer<Ack>,
 }
 
 /// The control thread's end of the queues.
-pub struct ControlEnd {
-    pub changes: rtrb::Producer<Box<Change>>,
-    pub returned: rtrb::Consumer<Box<Change>>,
+pub struct ControlEnd<C = Controller> {
+    pub changes: rtrb::Producer<Box<Change<C>>>,
+    pub returned: rtrb::Consumer<Box<Change<C>>>,
     pub acks: rtrb::Consumer<Ack>,
 }
 
 /// Creates the queues: the real-time end and the control thread's end.
-pub fn mailbox() -> (Mailbox, ControlEnd) {
+pub fn mailbox<C>() -> (Mailbox<C>, ControlEnd<C>) {
     let (ctx, crx) = rtrb::RingBuffer::new(MAILBOX);
     let (rtx, rrx) = rtrb::RingBuffer::new(MAILBOX);
     let (atx, arx) = rtrb::RingBuffer::new(MAILBOX);
@@ -224,10 +224,10 @@ pub fn mailbox() -> (Mailbox, ControlEnd) {
 
 /// A scripted change: at tick `tick`, switch to `bank[target]` or replace it by `replacement`.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Scheduled {
+pub struct Scheduled<C = Controller> {
     pub tick: u64,
     pub target: usize,
-    pub replacement: Option<Controller>,
+    pub replacement: Option<C>,
 }
 
 /// Settings of the task.
@@ -316,7 +316,7 @@ impl Envelope {
     /// Whether the controller's own output limits lie within the envelope (a relative margin of
     /// 1e-4 for limits written out in decimal: `69.534` for n_max = 69.5339… rad/s; the clamp
     /// itself is exact).
-    pub fn admits(&self, c: &Controller) -> Result<(), EnvelopeError> {
+    pub fn admits(&self, c: &impl Law) -> Result<(), EnvelopeError> {
         let [outer, middle, inner] = c.output_limits();
         let checks = [
             (
@@ -385,24 +385,24 @@ pub struct TaskCounters {
 }
 
 /// The controller task (module docs).
-pub struct ControllerTask {
-    bank: Vec<Controller>,
+pub struct ControllerTask<C: Law = Controller> {
+    bank: Vec<C>,
     active: usize,
-    state: ControllerState,
+    state: C::State,
     cfg: TaskConfig,
     last_heave: Option<HeaveIn>,
     last_plant: Option<PlantIn>,
     /// The plant sample before `last_plant`, for the rates a swap primes with.
     prev_plant: Option<PlantIn>,
     safe_state: bool,
-    mailbox: Option<Mailbox>,
+    mailbox: Option<Mailbox<C>>,
     /// Prepared scripted changes by tick, consumed in order.
-    schedule: Vec<(u64, Option<Box<Change>>)>,
+    schedule: Vec<(u64, Option<Box<Change<C>>>)>,
     next_scheduled: usize,
     /// Returned scripted changes (holding replaced controllers) live here until exit. Boxed on
     /// purpose: the boxes are moved here as they are, freeing nothing on the real-time thread.
     #[allow(clippy::vec_box)]
-    spent: Vec<Box<Change>>,
+    spent: Vec<Box<Change<C>>>,
     counters: TaskCounters,
     last_change: LastChange,
     /// The valve current published last tick, A (the slew bound's start).
@@ -416,15 +416,15 @@ pub struct ControllerTask {
     last_k: Option<u64>,
 }
 
-impl ControllerTask {
+impl<C: Law> ControllerTask<C> {
     /// `bank[0]` is active at the start, primed at `start`.
     pub fn new(
-        bank: Vec<Controller>,
+        bank: Vec<C>,
         start: &OperatingPoint,
         cfg: TaskConfig,
-        schedule: Vec<Scheduled>,
+        schedule: Vec<Scheduled<C>>,
     ) -> Self {
-        let mut state = ControllerState::default();
+        let mut state = C::State::default();
         bank[0].prime(&mut state, start);
         let n = schedule.len();
         let schedule = schedule
@@ -463,7 +463,7 @@ impl ControllerTask {
         }
     }
 
-    pub fn with_mailbox(mut self, m: Mailbox) -> Self {
+    pub fn with_mailbox(mut self, m: Mailbox<C>) -> Self {
         self.mailbox = Some(m);
         self
     }
@@ -481,7 +481,7 @@ impl ControllerTask {
     }
 
     /// The controller running now.
-    pub fn active_controller(&self) -> &Controller {
+    pub fn active_controller(&self) -> &C {
         &self.bank[self.active]
     }
 
@@ -582,7 +582,7 @@ impl ControllerTask {
 
     /// Runs the active controller (applying a change first, if one is due).
     #[inline]
-    fn run(&mut self, k: u64, h: HeaveIn, p: PlantIn, change: Option<Box<Change>>) -> Command {
+    fn run(&mut self, k: u64, h: HeaveIn, p: PlantIn, change: Option<Box<Change<C>>>) -> Command {
         self.counters.bridged_ticks += u64::from(h.seq != k || p.seq != k);
         let (h, p) = (bridged(&h, k), self.bridged_plant(&p, k));
         let inputs = self.inputs_at(k, &h, &p);
@@ -635,7 +635,7 @@ impl ControllerTask {
     }
 
     /// No inputs yet, but not for long (start-up grace): holds the primed output.
-    fn hold(&mut self, k: u64, change: Option<Box<Change>>) -> Command {
+    fn hold(&mut self, k: u64, change: Option<Box<Change<C>>>) -> Command {
         if let Some(c) = change {
             let (c, ack) = self.apply_without_inputs(k, c);
             self.give_back(c, ack);
@@ -645,7 +645,7 @@ impl ControllerTask {
     }
 
     /// Safe state: a change still takes effect; the controller is primed when it resumes.
-    fn safe(&mut self, k: u64, change: Option<Box<Change>>) -> Command {
+    fn safe(&mut self, k: u64, change: Option<Box<Change<C>>>) -> Command {
         if let Some(c) = change {
             let (c, ack) = self.apply_without_inputs(k, c);
             self.give_back(c, ack);
@@ -771,7 +771,7 @@ impl ControllerTask {
 
     /// The next change due: the schedule's (by tick) first, else one from the mailbox.
     #[inline]
-    fn take_change(&mut self, k: u64) -> Option<Box<Change>> {
+    fn take_change(&mut self, k: u64) -> Option<Box<Change<C>>> {
         if let Some((tick, slot)) = self.schedule.get_mut(self.next_scheduled)
             && *tick <= k
         {
@@ -783,7 +783,7 @@ impl ControllerTask {
 
     /// Hands a used change back (to the control thread, or keeps a scripted one until exit).
     #[inline]
-    fn give_back(&mut self, c: Box<Change>, ack: Ack) {
+    fn give_back(&mut self, c: Box<Change<C>>, ack: Ack) {
         if c.requester == Requester::Schedule {
             // Capacity reserved at start: no allocation.
             if self.spent.len() < self.spent.capacity() {
@@ -804,7 +804,7 @@ impl ControllerTask {
 
     /// Checks a change and puts it in place (a switch of the active index, or the replacement
     /// swapped into the bank; the change then holds what it replaced). `Err` says why not.
-    fn swap_in(&mut self, c: &mut Change) -> Result<(), &'static str> {
+    fn swap_in(&mut self, c: &mut Change<C>) -> Result<(), &'static str> {
         if c.target >= self.bank.len() {
             return Err("no such controller");
         }
@@ -817,7 +817,7 @@ impl ControllerTask {
     }
 
     /// Records an applied change and answers it.
-    fn applied(&mut self, k: u64, c: &Change, from: usize, bump_a: f64) -> Ack {
+    fn applied(&mut self, k: u64, c: &Change<C>, from: usize, bump_a: f64) -> Ack {
         let retune = c.replacement.is_some();
         self.counters.changes += 1;
         self.last_change = LastChange {
@@ -840,7 +840,7 @@ impl ControllerTask {
         }
     }
 
-    fn refusal(c: &Change, k: u64, why: &'static str) -> Ack {
+    fn refusal(c: &Change<C>, k: u64, why: &'static str) -> Ack {
         Ack {
             id: c.id,
             tick: k,
@@ -854,11 +854,11 @@ impl ControllerTask {
     fn apply_change(
         &mut self,
         k: u64,
-        mut c: Box<Change>,
+        mut c: Box<Change<C>>,
         h: &HeaveIn,
         p: &PlantIn,
         inputs: &ControlInputs,
-    ) -> (ControlOutputs, Box<Change>, Ack) {
+    ) -> (ControlOutputs, Box<Change<C>>, Ack) {
         let from = self.active;
         // What the outgoing controller applied last, and would command now (on a copy of its state).
         let applied = self.bank[from].last_output(&self.state);
@@ -886,7 +886,7 @@ impl ControllerTask {
     }
 
     /// A change in the safe state or before the first inputs: takes effect, primed later.
-    fn apply_without_inputs(&mut self, k: u64, mut c: Box<Change>) -> (Box<Change>, Ack) {
+    fn apply_without_inputs(&mut self, k: u64, mut c: Box<Change<C>>) -> (Box<Change<C>>, Ack) {
         let from = self.active;
         let held = self.bank[from].last_output(&self.state);
         if let Err(why) = self.swap_in(&mut c) {

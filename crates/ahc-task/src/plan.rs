@@ -17,7 +17,7 @@ use crate::{ControllerTask, bridged, control_inputs, ramp_to_neutral};
 /// default ride-through (20), after which the drive ramps to neutral on its own anyway.
 pub const PLAN_TICKS: usize = 16;
 
-impl ControllerTask {
+impl<C: ahc_control::Law> ControllerTask<C> {
     /// The valve currents, A, that [`ControllerTask::tick`] would return at ticks
     /// `k + 1 ..= k + PLAN_TICKS` if every input were [`crate::Input::Missing`] meanwhile (called
     /// after the tick `k`). Exact, except when a scheduled or requested change falls in the window

@@ -77,6 +77,7 @@ fn resolve(args: &RunArgs) -> Result<Launch> {
         out,
         cfg_abs,
         bin_dir,
+        replace: Vec::new(),
         echo,
     })
 }

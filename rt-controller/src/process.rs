@@ -1,0 +1,244 @@
+//! The rt-controller process, for any control law: the shipped binary runs it with the run file's
+//! bank of [`Controller`]s, `examples/custom_controller.rs` with a law of its own.
+//!
+//! Realtime mode: pinned to the configured core, SCHED_FIFO, memory locked, /dev/cpu_dma_latency
+//! held at 0, timer slack 1 ns, sleeping to absolute deadlines (`t0 + k ms + phase`); each setting
+//! that fails is reported once and recorded in the telemetry flags. Lockstep mode: runs tick k as
+//! soon as heave(k) and plant(k) are there.
+//!
+//! A second, ordinary thread serves `ahc ctl` (iceoryx2 request-response on `<prefix>/control`): it
+//! parses, builds and validates every change, hands it to the real-time thread through a wait-free
+//! queue, waits for the tick at which it took effect and replies.
+
+use crate::control::{ControlService, serve_control};
+use crate::{ControllerNode, Ports, Scheduled, TickTiming, mailbox};
+use ahc_config::{Mode, RunConfig};
+use ahc_control::{Controller, Law};
+use ahc_ipc::{Group, IpcError, Service, connected, describe};
+use ahc_msg::{HeaveSample, PlantSample, Telemetry, ValveCommand};
+use ahc_node::{Context, NodeError, ProcessArgs, TICK_NS};
+use ahc_rt::Periodic;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::thread::JoinHandle;
+
+/// Why the process could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Node(#[from] NodeError),
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    #[error("the control thread could not start: {0}")]
+    Thread(#[from] std::io::Error),
+    #[error("the control service: {0}")]
+    Server(String),
+    #[error("the controller bank: {0}")]
+    Bank(String),
+}
+
+/// What the controller runs: each law with its name and description (the active one first), the
+/// ones refused at load (for `ahc ctl list`), and the scripted changes.
+pub struct Bank<C> {
+    pub laws: Vec<(String, String, C)>,
+    pub refused: Vec<(String, String)>,
+    pub schedule: Vec<Scheduled<C>>,
+}
+
+impl Bank<Controller> {
+    /// The run file's bank and `[[schedule]]`.
+    pub fn of_run(run: &RunConfig) -> Result<Self, String> {
+        Ok(Self {
+            laws: run
+                .bank
+                .iter()
+                .map(|c| (c.name.clone(), c.description.clone(), c.controller.clone()))
+                .collect(),
+            refused: run.bank_refused.clone(),
+            schedule: run.task_schedule(),
+        })
+    }
+}
+
+/// The process: joins the group, runs the bank's laws at 1 kHz until the run ends, and serves
+/// `ahc ctl` beside them. `bank` is built from the run file once it is loaded.
+pub fn run<C: Law>(
+    args: &ProcessArgs,
+    bank: impl FnOnce(&RunConfig) -> Result<Bank<C>, String>,
+) -> Result<(), RunError> {
+    let ctx = Context::new("rt-controller", args)?;
+    let bank = bank(&ctx.run).map_err(RunError::Bank)?;
+    if bank.laws.is_empty() {
+        return Err(RunError::Bank("no controller in it".into()));
+    }
+    for (name, why) in &bank.refused {
+        ahc_log::warn!("controller '{name}' left out of the bank: {why}");
+    }
+    let creating = ctx.watchdog("creating the iceoryx2 node and services");
+    let group = Group::join(&ctx.prefix, "rt-controller")?;
+    let (ports, services) = open_ports(&group)?;
+    let rt = ctx.apply_rt(&ctx.run.controller_rt);
+    let (mut node, control) = build(&ctx, bank, ports, rt.as_ref().map_or(0, |r| r.flags))?;
+    drop(creating);
+    let t0 = ctx.handshake(|| services.connected(), || services.describe())?;
+    match ctx.mode {
+        Mode::Realtime => run_realtime(&ctx, &mut node, t0),
+        Mode::Lockstep => run_lockstep(&ctx, &mut node),
+    }
+    drop(rt);
+    ctx.linger();
+    control.stop.store(true, Ordering::Relaxed);
+    let _ = control.thread.join();
+    Ok(())
+}
+
+/// The controller's four services, for the launcher's handshake.
+struct Services {
+    heave: Service<HeaveSample>,
+    plant: Service<PlantSample>,
+    cmd: Service<ValveCommand>,
+    tel: Service<Telemetry>,
+}
+
+impl Services {
+    fn connected(&self) -> bool {
+        connected(&self.heave)
+            && connected(&self.plant)
+            && connected(&self.cmd)
+            && connected(&self.tel)
+    }
+
+    fn describe(&self) -> String {
+        [
+            describe(&self.heave),
+            describe(&self.plant),
+            describe(&self.cmd),
+            describe(&self.tel),
+        ]
+        .join("; ")
+    }
+}
+
+/// The controller's four topics: heave and plant in, the valve command and telemetry out.
+fn open_ports(group: &Group) -> Result<(Ports, Services), IpcError> {
+    let s = Services {
+        heave: group.service()?,
+        plant: group.service()?,
+        cmd: group.service()?,
+        tel: group.service()?,
+    };
+    let ports = Ports {
+        heave: group.subscriber(&s.heave)?,
+        plant: group.subscriber(&s.plant)?,
+        cmd: group.publisher(&s.cmd)?,
+        tel: group.publisher(&s.tel)?,
+    };
+    Ok((ports, s))
+}
+
+/// The control thread, and how to stop it.
+struct ControlThread {
+    stop: Arc<AtomicBool>,
+    thread: JoinHandle<()>,
+}
+
+/// The node around the task (primed at the plant's equilibrium, or in its safe state when
+/// restarted into a running group) and the control thread serving `ahc ctl` for it.
+fn build<C: Law>(
+    ctx: &Context,
+    bank: Bank<C>,
+    ports: Ports,
+    rt_flags: u32,
+) -> Result<(ControllerNode<C>, ControlThread), RunError> {
+    let start = ahc_task::equilibrium_operating_point(&ctx.run.plant);
+    let laws: Vec<C> = bank.laws.iter().map(|(_, _, c)| c.clone()).collect();
+    let (mb, end) = mailbox();
+    let p = ctx.run.plant.params();
+    let mut node = ControllerNode::new(
+        laws.clone(),
+        &start,
+        ports,
+        ctx.run.task_config(),
+        rt_flags,
+        bank.schedule,
+    )
+    .with_plausible(ahc_msg::Plausible::for_plant(
+        p.x_gmax_m,
+        p.omega_max_rad_s(),
+        p.i_max_a,
+    ))
+    .with_mailbox(mb);
+    // Restarted into a running group: the winch is on its brake and not at the start's operating
+    // point; start in the safe state, so that the first fresh inputs prime the controller there.
+    if ctx.restarted {
+        node.task.start_safe();
+    }
+    let service = ControlService {
+        names: bank.laws.into_iter().map(|(n, d, _)| (n, d)).collect(),
+        refused: bank.refused,
+        mirror: laws,
+        admission: ahc_task::check::Admission::for_plant(&ctx.run.plant),
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let (prefix, stop2, shared) = (ctx.prefix.clone(), stop.clone(), node.shared.clone());
+    let rt_core = ctx.run.controller_rt.core;
+    let thread = std::thread::Builder::new()
+        .name("control".into())
+        .spawn(move || {
+            // Requests are served at SCHED_OTHER off the real-time core: a loop of them must
+            // not delay the 1 kHz thread (it inherited FIFO 80 and the pinning).
+            if let Err(e) = ahc_rt::demote_current_thread(rt_core) {
+                ahc_log::warn!("the control thread stays real-time: {e}");
+            }
+            if let Err(e) = serve_control(&prefix, service, end, &shared, &stop2) {
+                ahc_log::error!("control service stopped: {e}");
+            }
+        })?;
+    Ok((node, ControlThread { stop, thread }))
+}
+
+/// The 1 kHz loop on absolute deadlines. Deadline of each tick: the plant's phase, 300 µs after
+/// the controller's. Safe-state transitions are printed by a reporter thread, not from this loop.
+fn run_realtime<C: Law>(ctx: &Context, node: &mut ControllerNode<C>, t0: u64) {
+    let mut clock = Periodic::new(t0, TICK_NS, u64::from(ctx.run.phases_us[1]) * 1000);
+    let episode = Arc::new(ahc_node::Episode::default());
+    let reporter_done = Arc::new(AtomicBool::new(false));
+    let reporter = ahc_node::report_episodes(
+        episode.clone(),
+        reporter_done.clone(),
+        |_| "an input is missing or stale: safe state (valve neutral, brake requested)",
+        "inputs fresh again: controller resumed from the current measurements",
+    );
+    while !ctx.stop.is_set() {
+        let w = clock.wait();
+        if w.k >= ctx.ticks {
+            break;
+        }
+        node.tick_realtime(
+            w.k,
+            TickTiming {
+                wake_ns: w.now_ns,
+                lateness_ns: w.lateness_ns,
+                period_ns: w.period_ns,
+                overruns: w.overruns,
+            },
+        );
+        episode.set(node.safe_state(), w.k, 0);
+    }
+    reporter_done.store(true, Ordering::Relaxed);
+    let _ = reporter.join();
+}
+
+/// Tick k as soon as heave(k) and plant(k) are there.
+fn run_lockstep<C: Law>(ctx: &Context, node: &mut ControllerNode<C>) {
+    for k in 0..ctx.ticks {
+        if let Err(e) = node.tick_lockstep(k, &ctx.stop) {
+            if !ctx.stop.is_set() {
+                ahc_log::error!(
+                    "tick {k}: {e:?} waiting for inputs: safe state published, stopping"
+                );
+            }
+            break;
+        }
+    }
+}
