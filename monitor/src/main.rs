@@ -49,55 +49,14 @@ fn main() -> Result<()> {
     let args = Args::parse();
     let ctx = Context::new("monitor", &args.p)?;
     std::fs::create_dir_all(&ctx.out).with_context(|| format!("creating {}", ctx.out.display()))?;
-
     let creating = ctx.watchdog("creating the iceoryx2 node and services");
     let group = Group::join(&ctx.prefix, "monitor")?;
-    let (hs, ps, cs, ts, gs) = (
-        group.service::<HeaveSample>()?,
-        group.service::<PlantSample>()?,
-        group.service::<ValveCommand>()?,
-        group.service::<Telemetry>()?,
-        group.service::<Progress>()?,
-    );
-    let truth_svc = match ctx.run.truth {
-        Some(_) => Some(group.service::<TruthSample>()?),
-        None => None,
-    };
-    let subs = Subs {
-        heave: group.subscriber(&hs)?,
-        truth: truth_svc
-            .as_ref()
-            .map(|s| group.subscriber(s))
-            .transpose()?,
-        plant: group.subscriber(&ps)?,
-        command: group.subscriber(&cs)?,
-        telemetry: group.subscriber(&ts)?,
-    };
-    let progress = group.publisher(&gs)?;
+    let services = Services::open(&group, ctx.run.truth.is_some())?;
+    let subs = services.subscribe(&group)?;
+    let progress = group.publisher(&services.progress)?;
     let live = live::LivePorts::new(&group)?;
     drop(creating);
-    let t0_ns = ctx.handshake(
-        || {
-            connected(&hs)
-                && connected(&ps)
-                && connected(&cs)
-                && connected(&ts)
-                && connected(&gs)
-                && truth_svc.as_ref().is_none_or(connected)
-        },
-        || {
-            let mut d = [
-                describe(&hs),
-                describe(&ps),
-                describe(&cs),
-                describe(&ts),
-                describe(&gs),
-            ]
-            .to_vec();
-            d.push(truth_svc.as_ref().map_or("no truth topic".into(), describe));
-            d.join("; ")
-        },
-    )?;
+    let t0_ns = ctx.handshake(|| services.connected(), || services.describe())?;
     let wall0 = std::time::Instant::now();
     let epoch0 = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
@@ -112,15 +71,96 @@ fn main() -> Result<()> {
     };
     let end = record_rows(&ctx, &ports, &mut streams, &mut rec)?;
     let wall = wall0.elapsed().as_secs_f64();
-
     let complete = end.k >= ctx.ticks;
+    let g = group_json(&ctx, &streams, &end, t0_ns);
+    rec.finish(&ctx, &streams, end.k, wall, epoch0, g)?;
+    write_atomic(
+        &ctx.out.join("status.json"),
+        serde_json::json!({ "complete": complete, "state": "finished" })
+            .to_string()
+            .as_bytes(),
+    )?;
+    if !complete {
+        ahc_log::warn!("run incomplete: {} of {} ticks recorded", end.k, ctx.ticks);
+    }
+    Ok(())
+}
+
+/// The topics the monitor reads, and the progress it publishes (lockstep back-pressure).
+struct Services {
+    heave: ahc_ipc::Service<HeaveSample>,
+    plant: ahc_ipc::Service<PlantSample>,
+    command: ahc_ipc::Service<ValveCommand>,
+    telemetry: ahc_ipc::Service<Telemetry>,
+    progress: ahc_ipc::Service<Progress>,
+    /// Only where the group knows the true heave (a modelled or replayed unit).
+    truth: Option<ahc_ipc::Service<TruthSample>>,
+}
+
+impl Services {
+    fn open(group: &Group, truth: bool) -> Result<Self, ahc_ipc::IpcError> {
+        Ok(Self {
+            heave: group.service()?,
+            plant: group.service()?,
+            command: group.service()?,
+            telemetry: group.service()?,
+            progress: group.service()?,
+            truth: truth.then(|| group.service()).transpose()?,
+        })
+    }
+
+    fn subscribe(&self, group: &Group) -> Result<Subs, ahc_ipc::IpcError> {
+        Ok(Subs {
+            heave: group.subscriber(&self.heave)?,
+            truth: self
+                .truth
+                .as_ref()
+                .map(|s| group.subscriber(s))
+                .transpose()?,
+            plant: group.subscriber(&self.plant)?,
+            command: group.subscriber(&self.command)?,
+            telemetry: group.subscriber(&self.telemetry)?,
+        })
+    }
+
+    fn connected(&self) -> bool {
+        connected(&self.heave)
+            && connected(&self.plant)
+            && connected(&self.command)
+            && connected(&self.telemetry)
+            && connected(&self.progress)
+            && self.truth.as_ref().is_none_or(connected)
+    }
+
+    fn describe(&self) -> String {
+        [
+            describe(&self.heave),
+            describe(&self.plant),
+            describe(&self.command),
+            describe(&self.telemetry),
+            describe(&self.progress),
+            self.truth
+                .as_ref()
+                .map_or("no truth topic".into(), describe),
+        ]
+        .join("; ")
+    }
+}
+
+/// `summary.json`'s `group`: how the run went as the monitor saw it.
+fn group_json(
+    ctx: &Context,
+    streams: &Streams,
+    end: &End,
+    t0_ns: u64,
+) -> serde_json::Map<String, serde_json::Value> {
     let brake_first = streams.brake.list.first().and_then(|e| e[0]);
     let safe_first = streams.safe.list.first().and_then(|e| e[0]);
     let mut g = serde_json::Map::new();
     for (key, v) in [
-        ("mode", serde_json::json!(mode_name(ctx.mode))),
+        ("mode", serde_json::json!(ctx.mode.as_str())),
         ("prefix", ctx.prefix.clone().into()),
-        ("complete", complete.into()),
+        ("complete", (end.k >= ctx.ticks).into()),
         ("ticks_planned", ctx.ticks.into()),
         ("rows_recorded", (end.k - end.missing).into()),
         ("rows_missing", end.missing.into()),
@@ -147,24 +187,7 @@ fn main() -> Result<()> {
     ] {
         g.insert(key.into(), v);
     }
-    rec.finish(&ctx, &streams, end.k, wall, epoch0, g)?;
-    write_atomic(
-        &ctx.out.join("status.json"),
-        serde_json::json!({ "complete": complete, "state": "finished" })
-            .to_string()
-            .as_bytes(),
-    )?;
-    if !complete {
-        ahc_log::warn!("run incomplete: {} of {} ticks recorded", end.k, ctx.ticks);
-    }
-    Ok(())
-}
-
-fn mode_name(m: Mode) -> &'static str {
-    match m {
-        Mode::Realtime => "realtime",
-        Mode::Lockstep => "lockstep",
-    }
+    g
 }
 
 /// Where the recording stopped: ticks assembled (`k`), of which `missing` were given up and
@@ -206,79 +229,47 @@ fn record_rows(
     streams: &mut Streams,
     rec: &mut GroupRecord,
 ) -> Result<End> {
-    let (subs, progress) = (ports.subs, ports.progress);
     let realtime = ctx.mode == Mode::Realtime;
-    let (mut k, mut missing, mut held) = (0u64, 0u64, 0u64);
+    let mut at = End {
+        k: 0,
+        missing: 0,
+        held: 0,
+    };
     let mut prev: Option<rows::TickSamples> = None;
     let mut last_activity = now_ns();
     let mut next_flush = now_ns() + FLUSH_NS;
     loop {
-        let got = streams.drain(subs);
+        let got = streams.drain(ports.subs);
         if got {
             last_activity = now_ns();
         }
         let quiet = now_ns().saturating_sub(last_activity) > QUIET_NS;
-        let mut advanced = false;
-        while k < ctx.ticks {
-            match streams.row(k) {
-                Some(s) => {
-                    record_row(rec, ports.live, streams, &s, (k - missing, missing))?;
-                    prev = Some(s);
-                }
-                None => {
-                    // Realtime: give up on a row once the streams are well past it, or once they
-                    // have gone quiet (the end of the run: no newer sample will come to fill it).
-                    let newest = streams.newest().unwrap_or(0);
-                    if !(realtime && (newest > k + GIVE_UP_TICKS || (quiet && newest >= k))) {
-                        break;
-                    }
-                    // A tick the controller skipped is a row with the command the drive held;
-                    // only a tick without heave or plant is a hole.
-                    match prev.as_ref().and_then(|p| streams.row_held(k, p)) {
-                        Some(s) => {
-                            record_row(rec, ports.live, streams, &s, (k - missing, missing))?;
-                            held += 1;
-                        }
-                        None => missing += 1,
-                    }
-                }
-            }
-            k += 1;
-            advanced = true;
-        }
+        let k_before = at.k;
+        take_rows(ctx, ports, streams, rec, (&mut at, &mut prev), quiet)?;
         if now_ns() >= next_flush {
             // A SIGKILL of anyone, this process included, loses at most the last second.
             next_flush = now_ns() + FLUSH_NS;
             rec.flush();
             // A status that cannot be written is not a reason to stop recording.
-            let _ = write_status(ctx, streams, rec, k, missing);
+            let _ = write_status(ctx, streams, rec, at.k, at.missing);
         }
         // Every 10 ms in realtime, every row in lockstep: the feeder's back-pressure there, the
         // launcher's heartbeat of this process.
-        if advanced || realtime {
+        if at.k > k_before || realtime {
             let p = Progress {
-                seq: k.saturating_sub(1),
+                seq: at.k.saturating_sub(1),
                 t_ns: now_ns(),
             };
-            send(progress, p);
+            send(ports.progress, p);
         }
-        // Realtime: the peers ran to the planned end (the plant's last sample is there) and went
-        // quiet; ticks at the very end that an overrun skipped are missing rows, not a lost run.
-        if realtime
-            && quiet
-            && k < ctx.ticks
-            && streams
-                .plant
-                .newest
-                .is_some_and(|n| n + ahc_ipc::LOCKSTEP_WINDOW >= ctx.ticks)
-            && streams.newest().is_some_and(|n| n < k)
-        {
-            missing += ctx.ticks - k;
-            k = ctx.ticks;
+        if realtime && quiet && peers_done(ctx, streams, at.k) {
+            // Ticks at the very end that an overrun skipped are missing rows, not a lost run.
+            at.missing += ctx.ticks - at.k;
+            at.k = ctx.ticks;
         }
-        let done = k >= ctx.ticks && (streams.plant.get(ctx.ticks).is_some() || realtime);
+        let done = at.k >= ctx.ticks && (streams.plant.get(ctx.ticks).is_some() || realtime);
         if done || ctx.stop.is_set() || now_ns().saturating_sub(last_activity) > IDLE_NS {
-            return Ok(End { k, missing, held });
+            return Ok(at);
         }
         if realtime {
             std::thread::sleep(Duration::from_millis(10));
@@ -286,6 +277,56 @@ fn record_rows(
             std::thread::yield_now();
         }
     }
+}
+
+/// Rows from `at.k` on, as far as the streams have them. Realtime: a row is given up once the
+/// streams are well past it, or once they have gone quiet (the end of the run: no newer sample
+/// will come to fill it); a tick the controller skipped is a row with the command the drive held,
+/// only a tick without heave or plant is a hole.
+fn take_rows(
+    ctx: &Context,
+    ports: &Ports,
+    streams: &Streams,
+    rec: &mut GroupRecord,
+    (at, prev): (&mut End, &mut Option<rows::TickSamples>),
+    quiet: bool,
+) -> Result<()> {
+    let realtime = ctx.mode == Mode::Realtime;
+    while at.k < ctx.ticks {
+        let recorded = (at.k - at.missing, at.missing);
+        match streams.row(at.k) {
+            Some(s) => {
+                record_row(rec, ports.live, streams, &s, recorded)?;
+                *prev = Some(s);
+            }
+            None => {
+                let newest = streams.newest().unwrap_or(0);
+                if !(realtime && (newest > at.k + GIVE_UP_TICKS || (quiet && newest >= at.k))) {
+                    break;
+                }
+                match prev.as_ref().and_then(|p| streams.row_held(at.k, p)) {
+                    Some(s) => {
+                        record_row(rec, ports.live, streams, &s, recorded)?;
+                        at.held += 1;
+                    }
+                    None => at.missing += 1,
+                }
+            }
+        }
+        at.k += 1;
+    }
+    Ok(())
+}
+
+/// The peers ran to the planned end (the plant's last sample is there) and nothing newer than
+/// row `k` will come.
+fn peers_done(ctx: &Context, streams: &Streams, k: u64) -> bool {
+    k < ctx.ticks
+        && streams
+            .plant
+            .newest
+            .is_some_and(|n| n + ahc_ipc::LOCKSTEP_WINDOW >= ctx.ticks)
+        && streams.newest().is_some_and(|n| n < k)
 }
 
 /// `status.json` while the run goes on.

@@ -397,6 +397,7 @@ impl GroupRecord {
     ) -> Result<SummaryJson> {
         let run = &ctx.run;
         self.flush();
+        self.record_parts(&mut group, k)?;
         let record_error = self.trace.failure().map(str::to_string);
         let rows_lost = self.trace.rows_lost;
         if let Err(e) = self.trace.finish() {
@@ -424,24 +425,35 @@ impl GroupRecord {
         if run.truth.is_none() {
             json = json.without_truth();
         }
-        if let Some(e) = &summary.heave_estimate {
-            let estimator = match (&run.mru, &run.scenario.measurement) {
-                (Some(m), _) => m.estimator.name(),
-                (None, Some(m)) => m.receiver.estimator.name(),
-                (None, None) => "none",
-            };
-            let predict_s = run.controller.controller.predict_s();
-            json.heave_estimate = Some(EstimateJson::new(
-                estimator,
-                e,
-                predict_s,
-                summary.heave_predicted.as_ref(),
-            ));
-        }
+        json.heave_estimate = estimate_json(run, &summary);
         let tel = self.last_tel.unwrap_or_default();
         if let Some(tm) = &mut self.timing {
             json.timing = Some(tm.finish(k, &tel, epoch0, ctx)?);
         }
+        if let Some(why) = record_error {
+            group.insert("complete".into(), false.into());
+            group.insert("record_error".into(), why.into());
+            group.insert("trace_rows_lost".into(), rows_lost.into());
+        }
+        inputs_json(&mut group, &tel, end_plant.as_ref());
+        group.insert(
+            "ride_through".into(),
+            ride_through_json(&tel, end_plant.as_ref(), streams),
+        );
+        json.group = Some(serde_json::Value::Object(group));
+        json.write(&ctx.out)?;
+        write_plot(ctx, &json, streams, &self.plot, &self.events)?;
+        Ok(json)
+    }
+}
+
+impl GroupRecord {
+    /// `group`'s windows, events, segments and heave sources.
+    fn record_parts(
+        &mut self,
+        group: &mut serde_json::Map<String, serde_json::Value>,
+        k: u64,
+    ) -> Result<()> {
         let segments: Vec<serde_json::Value> = self
             .segments
             .finish(k, TICK_S)
@@ -462,32 +474,48 @@ impl GroupRecord {
         group.insert("events".into(), serde_json::to_value(&self.events)?);
         group.insert("segments".into(), segments.into());
         group.insert("heave".into(), self.heave.json());
-        if let Some(why) = record_error {
-            group.insert("complete".into(), false.into());
-            group.insert("record_error".into(), why.into());
-            group.insert("trace_rows_lost".into(), rows_lost.into());
-        }
-        group.insert("stale_inputs".into(), tel.stale_inputs.into());
-        group.insert("rejected_nonfinite".into(), tel.rejected_nonfinite.into());
-        group.insert("rejected_absurd".into(), tel.rejected_absurd.into());
-        group.insert("rejected_time".into(), tel.rejected_time.into());
-        group.insert(
-            "plant_rejected_commands".into(),
-            end_plant.map_or(0, |p| p.rejected_commands).into(),
-        );
-        group.insert(
-            "plant_stale_commands".into(),
-            end_plant.map_or(0, |p| p.stale_commands).into(),
-        );
-        group.insert(
-            "ride_through".into(),
-            ride_through_json(&tel, end_plant.as_ref(), streams),
-        );
-        json.group = Some(serde_json::Value::Object(group));
-        json.write(&ctx.out)?;
-        write_plot(ctx, &json, streams, &self.plot, &self.events)?;
-        Ok(json)
+        Ok(())
     }
+}
+
+/// How well the heave estimate followed the truth, where the controller got an estimate.
+fn estimate_json(
+    run: &ahc_config::RunConfig,
+    summary: &ahc_record::Summary,
+) -> Option<EstimateJson> {
+    let e = summary.heave_estimate.as_ref()?;
+    let estimator = match (&run.mru, &run.scenario.measurement) {
+        (Some(m), _) => m.estimator.name(),
+        (None, Some(m)) => m.receiver.estimator.name(),
+        (None, None) => "none",
+    };
+    let predict_s = run.controller.controller.predict_s();
+    Some(EstimateJson::new(
+        estimator,
+        e,
+        predict_s,
+        summary.heave_predicted.as_ref(),
+    ))
+}
+
+/// The inputs refused or found stale, by the controller and by the plant.
+fn inputs_json(
+    group: &mut serde_json::Map<String, serde_json::Value>,
+    tel: &Telemetry,
+    end_plant: Option<&PlantSample>,
+) {
+    group.insert("stale_inputs".into(), tel.stale_inputs.into());
+    group.insert("rejected_nonfinite".into(), tel.rejected_nonfinite.into());
+    group.insert("rejected_absurd".into(), tel.rejected_absurd.into());
+    group.insert("rejected_time".into(), tel.rejected_time.into());
+    group.insert(
+        "plant_rejected_commands".into(),
+        end_plant.map_or(0, |p| p.rejected_commands).into(),
+    );
+    group.insert(
+        "plant_stale_commands".into(),
+        end_plant.map_or(0, |p| p.stale_commands).into(),
+    );
 }
 
 /// What the group rode through and what it did not: ticks bridged by each process, the

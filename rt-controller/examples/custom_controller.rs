@@ -184,11 +184,11 @@ fn simulate_run<C: Law>(run: &RunConfig, law: C) -> Result<(f64, f64)> {
     Ok((s.compensation.zeta, s.compensation.delta_max_m))
 }
 
-/// A run file for the example: the default one on the JONSWAP sea for `seconds`, in lockstep.
-fn run_file(dir: &Path, seconds: f64) -> Result<PathBuf> {
+/// A run file for the example: the default one on `scenario` for `seconds`, in lockstep.
+fn run_file(dir: &Path, scenario: &str, seconds: f64) -> Result<PathBuf> {
     let cfg = config().root;
     let text = format!(
-        "base = \"{base}\"\nscenario = \"{cfg}/scenarios/sea.toml\"\ncontroller = \"{cfg}/controllers/adrc.toml\"\ncontrollers = [\"{cfg}/controllers/adrc.toml\", \"{cfg}/controllers/pid-overshoot.toml\"]\nplant = \"{cfg}/plant.toml\"\nduration_s = {seconds}\nmode = \"lockstep\"\nout = \"{out}\"\n",
+        "base = \"{base}\"\nscenario = \"{cfg}/scenarios/{scenario}.toml\"\ncontroller = \"{cfg}/controllers/adrc.toml\"\ncontrollers = [\"{cfg}/controllers/adrc.toml\", \"{cfg}/controllers/pid-overshoot.toml\"]\nplant = \"{cfg}/plant.toml\"\nduration_s = {seconds}\nmode = \"lockstep\"\nout = \"{out}\"\n",
         base = cfg.join("default.toml").display(),
         cfg = cfg.display(),
         out = dir.join("run").display(),
@@ -198,32 +198,35 @@ fn run_file(dir: &Path, seconds: f64) -> Result<PathBuf> {
     Ok(p)
 }
 
-/// `sim`: the law against the shipped ADRC and PID on the same sea.
+/// `sim`: the law against the shipped ADRC and PID on the same sea, first with the true heave,
+/// then behind the modelled MRU (`sea-mru`: the unit's delay, noise and losses, the estimator).
 fn sim(seconds: f64) -> Result<()> {
     let dir = std::env::temp_dir().join(format!("ahc-example-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
-    let run = load_run(&run_file(&dir, seconds)?, ahc_task::TICK_S)?;
-    println!("{seconds} s of JONSWAP sea, true heave, simulated:");
-    let law = law_for(&run)?;
-    ahc_task::check::Admission::for_plant(&run.plant)
-        .admit(&law)
-        .context("the closed-loop check")?;
-    for c in &run.bank {
-        let (z, d) = simulate_run(&run, c.controller.clone())?;
+    for (scenario, what) in [("sea", "the true heave"), ("sea-mru", "a modelled MRU")] {
+        let run = load_run(&run_file(&dir, scenario, seconds)?, ahc_task::TICK_S)?;
+        println!("{seconds} s of JONSWAP sea, {what}, simulated ({scenario}):");
+        let law = law_for(&run)?;
+        ahc_task::check::Admission::for_plant(&run.plant)
+            .admit(&law)
+            .context("the closed-loop check")?;
+        for c in &run.bank {
+            let (z, d) = simulate_run(&run, c.controller.clone())?;
+            println!(
+                "  {:<16} zeta {:6.2} %  dmax {:6.1} mm",
+                c.name,
+                100.0 * z,
+                1e3 * d
+            );
+        }
+        let (z, d) = simulate_run(&run, law)?;
         println!(
             "  {:<16} zeta {:6.2} %  dmax {:6.1} mm",
-            c.name,
+            "feed-forward-p",
             100.0 * z,
             1e3 * d
         );
     }
-    let (z, d) = simulate_run(&run, law)?;
-    println!(
-        "  {:<16} zeta {:6.2} %  dmax {:6.1} mm",
-        "feed-forward-p",
-        100.0 * z,
-        1e3 * d
-    );
     let _ = std::fs::remove_dir_all(&dir);
     Ok(())
 }
@@ -240,7 +243,7 @@ fn group(seconds: f64) -> Result<()> {
     ahc_launch::check_binaries(&bin_dir, false)?;
     let dir = std::env::temp_dir().join(format!("ahc-example-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
-    let file = run_file(&dir, seconds)?;
+    let file = run_file(&dir, "sea", seconds)?;
     let run = load_run(&file, ahc_task::TICK_S)?;
     let prefix = format!("ahc-example-{}", std::process::id());
     let _claim = ahc_launch::claim_prefix(&prefix)?;

@@ -24,10 +24,11 @@ fn run(args: &[&str]) -> String {
     text
 }
 
-/// ζ of the line naming `who`, %.
-fn zeta_of(text: &str, who: &str) -> f64 {
+/// ζ of the line naming `who` in the part of `text` after the line containing `part`, %.
+fn zeta_of(text: &str, part: &str, who: &str) -> f64 {
     let line = text
         .lines()
+        .skip_while(|l| !l.contains(part))
         .find(|l| l.trim_start().starts_with(who))
         .unwrap_or_else(|| panic!("no line for {who}:\n{text}"));
     line.split_whitespace()
@@ -41,11 +42,16 @@ fn zeta_of(text: &str, who: &str) -> f64 {
 fn the_custom_law_compensates_in_the_simulator() {
     let text = run(&["sim", "60"]);
     let (ff, pid) = (
-        zeta_of(&text, "feed-forward-p"),
-        zeta_of(&text, "pid-overshoot"),
+        zeta_of(&text, "(sea)", "feed-forward-p"),
+        zeta_of(&text, "(sea)", "pid-overshoot"),
     );
     // With the true heave rate fed forward the law must do better than the shipped PID.
     assert!(ff > 90.0 && ff > pid, "{text}");
+    // Behind the modelled unit it must still compensate.
+    assert!(
+        zeta_of(&text, "(sea-mru)", "feed-forward-p") > 50.0,
+        "{text}"
+    );
 }
 
 #[test]

@@ -74,25 +74,11 @@ fn run(cfg: &ConfigDir, args: &SimArgs, out: &Path) -> Result<()> {
             cases.push((sc, c, Case::load(cfg, args, sc, c)?));
         }
     }
-    let f = |v: Option<f64>, scale: f64, d: usize| {
-        v.map_or("-".to_string(), |v| format!("{:.d$}", v * scale))
-    };
-    println!(
-        "{:8} {:17} | {:>7} {:>7} {:>6} {:>6} {:>6} {:>6} | paper: {:>6} {:>6} {:>6} {:>5} {:>5} {:>6}",
+    print_row(
         "case",
         "controller",
-        "ζ %",
-        "Δmax m",
-        "rise",
-        "peak",
-        "over%",
-        "settle",
-        "ζ %",
-        "Δmax",
-        "rise",
-        "peak",
-        "over%",
-        "settle"
+        ["ζ %", "Δmax m", "rise", "peak", "over%", "settle"].map(String::from),
+        ["ζ %", "Δmax", "rise", "peak", "over%", "settle"].map(String::from),
     );
     let mut total_sim = 0.0;
     let mut total_wall = 0.0;
@@ -102,11 +88,12 @@ fn run(cfg: &ConfigDir, args: &SimArgs, out: &Path) -> Result<()> {
         total_sim += s.duration_s;
         total_wall += s.wall_time_s;
         let p = paper(sc, c);
+        let f = |v: Option<f64>, scale: f64, d: usize| {
+            v.map_or("-".to_string(), |v| format!("{:.d$}", v * scale))
+        };
+        // A step's ζ and Δmax mean nothing: its figures are the response's.
         let is_step = s.rise_time_s.is_some();
-        println!(
-            "{:8} {:17} | {:>7} {:>7} {:>6} {:>6} {:>6} {:>6} | paper: {:>6} {:>6} {:>6} {:>5} {:>5} {:>6}",
-            sc,
-            c,
+        let ours = [
             if is_step {
                 "-".into()
             } else {
@@ -121,33 +108,38 @@ fn run(cfg: &ConfigDir, args: &SimArgs, out: &Path) -> Result<()> {
             f(s.peak_time_s, 1.0, 3),
             f(s.overshoot, 100.0, 2),
             f(s.settling_time_s, 1.0, 3),
+        ];
+        let theirs = [
             f(p.zeta, 100.0, 2),
             f(p.delta_max_m, 1.0, 3),
             f(p.step.map(|x| x.0), 1.0, 3),
             f(p.step.map(|x| x.1), 1.0, 2),
             f(p.step.map(|x| x.2), 100.0, 2),
             f(p.step.map(|x| x.3), 1.0, 3),
-        );
+        ];
+        print_row(sc, c, ours, theirs);
     }
     println!();
-    println!(
-        "sea = JONSWAP (Tp 8 s) rescaled to the paper's 0.374 m maximum; seapath = the measured Seapath record"
-    );
-    println!(
-        "rescaled likewise (the paper's own measured record is not published). Step: the payout's response to a"
-    );
-    println!(
-        "1 m step of measured heave. At Table 2's rope-speed limit (0.5 m/s) the 10-90 % rise takes 0.8 m / 0.5 m/s"
-    );
-    println!(
-        "= 1.6 s; the limit applies to the speed set-point and the measured speed overshoots it by a few per cent,"
-    );
-    println!(
-        "hence rises slightly under 1.6 s. The paper's 1.03 s would need 0.78 m/s, beyond its own winch."
-    );
+    println!("{NOTES}");
     println!(
         "{total_sim:.0} s simulated in {total_wall:.1} s of wall time; run folders in {}",
         out.display()
     );
     Ok(())
+}
+
+/// What the table's cases are, and why the step's rise differs from the paper's.
+const NOTES: &str = "sea = JONSWAP (Tp 8 s) rescaled to the paper's 0.374 m maximum; seapath = the measured Seapath record
+rescaled likewise (the paper's own measured record is not published). Step: the payout's response to a
+1 m step of measured heave. At Table 2's rope-speed limit (0.5 m/s) the 10-90 % rise takes 0.8 m / 0.5 m/s
+= 1.6 s; the limit applies to the speed set-point and the measured speed overshoots it by a few per cent,
+hence rises slightly under 1.6 s. The paper's 1.03 s would need 0.78 m/s, beyond its own winch.";
+
+/// One line of the table: ζ, Δmax, rise, peak, overshoot and settling, ours then the paper's.
+fn print_row(case: &str, controller: &str, ours: [String; 6], theirs: [String; 6]) {
+    let [a, b, c, d, e, f] = &ours;
+    let [g, h, i, j, k, l] = &theirs;
+    println!(
+        "{case:8} {controller:17} | {a:>7} {b:>7} {c:>6} {d:>6} {e:>6} {f:>6} | paper: {g:>6} {h:>6} {i:>6} {j:>5} {k:>5} {l:>6}"
+    );
 }

@@ -236,20 +236,9 @@ impl Case {
     /// Runs the case and writes its run folder.
     pub fn run(&self, out: &Path, integrator: ahc_plant::Integrator) -> Result<SummaryJson> {
         let sc = &self.scenario;
-        let drive = match (&self.controller, sc.bump) {
-            (Some(c), _) => Drive::Bank {
-                bank: [c.controller.clone()]
-                    .into_iter()
-                    .chain(self.others.iter().cloned())
-                    .collect(),
-                schedule: self.schedule.clone(),
-            },
-            (None, Some((step_a, at_s))) => Drive::Bump { step_a, at_s },
-            (None, None) => bail!("no controller and no bump"),
-        };
         let run = Run {
             plant: self.plant.clone(),
-            drive,
+            drive: self.drive()?,
             heave: self.truth.clone(),
             eval_start_s: sc.eval_start_s,
             step_at_s: sc.step_at_s,
@@ -259,11 +248,48 @@ impl Case {
             ride_through_ticks: self.ride_through_ticks,
         };
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        let (summary, plot, wall) = self.simulate_into(&run, out)?;
+        let json = self.summary_json(&summary, wall);
+        json.write(out)?;
+        let title = format!(
+            "{} — {}: ζ = {:.2} %, Δmax = {:.3} m",
+            sc.name,
+            self.controller_label(),
+            100.0 * summary.compensation.zeta,
+            summary.compensation.delta_max_m
+        );
+        let svg = ahc_report::fig8_svg(&title, &plot, sc.eval_start_s, &[]);
+        ahc_report::write_atomic(&out.join("plot.svg"), svg.as_bytes())?;
+        Ok(json)
+    }
+
+    /// The bank (the active controller first) and the schedule, or the scenario's bump.
+    fn drive(&self) -> Result<Drive> {
+        Ok(match (&self.controller, self.scenario.bump) {
+            (Some(c), _) => Drive::Bank {
+                bank: [c.controller.clone()]
+                    .into_iter()
+                    .chain(self.others.iter().cloned())
+                    .collect(),
+                schedule: self.schedule.clone(),
+            },
+            (None, Some((step_a, at_s))) => Drive::Bump { step_a, at_s },
+            (None, None) => bail!("no controller and no bump"),
+        })
+    }
+
+    /// The run, its rows written to `out/trace.csv` as they come: the scores, the plot's points
+    /// and the wall time, s.
+    fn simulate_into(
+        &self,
+        run: &Run,
+        out: &Path,
+    ) -> Result<(ahc_sim::Summary, ahc_record::Plot, f64)> {
         let mut trace = TraceWriter::create(out)?;
         let mut plot = ahc_record::Plot::new(self.sensing != Sensing::Ideal);
         let mut k = 0u64;
         let t0 = std::time::Instant::now();
-        let result = simulate(&run, sc.duration_s, |row| {
+        let result = simulate(run, self.scenario.duration_s, |row| {
             trace.row(row);
             plot.push(k, row);
             k += 1;
@@ -277,17 +303,22 @@ impl Case {
         let summary = result.with_context(|| {
             format!(
                 "{} with {} (the trace up to that point is in {})",
-                sc.name,
+                self.scenario.name,
                 self.controller_label(),
                 out.join("trace.csv").display()
             )
         })?;
+        Ok((summary, plot, wall))
+    }
+
+    fn summary_json(&self, summary: &ahc_sim::Summary, wall: f64) -> SummaryJson {
+        let sc = &self.scenario;
         let mut json = SummaryJson::new(
             &sc.name,
             self.controller_label(),
             sc.duration_s,
             sc.eval_start_s,
-            &summary,
+            summary,
             wall,
         );
         if !self.sensing.truth_known() {
@@ -306,17 +337,7 @@ impl Case {
                 summary.heave_predicted.as_ref(),
             ));
         }
-        json.write(out)?;
-        let title = format!(
-            "{} — {}: ζ = {:.2} %, Δmax = {:.3} m",
-            sc.name,
-            self.controller_label(),
-            100.0 * summary.compensation.zeta,
-            summary.compensation.delta_max_m
-        );
-        let svg = ahc_report::fig8_svg(&title, &plot, sc.eval_start_s, &[]);
-        ahc_report::write_atomic(&out.join("plot.svg"), svg.as_bytes())?;
-        Ok(json)
+        json
     }
 }
 

@@ -433,107 +433,106 @@ fn run_schedule(
     let mut schedule: Vec<ScheduledChange> = Vec::new();
     let mut current: Vec<ahc_control::Controller> =
         bank.iter().map(|c| c.controller.clone()).collect();
-    let find = |name: &str| bank.iter().position(|c| c.name == name);
-    let known = bank
-        .iter()
-        .map(|c| c.name.as_str())
-        .collect::<Vec<_>>()
-        .join(", ");
     for (i, e) in r.schedule.iter().enumerate() {
-        let key = |k: &str| format!("schedule[{i}].{k}");
+        let in_file = |e: FieldError| e.under(&format!("schedule[{i}]")).in_file(file);
         if !(e.at_s.is_finite() && e.at_s >= 0.0 && e.at_s < duration_s) {
-            return Err(invalid(
-                file,
-                key("at_s"),
+            return Err(in_file(FieldError::new(
+                "at_s",
                 format!(
                     "must be within the run (0 .. {duration_s} s), got {}",
                     e.at_s
                 ),
-            ));
+            )));
         }
         let tick = (e.at_s / tick_s).round() as u64;
         if schedule.last().is_some_and(|s| s.tick >= tick) {
-            return Err(invalid(
-                file,
-                key("at_s"),
+            return Err(in_file(FieldError::new(
+                "at_s",
                 "entries must be in increasing time order",
-            ));
+            )));
         }
-        let ch = match (&e.switch, &e.set, e.value) {
-            (Some(name), None, None) => {
-                let target = find(name).ok_or_else(|| {
-                    invalid(
-                        file,
-                        key("switch"),
-                        format!("'{name}' is not in the controller bank ({known})"),
-                    )
-                })?;
-                ScheduledChange {
-                    tick,
-                    target,
-                    replacement: None,
-                    text: format!("switch {name}"),
-                }
-            }
-            (None, Some(path), Some(value)) => {
-                let (name, param) = path
-                    .split_once('.')
-                    .ok_or_else(|| invalid(file, key("set"), "expected NAME.loop.param"))?;
-                let target = find(name).ok_or_else(|| {
-                    invalid(
-                        file,
-                        key("set"),
-                        format!("'{name}' is not in the controller bank ({known})"),
-                    )
-                })?;
-                let new = current[target]
-                    .with_param(param, value)
-                    .map_err(|e| invalid(file, key("set"), e.to_string()))?;
-                admission
-                    .admit(&new)
-                    .map_err(|e| invalid(file, key("set"), e.to_string()))?;
-                current[target] = new.clone();
-                ScheduledChange {
-                    tick,
-                    target,
-                    replacement: Some(new),
-                    text: format!("set {path} = {value}"),
-                }
-            }
-            _ => {
-                return Err(invalid(
-                    file,
-                    key("switch"),
-                    "give either switch = NAME, or set = NAME.loop.param with value",
-                ));
-            }
-        };
+        let ch = scheduled_change(e, tick, bank, &mut current, admission).map_err(in_file)?;
         schedule.push(ch);
     }
     Ok(schedule)
 }
 
-/// Staleness, timeouts, the run folder, real-time settings, phases and prefix.
+/// One entry of `[[schedule]]`: a switch to a controller of the bank, or a retune of one
+/// (built from its state after the entries before, and admitted).
+fn scheduled_change(
+    e: &raw::ScheduleEntry,
+    tick: u64,
+    bank: &[NamedController],
+    current: &mut [ahc_control::Controller],
+    admission: &ahc_task::check::Admission,
+) -> Result<ScheduledChange, FieldError> {
+    let find = |key: &str, name: &str| {
+        bank.iter().position(|c| c.name == name).ok_or_else(|| {
+            let known: Vec<&str> = bank.iter().map(|c| c.name.as_str()).collect();
+            FieldError::new(
+                key,
+                format!(
+                    "'{name}' is not in the controller bank ({})",
+                    known.join(", ")
+                ),
+            )
+        })
+    };
+    match (&e.switch, &e.set, e.value) {
+        (Some(name), None, None) => Ok(ScheduledChange {
+            tick,
+            target: find("switch", name)?,
+            replacement: None,
+            text: format!("switch {name}"),
+        }),
+        (None, Some(path), Some(value)) => {
+            let (name, param) = path
+                .split_once('.')
+                .ok_or_else(|| FieldError::new("set", "expected NAME.loop.param"))?;
+            let target = find("set", name)?;
+            let refused = |e: String| FieldError::new("set", e);
+            let new = current[target]
+                .with_param(param, value)
+                .map_err(|e| refused(e.to_string()))?;
+            admission.admit(&new).map_err(|e| refused(e.to_string()))?;
+            current[target] = new.clone();
+            Ok(ScheduledChange {
+                tick,
+                target,
+                replacement: Some(new),
+                text: format!("set {path} = {value}"),
+            })
+        }
+        _ => Err(FieldError::new(
+            "switch",
+            "give either switch = NAME, or set = NAME.loop.param with value",
+        )),
+    }
+}
+
+/// Staleness, timeouts, the run folder, phases and prefix.
 fn check_run_settings(file: &Path, r: &raw::RunFile, tick_s: f64) -> Result<(), ConfigError> {
+    check_timeouts(r, tick_s)
+        .and_then(|()| check_layout(r))
+        .map_err(|e| e.in_file(file))
+}
+
+/// The peers' staleness and ride-through, and the launcher's timeouts beyond them.
+fn check_timeouts(r: &raw::RunFile, tick_s: f64) -> Result<(), FieldError> {
     if r.stale_ticks == 0 {
-        return Err(invalid(file, "stale_ticks", "must be at least 1"));
+        return Err(FieldError::new("stale_ticks", "must be at least 1"));
     }
     if !(r.connect_timeout_s.is_finite()
         && r.connect_timeout_s > 0.0
         && r.connect_timeout_s <= MAX_CONNECT_TIMEOUT_S)
     {
-        return Err(invalid(
-            file,
+        return Err(FieldError::new(
             "connect_timeout_s",
             format!("must be a finite number > 0 and at most {MAX_CONNECT_TIMEOUT_S} s"),
         ));
     }
-    if r.out.trim().is_empty() {
-        return Err(invalid(file, "out", "is empty: name the run folder"));
-    }
     if !(r.ride_through_s.is_finite() && (0.0..=0.5).contains(&r.ride_through_s)) {
-        return Err(invalid(
-            file,
+        return Err(FieldError::new(
             "ride_through_s",
             format!(
                 "must be a number of seconds in [0, 0.5] (got {})",
@@ -546,8 +545,7 @@ fn check_run_settings(file: &Path, r: &raw::RunFile, tick_s: f64) -> Result<(), 
         && r.heartbeat_timeout_s > stale_s
         && r.heartbeat_timeout_s <= 60.0)
     {
-        return Err(invalid(
-            file,
+        return Err(FieldError::new(
             "heartbeat_timeout_s",
             format!(
                 "must be longer than stale_ticks and ride_through_s ({stale_s} s: the peers' own detection comes first) and at most 60 s (got {})",
@@ -555,54 +553,41 @@ fn check_run_settings(file: &Path, r: &raw::RunFile, tick_s: f64) -> Result<(), 
             ),
         ));
     }
-    for (table, rt) in [
-        ("controller_rt", &r.controller_rt),
-        ("peers_rt", &r.peers_rt),
-    ] {
-        if let Some(p) = rt.fifo_priority
-            && !(1..=99).contains(&p)
-        {
-            return Err(invalid(
-                file,
-                format!("{table}.fifo_priority"),
-                format!("must be in 1..=99 (got {p})"),
-            ));
-        }
-        if let Some(c) = rt.core {
-            let n = std::thread::available_parallelism().map_or(1, |n| n.get());
-            if c >= n {
-                return Err(invalid(
-                    file,
-                    format!("{table}.core"),
-                    format!("this machine has CPUs 0..{} (got {c})", n - 1),
-                ));
-            }
-        }
+    Ok(())
+}
+
+/// The run folder, the phases within the tick, the prefix.
+fn check_layout(r: &raw::RunFile) -> Result<(), FieldError> {
+    if r.out.trim().is_empty() {
+        return Err(FieldError::new("out", "is empty: name the run folder"));
     }
     let ph = &r.phases_us;
     if !(ph.feeder < ph.controller && ph.controller < ph.plant && ph.plant < 1000) {
-        return Err(invalid(
-            file,
+        return Err(FieldError::new(
             "phases_us",
             "must be ordered feeder < controller < plant < 1000 µs",
         ));
     }
-    if !r.prefix.is_empty()
-        && !r
-            .prefix
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-    {
-        return Err(invalid(file, "prefix", "letters, digits, '-' and '_' only"));
+    if !r.prefix.is_empty() && !prefix_chars_valid(&r.prefix) {
+        return Err(FieldError::new(
+            "prefix",
+            "letters, digits, '-' and '_' only",
+        ));
     }
     if r.prefix.len() > MAX_PREFIX_LEN {
-        return Err(invalid(
-            file,
+        return Err(FieldError::new(
             "prefix",
             format!("{} characters; at most {MAX_PREFIX_LEN}", r.prefix.len()),
         ));
     }
     Ok(())
+}
+
+/// A group's prefix is made of letters, digits, '-' and '_' (it names services and a lock file).
+pub fn prefix_chars_valid(prefix: &str) -> bool {
+    prefix
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
 }
 
 /// `[supervision]`: a policy per process of the group.

@@ -152,66 +152,9 @@ enum Source {
 
 impl HeaveGenerator {
     pub fn new(cfg: &HeaveConfig) -> Result<Self, HeaveError> {
-        for (name, v) in [
-            ("tick_s", cfg.tick_s),
-            ("duration_s", cfg.duration_s),
-            ("fade_in_s", cfg.fade_in_s),
-        ] {
-            if !v.is_finite() {
-                return Err(HeaveError::NonFinite(name));
-            }
-        }
-        if cfg.tick_s <= 0.0 {
-            return Err(HeaveError::NotPositive("tick_s", cfg.tick_s));
-        }
-        if cfg.duration_s <= 0.0 {
-            return Err(HeaveError::NotPositive("duration_s", cfg.duration_s));
-        }
-        if cfg.fade_in_s < 0.0 {
-            return Err(HeaveError::Negative("fade_in_s", cfg.fade_in_s));
-        }
-        let source = match &cfg.spec {
-            HeaveSpec::Still => Source::Still,
-            HeaveSpec::Step { amplitude_m, at_s } => {
-                finite("step.amplitude_m", *amplitude_m)?;
-                finite("step.at_s", *at_s)?;
-                Source::Step {
-                    amplitude_m: *amplitude_m,
-                    at_s: *at_s,
-                }
-            }
-            HeaveSpec::Sine {
-                amplitude_m,
-                period_s,
-            } => {
-                finite("sine.amplitude_m", *amplitude_m)?;
-                finite("sine.period_s", *period_s)?;
-                if *period_s <= 0.0 {
-                    return Err(HeaveError::NotPositive("sine.period_s", *period_s));
-                }
-                Source::Sine {
-                    amplitude_m: *amplitude_m,
-                    omega: 2.0 * std::f64::consts::PI / period_s,
-                }
-            }
-            HeaveSpec::Jonswap(spec) => {
-                Source::Jonswap(jonswap::JonswapSea::new(spec, cfg.tick_s)?)
-            }
-            HeaveSpec::Recorded(rec) => {
-                let spline = rec.spline();
-                let available_s = spline.end() - spline.start();
-                // The last tick evaluates mid-tick acceleration half a tick past the duration.
-                if cfg.duration_s + cfg.tick_s > available_s {
-                    return Err(HeaveError::RecordingTooShort {
-                        duration_s: cfg.duration_s,
-                        available_s,
-                    });
-                }
-                Source::Recorded { spline, cursor: 0 }
-            }
-        };
+        check_times(cfg)?;
         let mut g = Self {
-            source,
+            source: Source::new(cfg)?,
             scale: 1.0,
             fade_in_s: cfg.fade_in_s,
             tick_s: cfg.tick_s,
@@ -323,6 +266,73 @@ impl HeaveGenerator {
     /// The scale factor in use (after `TargetMax` resolved it).
     pub fn scale(&self) -> f64 {
         self.scale
+    }
+}
+
+/// The tick, the run's duration and the fade-in.
+fn check_times(cfg: &HeaveConfig) -> Result<(), HeaveError> {
+    for (name, v) in [
+        ("tick_s", cfg.tick_s),
+        ("duration_s", cfg.duration_s),
+        ("fade_in_s", cfg.fade_in_s),
+    ] {
+        finite(name, v)?;
+    }
+    if cfg.tick_s <= 0.0 {
+        return Err(HeaveError::NotPositive("tick_s", cfg.tick_s));
+    }
+    if cfg.duration_s <= 0.0 {
+        return Err(HeaveError::NotPositive("duration_s", cfg.duration_s));
+    }
+    if cfg.fade_in_s < 0.0 {
+        return Err(HeaveError::Negative("fade_in_s", cfg.fade_in_s));
+    }
+    Ok(())
+}
+
+impl Source {
+    /// The signal's source, checked (a recording must cover the run).
+    fn new(cfg: &HeaveConfig) -> Result<Self, HeaveError> {
+        Ok(match &cfg.spec {
+            HeaveSpec::Still => Source::Still,
+            HeaveSpec::Step { amplitude_m, at_s } => {
+                finite("step.amplitude_m", *amplitude_m)?;
+                finite("step.at_s", *at_s)?;
+                Source::Step {
+                    amplitude_m: *amplitude_m,
+                    at_s: *at_s,
+                }
+            }
+            HeaveSpec::Sine {
+                amplitude_m,
+                period_s,
+            } => {
+                finite("sine.amplitude_m", *amplitude_m)?;
+                finite("sine.period_s", *period_s)?;
+                if *period_s <= 0.0 {
+                    return Err(HeaveError::NotPositive("sine.period_s", *period_s));
+                }
+                Source::Sine {
+                    amplitude_m: *amplitude_m,
+                    omega: 2.0 * std::f64::consts::PI / period_s,
+                }
+            }
+            HeaveSpec::Jonswap(spec) => {
+                Source::Jonswap(jonswap::JonswapSea::new(spec, cfg.tick_s)?)
+            }
+            HeaveSpec::Recorded(rec) => {
+                let spline = rec.spline();
+                let available_s = spline.end() - spline.start();
+                // The last tick evaluates mid-tick acceleration half a tick past the duration.
+                if cfg.duration_s + cfg.tick_s > available_s {
+                    return Err(HeaveError::RecordingTooShort {
+                        duration_s: cfg.duration_s,
+                        available_s,
+                    });
+                }
+                Source::Recorded { spline, cursor: 0 }
+            }
+        })
     }
 }
 

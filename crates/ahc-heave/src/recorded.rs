@@ -38,6 +38,46 @@ pub enum RecordingError {
     BadRate,
 }
 
+/// One PSXN,23 line (the MRU crate's parser: checksum verified, ranges checked): its time
+/// (its own stamp, else the `untimed`-th line at `rate_hz`) and heave, m; a bad line is counted.
+fn nmea_line(
+    line: &str,
+    rate_hz: f64,
+    untimed: &mut usize,
+    skipped: &mut Skipped,
+) -> Option<(f64, f64)> {
+    match ahc_mru::parse_stamped(line) {
+        Ok((t, ahc_mru::NmeaSentence::Psxn23(s))) => {
+            let t = t.unwrap_or_else(|| {
+                *untimed += 1;
+                (*untimed - 1) as f64 / rate_hz
+            });
+            Some((t, s.heave_m))
+        }
+        Ok(_) => None,
+        Err(e) if e.reject() == ahc_mru::Reject::Checksum => {
+            skipped.bad_checksum += 1;
+            None
+        }
+        Err(_) => {
+            skipped.malformed += 1;
+            None
+        }
+    }
+}
+
+/// Drops what is before the start offset `start_s`, and makes time start at zero.
+fn trim_start(t_s: &mut Vec<f64>, heave_m: &mut Vec<f64>, start_s: f64) {
+    if let Some(&t0) = t_s.first() {
+        let cut = t_s.partition_point(|&t| t < t0 + start_s);
+        t_s.drain(..cut);
+        heave_m.drain(..cut);
+        if let Some(&first) = t_s.first() {
+            t_s.iter_mut().for_each(|t| *t -= first);
+        }
+    }
+}
+
 impl Recording {
     /// Parses `text`. `invert` flips the sign after the format's own convention is applied;
     /// `remove_mean` subtracts the mean heave; `start_s` drops what comes before that offset.
@@ -63,25 +103,7 @@ impl Recording {
                     if !(untimed_rate_hz.is_finite() && untimed_rate_hz > 0.0) {
                         return Err(RecordingError::BadRate);
                     }
-                    // The MRU crate's parser: checksum verified, ranges checked.
-                    match ahc_mru::parse_stamped(line) {
-                        Ok((t, ahc_mru::NmeaSentence::Psxn23(s))) => {
-                            let t = t.unwrap_or_else(|| {
-                                untimed += 1;
-                                (untimed - 1) as f64 / untimed_rate_hz
-                            });
-                            Some((t, s.heave_m))
-                        }
-                        Ok(_) => None,
-                        Err(e) if e.reject() == ahc_mru::Reject::Checksum => {
-                            skipped.bad_checksum += 1;
-                            None
-                        }
-                        Err(_) => {
-                            skipped.malformed += 1;
-                            None
-                        }
-                    }
+                    nmea_line(line, untimed_rate_hz, &mut untimed, &mut skipped)
                 }
                 RecordingFormat::Csv => {
                     let v = parse_csv_line(line);
@@ -102,15 +124,7 @@ impl Recording {
                 heave_m.push(if invert { -h } else { h });
             }
         }
-        // Drop what is before the start offset, and make time start at zero.
-        if let Some(&t0) = t_s.first() {
-            let cut = t_s.partition_point(|&t| t < t0 + start_s);
-            t_s.drain(..cut);
-            heave_m.drain(..cut);
-            if let Some(&first) = t_s.first() {
-                t_s.iter_mut().for_each(|t| *t -= first);
-            }
-        }
+        trim_start(&mut t_s, &mut heave_m, start_s);
         if t_s.len() < 2 {
             return Err(RecordingError::TooFewSamples(t_s.len()));
         }

@@ -13,9 +13,7 @@ pub fn claim_prefix(prefix: &str) -> Result<PrefixClaim, LaunchError> {
     use std::os::unix::io::AsRawFd;
     if prefix.is_empty()
         || prefix.len() > ahc_config::MAX_PREFIX_LEN
-        || !prefix
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        || !ahc_config::prefix_chars_valid(prefix)
     {
         return Err(LaunchError::BadPrefix(prefix.into()));
     }

@@ -58,7 +58,20 @@ impl NmeaError {
 
 /// Parses one sentence (`$...*hh`, surrounding white space allowed).
 pub fn parse_nmea(sentence: &str) -> Result<NmeaSentence, NmeaError> {
-    let s = sentence.trim();
+    let body = checked_body(sentence.trim())?;
+    let mut f = body.split(',');
+    if f.next() != Some("PSXN") {
+        return Ok(NmeaSentence::Other);
+    }
+    match f.next() {
+        Some("23") => psxn23(f),
+        Some("20") => psxn20(f),
+        _ => Ok(NmeaSentence::Other),
+    }
+}
+
+/// The text between `$` and `*hh`, its XOR checksum verified.
+fn checked_body(s: &str) -> Result<&str, NmeaError> {
     let body = s.strip_prefix('$').ok_or(NmeaError::Malformed("no '$'"))?;
     let (body, cs) = body
         .split_once('*')
@@ -72,73 +85,73 @@ pub fn parse_nmea(sentence: &str) -> Result<NmeaSentence, NmeaError> {
     if got != expected {
         return Err(NmeaError::Checksum { got, expected });
     }
-    let mut f = body.split(',');
-    if f.next() != Some("PSXN") {
-        return Ok(NmeaSentence::Other);
+    Ok(body)
+}
+
+/// A field as a finite number.
+fn num(v: Option<&str>, what: &'static str) -> Result<f64, NmeaError> {
+    let x: f64 = v
+        .ok_or(NmeaError::Malformed("missing field"))?
+        .trim()
+        .parse()
+        .map_err(|_| NmeaError::Malformed("field is not a number"))?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(NmeaError::NotFinite(what))
     }
-    let num = |v: Option<&str>, what: &'static str| -> Result<f64, NmeaError> {
-        let x: f64 = v
+}
+
+/// `PSXN,23`: roll, pitch, heading, heave (down positive on the wire), each in its range.
+fn psxn23<'a>(mut f: impl Iterator<Item = &'a str>) -> Result<NmeaSentence, NmeaError> {
+    let roll_deg = num(f.next(), "roll")?;
+    let pitch_deg = num(f.next(), "pitch")?;
+    let heading_deg = num(f.next(), "heading")?;
+    let down = num(f.next(), "heave")?;
+    if roll_deg.abs() > 180.0 {
+        return Err(NmeaError::OutOfRange("roll"));
+    }
+    if pitch_deg.abs() > 90.0 {
+        return Err(NmeaError::OutOfRange("pitch"));
+    }
+    if !(0.0..=360.0).contains(&heading_deg) {
+        return Err(NmeaError::OutOfRange("heading"));
+    }
+    if down.abs() > MAX_HEAVE_M {
+        return Err(NmeaError::OutOfRange("heave"));
+    }
+    Ok(NmeaSentence::Psxn23(Psxn23 {
+        roll_deg,
+        pitch_deg,
+        heading_deg,
+        heave_m: -down,
+    }))
+}
+
+/// `PSXN,20`: the four quality flags, each 0, 1 or 2.
+fn psxn20<'a>(mut f: impl Iterator<Item = &'a str>) -> Result<NmeaSentence, NmeaError> {
+    let mut q = [0u8; 4];
+    for (slot, what) in q
+        .iter_mut()
+        .zip(["horizontal", "height", "heading", "roll/pitch"])
+    {
+        let v = f
+            .next()
             .ok_or(NmeaError::Malformed("missing field"))?
-            .trim()
-            .parse()
-            .map_err(|_| NmeaError::Malformed("field is not a number"))?;
-        if x.is_finite() {
-            Ok(x)
-        } else {
-            Err(NmeaError::NotFinite(what))
-        }
-    };
-    match f.next() {
-        Some("23") => {
-            let roll_deg = num(f.next(), "roll")?;
-            let pitch_deg = num(f.next(), "pitch")?;
-            let heading_deg = num(f.next(), "heading")?;
-            let down = num(f.next(), "heave")?;
-            if roll_deg.abs() > 180.0 {
-                return Err(NmeaError::OutOfRange("roll"));
-            }
-            if pitch_deg.abs() > 90.0 {
-                return Err(NmeaError::OutOfRange("pitch"));
-            }
-            if !(0.0..=360.0).contains(&heading_deg) {
-                return Err(NmeaError::OutOfRange("heading"));
-            }
-            if down.abs() > MAX_HEAVE_M {
-                return Err(NmeaError::OutOfRange("heave"));
-            }
-            Ok(NmeaSentence::Psxn23(Psxn23 {
-                roll_deg,
-                pitch_deg,
-                heading_deg,
-                heave_m: -down,
-            }))
-        }
-        Some("20") => {
-            let mut q = [0u8; 4];
-            for (slot, what) in q
-                .iter_mut()
-                .zip(["horizontal", "height", "heading", "roll/pitch"])
-            {
-                let v = f
-                    .next()
-                    .ok_or(NmeaError::Malformed("missing field"))?
-                    .trim();
-                *slot = match v {
-                    "0" => 0,
-                    "1" => 1,
-                    "2" => 2,
-                    _ => return Err(NmeaError::OutOfRange(what)),
-                };
-            }
-            Ok(NmeaSentence::Psxn20(Psxn20 {
-                horizontal: q[0],
-                height: q[1],
-                heading: q[2],
-                roll_pitch: q[3],
-            }))
-        }
-        _ => Ok(NmeaSentence::Other),
+            .trim();
+        *slot = match v {
+            "0" => 0,
+            "1" => 1,
+            "2" => 2,
+            _ => return Err(NmeaError::OutOfRange(what)),
+        };
     }
+    Ok(NmeaSentence::Psxn20(Psxn20 {
+        horizontal: q[0],
+        height: q[1],
+        heading: q[2],
+        roll_pitch: q[3],
+    }))
 }
 
 /// A logged line: optional ISO-8601 time stamp (seconds since 1970, UTC), then the sentence.

@@ -207,21 +207,7 @@ pub fn simulate<C: Law>(
         };
         let y = plant.outputs(&x);
         let (out, brake) = driver.command(k, tick.t_s, usable.then_some(&measured), &y);
-        let row = TraceRow {
-            t_s: tick.t_s,
-            heave_m: truth.pos_m,
-            heave_measured_m: measured.pos_m,
-            load_m: truth.pos_m - y.payout_m,
-            payout_m: y.payout_m,
-            piston_m: y.piston_m,
-            winch_speed_rad_s: y.winch_speed_rad_s,
-            pressure_pa: y.pressure_pa,
-            tension_n: y.tension_n,
-            valve_a: out.valve_a,
-            winch_speed_ref_rad_s: out.winch_speed_ref_rad_s,
-            piston_ref_m: out.piston_ref_m,
-            hydraulic_power_w: y.hydraulic_power_w,
-        };
+        let row = trace_row(tick.t_s, &truth, &measured, &y, &out);
         sink(&row);
         let m = MeasuredHeave {
             heave_m: measured.pos_m,
@@ -253,6 +239,32 @@ pub fn simulate<C: Law>(
         dissipated_j: x.e_diss_j,
     };
     Ok(rec.finish(energy, n))
+}
+
+/// The row of a tick: the true and the measured heave, the plant's outputs at the tick and the
+/// commands for it (as the monitor assembles it from the group's topics).
+fn trace_row(
+    t_s: f64,
+    truth: &HeaveSample,
+    measured: &HeaveSample,
+    y: &ahc_plant::PlantOutputs,
+    out: &ControlOutputs,
+) -> TraceRow {
+    TraceRow {
+        t_s,
+        heave_m: truth.pos_m,
+        heave_measured_m: measured.pos_m,
+        load_m: truth.pos_m - y.payout_m,
+        payout_m: y.payout_m,
+        piston_m: y.piston_m,
+        winch_speed_rad_s: y.winch_speed_rad_s,
+        pressure_pa: y.pressure_pa,
+        tension_n: y.tension_n,
+        valve_a: out.valve_a,
+        winch_speed_ref_rad_s: out.winch_speed_ref_rad_s,
+        piston_ref_m: out.piston_ref_m,
+        hydraulic_power_w: y.hydraulic_power_w,
+    }
 }
 
 /// What commands the valve: the controller task (as rt-controller runs it) or a bump test.
