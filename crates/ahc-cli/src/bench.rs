@@ -1,6 +1,7 @@
 //! `ahc bench`: latency and jitter of the 1 kHz loop against the machine's own floor, in one run.
 //! Figures are printed and written, never judged: this tool measures, the reader decides.
 
+use crate::bench_transport::Transport;
 use crate::dist::{Dist, hist};
 use ahc_config::load_run;
 use ahc_rt::{Periodic, RtConfig, now_ns};
@@ -277,6 +278,48 @@ fn bench_run_file(base: &Path, dir: &Path, seconds: f64, mode: &str) -> Result<P
     Ok(p)
 }
 
+/// The system part's distributions, read from the monitor's `.hdr` files in this order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SysMetric {
+    WakeLateness,
+    Period,
+    Compute,
+    SensorToActuator,
+}
+
+impl SysMetric {
+    const ALL: [SysMetric; 4] = [
+        SysMetric::WakeLateness,
+        SysMetric::Period,
+        SysMetric::Compute,
+        SysMetric::SensorToActuator,
+    ];
+
+    /// The monitor's file name, without `.hdr`.
+    fn file(self) -> &'static str {
+        match self {
+            SysMetric::WakeLateness => "wake_lateness",
+            SysMetric::Period => "period",
+            SysMetric::Compute => "compute",
+            SysMetric::SensorToActuator => "sensor_to_actuator",
+        }
+    }
+
+    fn label(self) -> &'static str {
+        match self {
+            SysMetric::WakeLateness => "system wake-up lateness",
+            SysMetric::Period => "system period",
+            SysMetric::Compute => "system compute (tick)",
+            SysMetric::SensorToActuator => "system sensor-to-actuator",
+        }
+    }
+
+    /// Its distribution among `all` (in [`SysMetric::ALL`] order).
+    fn of(self, all: &[Dist]) -> &Dist {
+        &all[self as usize]
+    }
+}
+
 /// Parts 1 and 2, interleaved: the bare thread and the group alternate in `slices` pairs.
 struct Interleaved {
     /// Pooled over the slices: baseline lateness and period; the system's distributions.
@@ -313,7 +356,8 @@ fn interleaved(
         progress(&format!("system slice {} of {slices}", i + 1));
         let (s, r, f) = system(base, out, per, i)?;
         let q = |h: &Histogram<u64>, p: f64| h.value_at_quantile(p) as f64;
-        pairs.push([0.99, 0.999].map(|p| q(&s[0].h, p) / q(&late.h, p).max(1.0)));
+        let sys_late = &SysMetric::WakeLateness.of(&s).h;
+        pairs.push([0.99, 0.999].map(|p| q(sys_late, p) / q(&late.h, p).max(1.0)));
         let _ = b_late.add(&late.h);
         let _ = b_period.add(&period.h);
         b_overruns += late.overruns.unwrap_or(0);
@@ -402,16 +446,15 @@ fn system(base: &Path, out: &Path, seconds: f64, slice: u32) -> Result<(Vec<Dist
     let timing = summary.timing.unwrap_or_default();
     let overruns = timing.overruns;
     let mut d = Vec::new();
-    for (m, label) in [
-        ("wake_lateness", "system wake-up lateness"),
-        ("period", "system period"),
-        ("compute", "system compute (tick)"),
-        ("sensor_to_actuator", "system sensor-to-actuator"),
-    ] {
+    for m in SysMetric::ALL {
         d.push(Dist {
-            name: label.into(),
-            h: read_hdr(&folder.join(format!("{m}.hdr")))?,
-            overruns: if m == "wake_lateness" { overruns } else { None },
+            name: m.label().into(),
+            h: read_hdr(&folder.join(format!("{}.hdr", m.file())))?,
+            overruns: if m == SysMetric::WakeLateness {
+                overruns
+            } else {
+                None
+            },
         });
     }
     Ok((d, json!(rss), timing.rt_flags))
@@ -663,7 +706,7 @@ pub fn main(args: BenchArgs) -> Result<()> {
     let cyc = cyclictest(&run.controller_rt, n);
     let per = (n / 4.0).max(0.25);
     let mut transport = Vec::new();
-    for kind in crate::bench_transport::KINDS {
+    for kind in Transport::ALL.map(Transport::as_str) {
         progress(&format!("transport: {kind}"));
         transport.push(crate::bench_transport::ping(kind, per)?);
     }
@@ -779,9 +822,12 @@ impl Parts {
     fn plotted(&self) -> Vec<&Dist> {
         let (il, t) = (&self.il, &self.transport);
         [
-            &il.b_late, &il.sys[0], &il.sys[3], &t[0], &t[1], &t[2], &t[3],
+            &il.b_late,
+            SysMetric::WakeLateness.of(&il.sys),
+            SysMetric::SensorToActuator.of(&il.sys),
         ]
         .into_iter()
+        .chain(Transport::ALL.map(|k| k.of(t)))
         .chain(self.cyc.as_ref())
         .collect()
     }
@@ -816,18 +862,23 @@ fn over_500us(d: &Dist) -> u64 {
 /// busy-polled iceoryx2 round trip.
 fn ratios_json(sys: &[Dist], b_late: &Dist, transport: &[Dist]) -> Value {
     let ratio = |a: f64, b: f64| if b > 0.0 { json!(a / b) } else { Value::Null };
-    let poll = &transport[0];
+    let poll = Transport::Iceoryx2Poll.of(transport);
+    let over_poll = |t: Transport| ratio(q(t.of(transport), 0.5), q(poll, 0.5));
+    let (late, s2a) = (
+        SysMetric::WakeLateness.of(sys),
+        SysMetric::SensorToActuator.of(sys),
+    );
     json!({
-        "system_over_baseline_wake_lateness_p99": ratio(q(&sys[0], 0.99), q(b_late, 0.99)),
-        "system_over_baseline_wake_lateness_p99_9": ratio(q(&sys[0], 0.999), q(b_late, 0.999)),
-        "system_wakeups_over_500us": over_500us(&sys[0]), "baseline_wakeups_over_500us": over_500us(b_late),
+        "system_over_baseline_wake_lateness_p99": ratio(q(late, 0.99), q(b_late, 0.99)),
+        "system_over_baseline_wake_lateness_p99_9": ratio(q(late, 0.999), q(b_late, 0.999)),
+        "system_wakeups_over_500us": over_500us(late), "baseline_wakeups_over_500us": over_500us(b_late),
         // Sensor-to-actuator includes the 500 µs the phases put between heave(k) and the plant by
         // design; what transport and wake-ups add is its spread, p99 - p50.
-        "system_sensor_to_actuator_p99_minus_p50_us": (q(&sys[3], 0.99) - q(&sys[3], 0.5)) / 1000.0,
+        "system_sensor_to_actuator_p99_minus_p50_us": (q(s2a, 0.99) - q(s2a, 0.5)) / 1000.0,
         "bare_iceoryx2_poll_round_trip_p99_us": q(poll, 0.99) / 1000.0,
-        "iceoryx2_event_over_poll_p50": ratio(q(&transport[1], 0.5), q(poll, 0.5)),
-        "uds_over_iceoryx2_poll_p50": ratio(q(&transport[2], 0.5), q(poll, 0.5)),
-        "udp_over_iceoryx2_poll_p50": ratio(q(&transport[3], 0.5), q(poll, 0.5)),
+        "iceoryx2_event_over_poll_p50": over_poll(Transport::Iceoryx2Event),
+        "uds_over_iceoryx2_poll_p50": over_poll(Transport::UnixSocket),
+        "udp_over_iceoryx2_poll_p50": over_poll(Transport::Udp),
     })
 }
 
@@ -855,12 +906,14 @@ fn print_ratios_and_targets(
     );
     println!(
         "  wake-ups over 500 µs, system vs baseline: {} vs {}",
-        over_500us(&sys[0]),
+        over_500us(SysMetric::WakeLateness.of(sys)),
         over_500us(b_late)
     );
     println!(
         "  controller compute p99 <= 2 µs: {:.3} µs (ADRC, three loops)",
-        q(&comp[0], 0.99) / 1000.0
+        comp.iter()
+            .find(|d| d.name.starts_with("compute: adrc"))
+            .map_or(f64::NAN, |d| q(d, 0.99) / 1000.0)
     );
     println!(
         "  ahc sim >= 1000x real time (rk4): {:.0}x; >= 5000x with the exact integrator: {:.0}x (alternated in this run)",

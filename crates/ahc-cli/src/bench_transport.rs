@@ -16,7 +16,40 @@ use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-pub const KINDS: [&str; 4] = ["iceoryx2-poll", "iceoryx2-event", "unix-socket", "udp"];
+/// The transports measured, in the order of the bench's table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Transport {
+    /// iceoryx2 publish-subscribe, the receiver busy-polling (what the group uses).
+    Iceoryx2Poll,
+    /// iceoryx2 publish-subscribe with an event to wake the receiver.
+    Iceoryx2Event,
+    UnixSocket,
+    Udp,
+}
+
+impl Transport {
+    pub const ALL: [Transport; 4] = [
+        Transport::Iceoryx2Poll,
+        Transport::Iceoryx2Event,
+        Transport::UnixSocket,
+        Transport::Udp,
+    ];
+
+    /// As `ahc bench-pong --kind` takes it.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Transport::Iceoryx2Poll => "iceoryx2-poll",
+            Transport::Iceoryx2Event => "iceoryx2-event",
+            Transport::UnixSocket => "unix-socket",
+            Transport::Udp => "udp",
+        }
+    }
+
+    /// Its distribution among `all` (measured in [`Transport::ALL`] order).
+    pub fn of(self, all: &[crate::dist::Dist]) -> &crate::dist::Dist {
+        &all[self as usize]
+    }
+}
 
 #[derive(clap::Args)]
 pub struct PongArgs {
