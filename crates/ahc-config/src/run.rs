@@ -597,6 +597,7 @@ fn run_supervision(
 ) -> Result<std::collections::BTreeMap<ProcessName, Supervision>, ConfigError> {
     let mut supervision = std::collections::BTreeMap::new();
     for (name, sv) in &r.supervision {
+        let in_file = |e: FieldError| e.under(&format!("supervision.{name}")).in_file(file);
         let process: ProcessName = name.parse().map_err(|_: UnknownProcess| {
             invalid(
                 file,
@@ -604,47 +605,51 @@ fn run_supervision(
                 format!("not a process of the group ({})", ProcessName::list()),
             )
         })?;
-        let key = |k: &str| format!("supervision.{name}.{k}");
-        let policy = match sv.policy {
-            raw::SupervisePolicy::StopGroup => {
-                if sv.max_restarts.is_some() || sv.backoff_s.is_some() {
-                    return Err(invalid(
-                        file,
-                        key("policy"),
-                        "max_restarts and backoff_s apply to policy = \"restart\" only",
-                    ));
-                }
-                Supervision::StopGroup
-            }
-            raw::SupervisePolicy::Restart => {
-                if process == ProcessName::Monitor {
-                    return Err(invalid(
-                        file,
-                        key("policy"),
-                        "the monitor holds the run's record and cannot be restarted; use stop-group",
-                    ));
-                }
-                let max_restarts = sv.max_restarts.unwrap_or(3);
-                if !(1..=100).contains(&max_restarts) {
-                    return Err(invalid(file, key("max_restarts"), "must be in 1..=100"));
-                }
-                let backoff_s = sv.backoff_s.unwrap_or(0.2);
-                if !(backoff_s.is_finite() && backoff_s > 0.0 && backoff_s <= 60.0) {
-                    return Err(invalid(
-                        file,
-                        key("backoff_s"),
-                        format!("must be a number of seconds in (0, 60] (got {backoff_s})"),
-                    ));
-                }
-                Supervision::Restart {
-                    max_restarts,
-                    backoff_s,
-                }
-            }
-        };
+        let policy = Supervision::try_from(sv).map_err(in_file)?;
+        if process == ProcessName::Monitor && policy != Supervision::StopGroup {
+            return Err(in_file(FieldError::new(
+                "policy",
+                "the monitor holds the run's record and cannot be restarted; use stop-group",
+            )));
+        }
         supervision.insert(process, policy);
     }
     Ok(supervision)
+}
+
+/// One process's `[supervision.NAME]`.
+impl TryFrom<&raw::Supervise> for Supervision {
+    type Error = FieldError;
+    fn try_from(sv: &raw::Supervise) -> Result<Self, FieldError> {
+        match sv.policy {
+            raw::SupervisePolicy::StopGroup => {
+                if sv.max_restarts.is_some() || sv.backoff_s.is_some() {
+                    return Err(FieldError::new(
+                        "policy",
+                        "max_restarts and backoff_s apply to policy = \"restart\" only",
+                    ));
+                }
+                Ok(Supervision::StopGroup)
+            }
+            raw::SupervisePolicy::Restart => {
+                let max_restarts = sv.max_restarts.unwrap_or(3);
+                if !(1..=100).contains(&max_restarts) {
+                    return Err(FieldError::new("max_restarts", "must be in 1..=100"));
+                }
+                let backoff_s = sv.backoff_s.unwrap_or(0.2);
+                if !(backoff_s.is_finite() && backoff_s > 0.0 && backoff_s <= 60.0) {
+                    return Err(FieldError::new(
+                        "backoff_s",
+                        format!("must be a number of seconds in (0, 60] (got {backoff_s})"),
+                    ));
+                }
+                Ok(Supervision::Restart {
+                    max_restarts,
+                    backoff_s,
+                })
+            }
+        }
+    }
 }
 
 /// The heave sources agree with each other and with the supervision.

@@ -141,6 +141,8 @@ pub struct HeaveGenerator {
     k: u64,
 }
 
+/// One per run: the size difference between the variants does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 enum Source {
     Still,
@@ -208,7 +210,7 @@ impl HeaveGenerator {
                 )
             }
             Source::Jonswap(sea) => {
-                let (s, s_mid) = sea.next_pair();
+                let (s, s_mid) = sea.next_pair(t_mid < self.fade_in_s);
                 (
                     fade(s, t, self.fade_in_s),
                     fade(s_mid, t_mid, self.fade_in_s).acc_m_s2,
