@@ -46,9 +46,8 @@ pub trait Loop {
 /// switch or a resume primes the incoming law), and the limits of its three outputs (checked
 /// against the winch's envelope before it may run).
 ///
-/// [`Controller`] (the shipped ADRC and PID) is one.
-/// `examples/custom_controller.rs` (crate `ahc-sim`) writes a new one and runs it in `ahc sim` and
-/// in the group. Rules of the 1 kHz path: `process` must not allocate, lock or do I/O, and the
+/// [`Controller`] (the shipped ADRC and PID) is one. `rt-controller/examples/custom_controller.rs`
+/// writes a new one and runs it in the simulator (`ahc_sim::simulate`) and in the group. Rules of the 1 kHz path: `process` must not allocate, lock or do I/O, and the
 /// state is `Copy` so that the bump of a switch can be measured on a copy.
 pub trait Law: Clone + Send + 'static {
     type State: Copy + Default + Send + core::fmt::Debug;
