@@ -156,6 +156,12 @@ impl Limits {
         min_interval_s: 0.002,
         reacquire_s: 0.5,
     };
+
+    /// The largest move a telegram `dt_s` [s] after the reference may make and still agree with
+    /// it [m]: the vessel at its largest rate and acceleration, plus the margin.
+    pub fn jump_m(&self, dt_s: f64) -> f64 {
+        self.max_rate_m_s * dt_s + 0.5 * self.max_acc_m_s2 * dt_s * dt_s + self.margin_m
+    }
 }
 
 /// Conditioning applied to every accepted value: `heave = scale · (±raw) + offset_m`.
@@ -218,13 +224,9 @@ impl Validator {
         }
     }
 
-    fn bound(&self, dt: f64) -> f64 {
-        self.lim.max_rate_m_s * dt + 0.5 * self.lim.max_acc_m_s2 * dt * dt + self.lim.margin_m
-    }
-
     /// Whether `h` at `t` agrees with `(t0, h0)` physically: a jump the vessel can make.
     fn agrees(&self, (t0, h0, _): (f64, f64, u64), t: f64, h: f64) -> bool {
-        (h - h0).abs() <= self.bound(t - t0)
+        (h - h0).abs() <= self.lim.jump_m(t - t0)
     }
 
     /// Checks the raw value `heave_m` stamped `t_s`; `hash` identifies the telegram's bytes (see

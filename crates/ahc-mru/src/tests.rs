@@ -500,6 +500,65 @@ mod signal_props {
             .collect()
     }
 
+    /// Telegram period of [`clean`] [s] and the peak rate of its heave (0.5 m, 8 s) [m/s].
+    const T_S: f64 = 0.05;
+    const CLEAN_PEAK_RATE_M_S: f64 = 0.5 * 2.0 * std::f64::consts::PI / 8.0;
+
+    /// Largest difference between the 1 kHz heave published for `good` and for `bad` [m].
+    fn deviation(good: &[Vec<u8>], bad: &[Vec<u8>]) -> f64 {
+        let (a, b) = (run(good), run(bad));
+        a.iter()
+            .zip(&b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// What the rate check can let through when the telegrams at `hit` (sorted line numbers whose
+    /// bytes changed) are corrupted [m].
+    ///
+    /// TSS1 has no checksum, so a corrupted digit passes the parser, and the check can only refuse
+    /// what the vessel cannot do: a value within `jump_m(Δt)` of the reference is accepted. Once
+    /// accepted it is the reference, and the clean telegrams after it are refused until
+    /// [`Validator::OVERRULE`] of them agree, so hits fewer than that many clean telegrams apart
+    /// form one cluster. Over a cluster of `n` hits spanning `S` from its last clean reference, the
+    /// accepted values walk at most Σ jump(Δt_k) ≤ rate·S + ½·acc·S² + n·margin from it; the true
+    /// heave moves at most its peak rate times S and the telegrams the output waits for after
+    /// it; the resampler's filter adds its overshoot (less than 10 %). A missing telegram widens
+    /// the window, so a destroyed line before a corrupted one lets through about twice as much.
+    fn allowed(hit: &[usize]) -> f64 {
+        let lim = limits();
+        let wait = f64::from(Validator::OVERRULE.max(Validator::CONFIRM)) * T_S;
+        let cluster = |first: usize, last: usize, n: usize| {
+            let span = (last + 1 - first) as f64 * T_S;
+            let walk = lim.max_rate_m_s * span
+                + 0.5 * lim.max_acc_m_s2 * span * span
+                + n as f64 * lim.margin_m;
+            1.1 * (walk + CLEAN_PEAK_RATE_M_S * (span + wait))
+        };
+        let (mut worst, mut open) = (0.0_f64, None::<(usize, usize, usize)>);
+        for &h in hit {
+            open = match open {
+                Some((f, l, n)) if h - l <= Validator::OVERRULE as usize => Some((f, h, n + 1)),
+                Some((f, l, n)) => {
+                    worst = worst.max(cluster(f, l, n));
+                    Some((h, h, 1))
+                }
+                None => Some((h, h, 1)),
+            };
+        }
+        open.map_or(worst, |(f, l, n)| worst.max(cluster(f, l, n)))
+    }
+
+    /// `good` with `(line, byte, value)` written over it, and the lines that changed.
+    fn corrupt(good: &[Vec<u8>], hits: &[(usize, usize, u8)]) -> (Vec<Vec<u8>>, Vec<usize>) {
+        let mut bad = good.to_vec();
+        for &(line, byte, value) in hits {
+            bad[line][byte] = value;
+        }
+        let changed = (0..good.len()).filter(|&i| bad[i] != good[i]).collect();
+        (bad, changed)
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(256))]
         #[test]
@@ -509,32 +568,61 @@ mod signal_props {
             let _ = Decoder::new(Format::Tss1).decode(&bytes);
         }
 
-        /// TSS1 has no checksum, so a corrupted digit can pass the parser. What the outlier check
-        /// lets through is bounded by the vessel's limits (0.24 m from the last accepted value in
-        /// 50 ms), and the filter does not amplify it: the published heave never moves by more
-        /// than that bound. (Measured by `tss1_corruption_worst_case`: the worst of 2000 random
-        /// patterns is printed; it is several cm, not harmless in the strict sense.)
+        /// Whatever bytes are corrupted, the published heave moves by no more than the rate check
+        /// lets through for that pattern ([`allowed`]): the filter does not amplify it, and a
+        /// corrupted value does not capture the signal. (How much that is in practice is measured
+        /// by `tss1_corruption_worst_case`.)
         #[test]
         fn corrupted_tss1_stream_is_detected_or_bounded(
             hits in proptest::collection::vec((0usize..400, 0usize..25, any::<u8>()), 1..40)
         ) {
             let good = clean();
-            let mut bad = good.clone();
-            for &(line, byte, value) in &hits {
-                bad[line][byte] = value;
-            }
-            let (a, b) = (run(&good), run(&bad));
-            let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
-            prop_assert!(worst < 0.24, "worst deviation {worst} m");
+            let (bad, changed) = corrupt(&good, &hits);
+            let (worst, bound) = (deviation(&good, &bad), allowed(&changed));
+            prop_assert!(worst <= bound, "worst deviation {worst} m, allowed {bound} m for {changed:?}");
+        }
+
+        /// The same where it is hardest: bursts of hits a few telegrams apart, on the heave's
+        /// sign and digits (bytes 8-12) or the start of a line (which destroys it).
+        #[test]
+        fn bursts_on_the_heave_digits_stay_bounded(
+            start in 0usize..390,
+            hits in proptest::collection::vec(
+                (0usize..10, prop_oneof![Just(0usize), 8usize..13], prop_oneof![Just(0u8), b'0'..=b'9', Just(b'-'), Just(b' ')]),
+                1..6,
+            )
+        ) {
+            let good = clean();
+            let hits: Vec<_> = hits.iter().map(|&(d, b, v)| (start + d, b, v)).collect();
+            let (bad, changed) = corrupt(&good, &hits);
+            let (worst, bound) = (deviation(&good, &bad), allowed(&changed));
+            prop_assert!(worst <= bound, "worst deviation {worst} m, allowed {bound} m for {hits:?}");
         }
     }
 
+    /// A destroyed telegram (its ':' overwritten) before a corrupted heave digit: the case
+    /// proptest found in CI. The check compares with the value 100 ms back, so it accepts 0.47 m
+    /// off and the published heave moves 0.36 m. Alone, the same digit is refused, and the heave
+    /// moves by the 2 mm of one fix missing.
+    #[test]
+    fn a_gap_before_a_corrupted_digit_widens_what_gets_through() {
+        let good = clean();
+        let (alone, _) = corrupt(&good, &[(69, 11, b'7')]);
+        let (bad, changed) = corrupt(&good, &[(69, 11, b'7'), (68, 0, 0)]);
+        let (w_alone, w) = (deviation(&good, &alone), deviation(&good, &bad));
+        assert!(w_alone < 5e-3, "{w_alone}");
+        assert!(
+            w > 0.3 && w <= allowed(&changed),
+            "{w} vs {}",
+            allowed(&changed)
+        );
+    }
+
     /// The figure behind the bound above: 2000 random patterns of 1-40 corrupted bytes in 400
-    /// telegrams (a fixed seed), single corrupted lines among them.
+    /// telegrams (a fixed seed), single corrupted lines among them, each within [`allowed`].
     #[test]
     fn tss1_corruption_worst_case() {
         let good = clean();
-        let a = run(&good);
         let mut seed = 0x2545_f491_4f6c_dd1du64;
         let mut next = |n: usize| {
             seed ^= seed << 13;
@@ -544,20 +632,15 @@ mod signal_props {
         };
         let (mut worst, mut worst_single): (f64, f64) = (0.0, 0.0);
         for case in 0..2000 {
-            let mut bad = good.clone();
-            let hits = if case % 2 == 0 { 1 } else { 1 + next(40) };
-            for _ in 0..hits {
-                let (line, byte, value) = (next(400), next(25), next(256) as u8);
-                bad[line][byte] = value;
-            }
-            let b = run(&bad);
-            let w = a
-                .iter()
-                .zip(&b)
-                .map(|(x, y)| (x - y).abs())
-                .fold(0.0, f64::max);
+            let n = if case % 2 == 0 { 1 } else { 1 + next(40) };
+            let hits: Vec<_> = (0..n)
+                .map(|_| (next(400), next(25), next(256) as u8))
+                .collect();
+            let (bad, changed) = corrupt(&good, &hits);
+            let w = deviation(&good, &bad);
+            assert!(w <= allowed(&changed), "case {case}: {w} m for {changed:?}");
             worst = worst.max(w);
-            if hits == 1 {
+            if n == 1 {
                 worst_single = worst_single.max(w);
             }
         }
@@ -566,7 +649,6 @@ mod signal_props {
             worst * 1e3,
             worst_single * 1e3
         );
-        assert!(worst < 0.24 && worst_single < 0.24);
     }
 }
 
