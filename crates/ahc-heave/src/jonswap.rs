@@ -156,7 +156,7 @@ impl JonswapSea {
     pub(crate) fn positions(&self, n: u64, mut f: impl FnMut(u64, f64)) {
         let mut sea = self.clone();
         for k in 0..n {
-            f(k, sea.amp.iter().zip(&sea.c).map(|(a, c)| a * c).sum());
+            f(k, position(&sea.amp, &sea.c));
             sea.step();
         }
     }
@@ -245,6 +245,26 @@ impl JonswapSea {
     }
 }
 
+/// `Σ amp_i c_i` [m] summed in the order of [`JonswapSea::sample`] (four interleaved partial
+/// sums, then the tail), so the rescale pass sees the positions the run publishes, to the bit. One
+/// running sum would be a chain of 64 dependent additions, most of the rescale pass's time.
+fn position(amp: &[f64], c: &[f64]) -> f64 {
+    let n = c.len().min(amp.len());
+    let (amp, c) = (&amp[..n], &c[..n]);
+    let n4 = n / 4 * 4;
+    let mut p = [0.0f64; 4];
+    for j in (0..n4).step_by(4) {
+        for l in 0..4 {
+            p[l] += amp[j + l] * c[j + l];
+        }
+    }
+    let mut out = (p[0] + p[1]) + (p[2] + p[3]);
+    for i in n4..n {
+        out += amp[i] * c[i];
+    }
+    out
+}
+
 /// One frequency drawn inside each bin (the sum does not repeat with period 2π/dω), a random
 /// phase, and the amplitude of the spectrum over the bin, normalised to Hs = 4 sqrt(m0).
 fn harmonics(spec: &JonswapSpec) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
@@ -276,7 +296,8 @@ mod tests {
     use super::*;
 
     /// The rotated phasors give the sum of the harmonics evaluated directly, tick and mid-tick,
-    /// across two re-synchronisations (rounding does not build up).
+    /// across two re-synchronisations (rounding does not build up); the rescale pass sees the
+    /// same positions as the run, to the bit.
     #[test]
     fn the_rotated_phasors_equal_the_direct_sum() {
         let spec = JonswapSpec::new(2.0, 8.0, 3);
@@ -296,12 +317,18 @@ mod tests {
         let close = |x: f64, y: f64, what: &str, k: u64| {
             assert!((x - y).abs() < 1e-9, "tick {k}: {what} {x} against {y}");
         };
+        let mut rescale = Vec::new();
+        sea.positions(2 * RESYNC_TICKS + 500, |_, p| rescale.push(p));
         for k in 0..2 * RESYNC_TICKS + 500 {
             let whole = k % 3 == 0;
             let (now, mid) = sea.next_pair(whole);
             let t = k as f64 * h;
             let (d, dm) = (direct(t), direct(t + 0.5 * h));
             close(now.pos_m, d.pos_m, "position", k);
+            assert_eq!(
+                now.pos_m, rescale[k as usize],
+                "tick {k}: the rescale pass's position"
+            );
             close(now.vel_m_s, d.vel_m_s, "rate", k);
             close(now.acc_m_s2, d.acc_m_s2, "acceleration", k);
             close(mid.acc_m_s2, dm.acc_m_s2, "mid-tick acceleration", k);

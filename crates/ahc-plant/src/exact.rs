@@ -167,8 +167,12 @@ impl ExactStep {
         let i = u.valve_a.clamp(-plant.p.i_max_a, plant.p.i_max_a);
         let uu = SVector::<f64, NU>::new(i, u.heave_acc_m_s2, 1.0);
         let z0 = to_z(x);
-        let mid = from_z(&(d.half.0 * z0 + d.half.1 * uu), x);
-        let mut end = from_z(&(d.full.0 * z0 + d.full.1 * uu), x);
+        // By reference: `d.full.0 * z0` copied the 648-byte Φ onto the stack first (a `memcpy`
+        // in the profile, gone with `&`), which clippy's `op_ref` does not know.
+        #[allow(clippy::op_ref)]
+        let mid = from_z(&(&d.half.0 * z0 + &d.half.1 * uu), x);
+        #[allow(clippy::op_ref)]
+        let mut end = from_z(&(&d.full.0 * z0 + &d.full.1 * uu), x);
         if Regime::of(plant, &mid) != r || Regime::of(plant, &end) != r {
             return None;
         }
