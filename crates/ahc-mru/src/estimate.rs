@@ -26,6 +26,18 @@
 //! Prediction further ahead (`predict_s` of the controller's outer loop) is the same time update
 //! carried further.
 //!
+//! ## Gating the acceleration
+//! TSS1 has no checksum, and its acceleration is not range-checked by the validator (which
+//! judges the heave). The filter trusts the acceleration (σ 0.01 m/s²), so before this gate one
+//! corrupted hex digit of it moved the published heave by 0.38 m (measured, see the tests). An
+//! acceleration whose innovation is beyond [`ACC_GATE_SIGMA`] standard deviations of its own
+//! spread (`ν² > g² S`, `S = P_aa + σ_a²`) is not applied. A real sea stays well inside: with
+//! the default jerk density, 20 Hz telegrams give `√S` ≈ 0.05 m/s², a gate of 0.26 m/s², against
+//! a change of acceleration over 50 ms of 0.05 m/s² in a 4 m sea at 8 s. If
+//! [`ACC_REOPEN`] are gated in a row, the filter's own acceleration is taken to be what is wrong
+//! (a corrupted first fix, or a unit that changed): its variance is set to 1 (m/s²)² and that
+//! one is applied, as the validator's overrule does for the heave.
+//!
 //! ## Quality
 //! Invalid before the first fix and after `timeout_s` without one (the next fix starts afresh);
 //! degraded while the filter settles after acquisition (`settle_s`), after `degraded_after_s`
@@ -67,6 +79,11 @@ impl KalmanConfig {
     };
 }
 
+/// Innovation gate of the acceleration, in standard deviations (module docs).
+pub const ACC_GATE_SIGMA: f64 = 5.0;
+/// Accelerations gated in a row after which the filter's own is reset (module docs).
+pub const ACC_REOPEN: u32 = 3;
+
 type M3 = [[f64; 3]; 3];
 
 /// The filter (module docs).
@@ -81,6 +98,9 @@ pub struct Kalman {
     newest_s: Option<f64>,
     acquired_s: Option<f64>,
     flagged: bool,
+    /// Accelerations gated in a row, and in all.
+    gated_run: u32,
+    gated: u64,
 }
 
 impl Kalman {
@@ -93,6 +113,8 @@ impl Kalman {
             newest_s: None,
             acquired_s: None,
             flagged: false,
+            gated_run: 0,
+            gated: 0,
         }
     }
 
@@ -113,7 +135,7 @@ impl Kalman {
             if let Some(a) = f.acc_m_s2
                 && self.cfg.acc_noise_m_s2 > 0.0
             {
-                self.update(2, a, self.cfg.acc_noise_m_s2.powi(2));
+                self.update_acc(a);
             }
         }
         self.newest_s = Some(f.t_s);
@@ -132,6 +154,28 @@ impl Kalman {
         self.p = [[r_p, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, var_a]];
         self.t_m = t;
         self.acquired_s = Some(f.t_s);
+        self.gated_run = 0;
+    }
+
+    /// The acceleration measurement `a` [m/s²], through the gate (module docs).
+    fn update_acc(&mut self, a: f64) {
+        let r = self.cfg.acc_noise_m_s2.powi(2);
+        let innov = a - self.x[2];
+        if innov * innov > ACC_GATE_SIGMA * ACC_GATE_SIGMA * (self.p[2][2] + r) {
+            self.gated += 1;
+            self.gated_run += 1;
+            if self.gated_run < ACC_REOPEN {
+                return;
+            }
+            self.p[2][2] = self.p[2][2].max(1.0);
+        }
+        self.gated_run = 0;
+        self.update(2, a, r);
+    }
+
+    /// Accelerations the gate has refused since the start (module docs).
+    pub fn acc_gated(&self) -> u64 {
+        self.gated
     }
 
     /// `x ← F x`, `P ← F P Fᵀ + Q` over `dt` (module docs).

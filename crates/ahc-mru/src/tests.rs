@@ -459,36 +459,41 @@ mod signal {
 
 mod signal_props {
     use super::signal::{cfg, limits, tss1};
+    use crate::chain::{Estimator, EstimatorConfig};
+    use crate::estimate::{ACC_REOPEN, KalmanConfig};
     use crate::signal::*;
+    use crate::{Tss1, Tss1Status, format_tss1};
     use proptest::prelude::*;
 
-    /// Decodes, validates and resamples a 20 Hz TSS1 stream; returns the 1 kHz heave.
-    fn run(lines: &[Vec<u8>]) -> Vec<f64> {
-        let (mut d, mut v, mut r) = (
-            Decoder::new(Format::Tss1),
-            Validator::new(limits()),
-            Resampler::new(cfg()),
-        );
+    /// A 20 Hz TSS1 stream through the intake (decode, validate) and `est`; the 1 kHz heave and
+    /// heave acceleration it publishes, and the accelerations the Kalman filter gated.
+    fn run_with(lines: &[Vec<u8>], est: &EstimatorConfig) -> (Vec<(f64, f64)>, u64) {
+        let counters = std::sync::Arc::new(crate::intake::Counters::new());
+        let mut intake =
+            crate::intake::Intake::new(Format::Tss1, limits(), Conditioning::IDENTITY, counters);
+        let mut e = Estimator::new(est);
         let mut out = Vec::with_capacity(lines.len() * 50);
         for (i, line) in lines.iter().enumerate() {
-            let t = i as f64 * 0.05;
-            if let Ok(Decoded::Heave {
-                heave_m, degraded, ..
-            }) = d.decode(line)
-                && v.check(t, heave_m, hash_bytes(line)).is_ok()
-            {
-                r.push(Fix {
-                    t_s: t,
-                    acc_m_s2: None,
-                    heave_m,
-                    degraded,
-                });
+            let t = i as f64 * T_S;
+            if let Some(f) = intake.line(t, line) {
+                e.push(f);
             }
             for j in 0..50 {
-                out.push(r.sample(t + j as f64 * 1e-3).heave_m);
+                let s = e.sample(t + j as f64 * 1e-3);
+                out.push((s.heave_m, s.acc_m_s2));
             }
         }
-        out
+        let gated = match &e {
+            Estimator::Kalman(k) => k.acc_gated(),
+            Estimator::Lowpass(_) => 0,
+        };
+        (out, gated)
+    }
+
+    /// The low-pass path's 1 kHz heave.
+    fn run(lines: &[Vec<u8>]) -> Vec<f64> {
+        let (out, _) = run_with(lines, &EstimatorConfig::Lowpass(cfg()));
+        out.into_iter().map(|(h, _)| h).collect()
     }
 
     fn clean() -> Vec<Vec<u8>> {
@@ -498,6 +503,45 @@ mod signal_props {
                 tss1(0.5 * (2.0 * std::f64::consts::PI * t / 8.0).sin(), true).into_bytes()
             })
             .collect()
+    }
+
+    /// [`clean`] with the acceleration that goes with it in the telegram's field, which the
+    /// Kalman filter (the default estimator) fuses.
+    fn clean_with_acc() -> Vec<Vec<u8>> {
+        let w = 2.0 * std::f64::consts::PI / 8.0;
+        (0..400)
+            .map(|i| {
+                let t = i as f64 * T_S;
+                format_tss1(&Tss1 {
+                    horizontal_acc_m_s2: 0.0,
+                    vertical_acc_m_s2: -0.5 * w * w * (w * t).sin(),
+                    heave_m: 0.5 * (w * t).sin(),
+                    status: Tss1Status {
+                        aiding: b'F',
+                        settled: true,
+                    },
+                    roll_deg: 0.0,
+                    pitch_deg: 0.0,
+                })
+                .into_bytes()
+            })
+            .collect()
+    }
+
+    fn kalman() -> EstimatorConfig {
+        EstimatorConfig::Kalman(KalmanConfig::DEFAULT)
+    }
+
+    /// Largest difference of heave [m] and of acceleration [m/s²] published for `good` and `bad`.
+    fn deviations(good: &[Vec<u8>], bad: &[Vec<u8>], est: &EstimatorConfig) -> (f64, f64, u64) {
+        let ((a, _), (b, gated)) = (run_with(good, est), run_with(bad, est));
+        let worst = |f: fn(&(f64, f64)) -> f64| {
+            a.iter()
+                .zip(&b)
+                .map(|(x, y)| (f(x) - f(y)).abs())
+                .fold(0.0, f64::max)
+        };
+        (worst(|x| x.0), worst(|x| x.1), gated)
     }
 
     /// Telegram period of [`clean`] [s] and the peak rate of its heave (0.5 m, 8 s) [m/s].
@@ -648,6 +692,76 @@ mod signal_props {
             "TSS1 corruption: worst filtered deviation {:.1} mm (one corrupted byte: {:.1} mm)",
             worst * 1e3,
             worst_single * 1e3
+        );
+    }
+
+    /// On the default path (the Kalman filter, which fuses TSS1's acceleration) a corrupted top
+    /// hex digit of the acceleration is gated: the validator judges the heave only, and before
+    /// the gate the worst of these moved the heave 0.38 m.
+    #[test]
+    fn a_corrupted_acceleration_digit_is_gated() {
+        let good = clean_with_acc();
+        for line in [50, 120, 200, 333] {
+            for v in [b'0', b'4', b'7', b'8', b'F'] {
+                let (bad, changed) = corrupt(&good, &[(line, 3, v)]);
+                if changed.is_empty() {
+                    continue;
+                }
+                let (dh, da, gated) = deviations(&good, &bad, &kalman());
+                assert!(
+                    dh < 2e-3 && da < 0.05 && gated == 1,
+                    "line {line}, top digit {}: {dh} m, {da} m/s², {gated} gated",
+                    v as char
+                );
+            }
+        }
+    }
+
+    /// A corrupted acceleration in the fix the filter starts from (the third telegram, the first
+    /// accepted) would make every true one look wrong; after [`ACC_REOPEN`] gated in a row the
+    /// filter takes them again, and its acceleration is back on the clean run's within 0.5 s.
+    #[test]
+    fn a_corrupted_first_acceleration_does_not_lock_the_gate() {
+        let good = clean_with_acc();
+        let (bad, _) = corrupt(&good, &[(2, 3, b'7')]);
+        let ((a, _), (b, gated)) = (run_with(&good, &kalman()), run_with(&bad, &kalman()));
+        assert_eq!(gated, u64::from(ACC_REOPEN));
+        let after = |k: usize| (a[k].1 - b[k].1).abs();
+        let worst_late = (650..a.len()).map(after).fold(0.0, f64::max);
+        assert!(worst_late < 0.02, "{worst_late} m/s² off after 0.5 s");
+    }
+
+    /// The fixed-seed patterns of `tss1_corruption_worst_case` on the default path: each within
+    /// [`allowed`] (derived for the low-pass path; the filter is held to it too), and the worst
+    /// printed.
+    #[test]
+    fn tss1_corruption_worst_case_through_the_kalman_filter() {
+        let good = clean_with_acc();
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = |n: usize| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % n as u64) as usize
+        };
+        let (mut worst, mut worst_acc, mut gated_all) = (0.0f64, 0.0f64, 0);
+        for case in 0..1000 {
+            let n = if case % 2 == 0 { 1 } else { 1 + next(40) };
+            let hits: Vec<_> = (0..n)
+                .map(|_| (next(400), next(25), next(256) as u8))
+                .collect();
+            let (bad, changed) = corrupt(&good, &hits);
+            let (dh, da, gated) = deviations(&good, &bad, &kalman());
+            assert!(
+                dh <= allowed(&changed),
+                "case {case}: {dh} m for {changed:?}"
+            );
+            (worst, worst_acc, gated_all) = (worst.max(dh), worst_acc.max(da), gated_all + gated);
+        }
+        eprintln!(
+            "TSS1 corruption, Kalman: worst deviation {:.1} mm, {:.2} m/s²; {gated_all} accelerations gated",
+            worst * 1e3,
+            worst_acc
         );
     }
 }
