@@ -225,6 +225,42 @@ fn kalman_beats_the_lowpass_path() {
     assert!(zk > zl + 0.05, "kalman {zk} lowpass {zl}");
 }
 
+/// The `sea-mru` unit on a noisy serial line: at a bit error rate of 3e-4 about one telegram in
+/// 16 has a flipped bit, and TSS1 has no checksum. The validator and the filter's gate on the
+/// acceleration keep the score (measured: ζ 95.10 % and Δmax 28.4 mm, against 95.16 % and 21.9 mm
+/// on a clean line); without the gate the same run gave 77.7 % and 0.46 m.
+#[test]
+fn a_noisy_serial_line_costs_little() {
+    let c = cfg();
+    let plant = load_plant(&c.plant_file()).unwrap();
+    let mut sc = load_scenario(&c.resolve("scenarios", "sea-mru").unwrap(), 1e-3).unwrap();
+    let ctl = load_controller(
+        &c.resolve("controllers", "adrc").unwrap(),
+        StabilityPolicy::Refuse,
+    )
+    .unwrap();
+    if let Some(m) = sc.measurement.as_mut() {
+        m.model.bit_error_rate = 3e-4;
+    }
+    let run = Run {
+        plant,
+        drive: Drive::Closed(ctl.controller),
+        heave: sc.heave.clone(),
+        eval_start_s: sc.eval_start_s,
+        step_at_s: None,
+        integrator: ahc_plant::Integrator::default(),
+        sensing: sc.measurement.into(),
+        stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+        ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
+    };
+    let s = simulate(&run, sc.duration_s, |_| {}).unwrap();
+    let (zeta, dmax) = (s.compensation.zeta, s.compensation.delta_max_m);
+    assert!(
+        zeta > 0.945 && dmax < 0.05,
+        "zeta {zeta}, delta_max {dmax} m"
+    );
+}
+
 /// Feedforward works for PID too (`kff` = 1 / rope ratio, 139 rad/m, in the outer loop), and is a
 /// retunable parameter: 0 gives back the plain PID exactly.
 #[test]

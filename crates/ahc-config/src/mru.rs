@@ -347,6 +347,7 @@ pub(crate) fn load_mru_model(
         bias_tau_s: range("bias_tau_s", m.bias_tau_s.unwrap_or(60.0), 1.0, 1e5)?,
         drop_prob: range("drop_prob", m.drop_prob, 0.0, 0.5)?,
         burst_len: m.burst_len.unwrap_or(1).clamp(1, 1000),
+        bit_error_rate: range("bit_error_rate", m.bit_error_rate, 0.0, 0.01)?,
         seed: m.seed,
     };
     // The receiver: the validator's defaults; a low-pass path holds back at least one interval.

@@ -534,6 +534,8 @@ pub struct MruModel {
     pub drop_prob: f64,
     pub burst_len: Option<u32>,
     #[serde(default)]
+    pub bit_error_rate: f64,
+    #[serde(default)]
     pub seed: u64,
     pub estimator: Option<EstimatorKind>,
     pub jerk_psd: Option<f64>,

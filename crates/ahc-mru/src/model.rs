@@ -6,7 +6,10 @@
 //! acceleration), and the telegram arrives `latency_s` later, or is lost (a loss starts a burst of
 //! `burst_len` lost telegrams with probability `drop_prob`). The telegrams are bytes, the same
 //! bytes a unit would put on the wire, so they go through the same decode → validate → estimate
-//! path as a live unit's. Seeded (ChaCha8): the same seed gives the same telegrams on every machine.
+//! path as a live unit's. A noisy serial line flips each of those bits with probability
+//! `bit_error_rate` (TSS1 has no checksum to catch it; NMEA has). Seeded (ChaCha8): the same seed
+//! gives the same telegrams on every machine, and the same noise whatever the bit error rate
+//! (the flips draw from a stream of their own).
 //!
 //! No allocation after [`MruModel::new`]: the feeder runs it in its 1 kHz loop.
 
@@ -41,6 +44,9 @@ pub struct MruModelConfig {
     pub drop_prob: f64,
     /// Telegrams lost in a burst.
     pub burst_len: u32,
+    /// Probability that a bit of a telegram (its CR LF included) arrives flipped, independently
+    /// per bit (0: a clean line).
+    pub bit_error_rate: f64,
     pub seed: u64,
 }
 
@@ -57,6 +63,7 @@ impl MruModelConfig {
         bias_tau_s: 60.0,
         drop_prob: 0.0,
         burst_len: 1,
+        bit_error_rate: 0.0,
         seed: 1,
     };
 }
@@ -65,6 +72,8 @@ impl MruModelConfig {
 pub const TELEGRAM_MAX: usize = 48;
 /// Telegrams in flight at once (latency × rate); 64 covers 200 Hz with 0.3 s of latency.
 const IN_FLIGHT: usize = 64;
+/// Mixed into the seed of the bit flips' stream.
+const FLIP_STREAM: u64 = 0x9e37_79b9_7f4a_7c15;
 
 /// One telegram and its arrival time.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -86,6 +95,9 @@ impl Telegram {
 pub struct MruModel {
     cfg: MruModelConfig,
     rng: rand_chacha::ChaCha8Rng,
+    /// The bit flips' own stream, and the clean bits before the next flip.
+    flip_rng: rand_chacha::ChaCha8Rng,
+    clean_bits: u64,
     /// Index of the next sample.
     next: u64,
     bias_m: f64,
@@ -95,13 +107,17 @@ pub struct MruModel {
     len: usize,
     /// Telegrams lost because more than `IN_FLIGHT` were on their way.
     pub overflowed: u64,
+    /// Bits flipped on the line so far.
+    pub flipped_bits: u64,
 }
 
 impl MruModel {
     pub fn new(cfg: MruModelConfig) -> Self {
-        Self {
+        let mut m = Self {
             cfg,
             rng: rand_chacha::ChaCha8Rng::seed_from_u64(cfg.seed),
+            flip_rng: rand_chacha::ChaCha8Rng::seed_from_u64(cfg.seed ^ FLIP_STREAM),
+            clean_bits: u64::MAX,
             next: 0,
             bias_m: 0.0,
             burst_left: 0,
@@ -113,7 +129,10 @@ impl MruModel {
             head: 0,
             len: 0,
             overflowed: 0,
-        }
+            flipped_bits: 0,
+        };
+        m.clean_bits = m.flip_gap();
+        m
     }
 
     pub fn config(&self) -> &MruModelConfig {
@@ -139,7 +158,8 @@ impl MruModel {
             }
             let heave = pos_m + self.bias_m + self.cfg.heave_noise_m * self.normal();
             let acc = acc_m_s2 + self.cfg.acc_noise_m_s2 * self.normal();
-            let t = self.encode(t_s + self.cfg.latency_s, heave, acc);
+            let mut t = self.encode(t_s + self.cfg.latency_s, heave, acc);
+            self.flip_bits(&mut t);
             self.enqueue(t);
         }
     }
@@ -150,6 +170,34 @@ impl MruModel {
             let n = self.normal();
             self.bias_m = a * self.bias_m + self.cfg.bias_m * (1.0 - a * a).sqrt() * n;
         }
+    }
+
+    /// Clean bits before the next flipped one: geometric with p = `bit_error_rate`, drawn as
+    /// `⌊ln u / ln(1 − p)⌋` (u uniform in (0, 1]); never at p = 0.
+    fn flip_gap(&mut self) -> u64 {
+        let p = self.cfg.bit_error_rate;
+        if p <= 0.0 {
+            return u64::MAX;
+        }
+        let u = 1.0 - self.flip_rng.random::<f64>();
+        (u.ln() / (-p).ln_1p()).floor().min(u64::MAX as f64) as u64
+    }
+
+    /// The line's bit errors on `t`, carried from one telegram to the next (module docs).
+    fn flip_bits(&mut self, t: &mut Telegram) {
+        if self.cfg.bit_error_rate <= 0.0 {
+            return;
+        }
+        let bits = u64::from(t.len) * 8;
+        let mut at = 0;
+        while bits - at > self.clean_bits {
+            at += self.clean_bits;
+            t.buf[(at / 8) as usize] ^= 1 << (at % 8);
+            self.flipped_bits += 1;
+            at += 1;
+            self.clean_bits = self.flip_gap();
+        }
+        self.clean_bits -= bits - at;
     }
 
     /// Whether this telegram is lost (a burst under way, or one starting).

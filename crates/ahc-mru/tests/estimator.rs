@@ -175,3 +175,43 @@ fn model_is_deterministic_for_a_seed() {
         );
     }
 }
+
+/// A noisy line flips bits of the telegrams and nothing else: against a clean line of the same
+/// seed the noise, the losses and the arrival times are the same, the bytes differ in exactly the
+/// bits the model counts, and about `bit_error_rate` of all bits.
+#[test]
+fn bit_errors_flip_only_the_bits_they_count() {
+    let telegrams = |ber: f64| {
+        let mut m = MruModel::new(MruModelConfig {
+            drop_prob: 0.05,
+            bit_error_rate: ber,
+            ..MruModelConfig::TYPICAL
+        });
+        let mut out = Vec::new();
+        for k in 0..200_000 {
+            let t = k as f64 * TICK;
+            m.observe(t, TICK, 0.3 * (0.7 * t).sin(), -0.147 * (0.7 * t).sin());
+            while let Some(tg) = m.arrived(t) {
+                out.push((tg.arrival_s.to_bits(), tg.bytes().to_vec()));
+            }
+        }
+        (out, m.flipped_bits)
+    };
+    let ((clean, none), (noisy, flipped)) = (telegrams(0.0), telegrams(1e-3));
+    assert_eq!(none, 0);
+    assert_eq!(clean.len(), noisy.len());
+    let (mut differ, mut bits) = (0u64, 0u64);
+    for ((ta, a), (tb, b)) in clean.iter().zip(&noisy) {
+        assert_eq!((ta, a.len()), (tb, b.len()));
+        let d: u32 = a.iter().zip(b).map(|(x, y)| (x ^ y).count_ones()).sum();
+        differ += u64::from(d);
+        bits += 8 * a.len() as u64;
+    }
+    assert_eq!(differ, flipped);
+    // Binomial: 1e-3 of about 800 000 bits, 800 ± 28; within 5σ.
+    let expect = 1e-3 * bits as f64;
+    assert!(
+        (flipped as f64 - expect).abs() < 5.0 * expect.sqrt(),
+        "{flipped} flipped of {bits} bits"
+    );
+}

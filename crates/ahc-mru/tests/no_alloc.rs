@@ -123,6 +123,7 @@ fn modelled_unit_and_kalman_allocate_nothing() {
         drop_prob: 0.05,
         burst_len: 4,
         bias_m: 0.01,
+        bit_error_rate: 1e-3,
         ..MruModelConfig::TYPICAL
     };
     let mut unit = ModelledUnit::new(model, &rx, 1e-3);
@@ -138,7 +139,8 @@ fn modelled_unit_and_kalman_allocate_nothing() {
     COUNTING.with(|c| c.set(false));
     let allocs = ALLOCS.load(Ordering::Relaxed) - before;
     assert!(out.is_finite());
-    assert!(unit.counters().accepted.load(Ordering::Relaxed) > 300);
+    // 400 telegrams, about a fifth lost and a fifth with a flipped bit.
+    assert!(unit.counters().accepted.load(Ordering::Relaxed) > 200);
     assert_eq!(allocs, 0, "{allocs} allocations in 20000 ticks");
 }
 
