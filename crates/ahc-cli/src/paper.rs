@@ -84,7 +84,7 @@ fn run(cfg: &ConfigDir, args: &SimArgs, out: &Path) -> Result<()> {
     let mut total_wall = 0.0;
     for (sc, c, case) in &cases {
         let dir = out.join(format!("{sc}-{c}"));
-        let s = case.run(&dir, args.integrator(None))?;
+        let (s, _) = case.run(&dir, args.integrator(None))?;
         total_sim += s.duration_s;
         total_wall += s.wall_time_s;
         let p = paper(sc, c);

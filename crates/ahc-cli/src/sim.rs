@@ -4,9 +4,10 @@ use ahc_config::{
     ConfigDir, NamedController, Scenario, load_controller, load_plant, load_scenario,
 };
 use ahc_control::StabilityPolicy;
+use ahc_mru::chain::LineReport;
 use ahc_plant::Plant;
 use ahc_report::{SummaryJson, TraceWriter};
-use ahc_sim::{Drive, Run, Sensing, simulate};
+use ahc_sim::{Drive, Run, Sensing, simulate_reporting};
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 
@@ -106,8 +107,8 @@ pub fn main(args: SimArgs) -> Result<()> {
             case.controller_label()
         ))
     });
-    let summary = case.run(&out, args.integrator(case.integrator))?;
-    print_summary(&summary, &out);
+    let (summary, line) = case.run(&out, args.integrator(case.integrator))?;
+    print_summary(&summary, line.as_ref(), &out);
     crate::report::write_and_say(&out);
     Ok(())
 }
@@ -233,8 +234,13 @@ impl Case {
             .map_or("open-loop", |c| c.name.as_str())
     }
 
-    /// Runs the case and writes its run folder.
-    pub fn run(&self, out: &Path, integrator: ahc_plant::Integrator) -> Result<SummaryJson> {
+    /// Runs the case and writes its run folder; what the receiving chain made of a unit's
+    /// telegrams, if there was one.
+    pub fn run(
+        &self,
+        out: &Path,
+        integrator: ahc_plant::Integrator,
+    ) -> Result<(SummaryJson, Option<LineReport>)> {
         let sc = &self.scenario;
         let run = Run {
             plant: self.plant.clone(),
@@ -248,7 +254,7 @@ impl Case {
             ride_through_ticks: self.ride_through_ticks,
         };
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-        let (summary, plot, wall) = self.simulate_into(&run, out)?;
+        let (summary, line, plot, wall) = self.simulate_into(&run, out)?;
         let json = self.summary_json(&summary, wall);
         json.write(out)?;
         let title = format!(
@@ -260,7 +266,7 @@ impl Case {
         );
         let svg = ahc_report::fig8_svg(&title, &plot, sc.eval_start_s, &[]);
         ahc_report::write_atomic(&out.join("plot.svg"), svg.as_bytes())?;
-        Ok(json)
+        Ok((json, line))
     }
 
     /// The bank (the active controller first) and the schedule, or the scenario's bump.
@@ -278,18 +284,18 @@ impl Case {
         })
     }
 
-    /// The run, its rows written to `out/trace.csv` as they come: the scores, the plot's points
-    /// and the wall time, s.
+    /// The run, its rows written to `out/trace.csv` as they come: the scores, the unit's telegrams,
+    /// the plot's points and the wall time, s.
     fn simulate_into(
         &self,
         run: &Run,
         out: &Path,
-    ) -> Result<(ahc_sim::Summary, ahc_record::Plot, f64)> {
+    ) -> Result<(ahc_sim::Summary, Option<LineReport>, ahc_record::Plot, f64)> {
         let mut trace = TraceWriter::create(out)?;
         let mut plot = ahc_record::Plot::new(self.sensing != Sensing::Ideal);
         let mut k = 0u64;
         let t0 = std::time::Instant::now();
-        let result = simulate(run, self.scenario.duration_s, |row| {
+        let result = simulate_reporting(run, self.scenario.duration_s, |row| {
             trace.row(row);
             plot.push(k, row);
             k += 1;
@@ -300,7 +306,7 @@ impl Case {
             bail!("the trace could not be written: {why}");
         }
         trace.finish()?;
-        let summary = result.with_context(|| {
+        let (summary, line) = result.with_context(|| {
             format!(
                 "{} with {} (the trace up to that point is in {})",
                 self.scenario.name,
@@ -308,7 +314,7 @@ impl Case {
                 out.join("trace.csv").display()
             )
         })?;
-        Ok((summary, plot, wall))
+        Ok((summary, line, plot, wall))
     }
 
     fn summary_json(&self, summary: &ahc_sim::Summary, wall: f64) -> SummaryJson {
@@ -383,12 +389,15 @@ pub fn print_scores(s: &SummaryJson) {
     }
 }
 
-pub fn print_summary(s: &SummaryJson, out: &Path) {
+pub fn print_summary(s: &SummaryJson, line: Option<&LineReport>, out: &Path) {
     println!(
         "{} with {}: {:.0} s simulated in {:.2} s ({:.0}x real time)",
         s.scenario, s.controller, s.duration_s, s.wall_time_s, s.realtime_factor
     );
     print_scores(s);
+    if let Some(l) = line {
+        println!("  telegrams: {l}");
+    }
     if let (Some(r), Some(p), Some(o), Some(st)) =
         (s.rise_time_s, s.peak_time_s, s.overshoot, s.settling_time_s)
     {

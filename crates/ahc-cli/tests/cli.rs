@@ -87,6 +87,39 @@ fn sim_writes_a_complete_run_folder() {
     assert!(!out.join("trace.csv.tmp").exists());
 }
 
+/// A scenario behind a modelled unit says what the receiving chain made of its telegrams; on a
+/// noisy line, how many bits were flipped and what was dropped for it.
+#[test]
+fn sim_reports_the_units_telegrams() {
+    let dir = tmp("telegrams");
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/../../config");
+    let clean = std::fs::read_to_string(format!("{config}/scenarios/sea-mru.toml")).unwrap();
+    let noisy = clean.replace("seed = 1\n#", "seed = 1\nbit_error_rate = 1e-3\n#");
+    assert_ne!(clean, noisy, "the scenario's [mru_model] seed line moved");
+    let file = dir.join("noisy.toml");
+    std::fs::write(&file, noisy).unwrap();
+    for (scenario, flipped) in [
+        (format!("{config}/scenarios/sea-mru.toml"), false),
+        (file.display().to_string(), true),
+    ] {
+        let o = ahc()
+            .args(["sim", &scenario, "--duration", "40", "--out"])
+            .arg(dir.join("out"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        let line = stdout
+            .lines()
+            .find(|l| l.trim_start().starts_with("telegrams: "))
+            .unwrap_or_else(|| panic!("no telegrams line: {stdout}"));
+        assert!(line.contains(" accepted"), "{line}");
+        assert_eq!(line.contains("bits flipped on the line"), flipped, "{line}");
+        assert_eq!(line.contains("malformed"), flipped, "{line}");
+    }
+}
+
 #[test]
 fn bad_files_are_refused_before_anything_runs() {
     let dir = tmp("bad");

@@ -1,11 +1,13 @@
 //! The estimator of the signal path, chosen by configuration, and a modelled unit with its
 //! receiving chain: the true heave in, the heave the controller gets out.
 
+use crate::Reject;
 use crate::estimate::{Kalman, KalmanConfig};
 use crate::intake::{Counters, Intake};
 use crate::model::{MruModel, MruModelConfig};
 use crate::signal::{Conditioning, Fix, Format, Limits, ResampleConfig, Resampled, Resampler};
 use std::sync::Arc;
+use std::sync::atomic::Ordering::Relaxed;
 
 /// Which estimator turns the fixes into a 1 kHz signal.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,6 +85,63 @@ impl Estimator {
             Self::Lowpass(r) => r.sample(t_s),
         }
     }
+
+    /// Accelerations refused by the Kalman filter's gate (the low-pass path uses none).
+    pub fn acc_gated(&self) -> u64 {
+        match self {
+            Self::Kalman(k) => k.acc_gated(),
+            Self::Lowpass(_) => 0,
+        }
+    }
+}
+
+/// What the receiving chain made of a unit's telegrams over a run: for the operator who scores a
+/// controller behind a noisy line or a recording.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LineReport {
+    pub accepted: u64,
+    /// Dropped, by kind, in the order of [`Reject::ALL`].
+    pub rejected: [u64; Reject::ALL.len()],
+    /// Accelerations the Kalman filter's gate refused.
+    pub acc_gated: u64,
+    /// Bits the modelled line flipped (0 for a recording).
+    pub flipped_bits: u64,
+}
+
+impl LineReport {
+    fn of(c: &Counters, estimator: &Estimator, flipped_bits: u64) -> Self {
+        Self {
+            accepted: c.accepted.load(Relaxed),
+            rejected: c.snapshot(),
+            acc_gated: estimator.acc_gated(),
+            flipped_bits,
+        }
+    }
+}
+
+impl std::fmt::Display for LineReport {
+    /// `5842 accepted; dropped: malformed 12, outlier 3; 18 accelerations gated; 60 bits flipped`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} accepted", self.accepted)?;
+        let mut dropped = Reject::ALL
+            .iter()
+            .zip(self.rejected)
+            .filter(|(_, n)| *n > 0)
+            .peekable();
+        if dropped.peek().is_some() {
+            write!(f, "; dropped:")?;
+            for (i, (r, n)) in dropped.enumerate() {
+                write!(f, "{} {} {n}", if i == 0 { "" } else { "," }, r.name())?;
+            }
+        }
+        if self.acc_gated > 0 {
+            write!(f, "; {} accelerations gated", self.acc_gated)?;
+        }
+        if self.flipped_bits > 0 {
+            write!(f, "; {} bits flipped on the line", self.flipped_bits)?;
+        }
+        Ok(())
+    }
 }
 
 /// How the receiving software is set up: the telegram format, the validator's limits, the
@@ -129,6 +188,15 @@ impl ModelledUnit {
 
     pub fn counters(&self) -> &Arc<Counters> {
         &self.intake.counters
+    }
+
+    /// What the chain made of the telegrams so far.
+    pub fn report(&self) -> LineReport {
+        LineReport::of(
+            &self.intake.counters,
+            &self.estimator,
+            self.model.flipped_bits,
+        )
     }
 
     /// The tick at `t_s`: the unit samples the true heave `pos_m` and acceleration `acc_m_s2`,
@@ -181,6 +249,11 @@ impl ReplayedUnit {
 
     pub fn counters(&self) -> &Arc<Counters> {
         &self.intake.counters
+    }
+
+    /// What the chain made of the recording's telegrams so far.
+    pub fn report(&self) -> LineReport {
+        LineReport::of(&self.intake.counters, &self.estimator, 0)
     }
 
     /// The tick at `t_s` (s from the replay's start): the telegrams stamped up to it, then the

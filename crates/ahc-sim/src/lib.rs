@@ -20,7 +20,7 @@
 pub mod envelope;
 use ahc_control::{ControlOutputs, Controller, Law};
 use ahc_heave::{HeaveConfig, HeaveError, HeaveGenerator, HeaveSample};
-use ahc_mru::chain::ModelledUnit;
+use ahc_mru::chain::{LineReport, ModelledUnit};
 use ahc_mru::signal::SignalQuality;
 use ahc_plant::{Plant, PlantInput, PlantState};
 use ahc_record::{Energy, MeasuredHeave, Recorder, RecorderConfig};
@@ -92,6 +92,14 @@ impl Chain {
                 receiver,
                 Arc::new(ahc_mru::intake::Counters::new()),
             ))),
+        }
+    }
+
+    fn report(&self) -> Option<LineReport> {
+        match self {
+            Self::Ideal => None,
+            Self::Modelled(u) => Some(u.report()),
+            Self::Replayed(u) => Some(u.report()),
         }
     }
 
@@ -170,8 +178,18 @@ const MAX_SPEED_FACTOR: f64 = 20.0;
 pub fn simulate<C: Law>(
     run: &Run<C>,
     duration_s: f64,
-    mut sink: impl FnMut(&TraceRow),
+    sink: impl FnMut(&TraceRow),
 ) -> Result<Summary, SimError> {
+    simulate_reporting(run, duration_s, sink).map(|(s, _)| s)
+}
+
+/// [`simulate`], and what the receiving chain made of the unit's telegrams (`None` with ideal
+/// sensing).
+pub fn simulate_reporting<C: Law>(
+    run: &Run<C>,
+    duration_s: f64,
+    mut sink: impl FnMut(&TraceRow),
+) -> Result<(Summary, Option<LineReport>), SimError> {
     let heave_cfg = HeaveConfig {
         duration_s,
         ..run.heave.clone()
@@ -238,7 +256,7 @@ pub fn simulate<C: Law>(
         recovered_j: x.e_pump_j,
         dissipated_j: x.e_diss_j,
     };
-    Ok(rec.finish(energy, n))
+    Ok((rec.finish(energy, n), sensing.report()))
 }
 
 /// The row of a tick: the true and the measured heave, the plant's outputs at the tick and the
