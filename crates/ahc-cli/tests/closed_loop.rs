@@ -192,8 +192,8 @@ fn realistic_unit_scores_against_the_truth() {
 
 /// The zero-lag estimator against today's interpolate-late-and-low-pass path on the same unit:
 /// the 183 ms lag of the latter costs the sea ten points.
-#[test]
-fn kalman_beats_the_lowpass_path() {
+/// `sea-mru` under the ADRC with its unit or receiver changed by `edit`.
+fn sea_mru_with(edit: impl FnOnce(&mut ahc_mru::chain::Measurement)) -> Summary {
     let c = cfg();
     let plant = load_plant(&c.plant_file()).unwrap();
     let mut sc = load_scenario(&c.resolve("scenarios", "sea-mru").unwrap(), 1e-3).unwrap();
@@ -202,10 +202,7 @@ fn kalman_beats_the_lowpass_path() {
         StabilityPolicy::Refuse,
     )
     .unwrap();
-    let mut m = sc.measurement.unwrap();
-    m.receiver.estimator =
-        ahc_mru::chain::EstimatorConfig::Lowpass(ahc_config::MruConfig::DEFAULT_RESAMPLE);
-    sc.measurement = Some(m);
+    edit(sc.measurement.as_mut().expect("sea-mru has a [mru_model]"));
     let run = Run {
         plant,
         drive: Drive::Closed(ctl.controller),
@@ -217,7 +214,15 @@ fn kalman_beats_the_lowpass_path() {
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
         ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
     };
-    let lowpass = simulate(&run, sc.duration_s, |_| {}).unwrap();
+    simulate(&run, sc.duration_s, |_| {}).unwrap()
+}
+
+#[test]
+fn kalman_beats_the_lowpass_path() {
+    let lowpass = sea_mru_with(|m| {
+        m.receiver.estimator =
+            ahc_mru::chain::EstimatorConfig::Lowpass(ahc_config::MruConfig::DEFAULT_RESAMPLE);
+    });
     let kalman = self::run("sea-mru", "adrc");
     let (zl, zk) = (lowpass.compensation.zeta, kalman.compensation.zeta);
     let lag = lowpass.heave_estimate.unwrap().lag_s;
@@ -231,29 +236,7 @@ fn kalman_beats_the_lowpass_path() {
 /// on a clean line); without the gate the same run gave 77.7 % and 0.46 m.
 #[test]
 fn a_noisy_serial_line_costs_little() {
-    let c = cfg();
-    let plant = load_plant(&c.plant_file()).unwrap();
-    let mut sc = load_scenario(&c.resolve("scenarios", "sea-mru").unwrap(), 1e-3).unwrap();
-    let ctl = load_controller(
-        &c.resolve("controllers", "adrc").unwrap(),
-        StabilityPolicy::Refuse,
-    )
-    .unwrap();
-    if let Some(m) = sc.measurement.as_mut() {
-        m.model.bit_error_rate = 3e-4;
-    }
-    let run = Run {
-        plant,
-        drive: Drive::Closed(ctl.controller),
-        heave: sc.heave.clone(),
-        eval_start_s: sc.eval_start_s,
-        step_at_s: None,
-        integrator: ahc_plant::Integrator::default(),
-        sensing: sc.measurement.into(),
-        stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
-        ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
-    };
-    let s = simulate(&run, sc.duration_s, |_| {}).unwrap();
+    let s = sea_mru_with(|m| m.model.bit_error_rate = 3e-4);
     let (zeta, dmax) = (s.compensation.zeta, s.compensation.delta_max_m);
     assert!(
         zeta > 0.945 && dmax < 0.05,

@@ -603,6 +603,26 @@ mod signal_props {
         (bad, changed)
     }
 
+    /// `cases` patterns of `(line, byte, value)` hits on 400 telegrams from a fixed seed
+    /// (xorshift): every other one a single hit, the others 1-40.
+    fn patterns(cases: usize) -> Vec<Vec<(usize, usize, u8)>> {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = |n: usize| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % n as u64) as usize
+        };
+        (0..cases)
+            .map(|case| {
+                let n = if case % 2 == 0 { 1 } else { 1 + next(40) };
+                (0..n)
+                    .map(|_| (next(400), next(25), next(256) as u8))
+                    .collect()
+            })
+            .collect()
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(256))]
         #[test]
@@ -667,20 +687,10 @@ mod signal_props {
     #[test]
     fn tss1_corruption_worst_case() {
         let good = clean();
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut next = |n: usize| {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed % n as u64) as usize
-        };
         let (mut worst, mut worst_single): (f64, f64) = (0.0, 0.0);
-        for case in 0..2000 {
-            let n = if case % 2 == 0 { 1 } else { 1 + next(40) };
-            let hits: Vec<_> = (0..n)
-                .map(|_| (next(400), next(25), next(256) as u8))
-                .collect();
-            let (bad, changed) = corrupt(&good, &hits);
+        for (case, hits) in patterns(2000).iter().enumerate() {
+            let n = hits.len();
+            let (bad, changed) = corrupt(&good, hits);
             let w = deviation(&good, &bad);
             assert!(w <= allowed(&changed), "case {case}: {w} m for {changed:?}");
             worst = worst.max(w);
@@ -737,20 +747,9 @@ mod signal_props {
     #[test]
     fn tss1_corruption_worst_case_through_the_kalman_filter() {
         let good = clean_with_acc();
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut next = |n: usize| {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed % n as u64) as usize
-        };
         let (mut worst, mut worst_acc, mut gated_all) = (0.0f64, 0.0f64, 0);
-        for case in 0..1000 {
-            let n = if case % 2 == 0 { 1 } else { 1 + next(40) };
-            let hits: Vec<_> = (0..n)
-                .map(|_| (next(400), next(25), next(256) as u8))
-                .collect();
-            let (bad, changed) = corrupt(&good, &hits);
+        for (case, hits) in patterns(1000).iter().enumerate() {
+            let (bad, changed) = corrupt(&good, hits);
             let (dh, da, gated) = deviations(&good, &bad, &kalman());
             assert!(
                 dh <= allowed(&changed),
