@@ -194,6 +194,12 @@ fn realistic_unit_scores_against_the_truth() {
 /// the 183 ms lag of the latter costs the sea ten points.
 /// `sea-mru` under the ADRC with its unit or receiver changed by `edit`.
 fn sea_mru_with(edit: impl FnOnce(&mut ahc_mru::chain::Measurement)) -> Summary {
+    let (run, duration_s) = sea_mru_run(edit);
+    simulate(&run, duration_s, |_| {}).unwrap()
+}
+
+/// The `sea-mru` scenario with ADRC as a [`Run`], its unit edited, and its duration [s].
+fn sea_mru_run(edit: impl FnOnce(&mut ahc_mru::chain::Measurement)) -> (Run, f64) {
     let c = cfg();
     let plant = load_plant(&c.plant_file()).unwrap();
     let mut sc = load_scenario(&c.resolve("scenarios", "sea-mru").unwrap(), 1e-3).unwrap();
@@ -214,7 +220,7 @@ fn sea_mru_with(edit: impl FnOnce(&mut ahc_mru::chain::Measurement)) -> Summary 
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
         ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
     };
-    simulate(&run, sc.duration_s, |_| {}).unwrap()
+    (run, sc.duration_s)
 }
 
 #[test]
@@ -231,21 +237,42 @@ fn kalman_beats_the_lowpass_path() {
 }
 
 /// The `sea-mru` unit on a noisy serial line: at a bit error rate of 3e-4 about one telegram in
-/// 16 has a flipped bit, and TSS1 has no checksum. The validator and the filter's gate on the
-/// acceleration keep the score (measured: ζ 95.10 % and Δmax 28.4 mm, against 95.16 % and 21.9 mm
-/// on a clean line); without the gate the same run gave 77.7 % and 0.46 m.
+/// 16 has a flipped bit, at 1e-3 one in 5, and TSS1 has no checksum. The validator and the
+/// filter's gates keep the score (measured: ζ 95.15 % and 94.95 %, Δmax 22.5 and 24.3 mm, against
+/// 95.16 % and 21.9 mm on a clean line). With the acceleration gated alone, 1e-3 gave 94.26 % and
+/// 73.7 mm; with no gate 3e-4 gave 77.7 % and 0.46 m.
 #[test]
 fn a_noisy_serial_line_costs_little() {
-    let s = sea_mru_with(|m| m.model.bit_error_rate = 3e-4);
-    let (zeta, dmax) = (s.compensation.zeta, s.compensation.delta_max_m);
+    for ber in [3e-4, 1e-3] {
+        let s = sea_mru_with(|m| m.model.bit_error_rate = ber);
+        let (zeta, dmax) = (s.compensation.zeta, s.compensation.delta_max_m);
+        assert!(
+            zeta > 0.945 && dmax < 0.035,
+            "bit error rate {ber}: zeta {zeta}, delta_max {dmax} m"
+        );
+    }
+}
+
+/// A steep short sea (H_s 1.5 m, T_p 5 s, unscaled) through the clean `sea-mru` unit: its
+/// acceleration changes faster than the Kalman filter's jerk density says, and with fixed gates
+/// one acceleration in nine was refused (1392 of 12 000 in 600 s, and then 121 heaves) and the
+/// estimate's RMS error was 15.0 mm instead of 2.9. The gates widen with the innovations they
+/// see, and nothing true is gated.
+#[test]
+fn a_steep_sea_is_not_gated() {
+    use ahc_heave::{HeaveSpec, JonswapSpec, Scale};
+    let (mut run, _) = sea_mru_run(|_| {});
+    run.heave.spec = HeaveSpec::Jonswap(JonswapSpec::new(1.5, 5.0, 1));
+    run.heave.scale = Scale::Factor(1.0);
+    let (s, line) = ahc_sim::simulate_reporting(&run, 120.0, |_| {}).unwrap();
+    let line = line.expect("a modelled unit");
+    let rms = s.heave_estimate.unwrap().rms_error_m;
     assert!(
-        zeta > 0.945 && dmax < 0.05,
-        "zeta {zeta}, delta_max {dmax} m"
+        line.acc_gated == 0 && line.heave_gated == 0 && rms < 0.005,
+        "{line}; estimate rms error {rms} m"
     );
 }
 
-/// Feedforward works for PID too (`kff` = 1 / rope ratio, 139 rad/m, in the outer loop), and is a
-/// retunable parameter: 0 gives back the plain PID exactly.
 #[test]
 fn pid_feedforward_helps_and_retunes_to_the_plain_pid() {
     let c = cfg();

@@ -93,6 +93,14 @@ impl Estimator {
             Self::Lowpass(_) => 0,
         }
     }
+
+    /// Heave fixes refused by the Kalman filter's gate (the low-pass path uses none).
+    pub fn heave_gated(&self) -> u64 {
+        match self {
+            Self::Kalman(k) => k.heave_gated(),
+            Self::Lowpass(_) => 0,
+        }
+    }
 }
 
 /// What the receiving chain made of a unit's telegrams over a run: for the operator who scores a
@@ -102,7 +110,8 @@ pub struct LineReport {
     pub accepted: u64,
     /// Dropped, by kind, in the order of [`Reject::ALL`].
     pub rejected: [u64; Reject::ALL.len()],
-    /// Accelerations the Kalman filter's gate refused.
+    /// Heave fixes and accelerations the Kalman filter's gates refused.
+    pub heave_gated: u64,
     pub acc_gated: u64,
     /// Bits the modelled line flipped (0 for a recording).
     pub flipped_bits: u64,
@@ -113,6 +122,7 @@ impl LineReport {
         Self {
             accepted: c.accepted.load(Relaxed),
             rejected: c.snapshot(),
+            heave_gated: estimator.heave_gated(),
             acc_gated: estimator.acc_gated(),
             flipped_bits,
         }
@@ -120,7 +130,8 @@ impl LineReport {
 }
 
 impl std::fmt::Display for LineReport {
-    /// `5842 accepted; dropped: malformed 12, outlier 3; 18 accelerations gated; 60 bits flipped`.
+    /// `5842 accepted; dropped: malformed 12, outlier 3; gated: 4 heaves, 18 accelerations; 60
+    /// bits flipped on the line`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{} accepted", self.accepted)?;
         let mut dropped = Reject::ALL
@@ -134,14 +145,27 @@ impl std::fmt::Display for LineReport {
                 write!(f, "{} {} {n}", if i == 0 { "" } else { "," }, r.name())?;
             }
         }
-        if self.acc_gated > 0 {
-            write!(f, "; {} accelerations gated", self.acc_gated)?;
+        let (h, a) = (self.heave_gated, self.acc_gated);
+        let (heaves, accs) = (
+            plural(h, "heave", "heaves"),
+            plural(a, "acceleration", "accelerations"),
+        );
+        match (h, a) {
+            (0, 0) => {}
+            (_, 0) => write!(f, "; gated: {h} {heaves}")?,
+            (0, _) => write!(f, "; gated: {a} {accs}")?,
+            _ => write!(f, "; gated: {h} {heaves}, {a} {accs}")?,
         }
         if self.flipped_bits > 0 {
             write!(f, "; {} bits flipped on the line", self.flipped_bits)?;
         }
         Ok(())
     }
+}
+
+/// `one` for 1, else `many`.
+fn plural(n: u64, one: &'static str, many: &'static str) -> &'static str {
+    if n == 1 { one } else { many }
 }
 
 /// How the receiving software is set up: the telegram format, the validator's limits, the

@@ -31,12 +31,37 @@
 //! judges the heave). The filter trusts the acceleration (σ 0.01 m/s²), so before this gate one
 //! corrupted hex digit of it moved the published heave by 0.38 m (measured, see the tests). An
 //! acceleration whose innovation is beyond [`ACC_GATE_SIGMA`] standard deviations of its own
-//! spread (`ν² > g² S`, `S = P_aa + σ_a²`) is not applied. A real sea stays well inside: with
-//! the default jerk density, 20 Hz telegrams give `√S` ≈ 0.05 m/s², a gate of 0.26 m/s², against
-//! a change of acceleration over 50 ms of 0.05 m/s² in a 4 m sea at 8 s. If
+//! spread (`ν² > g² S`, `S = P_aa + σ_a²`) is not applied. The paper's sea stays well inside:
+//! with the default jerk density, 20 Hz telegrams give `√S` ≈ 0.05 m/s², a gate of 0.26 m/s²,
+//! against a change of acceleration over 50 ms of 0.05 m/s² in a 4 m sea at 8 s (a steep sea
+//! does not: see below). If
 //! [`ACC_REOPEN`] are gated in a row, the filter's own acceleration is taken to be what is wrong
 //! (a corrupted first fix, or a unit that changed): its variance is set to 1 (m/s²)² and that
 //! one is applied, as the validator's overrule does for the heave.
+//!
+//! ## Gating the heave
+//! The validator refuses what the vessel cannot do, which at 20 Hz is a jump of more than
+//! 0.24 m; a corrupted decimetre digit that moves the heave less than that passes it, and moved
+//! the published heave by up to 20 mm (measured, see the tests). With the acceleration fused, the
+//! filter's own prediction of the next fix is much tighter than that (`√S` ≈ 1.1 cm with 1 cm of
+//! noise at 20 Hz, a gate of 5.5 cm), so a heave whose innovation is beyond
+//! [`HEAVE_GATE_SIGMA`] of it is not applied either (its acceleration is still judged on its
+//! own). After [`HEAVE_REOPEN`] gated in a row the filter's state is what is wrong (the sea did
+//! something the jerk model does not expect, or the unit was re-zeroed): its variances are opened
+//! (heave to the innovation's square, rate and acceleration to 1) and that fix is applied, a
+//! re-acquisition that keeps the rate and acceleration as they were. Without acceleration (NMEA at
+//! 1 Hz) `S` is wide by itself and the gate rarely closes.
+//!
+//! ## The gates' width follows the sea
+//! `S` is the filter's belief, and the jerk density `q` is tuned on the paper's sea. A steep
+//! short sea changes its acceleration faster than `q` says: at H_s 1.5 m, T_p 5 s the clean
+//! 20 Hz unit's accelerations had innovations beyond 5 `√S` one time in nine (1392 of 12 000
+//! gated, and then 121 heaves) when the gates were fixed. So each gate also keeps the mean of
+//! the normalised innovation squared (`ν²/S`, 1 for a filter that is right about itself) over
+//! the last [`NIS_WINDOW`] it applied, and gates at `sigma² · max(1, mean) · S`: never tighter
+//! than the fixed gate, as wide as the sea makes the innovations. A corrupted value, gated, does
+//! not enter the mean, so it cannot widen the gate for the next. On the paper's sea the mean
+//! stays near 1 and nothing changes.
 //!
 //! ## Quality
 //! Invalid before the first fix and after `timeout_s` without one (the next fix starts afresh);
@@ -83,6 +108,67 @@ impl KalmanConfig {
 pub const ACC_GATE_SIGMA: f64 = 5.0;
 /// Accelerations gated in a row after which the filter's own is reset (module docs).
 pub const ACC_REOPEN: u32 = 3;
+/// Innovation gate of the heave, in standard deviations (module docs).
+pub const HEAVE_GATE_SIGMA: f64 = 5.0;
+/// Heaves gated in a row after which the filter's state is reopened (module docs).
+pub const HEAVE_REOPEN: u32 = 3;
+
+/// Applied measurements over which a gate averages the normalised innovation squared (module
+/// docs): about 1.6 s of 20 Hz telegrams.
+pub const NIS_WINDOW: f64 = 32.0;
+
+/// An innovation gate: a measurement whose innovation `ν` is beyond `sigma` standard deviations
+/// of its spread `S`, widened by the recent mean of `ν²/S` where that is over 1
+/// (`ν² > sigma² max(1, mean) S`), is skipped, unless it is the `reopen`-th in a row.
+#[derive(Debug, Clone, Copy)]
+struct Gate {
+    sigma: f64,
+    reopen: u32,
+    /// Gated in a row, and in all.
+    run: u32,
+    count: u64,
+    /// Exponential mean of `ν²/S` over the applied measurements.
+    nis: f64,
+}
+
+/// What a [`Gate`] says of one measurement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Verdict {
+    Apply,
+    Skip,
+    /// Gated, but the `reopen`-th in a row: the filter's own belief is what is wrong.
+    Reopen,
+}
+
+impl Gate {
+    const fn new(sigma: f64, reopen: u32) -> Self {
+        Self {
+            sigma,
+            reopen,
+            run: 0,
+            count: 0,
+            nis: 1.0,
+        }
+    }
+
+    fn judge(&mut self, innov: f64, s: f64) -> Verdict {
+        let nu2 = innov * innov;
+        if nu2 <= self.sigma * self.sigma * self.nis.max(1.0) * s {
+            self.run = 0;
+            if s > 0.0 {
+                self.nis += (nu2 / s - self.nis) / NIS_WINDOW;
+            }
+            return Verdict::Apply;
+        }
+        self.count += 1;
+        self.run += 1;
+        if self.run < self.reopen {
+            return Verdict::Skip;
+        }
+        self.run = 0;
+        Verdict::Reopen
+    }
+}
 
 type M3 = [[f64; 3]; 3];
 
@@ -98,9 +184,8 @@ pub struct Kalman {
     newest_s: Option<f64>,
     acquired_s: Option<f64>,
     flagged: bool,
-    /// Accelerations gated in a row, and in all.
-    gated_run: u32,
-    gated: u64,
+    heave_gate: Gate,
+    acc_gate: Gate,
 }
 
 impl Kalman {
@@ -113,8 +198,8 @@ impl Kalman {
             newest_s: None,
             acquired_s: None,
             flagged: false,
-            gated_run: 0,
-            gated: 0,
+            heave_gate: Gate::new(HEAVE_GATE_SIGMA, HEAVE_REOPEN),
+            acc_gate: Gate::new(ACC_GATE_SIGMA, ACC_REOPEN),
         }
     }
 
@@ -130,8 +215,7 @@ impl Kalman {
         } else {
             self.time_update((t - self.t_m).max(0.0));
             self.t_m = self.t_m.max(t);
-            let r_p = self.cfg.heave_noise_m.powi(2) + self.cfg.resolution_m.powi(2) / 12.0;
-            self.update(0, f.heave_m, r_p);
+            self.update_heave(f.heave_m);
             if let Some(a) = f.acc_m_s2
                 && self.cfg.acc_noise_m_s2 > 0.0
             {
@@ -145,7 +229,7 @@ impl Kalman {
     /// (Re)acquisition: the state at the fix, the rate unknown (1 m/s), the acceleration the
     /// fix's or unknown (1 m/s²).
     fn start(&mut self, t: f64, f: &Fix) {
-        let r_p = self.cfg.heave_noise_m.powi(2) + self.cfg.resolution_m.powi(2) / 12.0;
+        let r_p = self.heave_var();
         let (a, var_a) = match f.acc_m_s2 {
             Some(a) if self.cfg.acc_noise_m_s2 > 0.0 => (a, self.cfg.acc_noise_m_s2.powi(2)),
             _ => (0.0, 1.0),
@@ -154,28 +238,52 @@ impl Kalman {
         self.p = [[r_p, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, var_a]];
         self.t_m = t;
         self.acquired_s = Some(f.t_s);
-        self.gated_run = 0;
+        self.heave_gate.run = 0;
+        self.acc_gate.run = 0;
     }
 
-    /// The acceleration measurement `a` [m/s²], through the gate (module docs).
+    /// Variance of a heave fix, m²: its noise and its quantisation (module docs).
+    fn heave_var(&self) -> f64 {
+        self.cfg.heave_noise_m.powi(2) + self.cfg.resolution_m.powi(2) / 12.0
+    }
+
+    /// The heave measurement `z` [m], through its gate (module docs, "Gating the heave").
+    fn update_heave(&mut self, z: f64) {
+        let (r, innov) = (self.heave_var(), z - self.x[0]);
+        match self.heave_gate.judge(innov, self.p[0][0] + r) {
+            Verdict::Skip => return,
+            Verdict::Reopen => {
+                let open = |v: f64, floor: f64| v.max(floor);
+                self.p = [
+                    [open(self.p[0][0], innov * innov), 0.0, 0.0],
+                    [0.0, open(self.p[1][1], 1.0), 0.0],
+                    [0.0, 0.0, open(self.p[2][2], 1.0)],
+                ];
+            }
+            Verdict::Apply => {}
+        }
+        self.update(0, z, r);
+    }
+
+    /// The acceleration measurement `a` [m/s²], through its gate (module docs).
     fn update_acc(&mut self, a: f64) {
         let r = self.cfg.acc_noise_m_s2.powi(2);
-        let innov = a - self.x[2];
-        if innov * innov > ACC_GATE_SIGMA * ACC_GATE_SIGMA * (self.p[2][2] + r) {
-            self.gated += 1;
-            self.gated_run += 1;
-            if self.gated_run < ACC_REOPEN {
-                return;
-            }
-            self.p[2][2] = self.p[2][2].max(1.0);
+        match self.acc_gate.judge(a - self.x[2], self.p[2][2] + r) {
+            Verdict::Skip => return,
+            Verdict::Reopen => self.p[2][2] = self.p[2][2].max(1.0),
+            Verdict::Apply => {}
         }
-        self.gated_run = 0;
         self.update(2, a, r);
     }
 
     /// Accelerations the gate has refused since the start (module docs).
     pub fn acc_gated(&self) -> u64 {
-        self.gated
+        self.acc_gate.count
+    }
+
+    /// Heave fixes the gate has refused since the start (module docs).
+    pub fn heave_gated(&self) -> u64 {
+        self.heave_gate.count
     }
 
     /// `x ← F x`, `P ← F P Fᵀ + Q` over `dt` (module docs).

@@ -460,14 +460,21 @@ mod signal {
 mod signal_props {
     use super::signal::{cfg, limits, tss1};
     use crate::chain::{Estimator, EstimatorConfig};
-    use crate::estimate::{ACC_REOPEN, KalmanConfig};
+    use crate::estimate::{ACC_REOPEN, HEAVE_REOPEN, KalmanConfig};
     use crate::signal::*;
     use crate::{Tss1, Tss1Status, format_tss1};
     use proptest::prelude::*;
 
+    /// What the Kalman filter's gates refused: heave fixes, accelerations.
+    #[derive(Debug, Clone, Copy, PartialEq, Default)]
+    struct Gated {
+        heave: u64,
+        acc: u64,
+    }
+
     /// A 20 Hz TSS1 stream through the intake (decode, validate) and `est`; the 1 kHz heave and
-    /// heave acceleration it publishes, and the accelerations the Kalman filter gated.
-    fn run_with(lines: &[Vec<u8>], est: &EstimatorConfig) -> (Vec<(f64, f64)>, u64) {
+    /// heave acceleration it publishes, and what the Kalman filter gated.
+    fn run_with(lines: &[Vec<u8>], est: &EstimatorConfig) -> (Vec<(f64, f64)>, Gated) {
         let counters = std::sync::Arc::new(crate::intake::Counters::new());
         let mut intake =
             crate::intake::Intake::new(Format::Tss1, limits(), Conditioning::IDENTITY, counters);
@@ -483,9 +490,9 @@ mod signal_props {
                 out.push((s.heave_m, s.acc_m_s2));
             }
         }
-        let gated = match &e {
-            Estimator::Kalman(k) => k.acc_gated(),
-            Estimator::Lowpass(_) => 0,
+        let gated = Gated {
+            heave: e.heave_gated(),
+            acc: e.acc_gated(),
         };
         (out, gated)
     }
@@ -508,14 +515,19 @@ mod signal_props {
     /// [`clean`] with the acceleration that goes with it in the telegram's field, which the
     /// Kalman filter (the default estimator) fuses.
     fn clean_with_acc() -> Vec<Vec<u8>> {
-        let w = 2.0 * std::f64::consts::PI / 8.0;
+        with_acc(|_| 0.0)
+    }
+
+    /// [`clean_with_acc`] with `offset(i)` [m] added to the heave of telegram `i` (not to its
+    /// acceleration).
+    fn with_acc(offset: impl Fn(usize) -> f64) -> Vec<Vec<u8>> {
         (0..400)
             .map(|i| {
                 let t = i as f64 * T_S;
                 format_tss1(&Tss1 {
                     horizontal_acc_m_s2: 0.0,
-                    vertical_acc_m_s2: -0.5 * w * w * (w * t).sin(),
-                    heave_m: 0.5 * (w * t).sin(),
+                    vertical_acc_m_s2: -0.5 * W * W * (W * t).sin(),
+                    heave_m: 0.5 * (W * t).sin() + offset(i),
                     status: Tss1Status {
                         aiding: b'F',
                         settled: true,
@@ -533,7 +545,7 @@ mod signal_props {
     }
 
     /// Largest difference of heave [m] and of acceleration [m/s²] published for `good` and `bad`.
-    fn deviations(good: &[Vec<u8>], bad: &[Vec<u8>], est: &EstimatorConfig) -> (f64, f64, u64) {
+    fn deviations(good: &[Vec<u8>], bad: &[Vec<u8>], est: &EstimatorConfig) -> (f64, f64, Gated) {
         let ((a, _), (b, gated)) = (run_with(good, est), run_with(bad, est));
         let worst = |f: fn(&(f64, f64)) -> f64| {
             a.iter()
@@ -546,7 +558,9 @@ mod signal_props {
 
     /// Telegram period of [`clean`] [s] and the peak rate of its heave (0.5 m, 8 s) [m/s].
     const T_S: f64 = 0.05;
-    const CLEAN_PEAK_RATE_M_S: f64 = 0.5 * 2.0 * std::f64::consts::PI / 8.0;
+    const CLEAN_PEAK_RATE_M_S: f64 = 0.5 * W;
+    /// Angular frequency of [`clean`]'s 8 s wave [rad/s].
+    const W: f64 = 2.0 * std::f64::consts::PI / 8.0;
 
     /// Largest difference between the 1 kHz heave published for `good` and for `bad` [m].
     fn deviation(good: &[Vec<u8>], bad: &[Vec<u8>]) -> f64 {
@@ -719,8 +733,8 @@ mod signal_props {
                 }
                 let (dh, da, gated) = deviations(&good, &bad, &kalman());
                 assert!(
-                    dh < 2e-3 && da < 0.05 && gated == 1,
-                    "line {line}, top digit {}: {dh} m, {da} m/s², {gated} gated",
+                    dh < 2e-3 && da < 0.05 && gated == Gated { heave: 0, acc: 1 },
+                    "line {line}, top digit {}: {dh} m, {da} m/s², {gated:?}",
                     v as char
                 );
             }
@@ -735,19 +749,80 @@ mod signal_props {
         let good = clean_with_acc();
         let (bad, _) = corrupt(&good, &[(2, 3, b'7')]);
         let ((a, _), (b, gated)) = (run_with(&good, &kalman()), run_with(&bad, &kalman()));
-        assert_eq!(gated, u64::from(ACC_REOPEN));
+        assert_eq!(gated.acc, u64::from(ACC_REOPEN));
         let after = |k: usize| (a[k].1 - b[k].1).abs();
         let worst_late = (650..a.len()).map(after).fold(0.0, f64::max);
         assert!(worst_late < 0.02, "{worst_late} m/s² off after 0.5 s");
     }
 
+    /// A corrupted decimetre digit of the heave that the validator lets through (0.1-0.2 m from
+    /// the clean value, within the 0.24 m a vessel can move in 50 ms): the low-pass path takes it
+    /// in, the Kalman filter's gate refuses it and the heave moves by the one fix missing.
+    #[test]
+    fn a_corrupted_heave_digit_within_the_rate_check_is_gated() {
+        let good = clean_with_acc();
+        let (mut worst_lowpass, mut worst_kalman) = (0.0f64, 0.0f64);
+        let mut cases = 0;
+        for line in [50, 120, 200, 333] {
+            for v in b'0'..=b'9' {
+                let (bad, changed) = corrupt(&good, &[(line, 11, v)]);
+                let moved = (decoded_heave(&bad[line]) - decoded_heave(&good[line])).abs();
+                if changed.is_empty() || !(0.095..0.205).contains(&moved) {
+                    continue;
+                }
+                cases += 1;
+                let (dl, _, _) = deviations(&good, &bad, &EstimatorConfig::Lowpass(cfg()));
+                let (dh, _, gated) = deviations(&good, &bad, &kalman());
+                assert!(
+                    dh < 2e-3 && gated == Gated { heave: 1, acc: 0 },
+                    "line {line}, digit {}: {moved} m in the telegram, {dh} m published, {gated:?}",
+                    v as char
+                );
+                (worst_lowpass, worst_kalman) = (worst_lowpass.max(dl), worst_kalman.max(dh));
+            }
+        }
+        assert!(cases >= 4, "{cases} cases");
+        eprintln!(
+            "a corrupted decimetre digit ({cases} cases): low-pass moves {:.1} mm, Kalman {:.2} mm",
+            worst_lowpass * 1e3,
+            worst_kalman * 1e3
+        );
+    }
+
+    /// A step of the heave the filter did not predict (a unit re-zeroed, 0.15 m within the rate
+    /// check): the first [`HEAVE_REOPEN`] − 1 fixes are gated, the next is taken with the filter's
+    /// variances opened, and the published heave is on the stepped stream within 0.5 s.
+    #[test]
+    fn a_real_step_of_the_heave_reopens_the_gate() {
+        let stepped = with_acc(|i| if i >= 100 { 0.15 } else { 0.0 });
+        let (out, gated) = run_with(&stepped, &kalman());
+        assert_eq!(gated.heave, u64::from(HEAVE_REOPEN));
+        let truth = |k: usize| {
+            let t = k as f64 * 1e-3;
+            0.5 * (W * t).sin() + if k >= 100 * 50 { 0.15 } else { 0.0 }
+        };
+        let late = (100 * 50 + 500..out.len())
+            .map(|k| (out[k].0 - truth(k)).abs())
+            .fold(0.0, f64::max);
+        assert!(late < 0.01, "{late} m off 0.5 s after the step");
+    }
+
+    /// The heave a TSS1 line carries [m].
+    fn decoded_heave(line: &[u8]) -> f64 {
+        match Decoder::new(Format::Tss1).decode(line) {
+            Ok(Decoded::Heave { heave_m, .. }) => heave_m,
+            _ => f64::NAN,
+        }
+    }
+
     /// The fixed-seed patterns of `tss1_corruption_worst_case` on the default path: each within
     /// [`allowed`] (derived for the low-pass path; the filter is held to it too), and the worst
-    /// printed.
+    /// printed. The worst are at the start (corrupted lines among the first few delay the
+    /// acquisition, and the two runs settle from different fixes), not a corrupted value let in.
     #[test]
     fn tss1_corruption_worst_case_through_the_kalman_filter() {
         let good = clean_with_acc();
-        let (mut worst, mut worst_acc, mut gated_all) = (0.0f64, 0.0f64, 0);
+        let (mut worst, mut worst_acc, mut gated_all) = (0.0f64, 0.0f64, Gated::default());
         for (case, hits) in patterns(1000).iter().enumerate() {
             let (bad, changed) = corrupt(&good, hits);
             let (dh, da, gated) = deviations(&good, &bad, &kalman());
@@ -755,12 +830,16 @@ mod signal_props {
                 dh <= allowed(&changed),
                 "case {case}: {dh} m for {changed:?}"
             );
-            (worst, worst_acc, gated_all) = (worst.max(dh), worst_acc.max(da), gated_all + gated);
+            (worst, worst_acc) = (worst.max(dh), worst_acc.max(da));
+            gated_all.heave += gated.heave;
+            gated_all.acc += gated.acc;
         }
         eprintln!(
-            "TSS1 corruption, Kalman: worst deviation {:.1} mm, {:.2} m/s²; {gated_all} accelerations gated",
+            "TSS1 corruption, Kalman: worst deviation {:.1} mm, {:.2} m/s²; gated {} heaves, {} accelerations",
             worst * 1e3,
-            worst_acc
+            worst_acc,
+            gated_all.heave,
+            gated_all.acc
         );
     }
 }
@@ -794,4 +873,31 @@ fn seapath_replay_times_and_peak() {
         prepare_replay("junk\n", crate::signal::Format::Auto, 1.0),
         Err(ReplayError::NoHeave)
     );
+}
+
+/// What `ahc sim` prints of a unit's line: the kinds dropped, then what the gates refused, each
+/// part only when there is something in it.
+#[test]
+fn line_report_reads_as_a_sentence() {
+    use crate::chain::LineReport;
+    let mut r = LineReport {
+        accepted: 5707,
+        ..LineReport::default()
+    };
+    assert_eq!(r.to_string(), "5707 accepted");
+    r.rejected[Reject::Malformed.index()] = 276;
+    r.rejected[Reject::Outlier.index()] = 14;
+    r.acc_gated = 7;
+    assert_eq!(
+        r.to_string(),
+        "5707 accepted; dropped: malformed 276, outlier 14; gated: 7 accelerations"
+    );
+    r.heave_gated = 3;
+    r.flipped_bits = 408;
+    assert_eq!(
+        r.to_string(),
+        "5707 accepted; dropped: malformed 276, outlier 14; gated: 3 heaves, 7 accelerations; 408 bits flipped on the line"
+    );
+    (r.heave_gated, r.acc_gated) = (1, 0);
+    assert!(r.to_string().contains("; gated: 1 heave; "), "{r}");
 }
