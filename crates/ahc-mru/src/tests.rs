@@ -546,14 +546,27 @@ mod signal_props {
 
     /// Largest difference of heave [m] and of acceleration [m/s²] published for `good` and `bad`.
     fn deviations(good: &[Vec<u8>], bad: &[Vec<u8>], est: &EstimatorConfig) -> (f64, f64, Gated) {
+        let (d, gated) = deviations_from(good, bad, est, 0);
+        (d.0, d.1, gated)
+    }
+
+    /// [`deviations`] over the 1 kHz samples from index `from` on (of heave [m] and acceleration
+    /// [m/s²]), and what the filter gated over the whole run.
+    fn deviations_from(
+        good: &[Vec<u8>],
+        bad: &[Vec<u8>],
+        est: &EstimatorConfig,
+        from: usize,
+    ) -> ((f64, f64), Gated) {
         let ((a, _), (b, gated)) = (run_with(good, est), run_with(bad, est));
         let worst = |f: fn(&(f64, f64)) -> f64| {
             a.iter()
                 .zip(&b)
+                .skip(from)
                 .map(|(x, y)| (f(x) - f(y)).abs())
                 .fold(0.0, f64::max)
         };
-        (worst(|x| x.0), worst(|x| x.1), gated)
+        ((worst(|x| x.0), worst(|x| x.1)), gated)
     }
 
     /// Telegram period of [`clean`] [s] and the peak rate of its heave (0.5 m, 8 s) [m/s].
@@ -818,29 +831,40 @@ mod signal_props {
     /// The fixed-seed patterns of `tss1_corruption_worst_case` on the default path: each within
     /// [`allowed`] (derived for the low-pass path; the filter is held to it too), and the worst
     /// printed. The worst are at the start (corrupted lines among the first few delay the
-    /// acquisition, and the two runs settle from different fixes), not a corrupted value let in.
+    /// acquisition, and the two runs settle from different fixes), not a corrupted value let in:
+    /// after the filter's settling the worst is 4.3 mm, held under 10 mm.
     #[test]
     fn tss1_corruption_worst_case_through_the_kalman_filter() {
         let good = clean_with_acc();
-        let (mut worst, mut worst_acc, mut gated_all) = (0.0f64, 0.0f64, Gated::default());
+        // After the filter's settling (it marks its output degraded for `settle_s` after the
+        // acquisition, which a corrupted first telegram delays): what corrupted values do.
+        let settled = (KalmanConfig::DEFAULT.settle_s * 1e3) as usize;
+        let (mut worst, mut worst_settled, mut worst_acc) = (0.0f64, 0.0f64, 0.0f64);
+        let mut gated_all = Gated::default();
         for (case, hits) in patterns(1000).iter().enumerate() {
             let (bad, changed) = corrupt(&good, hits);
-            let (dh, da, gated) = deviations(&good, &bad, &kalman());
+            let ((dh, da), gated) = deviations_from(&good, &bad, &kalman(), 0);
             assert!(
                 dh <= allowed(&changed),
                 "case {case}: {dh} m for {changed:?}"
             );
-            (worst, worst_acc) = (worst.max(dh), worst_acc.max(da));
+            let ((ds, _), _) = deviations_from(&good, &bad, &kalman(), settled);
+            (worst, worst_settled, worst_acc) =
+                (worst.max(dh), worst_settled.max(ds), worst_acc.max(da));
             gated_all.heave += gated.heave;
             gated_all.acc += gated.acc;
         }
         eprintln!(
-            "TSS1 corruption, Kalman: worst deviation {:.1} mm, {:.2} m/s²; gated {} heaves, {} accelerations",
+            "TSS1 corruption, Kalman: worst deviation {:.1} mm ({:.1} mm after the first {} s), {:.2} m/s²; gated {} heaves, {} accelerations",
             worst * 1e3,
+            worst_settled * 1e3,
+            KalmanConfig::DEFAULT.settle_s,
             worst_acc,
             gated_all.heave,
             gated_all.acc
         );
+        // 21.0 mm with the acceleration gated alone.
+        assert!(worst_settled < 0.01, "{worst_settled} m after settling");
     }
 }
 
