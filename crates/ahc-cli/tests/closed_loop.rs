@@ -190,8 +190,6 @@ fn realistic_unit_scores_against_the_truth() {
     }
 }
 
-/// The zero-lag estimator against today's interpolate-late-and-low-pass path on the same unit:
-/// the 183 ms lag of the latter costs the sea ten points.
 /// `sea-mru` under the ADRC with its unit or receiver changed by `edit`.
 fn sea_mru_with(edit: impl FnOnce(&mut ahc_mru::chain::Measurement)) -> Summary {
     let (run, duration_s) = sea_mru_run(edit);
@@ -223,6 +221,8 @@ fn sea_mru_run(edit: impl FnOnce(&mut ahc_mru::chain::Measurement)) -> (Run, f64
     (run, sc.duration_s)
 }
 
+/// The zero-lag estimator against today's interpolate-late-and-low-pass path on the same unit:
+/// the 183 ms lag of the latter costs the sea ten points.
 #[test]
 fn kalman_beats_the_lowpass_path() {
     let lowpass = sea_mru_with(|m| {

@@ -47,8 +47,9 @@ pub trait Loop {
 /// against the winch's envelope before it may run).
 ///
 /// [`Controller`] (the shipped ADRC and PID) is one. `rt-controller/examples/custom_controller.rs`
-/// writes a new one and runs it in the simulator (`ahc_sim::simulate`) and in the group. Rules of the 1 kHz path: `process` must not allocate, lock or do I/O, and the
-/// state is `Copy` so that the bump of a switch can be measured on a copy.
+/// writes a new one and runs it in the simulator (`ahc_sim::simulate`) and in the group. Rules of
+/// the 1 kHz path: `process` must not allocate, lock or do I/O, and the state is `Copy` so that
+/// the bump of a switch can be measured on a copy.
 pub trait Law: Clone + Send + 'static {
     type State: Copy + Default + Send + core::fmt::Debug;
     /// One control period (1 ms): inputs in SI units, signs as in the crate docs.

@@ -86,7 +86,8 @@ impl Estimator {
         }
     }
 
-    /// Accelerations refused by the Kalman filter's gate (the low-pass path uses none).
+    /// Accelerations beyond the Kalman filter's gate ([`Kalman::acc_gated`]; the low-pass path
+    /// has none).
     pub fn acc_gated(&self) -> u64 {
         match self {
             Self::Kalman(k) => k.acc_gated(),
@@ -94,7 +95,8 @@ impl Estimator {
         }
     }
 
-    /// Heave fixes refused by the Kalman filter's gate (the low-pass path uses none).
+    /// Heave fixes beyond the Kalman filter's gate ([`Kalman::heave_gated`]; the low-pass path
+    /// has none).
     pub fn heave_gated(&self) -> u64 {
         match self {
             Self::Kalman(k) => k.heave_gated(),
@@ -110,7 +112,7 @@ pub struct LineReport {
     pub accepted: u64,
     /// Dropped, by kind, in the order of [`Reject::ALL`].
     pub rejected: [u64; Reject::ALL.len()],
-    /// Heave fixes and accelerations the Kalman filter's gates refused.
+    /// Heave fixes and accelerations beyond the Kalman filter's gates.
     pub heave_gated: u64,
     pub acc_gated: u64,
     /// Bits the modelled line flipped (0 for a recording).

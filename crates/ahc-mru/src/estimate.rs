@@ -34,10 +34,9 @@
 //! spread (`ν² > g² S`, `S = P_aa + σ_a²`) is not applied. The paper's sea stays well inside:
 //! with the default jerk density, 20 Hz telegrams give `√S` ≈ 0.05 m/s², a gate of 0.26 m/s²,
 //! against a change of acceleration over 50 ms of 0.05 m/s² in a 4 m sea at 8 s (a steep sea
-//! does not: see below). If
-//! [`ACC_REOPEN`] are gated in a row, the filter's own acceleration is taken to be what is wrong
-//! (a corrupted first fix, or a unit that changed): its variance is set to 1 (m/s²)² and that
-//! one is applied, as the validator's overrule does for the heave.
+//! does not: see below). If [`ACC_REOPEN`] are gated in a row, the filter's own acceleration is
+//! taken to be what is wrong (a corrupted first fix, or a unit that changed): its variance is set
+//! to 1 (m/s²)² and that one is applied, as the validator's overrule does for the heave.
 //!
 //! ## Gating the heave
 //! The validator refuses what the vessel cannot do, which at 20 Hz is a jump of more than
@@ -253,11 +252,10 @@ impl Kalman {
         match self.heave_gate.judge(innov, self.p[0][0] + r) {
             Verdict::Skip => return,
             Verdict::Reopen => {
-                let open = |v: f64, floor: f64| v.max(floor);
                 self.p = [
-                    [open(self.p[0][0], innov * innov), 0.0, 0.0],
-                    [0.0, open(self.p[1][1], 1.0), 0.0],
-                    [0.0, 0.0, open(self.p[2][2], 1.0)],
+                    [self.p[0][0].max(innov * innov), 0.0, 0.0],
+                    [0.0, self.p[1][1].max(1.0), 0.0],
+                    [0.0, 0.0, self.p[2][2].max(1.0)],
                 ];
             }
             Verdict::Apply => {}
@@ -276,12 +274,14 @@ impl Kalman {
         self.update(2, a, r);
     }
 
-    /// Accelerations the gate has refused since the start (module docs).
+    /// Accelerations beyond the gate since the start, the one that reopens it (and is applied)
+    /// included (module docs).
     pub fn acc_gated(&self) -> u64 {
         self.acc_gate.count
     }
 
-    /// Heave fixes the gate has refused since the start (module docs).
+    /// Heave fixes beyond the gate since the start, the one that reopens it (and is applied)
+    /// included (module docs).
     pub fn heave_gated(&self) -> u64 {
         self.heave_gate.count
     }

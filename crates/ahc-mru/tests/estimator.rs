@@ -136,6 +136,19 @@ fn kalman_without_acceleration() {
 }
 
 /// The same seed gives the same telegrams; another seed other ones.
+/// `ticks` of a 0.3 m, 9 s heave through `m`: each telegram's arrival time (its bits) and bytes.
+fn telegrams_of(m: &mut MruModel, ticks: u64) -> Vec<(u64, Vec<u8>)> {
+    let mut out = Vec::new();
+    for k in 0..ticks {
+        let t = k as f64 * TICK;
+        m.observe(t, TICK, 0.3 * (0.7 * t).sin(), -0.147 * (0.7 * t).sin());
+        while let Some(tg) = m.arrived(t) {
+            out.push((tg.arrival_s.to_bits(), tg.bytes().to_vec()));
+        }
+    }
+    out
+}
+
 #[test]
 fn model_is_deterministic_for_a_seed() {
     let bytes = |seed: u64| {
@@ -146,15 +159,7 @@ fn model_is_deterministic_for_a_seed() {
             bias_m: 0.02,
             ..MruModelConfig::TYPICAL
         });
-        let mut out = Vec::new();
-        for k in 0..5000 {
-            let t = k as f64 * TICK;
-            m.observe(t, TICK, 0.3 * (0.7 * t).sin(), -0.147 * (0.7 * t).sin());
-            while let Some(tg) = m.arrived(t) {
-                out.push((tg.arrival_s.to_bits(), tg.bytes().to_vec()));
-            }
-        }
-        out
+        telegrams_of(&mut m, 5000)
     };
     let a = bytes(7);
     assert_eq!(a, bytes(7));
@@ -187,15 +192,7 @@ fn bit_errors_flip_only_the_bits_they_count() {
             bit_error_rate: ber,
             ..MruModelConfig::TYPICAL
         });
-        let mut out = Vec::new();
-        for k in 0..200_000 {
-            let t = k as f64 * TICK;
-            m.observe(t, TICK, 0.3 * (0.7 * t).sin(), -0.147 * (0.7 * t).sin());
-            while let Some(tg) = m.arrived(t) {
-                out.push((tg.arrival_s.to_bits(), tg.bytes().to_vec()));
-            }
-        }
-        (out, m.flipped_bits)
+        (telegrams_of(&mut m, 200_000), m.flipped_bits)
     };
     let ((clean, none), (noisy, flipped)) = (telegrams(0.0), telegrams(1e-3));
     assert_eq!(none, 0);
