@@ -255,7 +255,7 @@ fn a_noisy_serial_line_costs_little() {
 
 /// A steep short sea (H_s 1.5 m, T_p 5 s, unscaled) through the clean `sea-mru` unit: its
 /// acceleration changes faster than the Kalman filter's jerk density says, and with fixed gates
-/// one acceleration in nine was refused (1392 of 12 000 in 600 s, and then 121 heaves) and the
+/// one acceleration in nine was gated (1392 of 12 000 in 600 s, and then 121 heaves) and the
 /// estimate's RMS error was 15.0 mm instead of 2.9. The gates widen with the innovations they
 /// see, and nothing true is gated.
 #[test]
