@@ -279,6 +279,7 @@ fn run_realtime(w: &mut Winch, t0: u64) {
             }
         },
         "fresh commands again: brake released",
+        ctx.run.controller_rt.core,
     );
     let drive = Drive::new(&ctx.run.task_config(), w.plant.equilibrium_current_a());
     let mut ds = drive.state();

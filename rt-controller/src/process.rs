@@ -208,6 +208,7 @@ fn run_realtime<C: Law>(ctx: &Context, node: &mut ControllerNode<C>, t0: u64) {
         reporter_done.clone(),
         |_| "an input is missing or stale: safe state (valve neutral, brake requested)",
         "inputs fresh again: controller resumed from the current measurements",
+        ctx.run.controller_rt.core,
     );
     while !ctx.stop.is_set() {
         let w = clock.wait();

@@ -118,7 +118,7 @@ fn machine() -> Value {
         }
     };
     json!({
-        "cpu": cpu, "cores": std::thread::available_parallelism().map_or(0, |n| n.get()),
+        "cpu": cpu, "cores": ahc_rt::cpus_online(),
         "kernel": kernel, "kernel_version": version, "preemption": preempt,
         "rt_throttling": read("/proc/sys/kernel/sched_rt_runtime_us").trim(),
     })

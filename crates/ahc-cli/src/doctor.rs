@@ -126,13 +126,14 @@ fn read(p: &str) -> Option<String> {
 }
 
 pub fn doctor(_: DoctorArgs) -> Result<()> {
-    let checks: [fn() -> Option<Finding>; 9] = [
+    let checks: [fn() -> Option<Finding>; 10] = [
         || Some(fifo()),
         || Some(memlock()),
         || Some(dev_shm()),
         || Some(rt_throttling()),
         || Some(preemption()),
         || Some(cpus()),
+        || Some(idle()),
         || Some(iceoryx2_folder()),
         || Some(leftovers()),
         running_groups,
@@ -158,6 +159,7 @@ fn fifo() -> Finding {
             lock_memory: false,
             dma_latency: false,
             timer_slack_ns: None,
+            poll_idle: false,
         });
         st.failures
     })
@@ -265,7 +267,7 @@ fn preemption() -> Finding {
 }
 
 fn cpus() -> Finding {
-    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let cpus = ahc_rt::cpus_online();
     let detail =
         format!("{cpus} (rt-controller is pinned to CPU 1, the peers to CPU 0 by default)");
     if cpus >= 2 {
@@ -273,6 +275,28 @@ fn cpus() -> Finding {
     } else {
         Finding::new(Verdict::Fail, "CPUs", detail)
             .fix("set controller_rt.core and peers_rt.core to 0 in the run file")
+    }
+}
+
+/// How an idle CPU waits. On a virtual machine without a polling idle driver an idle vCPU halts,
+/// and the host brings it back late when the controller's timer fires; `poll_idle` in
+/// `[controller_rt]` keeps the controller's CPU from halting (ahc_rt::PollIdle).
+fn idle() -> Finding {
+    const WHAT: &str = "CPU idle";
+    let driver = read("/sys/devices/system/cpu/cpuidle/current_driver").unwrap_or("none".into());
+    let vm = read("/proc/cpuinfo").is_some_and(|c| {
+        c.lines()
+            .any(|l| l.starts_with("flags") && l.split_whitespace().any(|f| f == "hypervisor"))
+    });
+    let detail = format!(
+        "driver {driver}{}",
+        if vm { ", on a virtual machine" } else { "" }
+    );
+    if vm && driver != "haltpoll" {
+        Finding::new(Verdict::Warn, WHAT, format!("{detail}: an idle vCPU halts and wakes late"))
+            .fix("keep `poll_idle = true` in [controller_rt] (the default), or boot the guest with cpuidle-haltpoll")
+    } else {
+        Finding::new(Verdict::Ok, WHAT, detail)
     }
 }
 

@@ -217,6 +217,32 @@ fn no_child_outlives_the_launcher() {
         }
     }
     assert_eq!(pids.len(), 4);
+    // Meanwhile: the controller's core holds its loop and its idle-priority spinner, and nothing
+    // else of the group (a second in, once the reporters are up).
+    std::thread::sleep(Duration::from_secs(1));
+    let threads: Vec<_> = pids
+        .iter()
+        .chain([launcher.id() as i32].iter())
+        .flat_map(|&p| threads_of(p))
+        .collect();
+    let on_core_1: Vec<_> = threads.iter().filter(|t| t.cpus.contains(&1)).collect();
+    let ctl = threads
+        .iter()
+        .find(|t| t.pid == t.tid && t.name == "rt-controller")
+        .expect("rt-controller's main thread")
+        .pid;
+    assert!(
+        on_core_1
+            .iter()
+            .all(|t| t.pid == ctl && (t.tid == ctl || t.name == "ahc-poll-idle") && t.cpus == [1]),
+        "threads allowed on the controller's core: {on_core_1:?}"
+    );
+    assert!(
+        threads
+            .iter()
+            .any(|t| t.name == "ahc-poll-idle" && t.policy == SCHED_IDLE),
+        "no spinner at SCHED_IDLE: {threads:?}"
+    );
     launcher.kill().unwrap(); // SIGKILL: the launcher gets no chance to clean up
     launcher.wait().unwrap();
     let t0 = Instant::now();
@@ -232,6 +258,61 @@ fn no_child_outlives_the_launcher() {
         std::thread::sleep(Duration::from_millis(20));
     }
 }
+
+/// One thread of a process, from /proc: its name, scheduling policy and the CPUs it may use.
+#[derive(Debug)]
+struct ThreadPlace {
+    pid: i32,
+    tid: i32,
+    name: String,
+    policy: u32,
+    cpus: Vec<usize>,
+}
+
+fn threads_of(pid: i32) -> Vec<ThreadPlace> {
+    let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for task in tasks.flatten() {
+        let dir = task.path();
+        let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap_or_default();
+        let (stat, status) = (read("stat"), read("status"));
+        // stat(5): the policy is field 41, the 39th after the parenthesised name.
+        let policy = stat
+            .rsplit_once(')')
+            .and_then(|(_, r)| r.split_whitespace().nth(38)?.parse().ok());
+        let cpus = status
+            .lines()
+            .find_map(|l| l.strip_prefix("Cpus_allowed_list:"));
+        if let (Some(policy), Some(cpus), Ok(tid)) =
+            (policy, cpus, task.file_name().to_string_lossy().parse())
+        {
+            out.push(ThreadPlace {
+                pid,
+                tid,
+                name: read("comm").trim().to_string(),
+                policy,
+                cpus: cpu_list(cpus.trim()),
+            });
+        }
+    }
+    out
+}
+
+/// "0-2,4" → [0, 1, 2, 4].
+fn cpu_list(s: &str) -> Vec<usize> {
+    s.split(',')
+        .filter_map(|r| match r.split_once('-') {
+            Some((a, b)) => Some((a.parse().ok()?..=b.parse().ok()?).collect::<Vec<_>>()),
+            None => Some(vec![r.parse().ok()?]),
+        })
+        .flatten()
+        .collect()
+}
+
+/// linux/sched.h.
+const SCHED_IDLE: u32 = 5;
 
 fn is_zombie(pid: i32) -> bool {
     std::fs::read_to_string(format!("/proc/{pid}/stat")).map_or(true, |s| {

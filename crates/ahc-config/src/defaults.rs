@@ -7,12 +7,13 @@ use ahc_plant::{PlantParams, ValveModel};
 
 /// The run file `ahc run` uses with no argument.
 pub fn default_run() -> raw::RunFile {
-    let rt = |core, fifo_priority, dma_latency| raw::ControllerRt {
+    let rt = |core, fifo_priority, dma_latency, poll_idle| raw::ControllerRt {
         core: Some(core),
         fifo_priority: Some(fifo_priority),
         lock_memory: true,
         dma_latency,
         timer_slack_ns: Some(1),
+        poll_idle,
     };
     raw::RunFile {
         scenario: "seapath".into(),
@@ -36,8 +37,8 @@ pub fn default_run() -> raw::RunFile {
         ride_through_s: ahc_task::DEFAULT_RIDE_THROUGH_S,
         connect_timeout_s: 10.0,
         heartbeat_timeout_s: 0.5,
-        controller_rt: rt(1, 80, true),
-        peers_rt: rt(0, 70, false),
+        controller_rt: rt(1, 80, true, true),
+        peers_rt: rt(0, 70, false, false),
         phases_us: raw::Phases {
             feeder: 0,
             controller: 200,

@@ -575,6 +575,9 @@ pub struct ControllerRt {
     pub dma_latency: bool,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub timer_slack_ns: Option<u64>,
+    /// Not given: false (run files written before it existed).
+    #[serde(default)]
+    pub poll_idle: bool,
 }
 
 #[derive(Debug, Deserialize, Serialize)]

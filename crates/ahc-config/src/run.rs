@@ -123,7 +123,8 @@ impl RunConfig {
     }
 }
 
-/// `[controller_rt]`, `[peers_rt]`: a priority the kernel accepts, a CPU this machine has.
+/// `[controller_rt]`, `[peers_rt]`: a priority the kernel accepts, a CPU this machine has, and a
+/// CPU to keep awake (`poll_idle` spins on the pinned one).
 impl TryFrom<&raw::ControllerRt> for RtConfig {
     type Error = FieldError;
     fn try_from(rt: &raw::ControllerRt) -> Result<Self, FieldError> {
@@ -136,7 +137,7 @@ impl TryFrom<&raw::ControllerRt> for RtConfig {
             ));
         }
         if let Some(c) = rt.core {
-            let n = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let n = ahc_rt::cpus_online();
             if c >= n {
                 return Err(FieldError::new(
                     "core",
@@ -144,12 +145,19 @@ impl TryFrom<&raw::ControllerRt> for RtConfig {
                 ));
             }
         }
+        if rt.poll_idle && rt.core.is_none() {
+            return Err(FieldError::new(
+                "poll_idle",
+                "needs `core`: it keeps the loop's own CPU awake",
+            ));
+        }
         Ok(RtConfig {
             core: rt.core,
             fifo_priority: rt.fifo_priority,
             lock_memory: rt.lock_memory,
             dma_latency: rt.dma_latency,
             timer_slack_ns: rt.timer_slack_ns,
+            poll_idle: rt.poll_idle,
         })
     }
 }

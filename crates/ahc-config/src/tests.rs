@@ -393,3 +393,19 @@ fn refusals_keep_their_key_as_data() {
     let p = write("data-sea.toml", &sea.replace("hs_m = ", "hs_m = -"));
     assert_eq!(key_of(load_scenario(&p, 1e-3).unwrap_err()), "heave.hs_m");
 }
+
+/// `poll_idle` keeps the loop's own CPU awake: without `core` there is none to keep.
+#[test]
+fn poll_idle_needs_a_core() {
+    let rt = |core| raw::ControllerRt {
+        core,
+        fifo_priority: Some(80),
+        lock_memory: true,
+        dma_latency: true,
+        timer_slack_ns: None,
+        poll_idle: true,
+    };
+    let e = ahc_rt::RtConfig::try_from(&rt(None)).unwrap_err();
+    assert_eq!(e.key, "poll_idle", "{e:?}");
+    assert!(ahc_rt::RtConfig::try_from(&rt(Some(0))).unwrap().poll_idle);
+}

@@ -32,6 +32,18 @@ pub struct Launch {
     pub echo: fn(ProcessName, &str),
 }
 
+impl Launch {
+    /// Where the group runs but the controller's loop: every CPU but its core, in realtime mode
+    /// with the controller pinned. `None` (anywhere) in lockstep, where the controller is not
+    /// pinned and the four share the machine, or on a machine of one CPU.
+    pub fn off_core(&self) -> Option<ahc_rt::CpuSet> {
+        let core = self.run.controller_rt.core?;
+        (self.mode == Mode::Realtime)
+            .then(|| ahc_rt::CpuSet::all_but(core))
+            .flatten()
+    }
+}
+
 /// The supervisor's period: how often it looks at the children and the heartbeats.
 const LOOK_EVERY: Duration = Duration::from_millis(2);
 
@@ -56,8 +68,14 @@ pub struct Outcome {
 }
 
 impl Group {
-    /// Starts the four, the monitor first; on a failure the ones started are stopped.
+    /// Starts the four, the monitor first; on a failure the ones started are stopped. In
+    /// realtime mode the calling thread first moves where the group runs ([`Launch::off_core`]):
+    /// it spawns the readers of the processes' output and becomes their supervisor, which wakes
+    /// every [`LOOK_EVERY`].
     pub fn start(l: &Launch) -> Result<Self, LaunchError> {
+        if let Some(Err(e)) = l.off_core().map(|set| set.apply_to_current()) {
+            ahc_log::warn!("the launcher could not move off the controller's core: {e}");
+        }
         let (tx, rx) = mpsc::channel();
         let mut g = Self {
             procs: Vec::new(),
@@ -69,6 +87,7 @@ impl Group {
                 mode: l.mode,
                 out: l.out.clone(),
                 replace: l.replace.clone(),
+                off_core: l.off_core(),
                 tx,
             },
             rx,

@@ -41,6 +41,10 @@ pub struct Spawner {
     pub out: PathBuf,
     /// A binary of one's own in place of a process's (`bin_dir/<name>` otherwise).
     pub replace: Vec<(ProcessName, PathBuf)>,
+    /// Realtime mode with a pinned controller: every CPU but the controller's. Each process
+    /// starts on these; rt-controller then pins its loop to its own core, and nothing else of
+    /// the group (the monitor, a reader thread, a restarted peer) lands beside it.
+    pub off_core: Option<ahc_rt::CpuSet>,
     pub tx: mpsc::Sender<Line>,
 }
 
@@ -58,6 +62,11 @@ impl Spawner {
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
             .process_group(pgid);
+        if let Some(set) = self.off_core {
+            // SAFETY: between fork and exec the closure makes one system call
+            // (sched_setaffinity on a set built before the fork): async-signal-safe, no allocation.
+            unsafe { cmd.pre_exec(move || set.apply_to_current()) };
+        }
         cmd
     }
 

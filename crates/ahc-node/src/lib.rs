@@ -334,17 +334,20 @@ impl Episode {
 }
 
 /// Prints the first five episodes of `e` (polled every 5 ms; one shorter than that may go unseen
-/// here, the monitor's record counts them all) until `done` is set.
+/// here, the monitor's record counts them all) until `done` is set. The thread runs at
+/// SCHED_OTHER off `rt_core` (the controller's core).
 pub fn report_episodes(
     e: std::sync::Arc<Episode>,
     done: std::sync::Arc<std::sync::atomic::AtomicBool>,
     on: fn(u32) -> &'static str,
     off: &'static str,
+    rt_core: Option<usize>,
 ) -> std::thread::JoinHandle<()> {
     use std::sync::atomic::Ordering::{Acquire, Relaxed};
     std::thread::spawn(move || {
-        // A reporter prints; it must not inherit the loop's SCHED_FIFO (and a blocked stdout).
-        let _ = ahc_rt::demote_current_thread(None);
+        // A reporter prints and wakes every 5 ms: it must not inherit the loop's SCHED_FIFO (and
+        // a blocked stdout), nor share the controller's CPU.
+        let _ = ahc_rt::demote_current_thread(rt_core);
         let (mut last, mut episodes) = (false, 0u32);
         while !done.load(Relaxed) {
             let now = e.on.load(Acquire);

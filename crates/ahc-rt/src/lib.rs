@@ -12,15 +12,17 @@ impl RtFlags {
     pub const MLOCKALL: u32 = 4;
     pub const DMA_LATENCY: u32 = 8;
     pub const TIMER_SLACK: u32 = 16;
+    pub const POLL_IDLE: u32 = 32;
 
     /// Each setting by name (as a summary names it) and whether `flags` has it.
-    pub fn named(flags: u32) -> [(&'static str, bool); 5] {
+    pub fn named(flags: u32) -> [(&'static str, bool); 6] {
         [
             ("affinity", Self::AFFINITY),
             ("sched_fifo", Self::FIFO),
             ("mlockall", Self::MLOCKALL),
             ("dma_latency", Self::DMA_LATENCY),
             ("timer_slack", Self::TIMER_SLACK),
+            ("poll_idle", Self::POLL_IDLE),
         ]
         .map(|(name, bit)| (name, flags & bit != 0))
     }
@@ -42,6 +44,9 @@ pub struct RtConfig {
     pub dma_latency: bool,
     /// prctl(PR_SET_TIMERSLACK), ns.
     pub timer_slack_ns: Option<u64>,
+    /// Keep the pinned CPU out of its idle halt while the loop sleeps ([`PollIdle`]); needs
+    /// `core`.
+    pub poll_idle: bool,
 }
 
 /// What [`apply`] achieved. Keep it alive: dropping it releases the DMA-latency hold.
@@ -51,13 +56,16 @@ pub struct RtState {
     /// One line per setting that failed.
     pub failures: Vec<String>,
     _dma: Option<std::fs::File>,
+    _poll: Option<PollIdle>,
 }
 
 /// Applies `cfg` to the calling thread and process.
 pub fn apply(cfg: &RtConfig) -> RtState {
     let mut st = RtState::default();
     if let Some(core) = cfg.core {
-        let ok = core_affinity::get_core_ids().is_some_and(|ids| ids.iter().any(|c| c.id == core))
+        // Not `core_affinity::get_core_ids()`: that is this thread's mask, and a process the
+        // launcher started off the real-time core must still be able to pin to it.
+        let ok = core < cpus_online()
             && core_affinity::set_for_current(core_affinity::CoreId { id: core });
         if ok {
             st.flags |= RtFlags::AFFINITY;
@@ -104,6 +112,20 @@ pub fn apply(cfg: &RtConfig) -> RtState {
             Err(e) => st.failures.push(format!("/dev/cpu_dma_latency: {e}")),
         }
     }
+    if cfg.poll_idle {
+        match (cfg.core, st.flags & RtFlags::AFFINITY != 0) {
+            (Some(core), true) => match PollIdle::start(core) {
+                Ok(p) => {
+                    st.flags |= RtFlags::POLL_IDLE;
+                    st._poll = Some(p);
+                }
+                Err(e) => st.failures.push(format!("poll_idle on CPU {core}: {e}")),
+            },
+            _ => st
+                .failures
+                .push("poll_idle needs the thread pinned (`core`)".into()),
+        }
+    }
     if let Some(prio) = cfg.fifo_priority {
         // thread-priority 3: only this call gives SCHED_FIFO; the other setters map the value to a
         // nice level and keep SCHED_OTHER.
@@ -128,10 +150,80 @@ pub fn apply(cfg: &RtConfig) -> RtState {
     st
 }
 
+/// A thread that keeps one CPU busy whenever nothing else wants it, so that the CPU never halts
+/// while the real-time loop on it sleeps.
+///
+/// Why: on a virtual machine an idle CPU executes `HLT`, the hypervisor deschedules the vCPU, and
+/// the timer that ends the loop's sleep must first bring the vCPU back. On this project's 2-vCPU
+/// Firecracker VM that wake-up is most of the loop's lateness: a bare 1 kHz `clock_nanosleep`
+/// loop at FIFO 80 on CPU 1 woke p99.9 91-254 µs late alone and 12-24 µs late with this spinner
+/// on its CPU (five interleaved rounds of 8 s, 2026-12-18; BENCHMARKS.md). `/dev/cpu_dma_latency`
+/// does not help there: it limits the guest's C-states, not the host's scheduling of a halted vCPU.
+/// On bare metal it does what `idle=poll` does for one core: no exit latency from an idle state.
+///
+/// The cost: the CPU shows 100 % busy and draws the power of a busy core; on a core with an SMT
+/// sibling the spinner takes issue slots from the sibling. The spinner is `SCHED_IDLE`, so any
+/// other thread on the CPU, real-time or not, preempts it at once, and it spins on a plain load
+/// (no `PAUSE`, which a hypervisor may take as a spinning lock and deschedule the vCPU for).
+/// Dropping it stops and joins the thread.
+#[derive(Debug)]
+pub struct PollIdle {
+    stop: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl PollIdle {
+    /// Starts the spinner pinned to `core`, at `SCHED_IDLE`. Fails (and starts nothing) if either
+    /// setting is refused.
+    pub fn start(core: usize) -> Result<Self, String> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        let (tx, rx) = std::sync::mpsc::channel();
+        let thread = std::thread::Builder::new()
+            .name("ahc-poll-idle".into())
+            .spawn(move || {
+                let set = pin_and_idle(core);
+                let ok = set.is_ok();
+                let _ = tx.send(set);
+                while ok && !flag.load(Ordering::Relaxed) {}
+            })
+            .map_err(|e| format!("spawn: {e}"))?;
+        let set = rx.recv().unwrap_or_else(|_| Err("the thread died".into()));
+        let p = Self {
+            stop,
+            thread: Some(thread),
+        };
+        set.map(|()| p)
+    }
+}
+
+impl Drop for PollIdle {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// Pins the calling thread to `core` and makes it `SCHED_IDLE`.
+fn pin_and_idle(core: usize) -> Result<(), String> {
+    if !core_affinity::set_for_current(core_affinity::CoreId { id: core }) {
+        return Err("pinning refused".into());
+    }
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: plain syscall on the calling thread (pid 0).
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) } != 0 {
+        return Err(format!("SCHED_IDLE: {}", std::io::Error::last_os_error()));
+    }
+    Ok(())
+}
+
 /// Makes the calling thread an ordinary one, off the real-time core: SCHED_OTHER, and allowed on
-/// every CPU but `rt_core`. For the threads a real-time process spawns for requests and
-/// receivers, which would otherwise inherit its SCHED_FIFO priority and its pinning, so that a
-/// flood of requests or datagrams could delay the 1 kHz loop. Says what failed, if anything.
+/// every CPU but `rt_core` (`None`: its affinity is left as it is). For the threads a real-time
+/// process spawns for requests, receivers and reports, which would otherwise inherit its
+/// SCHED_FIFO priority and its pinning, so that a flood of requests or datagrams, or a reporter's
+/// wake-ups, could delay the 1 kHz loop. Says what failed, if anything.
 pub fn demote_current_thread(rt_core: Option<usize>) -> Result<(), String> {
     use thread_priority::*;
     set_thread_priority_and_policy(
@@ -142,26 +234,60 @@ pub fn demote_current_thread(rt_core: Option<usize>) -> Result<(), String> {
         ThreadSchedulePolicy::Normal(NormalThreadSchedulePolicy::Other),
     )
     .map_err(|e| format!("SCHED_OTHER: {e:?}"))?;
-    let ids = core_affinity::get_core_ids().unwrap_or_default();
-    let others: Vec<usize> = ids
-        .iter()
-        .map(|c| c.id)
-        .filter(|&c| Some(c) != rt_core)
-        .collect();
-    if others.is_empty() {
-        return Ok(());
+    match rt_core.and_then(CpuSet::all_but) {
+        Some(set) => set.apply_to_current().map_err(|e| format!("affinity: {e}")),
+        None => Ok(()),
     }
-    // SAFETY: a zeroed cpu_set_t is a valid empty set; CPU_SET and sched_setaffinity on it.
-    unsafe {
-        let mut set: libc::cpu_set_t = std::mem::zeroed();
-        for c in others {
-            libc::CPU_SET(c, &mut set);
+}
+
+/// The CPUs this machine has online (not the calling thread's affinity mask, which is what
+/// `std::thread::available_parallelism` counts: a process started off the real-time core
+/// still runs on a machine with that core).
+pub fn cpus_online() -> usize {
+    // SAFETY: plain libc call.
+    let n = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) };
+    usize::try_from(n).unwrap_or(1).max(1)
+}
+
+/// A set of CPUs for a thread's affinity, built before it is needed so that applying it is one
+/// system call (what may run between `fork` and `exec`).
+#[derive(Clone, Copy)]
+pub struct CpuSet(libc::cpu_set_t);
+
+impl CpuSet {
+    /// Every CPU of the machine ([`cpus_online`], numbered from 0) but `core`; `None` if that
+    /// leaves none. Not the calling thread's mask: a thread spawned by the pinned loop has only
+    /// the loop's CPU in it, and would find nowhere else to go.
+    pub fn all_but(core: usize) -> Option<Self> {
+        // SAFETY: a zeroed cpu_set_t is a valid empty set; CPU_SET writes within it.
+        let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+        let mut any = false;
+        for c in (0..cpus_online()).filter(|&c| c != core) {
+            // SAFETY: as above.
+            unsafe { libc::CPU_SET(c, &mut set) };
+            any = true;
         }
-        if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
-            return Err(format!("affinity: {}", std::io::Error::last_os_error()));
+        any.then_some(Self(set))
+    }
+
+    /// Whether `cpu` is in the set.
+    pub fn contains(&self, cpu: usize) -> bool {
+        // SAFETY: CPU_ISSET reads within the set (it checks the index against the set's size).
+        unsafe { libc::CPU_ISSET(cpu, &self.0) }
+    }
+
+    /// Restricts the calling thread (and what it spawns or forks from now on) to this set.
+    /// Async-signal-safe: one system call, no allocation.
+    pub fn apply_to_current(&self) -> std::io::Result<()> {
+        // SAFETY: plain syscall on the calling thread (pid 0) with a valid set.
+        if unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &self.0) }
+            == 0
+        {
+            Ok(())
+        } else {
+            Err(std::io::Error::last_os_error())
         }
     }
-    Ok(())
 }
 
 /// CLOCK_MONOTONIC, ns.
@@ -332,6 +458,87 @@ mod tests {
         let w2 = p.wait();
         assert_eq!(w2.k, w1.k + 1);
         assert!(w2.now_ns >= p.deadline_ns(w2.k));
+    }
+
+    /// The spinner's threads in this process, as (policy, allowed CPUs) from /proc.
+    fn poll_threads() -> Vec<(u32, String)> {
+        let mut found = Vec::new();
+        for task in std::fs::read_dir("/proc/self/task").into_iter().flatten() {
+            let dir = task.expect("task entry").path();
+            let comm = std::fs::read_to_string(dir.join("comm")).unwrap_or_default();
+            if comm.trim() != "ahc-poll-idle" {
+                continue;
+            }
+            let stat = std::fs::read_to_string(dir.join("stat")).unwrap_or_default();
+            // Fields after the parenthesised name; the policy is field 41 of stat(5).
+            let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
+            let policy = rest.split_whitespace().nth(38).and_then(|p| p.parse().ok());
+            let status = std::fs::read_to_string(dir.join("status")).unwrap_or_default();
+            let cpus = status
+                .lines()
+                .find_map(|l| l.strip_prefix("Cpus_allowed_list:"))
+                .map(|c| c.trim().to_string());
+            if let (Some(policy), Some(cpus)) = (policy, cpus) {
+                found.push((policy, cpus));
+            }
+        }
+        found
+    }
+
+    #[test]
+    fn poll_idle_spins_at_idle_priority_on_the_pinned_cpu_until_dropped() {
+        let st = std::thread::spawn(|| {
+            apply(&RtConfig {
+                core: Some(0),
+                poll_idle: true,
+                ..Default::default()
+            })
+        })
+        .join()
+        .expect("apply thread");
+        assert_ne!(st.flags & RtFlags::POLL_IDLE, 0, "{:?}", st.failures);
+        assert_eq!(poll_threads(), vec![(libc::SCHED_IDLE as u32, "0".into())]);
+        drop(st);
+        assert_eq!(
+            poll_threads(),
+            vec![],
+            "dropping the state joins the spinner"
+        );
+        let unpinned = apply(&RtConfig {
+            poll_idle: true,
+            ..Default::default()
+        });
+        assert_eq!(unpinned.flags & RtFlags::POLL_IDLE, 0);
+        assert!(
+            unpinned.failures[0].contains("core"),
+            "{:?}",
+            unpinned.failures
+        );
+    }
+
+    /// The launcher starts the group off the controller's core; rt-controller must still pin its
+    /// loop (and its spinner) there. `apply` used to check the core against the thread's mask.
+    #[test]
+    fn a_thread_started_off_the_core_can_still_pin_to_it() {
+        if cpus_online() < 2 {
+            return;
+        }
+        let off = CpuSet::all_but(1).expect("CPU 0 is left");
+        assert!(off.contains(0) && !off.contains(1));
+        let (flags, failures, pinned) = std::thread::spawn(move || {
+            off.apply_to_current().expect("affinity");
+            let st = apply(&RtConfig {
+                core: Some(1),
+                ..Default::default()
+            });
+            let pinned = core_affinity::get_core_ids()
+                .map(|ids| ids.iter().map(|c| c.id).collect::<Vec<_>>());
+            (st.flags, st.failures, pinned)
+        })
+        .join()
+        .expect("thread");
+        assert_ne!(flags & RtFlags::AFFINITY, 0, "{failures:?}");
+        assert_eq!(pinned, Some(vec![1]));
     }
 
     #[test]
