@@ -217,32 +217,52 @@ fn no_child_outlives_the_launcher() {
         }
     }
     assert_eq!(pids.len(), 4);
-    // Meanwhile: the controller's core holds its loop and its idle-priority spinner, and nothing
-    // else of the group (a second in, once the reporters are up).
+    // Meanwhile (a second in, once the reporters are up): rt-controller's threads other than its
+    // loop stay off the loop's core, and the loop's idle-priority spinner is on it. With a CPU to
+    // spare, the monitor and the launcher stay off both real-time cores (on two CPUs they may
+    // go anywhere: `Launch::off_core`).
     std::thread::sleep(Duration::from_secs(1));
     let threads: Vec<_> = pids
         .iter()
         .chain([launcher.id() as i32].iter())
         .flat_map(|&p| threads_of(p))
         .collect();
-    let on_core_1: Vec<_> = threads.iter().filter(|t| t.cpus.contains(&1)).collect();
+    let is = |t: &ThreadPlace, name: &str| t.pid == t.tid && t.name == name;
     let ctl = threads
         .iter()
-        .find(|t| t.pid == t.tid && t.name == "rt-controller")
-        .expect("rt-controller's main thread")
+        .find(|t| is(t, "rt-controller"))
+        .expect("rt-controller")
         .pid;
+    let stray: Vec<_> = threads
+        .iter()
+        .filter(|t| {
+            t.pid == ctl && t.tid != ctl && t.name != "ahc-poll-idle" && t.cpus.contains(&1)
+        })
+        .collect();
     assert!(
-        on_core_1
-            .iter()
-            .all(|t| t.pid == ctl && (t.tid == ctl || t.name == "ahc-poll-idle") && t.cpus == [1]),
-        "threads allowed on the controller's core: {on_core_1:?}"
+        stray.is_empty(),
+        "rt-controller's threads on its loop's core: {stray:?}"
     );
     assert!(
-        threads
-            .iter()
-            .any(|t| t.name == "ahc-poll-idle" && t.policy == SCHED_IDLE),
-        "no spinner at SCHED_IDLE: {threads:?}"
+        threads.iter().any(|t| t.pid == ctl
+            && t.name == "ahc-poll-idle"
+            && t.policy == SCHED_IDLE
+            && t.cpus == [1]),
+        "no spinner at SCHED_IDLE on CPU 1: {threads:?}"
     );
+    if ahc_rt::cpus_online() > 2 {
+        let mon = threads
+            .iter()
+            .find(|t| is(t, "monitor"))
+            .expect("monitor")
+            .pid;
+        let beside: Vec<_> = threads
+            .iter()
+            .filter(|t| [mon, launcher.id() as i32].contains(&t.pid))
+            .filter(|t| t.cpus.iter().any(|c| *c < 2))
+            .collect();
+        assert!(beside.is_empty(), "beside a real-time loop: {beside:?}");
+    }
     launcher.kill().unwrap(); // SIGKILL: the launcher gets no chance to clean up
     launcher.wait().unwrap();
     let t0 = Instant::now();

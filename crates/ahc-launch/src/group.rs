@@ -33,13 +33,21 @@ pub struct Launch {
 }
 
 impl Launch {
-    /// Where the group runs but the controller's loop: every CPU but its core, in realtime mode
-    /// with the controller pinned. `None` (anywhere) in lockstep, where the controller is not
-    /// pinned and the four share the machine, or on a machine of one CPU.
+    /// Where the group's work other than its real-time loops runs (the monitor, the launcher's
+    /// supervisor and readers): in realtime mode, every CPU that neither the controller's nor
+    /// the peers' loop is pinned to. `None` (anywhere) in lockstep, where nothing is pinned, and
+    /// when no CPU is left: on two CPUs the scheduler puts the monitor beside whichever loop is
+    /// idle. Crowding it beside the peers gained the controller nothing measurable, and in three
+    /// alternated pairs the controller bridged more ticks for a late heave (31-40 a minute
+    /// against 7-24; within the host's drift between runs, BENCHMARKS.md).
     pub fn off_core(&self) -> Option<ahc_rt::CpuSet> {
-        let core = self.run.controller_rt.core?;
-        (self.mode == Mode::Realtime)
-            .then(|| ahc_rt::CpuSet::all_but(core))
+        let rt = &self.run;
+        let pinned: Vec<usize> = [rt.controller_rt.core, rt.peers_rt.core]
+            .into_iter()
+            .flatten()
+            .collect();
+        (self.mode == Mode::Realtime && !pinned.is_empty())
+            .then(|| ahc_rt::CpuSet::all_but(&pinned))
             .flatten()
     }
 }
@@ -68,13 +76,13 @@ pub struct Outcome {
 }
 
 impl Group {
-    /// Starts the four, the monitor first; on a failure the ones started are stopped. In
-    /// realtime mode the calling thread first moves where the group runs ([`Launch::off_core`]):
-    /// it spawns the readers of the processes' output and becomes their supervisor, which wakes
-    /// every [`LOOK_EVERY`].
+    /// Starts the four, the monitor first; on a failure the ones started are stopped. The
+    /// calling thread first moves to [`Launch::off_core`] (if there is such a place): it spawns
+    /// the readers of the processes' output and becomes their supervisor, which wakes every
+    /// [`LOOK_EVERY`].
     pub fn start(l: &Launch) -> Result<Self, LaunchError> {
         if let Some(Err(e)) = l.off_core().map(|set| set.apply_to_current()) {
-            ahc_log::warn!("the launcher could not move off the controller's core: {e}");
+            ahc_log::warn!("the launcher could not move off the real-time cores: {e}");
         }
         let (tx, rx) = mpsc::channel();
         let mut g = Self {

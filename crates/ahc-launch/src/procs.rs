@@ -41,9 +41,9 @@ pub struct Spawner {
     pub out: PathBuf,
     /// A binary of one's own in place of a process's (`bin_dir/<name>` otherwise).
     pub replace: Vec<(ProcessName, PathBuf)>,
-    /// Realtime mode with a pinned controller: every CPU but the controller's. Each process
-    /// starts on these; rt-controller then pins its loop to its own core, and nothing else of
-    /// the group (the monitor, a reader thread, a restarted peer) lands beside it.
+    /// [`crate::Launch::off_core`]: each process starts on these CPUs, and the loops then pin
+    /// themselves to their own cores, so that nothing else of the group (the monitor, a restarted
+    /// process's other threads) lands beside them.
     pub off_core: Option<ahc_rt::CpuSet>,
     pub tx: mpsc::Sender<Line>,
 }

@@ -234,7 +234,7 @@ pub fn demote_current_thread(rt_core: Option<usize>) -> Result<(), String> {
         ThreadSchedulePolicy::Normal(NormalThreadSchedulePolicy::Other),
     )
     .map_err(|e| format!("SCHED_OTHER: {e:?}"))?;
-    match rt_core.and_then(CpuSet::all_but) {
+    match rt_core.and_then(|c| CpuSet::all_but(&[c])) {
         Some(set) => set.apply_to_current().map_err(|e| format!("affinity: {e}")),
         None => Ok(()),
     }
@@ -255,14 +255,14 @@ pub fn cpus_online() -> usize {
 pub struct CpuSet(libc::cpu_set_t);
 
 impl CpuSet {
-    /// Every CPU of the machine ([`cpus_online`], numbered from 0) but `core`; `None` if that
+    /// Every CPU of the machine ([`cpus_online`], numbered from 0) but `cores`; `None` if that
     /// leaves none. Not the calling thread's mask: a thread spawned by the pinned loop has only
     /// the loop's CPU in it, and would find nowhere else to go.
-    pub fn all_but(core: usize) -> Option<Self> {
+    pub fn all_but(cores: &[usize]) -> Option<Self> {
         // SAFETY: a zeroed cpu_set_t is a valid empty set; CPU_SET writes within it.
         let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
         let mut any = false;
-        for c in (0..cpus_online()).filter(|&c| c != core) {
+        for c in (0..cpus_online()).filter(|c| !cores.contains(c)) {
             // SAFETY: as above.
             unsafe { libc::CPU_SET(c, &mut set) };
             any = true;
@@ -523,8 +523,10 @@ mod tests {
         if cpus_online() < 2 {
             return;
         }
-        let off = CpuSet::all_but(1).expect("CPU 0 is left");
+        let off = CpuSet::all_but(&[1]).expect("CPU 0 is left");
         assert!(off.contains(0) && !off.contains(1));
+        let n = cpus_online();
+        assert_eq!(CpuSet::all_but(&[0, 1]).is_some(), n > 2);
         let (flags, failures, pinned) = std::thread::spawn(move || {
             off.apply_to_current().expect("affinity");
             let st = apply(&RtConfig {
