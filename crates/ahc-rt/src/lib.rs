@@ -59,95 +59,122 @@ pub struct RtState {
     _poll: Option<PollIdle>,
 }
 
-/// Applies `cfg` to the calling thread and process.
+/// Applies `cfg` to the calling thread and process, in this order: pinning, memory lock, timer
+/// slack, DMA-latency hold, the idle spinner (it needs the pinning), SCHED_FIFO (last, so that
+/// the spinner does not inherit it).
 pub fn apply(cfg: &RtConfig) -> RtState {
     let mut st = RtState::default();
     if let Some(core) = cfg.core {
-        // Not `core_affinity::get_core_ids()`: that is this thread's mask, and a process the
-        // launcher started off the real-time core must still be able to pin to it.
-        let ok = core < cpus_online()
-            && core_affinity::set_for_current(core_affinity::CoreId { id: core });
-        if ok {
-            st.flags |= RtFlags::AFFINITY;
-        } else {
-            st.failures.push(format!(
-                "pinning to CPU {core} failed (not in this process's CPU set?)"
-            ));
-        }
+        st.note(RtFlags::AFFINITY, pin(core));
     }
     if cfg.lock_memory {
-        // SAFETY: plain syscall.
-        if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
-            st.flags |= RtFlags::MLOCKALL;
-        } else {
-            st.failures.push(format!(
-                "mlockall failed: {} (needs CAP_IPC_LOCK or a memlock limit)",
-                std::io::Error::last_os_error()
-            ));
-        }
+        st.note(RtFlags::MLOCKALL, lock_memory());
     }
     if let Some(ns) = cfg.timer_slack_ns {
-        // SAFETY: plain syscall.
-        if unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, ns as libc::c_ulong, 0, 0, 0) } == 0 {
-            st.flags |= RtFlags::TIMER_SLACK;
-        } else {
-            st.failures.push(format!(
-                "timer slack {ns} ns: {}",
-                std::io::Error::last_os_error()
-            ));
-        }
+        st.note(RtFlags::TIMER_SLACK, timer_slack(ns));
     }
     if cfg.dma_latency {
-        match std::fs::OpenOptions::new()
-            .write(true)
-            .open("/dev/cpu_dma_latency")
-        {
-            Ok(mut f) => match f.write_all(&0i32.to_ne_bytes()) {
-                Ok(()) => {
-                    st.flags |= RtFlags::DMA_LATENCY;
-                    st._dma = Some(f);
-                }
-                Err(e) => st.failures.push(format!("/dev/cpu_dma_latency: {e}")),
-            },
-            Err(e) => st.failures.push(format!("/dev/cpu_dma_latency: {e}")),
+        match hold_dma_latency() {
+            Ok(f) => {
+                st.flags |= RtFlags::DMA_LATENCY;
+                st._dma = Some(f);
+            }
+            Err(e) => st.failures.push(e),
         }
     }
     if cfg.poll_idle {
-        match (cfg.core, st.flags & RtFlags::AFFINITY != 0) {
-            (Some(core), true) => match PollIdle::start(core) {
+        let pinned = cfg.core.filter(|_| st.flags & RtFlags::AFFINITY != 0);
+        match pinned.ok_or("poll_idle needs the thread pinned (`core`)".to_string()) {
+            Ok(core) => match PollIdle::start(core) {
                 Ok(p) => {
                     st.flags |= RtFlags::POLL_IDLE;
                     st._poll = Some(p);
                 }
                 Err(e) => st.failures.push(format!("poll_idle on CPU {core}: {e}")),
             },
-            _ => st
-                .failures
-                .push("poll_idle needs the thread pinned (`core`)".into()),
+            Err(e) => st.failures.push(e),
         }
     }
     if let Some(prio) = cfg.fifo_priority {
-        // thread-priority 3: only this call gives SCHED_FIFO; the other setters map the value to a
-        // nice level and keep SCHED_OTHER.
-        use thread_priority::*;
-        let r = ThreadPriorityValue::try_from(prio)
-            .map_err(|e| format!("{e:?}"))
-            .and_then(|v| {
-                set_thread_priority_and_policy(
-                    thread_native_id(),
-                    ThreadPriority::Crossplatform(v),
-                    ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
-                )
-                .map_err(|e| format!("{e:?}"))
-            });
-        match r {
-            Ok(()) => st.flags |= RtFlags::FIFO,
-            Err(e) => st.failures.push(format!(
-                "SCHED_FIFO priority {prio} refused: {e} (needs root or CAP_SYS_NICE)"
-            )),
-        }
+        st.note(RtFlags::FIFO, fifo(prio));
     }
     st
+}
+
+impl RtState {
+    /// Records one setting's outcome: its flag, or its failure in words.
+    fn note(&mut self, flag: u32, r: Result<(), String>) {
+        match r {
+            Ok(()) => self.flags |= flag,
+            Err(e) => self.failures.push(e),
+        }
+    }
+}
+
+fn pin(core: usize) -> Result<(), String> {
+    // Not `core_affinity::get_core_ids()`: that is this thread's mask, and a process the
+    // launcher started off the real-time core must still be able to pin to it.
+    if core < cpus_online() && core_affinity::set_for_current(core_affinity::CoreId { id: core }) {
+        Ok(())
+    } else {
+        Err(format!(
+            "pinning to CPU {core} failed (not in this process's CPU set?)"
+        ))
+    }
+}
+
+fn lock_memory() -> Result<(), String> {
+    // SAFETY: plain syscall.
+    if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
+        Ok(())
+    } else {
+        Err(format!(
+            "mlockall failed: {} (needs CAP_IPC_LOCK or a memlock limit)",
+            std::io::Error::last_os_error()
+        ))
+    }
+}
+
+fn timer_slack(ns: u64) -> Result<(), String> {
+    // SAFETY: plain syscall.
+    if unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, ns as libc::c_ulong, 0, 0, 0) } == 0 {
+        Ok(())
+    } else {
+        Err(format!(
+            "timer slack {ns} ns: {}",
+            std::io::Error::last_os_error()
+        ))
+    }
+}
+
+/// The hold lasts as long as the file stays open.
+fn hold_dma_latency() -> Result<std::fs::File, String> {
+    let mut f = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/cpu_dma_latency")
+        .map_err(|e| format!("/dev/cpu_dma_latency: {e}"))?;
+    f.write_all(&0i32.to_ne_bytes())
+        .map_err(|e| format!("/dev/cpu_dma_latency: {e}"))?;
+    Ok(f)
+}
+
+fn fifo(prio: u8) -> Result<(), String> {
+    // thread-priority 3: only this call gives SCHED_FIFO; the other setters map the value to a
+    // nice level and keep SCHED_OTHER.
+    use thread_priority::*;
+    ThreadPriorityValue::try_from(prio)
+        .map_err(|e| format!("{e:?}"))
+        .and_then(|v| {
+            set_thread_priority_and_policy(
+                thread_native_id(),
+                ThreadPriority::Crossplatform(v),
+                ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
+            )
+            .map_err(|e| format!("{e:?}"))
+        })
+        .map_err(|e| {
+            format!("SCHED_FIFO priority {prio} refused: {e} (needs root or CAP_SYS_NICE)")
+        })
 }
 
 /// A thread that keeps one CPU busy whenever nothing else wants it, so that the CPU never halts
