@@ -188,6 +188,9 @@ fn sigkill_of_a_process_brings_the_safe_state_and_stops_the_group() {
     run_ok(&run, &dir.join("out"));
 }
 
+/// A launcher killed by SIGKILL takes its four with it. Before it is killed, the running group
+/// also shows where its threads are allowed to run ([`assert_placement`]), which needs a realtime
+/// group as this test does.
 #[test]
 fn no_child_outlives_the_launcher() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
@@ -217,22 +220,42 @@ fn no_child_outlives_the_launcher() {
         }
     }
     assert_eq!(pids.len(), 4);
-    // Meanwhile (a second in, once the reporters are up): rt-controller's threads other than its
-    // loop stay off the loop's core, and the loop's idle-priority spinner is on it. With a CPU to
-    // spare, the monitor and the launcher stay off both real-time cores (on two CPUs they may
-    // go anywhere: `Launch::off_core`).
+    // Meanwhile, a second in (once the reporters are up): where the group's threads may run.
     std::thread::sleep(Duration::from_secs(1));
+    assert_placement(&pids, launcher.id() as i32);
+    launcher.kill().unwrap(); // SIGKILL: the launcher gets no chance to clean up
+    launcher.wait().unwrap();
+    let t0 = Instant::now();
+    // SAFETY: kill(pid, 0) only checks whether the process exists.
+    while pids
+        .iter()
+        .any(|&p| unsafe { libc_kill(p, 0) } == 0 && !is_zombie(p))
+    {
+        assert!(
+            t0.elapsed() < Duration::from_secs(5),
+            "children still alive 5 s after the launcher died: {pids:?}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// rt-controller's threads other than its loop stay off the loop's core (CPU 1), and the loop's
+/// idle-priority spinner is on it. With a CPU to spare, the monitor and the launcher stay off both
+/// real-time cores (on two CPUs they may go anywhere: `Launch::off_core`).
+fn assert_placement(pids: &[i32], launcher: i32) {
     let threads: Vec<_> = pids
         .iter()
-        .chain([launcher.id() as i32].iter())
+        .chain([launcher].iter())
         .flat_map(|&p| threads_of(p))
         .collect();
-    let is = |t: &ThreadPlace, name: &str| t.pid == t.tid && t.name == name;
-    let ctl = threads
-        .iter()
-        .find(|t| is(t, "rt-controller"))
-        .expect("rt-controller")
-        .pid;
+    let pid_of = |name: &str| {
+        threads
+            .iter()
+            .find(|t| t.pid == t.tid && t.name == name)
+            .unwrap_or_else(|| panic!("no {name}"))
+            .pid
+    };
+    let ctl = pid_of("rt-controller");
     let stray: Vec<_> = threads
         .iter()
         .filter(|t| {
@@ -251,31 +274,12 @@ fn no_child_outlives_the_launcher() {
         "no spinner at SCHED_IDLE on CPU 1: {threads:?}"
     );
     if ahc_rt::cpus_online() > 2 {
-        let mon = threads
-            .iter()
-            .find(|t| is(t, "monitor"))
-            .expect("monitor")
-            .pid;
+        let others = [pid_of("monitor"), launcher];
         let beside: Vec<_> = threads
             .iter()
-            .filter(|t| [mon, launcher.id() as i32].contains(&t.pid))
-            .filter(|t| t.cpus.iter().any(|c| *c < 2))
+            .filter(|t| others.contains(&t.pid) && t.cpus.iter().any(|c| *c < 2))
             .collect();
         assert!(beside.is_empty(), "beside a real-time loop: {beside:?}");
-    }
-    launcher.kill().unwrap(); // SIGKILL: the launcher gets no chance to clean up
-    launcher.wait().unwrap();
-    let t0 = Instant::now();
-    // SAFETY: kill(pid, 0) only checks whether the process exists.
-    while pids
-        .iter()
-        .any(|&p| unsafe { libc_kill(p, 0) } == 0 && !is_zombie(p))
-    {
-        assert!(
-            t0.elapsed() < Duration::from_secs(5),
-            "children still alive 5 s after the launcher died: {pids:?}"
-        );
-        std::thread::sleep(Duration::from_millis(20));
     }
 }
 
