@@ -81,7 +81,8 @@ impl Group {
     /// the readers of the processes' output and becomes their supervisor, which wakes every
     /// [`LOOK_EVERY`].
     pub fn start(l: &Launch) -> Result<Self, LaunchError> {
-        if let Some(Err(e)) = l.off_core().map(|set| set.apply_to_current()) {
+        let off_core = l.off_core();
+        if let Some(Err(e)) = off_core.map(|set| set.apply_to_current()) {
             ahc_log::warn!("the launcher could not move off the real-time cores: {e}");
         }
         let (tx, rx) = mpsc::channel();
@@ -95,7 +96,7 @@ impl Group {
                 mode: l.mode,
                 out: l.out.clone(),
                 replace: l.replace.clone(),
-                off_core: l.off_core(),
+                off_core,
                 tx,
             },
             rx,

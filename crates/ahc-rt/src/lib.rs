@@ -49,7 +49,8 @@ pub struct RtConfig {
     pub poll_idle: bool,
 }
 
-/// What [`apply`] achieved. Keep it alive: dropping it releases the DMA-latency hold.
+/// What [`apply`] achieved. Keep it alive: dropping it releases the DMA-latency hold and stops
+/// the idle spinner.
 #[derive(Debug, Default)]
 pub struct RtState {
     pub flags: u32,
@@ -83,16 +84,17 @@ pub fn apply(cfg: &RtConfig) -> RtState {
         }
     }
     if cfg.poll_idle {
-        let pinned = cfg.core.filter(|_| st.flags & RtFlags::AFFINITY != 0);
-        match pinned.ok_or("poll_idle needs the thread pinned (`core`)".to_string()) {
-            Ok(core) => match PollIdle::start(core) {
+        match cfg.core.filter(|_| st.flags & RtFlags::AFFINITY != 0) {
+            Some(core) => match PollIdle::start(core) {
                 Ok(p) => {
                     st.flags |= RtFlags::POLL_IDLE;
                     st._poll = Some(p);
                 }
                 Err(e) => st.failures.push(format!("poll_idle on CPU {core}: {e}")),
             },
-            Err(e) => st.failures.push(e),
+            None => st
+                .failures
+                .push("poll_idle needs the thread pinned (`core`)".into()),
         }
     }
     if let Some(prio) = cfg.fifo_priority {
