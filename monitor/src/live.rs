@@ -25,7 +25,7 @@ pub struct LivePorts {
 struct Seen {
     changes: u64,
     safe_state: u32,
-    safe_episodes: [u32; 5],
+    safe_episodes: [u32; ahc_task::SafeCause::COUNT],
     brake: u32,
 }
 

@@ -21,7 +21,6 @@ use ahc_config::Mode;
 use ahc_ipc::{Group, Pub, connected, describe, send};
 use ahc_msg::{HeaveSample, PlantSample, Progress, Telemetry, TruthSample, ValveCommand};
 use ahc_node::{Context, ProcessArgs, TICK_S};
-use ahc_report::write_atomic;
 use ahc_rt::now_ns;
 use anyhow::{Context as _, Result};
 use clap::Parser;
@@ -49,6 +48,10 @@ fn main() -> Result<()> {
     let args = Args::parse();
     let ctx = Context::new("monitor", &args.p)?;
     std::fs::create_dir_all(&ctx.out).with_context(|| format!("creating {}", ctx.out.display()))?;
+    // Room for how the run ended, kept from the start: a disk that fills up meanwhile still
+    // gets its summary (`complete: false`, the record error), in place of the placeholder.
+    ahc_report::reserve(&ctx.out.join("summary.json"), ahc_report::SUMMARY_RESERVE)?;
+    ahc_report::reserve(&ctx.out.join("status.json"), ahc_report::STATUS_RESERVE)?;
     let creating = ctx.watchdog("creating the iceoryx2 node and services");
     let group = Group::join(&ctx.prefix, "monitor")?;
     let services = Services::open(&group, ctx.run.truth.is_some())?;
@@ -74,7 +77,7 @@ fn main() -> Result<()> {
     let complete = end.k >= ctx.ticks;
     let g = group_json(&ctx, &streams, &end, t0_ns);
     rec.finish(&ctx, &streams, end.k, wall, epoch0, g)?;
-    write_atomic(
+    ahc_report::write_reserved(
         &ctx.out.join("status.json"),
         serde_json::json!({ "complete": complete, "state": "finished" })
             .to_string()
@@ -83,6 +86,9 @@ fn main() -> Result<()> {
     if !complete {
         ahc_log::warn!("run incomplete: {} of {} ticks recorded", end.k, ctx.ticks);
     }
+    // Stopped by a signal before the end: the record is written, and the launcher must know the
+    // group is no longer recorded (an error status stops the group by its policy).
+    ctx.finished()?;
     Ok(())
 }
 
@@ -349,6 +355,6 @@ fn write_status(
         "plant_brake_episodes": streams.brake.list,
         "last_seq": streams.last_seq_json(),
     });
-    write_atomic(&ctx.out.join("status.json"), status.to_string().as_bytes())?;
+    ahc_report::write_reserved(&ctx.out.join("status.json"), status.to_string().as_bytes())?;
     Ok(())
 }

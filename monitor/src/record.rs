@@ -109,12 +109,17 @@ impl Timing {
                 Duration::from_millis(k - k % 1000),
                 Duration::from_millis(k % 1000 + 1),
             );
-            write_atomic(&ctx.out.join(format!("{}.hlog", m.name)), &m.hlog(epoch0))?;
-            write_atomic(
-                &ctx.out.join(format!("{}.hgrm", m.name)),
-                m.hgrm().as_bytes(),
-            )?;
-            write_atomic(&ctx.out.join(format!("{}.hdr", m.name)), &m.hdr())?;
+            // The histograms' files are extras: a full disk loses them, not the summary.
+            let files = [
+                (format!("{}.hlog", m.name), m.hlog(epoch0)),
+                (format!("{}.hgrm", m.name), m.hgrm().into_bytes()),
+                (format!("{}.hdr", m.name), m.hdr()),
+            ];
+            for (name, bytes) in files {
+                if let Err(e) = write_atomic(&ctx.out.join(&name), &bytes) {
+                    ahc_log::warn!("{name} not written: {e}");
+                }
+            }
             timing.insert(m.name.into(), m.json());
         }
         timing.insert("overruns".into(), tel.overruns.into());
@@ -192,6 +197,8 @@ impl GroupRecord {
             step_at_s: run.scenario.step_at_s,
             i_max_a: run.plant.params().i_max_a,
             ticks: ctx.ticks,
+            n_max_rad_s: run.plant.params().omega_max_rad_s(),
+            tension_min_n: run.plant.params().tension_min_n,
         };
         let names: Vec<String> = run.bank.iter().map(|c| c.name.clone()).collect();
         Ok(Self {
@@ -413,7 +420,12 @@ impl GroupRecord {
             recovered_j: p.energy_pump_j,
             dissipated_j: p.energy_diss_j,
         });
-        let summary = self.scores.finish(energy, k);
+        let mut summary = self.scores.finish(energy, k);
+        let tel = self.last_tel.unwrap_or_default();
+        summary.safe_episodes = ahc_task::SafeCause::ALL
+            .iter()
+            .map(|c| (c.name(), tel.safe_episodes[*c as usize]))
+            .collect();
         let mut json = SummaryJson::new(
             &run.scenario.name,
             &run.controller.name,
@@ -426,7 +438,6 @@ impl GroupRecord {
             json = json.without_truth();
         }
         json.heave_estimate = estimate_json(run, &summary);
-        let tel = self.last_tel.unwrap_or_default();
         if let Some(tm) = &mut self.timing {
             json.timing = Some(tm.finish(k, &tel, epoch0, ctx)?);
         }
@@ -436,13 +447,25 @@ impl GroupRecord {
             group.insert("trace_rows_lost".into(), rows_lost.into());
         }
         inputs_json(&mut group, &tel, end_plant.as_ref());
+        // The episode count is the task's own, the sum of its causes (issue 25: counted from the
+        // recorded rows it could differ, 1 against causes all 0 after a peer's SIGTERM, 8 against
+        // 10 in a flood: episodes begin and end in rows that were never recorded). What the
+        // record shows stays beside it.
+        let by_task: u32 = tel.safe_episodes.iter().sum();
+        let in_record = group.insert("controller_safe_state_episode_count".into(), by_task.into());
+        if let Some(n) = in_record {
+            group.insert("controller_safe_state_episodes_in_record".into(), n);
+        }
         group.insert(
             "ride_through".into(),
             ride_through_json(&tel, end_plant.as_ref(), streams),
         );
         json.group = Some(serde_json::Value::Object(group));
         json.write(&ctx.out)?;
-        write_plot(ctx, &json, streams, &self.plot, &self.events)?;
+        // The plot is an extra: a full disk loses it, not the summary just written.
+        if let Err(e) = write_plot(ctx, &json, streams, &self.plot, &self.events) {
+            ahc_log::warn!("plot.svg not written: {e:#}");
+        }
         Ok(json)
     }
 }

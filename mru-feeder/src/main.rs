@@ -250,8 +250,9 @@ fn main() -> Result<()> {
         while !launcher_stop.load(Relaxed) && !ctx.stop.is_set() {
             std::thread::sleep(std::time::Duration::from_millis(10));
         }
+        ctx.finished()?;
     } else {
-        ctx.linger();
+        ctx.linger()?;
     }
     Ok(())
 }

@@ -219,6 +219,79 @@ impl Receiver {
     }
 }
 
+/// How long the unit's stream may be silent before another sender may take its place, s: the
+/// estimator has declared the heave invalid by then (`timeout_s`, 0.5 s by default), and a unit
+/// that restarts may come back from another port.
+const UNIT_SILENT_S: f64 = 2.0;
+
+/// What [`OneSender::admit`] made of a datagram.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Admit {
+    /// From the unit.
+    Unit,
+    /// The first datagram: its sender is the unit from now on.
+    Locked(std::net::SocketAddr),
+    /// The unit was silent for long enough: this sender takes its place.
+    Relocked { was: std::net::SocketAddr },
+    /// From another sender: refused (`first_time`: the first from it, to be said once).
+    Foreign { first_time: bool },
+}
+
+/// One unit, one stream (issue 25: a second stream 1 ms ahead of the genuine one won the burst
+/// check, and the heave froze while the signal stayed "good"). The first sender is the unit;
+/// another is refused and counted by address, unless the unit has been silent for `silent_s`.
+struct OneSender {
+    unit: Option<(std::net::SocketAddr, f64)>,
+    silent_s: f64,
+    /// Senders refused, with their datagram counts (the first [`Self::KEPT`] of them).
+    foreign: Vec<(std::net::SocketAddr, u64)>,
+}
+
+impl OneSender {
+    const KEPT: usize = 16;
+
+    fn new(silent_s: f64) -> Self {
+        Self {
+            unit: None,
+            silent_s,
+            foreign: Vec::with_capacity(Self::KEPT),
+        }
+    }
+
+    fn addr(&self) -> Option<std::net::SocketAddr> {
+        self.unit.map(|(a, _)| a)
+    }
+
+    /// A datagram from `from` at `t_s` (s since t_0).
+    fn admit(&mut self, from: std::net::SocketAddr, t_s: f64) -> Admit {
+        match self.unit {
+            None => {
+                self.unit = Some((from, t_s));
+                Admit::Locked(from)
+            }
+            Some((a, _)) if a == from => {
+                self.unit = Some((a, t_s));
+                Admit::Unit
+            }
+            Some((a, last)) if t_s - last >= self.silent_s => {
+                self.unit = Some((from, t_s));
+                Admit::Relocked { was: a }
+            }
+            Some(_) => {
+                let seen = self.foreign.iter().position(|(f, _)| *f == from);
+                match seen {
+                    Some(i) => self.foreign[i].1 += 1,
+                    None if self.foreign.len() < Self::KEPT => self.foreign.push((from, 1)),
+                    None => {}
+                }
+                Admit::Foreign {
+                    first_time: seen.is_none(),
+                }
+            }
+        }
+    }
+}
+
 fn receive_udp(
     sock: std::net::UdpSocket,
     t0_ns: u64,
@@ -231,9 +304,10 @@ fn receive_udp(
     let mut last_rx: Option<f64> = None;
     // Estimated telegram interval, s, for spacing the telegrams of one datagram.
     let mut interval = 0.05;
+    let mut unit = OneSender::new(UNIT_SILENT_S);
     while !stop.is_set() && !quit.load(Relaxed) {
-        let n = match sock.recv(&mut buf) {
-            Ok(n) => n,
+        let (n, from) = match sock.recv_from(&mut buf) {
+            Ok(r) => r,
             Err(e)
                 if matches!(
                     e.kind(),
@@ -250,6 +324,23 @@ fn receive_udp(
             }
         };
         let t_rx = since_t0(t0_ns);
+        match unit.admit(from, t_rx) {
+            Admit::Unit => {}
+            Admit::Locked(first) => ahc_log::info!("MRU stream from {first}: the unit"),
+            Admit::Relocked { was } => {
+                ahc_log::warn!("MRU stream now from {from}: {was} was silent for {UNIT_SILENT_S} s")
+            }
+            Admit::Foreign { first_time } => {
+                rx.intake.counters.count(Reject::ForeignSender);
+                if first_time {
+                    ahc_log::warn!(
+                        "datagrams from {from} refused: the unit streams from {} (one unit, one stream)",
+                        unit.addr().map_or("?".into(), |a| a.to_string())
+                    );
+                }
+                continue;
+            }
+        }
         let lines: Vec<&[u8]> = telegrams(&buf[..n]).collect();
         let count = lines.len().max(1);
         if let Some(prev) = last_rx {
@@ -260,6 +351,9 @@ fn receive_udp(
         for (j, line) in lines.iter().enumerate() {
             rx.take(t_rx - (count - 1 - j) as f64 * interval, line, &mut tx);
         }
+    }
+    for (from, n) in &unit.foreign {
+        ahc_log::warn!("{n} datagram(s) from {from} refused: not the unit's stream");
     }
     rx.finish();
 }
@@ -384,6 +478,23 @@ pub fn totals(c: &Counters) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn one_unit_one_stream() {
+        let unit: std::net::SocketAddr = "10.0.0.5:4000".parse().unwrap();
+        let other: std::net::SocketAddr = "10.0.0.9:4000".parse().unwrap();
+        let again: std::net::SocketAddr = "10.0.0.5:4001".parse().unwrap();
+        let mut s = OneSender::new(2.0);
+        assert_eq!(s.admit(unit, 0.0), Admit::Locked(unit));
+        assert_eq!(s.admit(other, 0.001), Admit::Foreign { first_time: true });
+        assert_eq!(s.admit(unit, 0.05), Admit::Unit);
+        assert_eq!(s.admit(other, 0.051), Admit::Foreign { first_time: false });
+        // The unit silent for less than 2 s: still refused; for 2 s: the new stream is the unit.
+        assert_eq!(s.admit(again, 2.0), Admit::Foreign { first_time: true });
+        assert_eq!(s.admit(again, 2.1), Admit::Relocked { was: unit });
+        assert_eq!(s.admit(unit, 2.2), Admit::Foreign { first_time: true });
+        assert_eq!(s.foreign, vec![(other, 2), (again, 1), (unit, 1)]);
+    }
 
     fn cfg(format: ahc_mru::signal::Format) -> MruConfig {
         MruConfig {

@@ -6,9 +6,11 @@
 //! Safety: while the command is missing or stale for the group's ride-through (`ride_through_s`,
 //! at least `stale_ticks` ticks; meanwhile the drive plays the last command's set-point buffer,
 //! then holds its last entry; a non-finite one counts as missing) or requests the brake, the
-//! brake is asked for and the valve goes to neutral; fresh commands release it (the valve ramps
-//! to neutral at the envelope's slew, never steps). Before the first command the current that
-//! holds the load is applied.
+//! brake is asked for and the drive's halt loop stops the drum on this process's own sensors
+//! (`ahc_task::winch`: the unit first, the brake then holds; the valve slewed, never stepped);
+//! fresh commands release it. Every current applied is held to the winch's envelope on the same
+//! sensors (speed governor, tension band). Before the first command the current that holds the
+//! load is applied.
 
 use ahc_config::Mode;
 use ahc_ipc::{Group, Pub, Sub, connected, describe, latest, next, send};
@@ -16,7 +18,7 @@ use ahc_msg::{BrakeCause, HeaveSample, PlantSample, TruthSample, ValveCommand};
 use ahc_node::{Context, LOCKSTEP_TIMEOUT_NS, ProcessArgs, TICK_NS, TICK_S, WaitEnd, wait_seq};
 use ahc_plant::{Plant, PlantInput, PlantState, Stepper};
 use ahc_rt::{Periodic, StopFlag, now_ns};
-use ahc_task::{Applied, Drive, ramp_to_neutral};
+use ahc_task::{Applied, Drive};
 use anyhow::Result;
 use clap::Parser;
 use std::sync::Arc;
@@ -109,6 +111,19 @@ struct Winch<'a> {
 }
 
 impl Winch<'_> {
+    /// The winch's sensors now (the drive's own, for the winch envelope and the halt loop).
+    #[inline]
+    fn sensed(&self) -> ahc_task::PlantIn {
+        let y = self.plant.outputs(&self.x);
+        ahc_task::PlantIn {
+            payout_m: y.payout_m,
+            winch_speed_rad_s: y.winch_speed_rad_s,
+            piston_m: y.piston_m,
+            tension_n: y.tension_n,
+            ..Default::default()
+        }
+    }
+
     /// Integrates tick k with `input` and publishes plant(k+1) (`brake`: why `input` brakes).
     #[inline]
     fn step(&mut self, k: u64, input: &PlantInput, s2a_ns: u64, brake: Option<BrakeCause>) {
@@ -186,7 +201,7 @@ fn main() -> Result<()> {
         Mode::Lockstep => run_lockstep(&mut w),
     }
     drop(rt);
-    ctx.linger();
+    ctx.linger()?;
     Ok(())
 }
 
@@ -258,7 +273,7 @@ impl Received {
 
 /// Realtime, at the plant's phase of every 1 ms tick. While the command is missing or stale for
 /// the ride-through (refused ones count as missing) or asks for the brake, the brake is applied
-/// with the valve ramped to neutral; a shorter gap is bridged on the last command's set-point
+/// and the halt loop stops the drum; a shorter gap is bridged on the last command's set-point
 /// buffer; before the first command the current that holds the load.
 fn run_realtime(w: &mut Winch, t0: u64) {
     let ctx = w.ctx;
@@ -273,9 +288,9 @@ fn run_realtime(w: &mut Winch, t0: u64) {
         reporter_done.clone(),
         |cause| {
             if cause == BrakeCause::NoCommand as u32 {
-                "command missing or stale: brake applied, valve neutral"
+                "command missing or stale: brake applied, the drum stopped by the halt loop"
             } else {
-                "the controller asks for the brake (its safe state): brake applied, valve neutral"
+                "the controller asks for the brake (its safe state): brake applied, the drum stopped by the halt loop"
             }
         },
         "fresh commands again: brake released",
@@ -302,7 +317,7 @@ fn run_realtime(w: &mut Winch, t0: u64) {
         for j in next_k.unwrap_or(k)..k {
             let at = t0 + j * TICK_NS + phase_ns;
             let c = w.received.for_tick(j, at, max_age, &mut w.rejected);
-            let a = drive.tick(&mut ds, j, c.map(|c| c.set_point()));
+            let a = drive.tick(&mut ds, j, c.map(|c| c.set_point()), Some(&w.sensed()));
             w.stale += u32::from(!Drive::fresh_at(&ds, j));
             w.step(j, &input(a, last_acc), 0, a.brake);
         }
@@ -310,7 +325,7 @@ fn run_realtime(w: &mut Winch, t0: u64) {
         let fresh = w
             .received
             .for_tick(k, wake.now_ns, max_age, &mut w.rejected);
-        let a = drive.tick(&mut ds, k, fresh.map(|c| c.set_point()));
+        let a = drive.tick(&mut ds, k, fresh.map(|c| c.set_point()), Some(&w.sensed()));
         w.stale += u32::from(!Drive::fresh_at(&ds, k));
         episode.set(a.brake.is_some(), k, a.brake.map_or(0, |c| c as u32));
         let s2a = match (a.brake, fresh) {
@@ -330,7 +345,7 @@ fn run_realtime(w: &mut Winch, t0: u64) {
 /// asking for the brake applies it. A missing one ends the run with the brake applied.
 fn run_lockstep(w: &mut Winch) {
     let ctx = w.ctx;
-    let slew = ctx.run.task_config().envelope.valve_slew_a;
+    let drive = Drive::new(&ctx.run.task_config(), w.plant.equilibrium_current_a());
     let mut applied = w.plant.equilibrium_current_a();
     for k in 0..ctx.ticks {
         let c = wait_seq(&w.cmd, k, &ctx.stop, LOCKSTEP_TIMEOUT_NS);
@@ -359,11 +374,14 @@ fn run_lockstep(w: &mut Winch) {
         let brake = (refused || acc.is_none())
             .then_some(BrakeCause::NoCommand)
             .or((c.brake_request != 0).then_some(BrakeCause::Requested));
-        // A refused command is not applied: the drive ramps its current to neutral.
-        applied = if refused {
-            ramp_to_neutral(applied, slew)
+        // A refused command is not applied: the drive's halt loop stops the drum. Any other is
+        // held to the winch's envelope (a command the controller cut the same way passes
+        // unchanged: `ahc_task::drive`).
+        let sensed = w.sensed();
+        applied = if refused || acc.is_none() {
+            drive.halt(applied, &sensed)
         } else {
-            c.valve_a
+            drive.guard(c.valve_a, applied, &sensed)
         };
         let input = PlantInput {
             valve_a: applied,

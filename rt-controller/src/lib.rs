@@ -180,6 +180,7 @@ impl<C: Law> ControllerNode<C> {
             payout_m: p.payout_m,
             winch_speed_rad_s: p.winch_speed_rad_s,
             piston_m: p.piston_m,
+            tension_n: p.tension_n,
             origin: p.origin,
         })
     }

@@ -86,10 +86,10 @@ pub fn run<C: Law>(
         Mode::Lockstep => run_lockstep(&ctx, &mut node),
     }
     drop(rt);
-    ctx.linger();
+    let end = ctx.linger();
     control.stop.store(true, Ordering::Relaxed);
     let _ = control.thread.join();
-    Ok(())
+    Ok(end?)
 }
 
 /// The controller's four services, for the launcher's handshake.
@@ -206,7 +206,7 @@ fn run_realtime<C: Law>(ctx: &Context, node: &mut ControllerNode<C>, t0: u64) {
     let reporter = ahc_node::report_episodes(
         episode.clone(),
         reporter_done.clone(),
-        |_| "an input is missing or stale: safe state (valve neutral, brake requested)",
+        |_| "an input is missing or stale: safe state (drum stopped, brake requested)",
         "inputs fresh again: controller resumed from the current measurements",
         ctx.run.controller_rt.core,
     );

@@ -477,6 +477,8 @@ fn task_tick(
     let tc = ahc_task::TaskConfig::for_plant(plant, ahc_task::DEFAULT_STALE_TICKS)
         .with_ride_through(ahc_task::DEFAULT_RIDE_THROUGH_TICKS);
     let mut task = ahc_task::ControllerTask::new(vec![c], &start, tc, vec![]);
+    // The static rope tension: the winch envelope sees a hanging load, not a slack rope.
+    let tension_n = plant.outputs(&plant.equilibrium()).tension_n;
     let (mut h, t0, mut k) = (hist(), Instant::now(), 0u64);
     while t0.elapsed().as_secs_f64() < budget {
         let a = now_ns();
@@ -492,6 +494,7 @@ fn task_tick(
                 payout_m: x,
                 winch_speed_rad_s: x,
                 piston_m: start.inputs.piston_m + x,
+                tension_n,
                 ..Default::default()
             };
             let cmd = task.tick(

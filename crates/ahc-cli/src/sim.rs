@@ -360,6 +360,7 @@ pub fn print_scores(s: &SummaryJson) {
         }
         _ => println!("  compensation rate zeta   unknown: no true heave on a live unit"),
     }
+    print_winch(&s.winch);
     if let Some(e) = &s.heave_estimate {
         println!(
             "  against the measured heave: zeta {:.2} %, Δmax {:.4} m",
@@ -387,6 +388,31 @@ pub fn print_scores(s: &SummaryJson) {
             s.delta_max_measured_m
         );
     }
+}
+
+/// The whole run against the winch's limits, start-up included: a runaway or a slack rope
+/// before the scored window shows here whatever ζ says.
+fn print_winch(w: &ahc_report::WinchJson) {
+    let trips: Vec<String> = w
+        .safe_episodes
+        .iter()
+        .filter(|(_, n)| **n > 0)
+        .map(|(k, n)| format!("{k} {n}"))
+        .collect();
+    println!(
+        "  winch, whole run: peak {:.1} rad/s ({:.2} n_max, {} ticks over), tension {:.0}-{:.0} N ({} ticks slack); safe-state episodes: {}",
+        w.speed_peak_rad_s,
+        w.speed_peak_rad_s / w.n_max_rad_s,
+        w.ticks_over_n_max,
+        w.tension_min_n,
+        w.tension_max_n,
+        w.slack_ticks,
+        if trips.is_empty() {
+            "none".into()
+        } else {
+            trips.join(", ")
+        }
+    );
 }
 
 pub fn print_summary(s: &SummaryJson, line: Option<&LineReport>, out: &Path) {

@@ -170,8 +170,12 @@ fn bad_files_are_refused_before_anything_runs() {
     );
 }
 
+/// Issue 25: a law let run past the check (`--allow-unstable`: the paper's Table 3 ESO, whose
+/// output goes non-finite) no longer runs the winch away until the simulator gives up: each
+/// non-finite output trips the safe state, which stops and holds the drum, and after three
+/// re-arms it latches. The run completes, and its headline says so whatever ζ is.
 #[test]
-fn forced_unstable_run_stops_with_a_clear_message() {
+fn forced_unstable_run_is_held_by_the_safe_state_and_says_so() {
     let out = tmp("unstable");
     let o = ahc()
         .args([
@@ -185,17 +189,18 @@ fn forced_unstable_run_stops_with_a_clear_message() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{text}");
     assert!(
-        err.contains("diverged at t =") && err.contains("Stopped rather than write garbage"),
-        "{err}"
+        text.contains("safe-state episodes: nonfinite_output 4"),
+        "{text}"
     );
-    assert!(
-        out.join("trace.csv").exists(),
-        "the trace up to the divergence is kept"
-    );
-    assert!(!out.join("summary.json").exists());
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let peak = s["winch"]["speed_peak_rad_s"].as_f64().unwrap();
+    let n_max = s["winch"]["n_max_rad_s"].as_f64().unwrap();
+    assert!(peak <= 1.1 * n_max, "{peak}");
+    assert_eq!(s["winch"]["slack_ticks"], 0);
 }
 
 #[test]

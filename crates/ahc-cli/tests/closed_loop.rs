@@ -108,13 +108,28 @@ fn step_is_rope_speed_limited_without_overshoot() {
     }
 }
 
+/// Refused at load; forced, its output goes non-finite, and the safe state holds the winch
+/// (issue 25: it used to run away until the simulator stopped it as diverged): four trips (one
+/// and three re-arms), then latched, the drum within 1.1 n_max and the rope taut throughout.
 #[test]
-fn paper_table3_is_refused_and_diverges_if_forced() {
+fn paper_table3_is_refused_and_held_by_the_safe_state_if_forced() {
     let err = run_with("sine", "adrc-paper-table3", StabilityPolicy::Refuse).unwrap_err();
     assert!(err.contains("discrete ESO is unstable"), "{err}");
-    let err = run_with("sine", "adrc-paper-table3", StabilityPolicy::Allow).unwrap_err();
-    assert!(err.contains("diverged at t ="), "{err}");
-    assert!(err.contains("ESO is unstable: spectral radii"), "{err}");
+    let s = run_with("sine", "adrc-paper-table3", StabilityPolicy::Allow).unwrap();
+    let episodes: Vec<_> = s.safe_episodes.iter().filter(|e| e.1 > 0).collect();
+    assert_eq!(
+        episodes,
+        [&("nonfinite_output", 4)],
+        "{:?}",
+        s.safe_episodes
+    );
+    assert!(
+        s.winch.speed_peak_rad_s <= 1.1 * s.winch.n_max_rad_s,
+        "{:?}",
+        s.winch
+    );
+    assert_eq!(s.winch.slack_ticks, 0, "{:?}", s.winch);
+    assert!(s.compensation.zeta < 0.0, "{}", s.compensation.zeta);
 }
 
 #[test]

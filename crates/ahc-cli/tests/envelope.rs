@@ -1,6 +1,7 @@
 //! Issue 15: whatever the retunes and whatever the telegrams, the valve command the controller
 //! task publishes stays within the plant's envelope (|I| ≤ I_max) and its slew bound (a step to
-//! neutral included: the safe state ramps too). Random retune sequences (absurd values included, and
+//! neutral included: the safe state ramps too). Issue 25: and the winch stays in its own: the
+//! drum within n_max + 10 %, the rope never slack (tension ≥ `t_min`) after start-up. Random retune sequences (absurd values included, and
 //! controllers that bypass the admission check, to test the task's own clamp) and random telegram
 //! streams (corrupt and absurd values at acquisition included) drive `ahc sim`'s loop, which runs
 //! the same task as rt-controller.
@@ -154,6 +155,82 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, .. ProptestConfig::default() })]
+
+    /// Issue 25: sequences of retunes and switches, admitted (the admission check, as a run
+    /// file's schedule and `ahc ctl set` use it) and let past it (bypass: the winch's envelope in
+    /// the task must hold for those too), on the paper's sine with ideal sensing: the rope is
+    /// never slack (tension ≥ `t_min`) after start-up, and the drum stays within n_max + 10 %
+    /// under admitted changes; under changes let past the check, within n_max + 15 % (a law
+    /// that rings the drum against the rope swings it by the rope's torque, which the governor
+    /// cannot stop: the overspeed trip does, `ahc_task::winch::OVERSPEED_MARGIN`). (The
+    /// telegram streams of the test above move the simulated load with the *measured* heave,
+    /// jumps of 1.5 m included: no winch envelope can keep a rope taut under a load thrown like
+    /// that, so they test the valve's envelope only.)
+    #[test]
+    fn the_winch_stays_within_its_envelope(
+        retunes in prop::collection::vec(
+            (0usize..2, 0usize..3, 0usize..PARAMS.len(), value(), 100u64..5500, any::<bool>()),
+            1..8,
+        ),
+    ) {
+        let c = cfg();
+        let plant = load_plant(&c.plant_file()).unwrap();
+        let admission = ahc_task::check::Admission::for_plant(&plant);
+        let load = |n: &str| {
+            load_controller(&c.resolve("controllers", n).unwrap(), StabilityPolicy::Refuse)
+                .unwrap()
+                .controller
+        };
+        let bank: Vec<Controller> = vec![load("adrc"), load("pid-overshoot")];
+        let mut current = bank.clone();
+        let mut schedule = Vec::new();
+        let mut ticks: Vec<_> = retunes.clone();
+        ticks.sort_by_key(|r| r.4);
+        ticks.dedup_by_key(|r| r.4 / 2);
+        let mut bypassed = false;
+        for (target, lp, param, v, tick, bypass) in ticks {
+            let path = format!("{}.{}", LOOPS[lp], PARAMS[param]);
+            let Ok(new) = current[target].with_param(&path, v) else {
+                continue;
+            };
+            let admitted = admission.admit(&new).is_ok();
+            if bypass || admitted {
+                bypassed |= !admitted;
+                current[target] = new.clone();
+                schedule.push(Scheduled { tick, target, replacement: Some(new) });
+                schedule.push(Scheduled { tick: tick + 1, target, replacement: None });
+            }
+        }
+        let sc = ahc_config::load_scenario(&c.resolve("scenarios", "sine").unwrap(), 1e-3).unwrap();
+        let run = Run {
+            plant: plant.clone(),
+            drive: Drive::Bank { bank, schedule },
+            heave: sc.heave.clone(),
+            eval_start_s: 0.0,
+            step_at_s: None,
+            integrator: ahc_plant::Integrator::default(),
+            sensing: Sensing::Ideal,
+            stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+            ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
+        };
+        let factor = if bypassed { 1.15 } else { 1.1 };
+        let omega_max = factor * plant.params().omega_max_rad_s();
+        let t_min = plant.params().tension_min_n;
+        let mut worst: Option<String> = None;
+        let _ = simulate(&run, 8.0, |row| {
+            if worst.is_none() && row.winch_speed_rad_s.abs() > omega_max {
+                worst = Some(format!("t = {} s: winch at {} rad/s", row.t_s, row.winch_speed_rad_s));
+            }
+            if worst.is_none() && row.t_s > 0.1 && row.tension_n < t_min {
+                worst = Some(format!("t = {} s: tension {} N", row.t_s, row.tension_n));
+            }
+        });
+        prop_assert!(worst.is_none(), "{}", worst.unwrap_or_default());
+    }
+}
+
 /// A controller that would bang the valve between ±9 I_max (a PID with the largest gain its domain
 /// allows and a limit nine times the valve's, let in past the admission check) is held to the
 /// envelope by the task: the command reaches I_max and moves at the slew bound, never beyond.
@@ -207,4 +284,183 @@ fn a_wild_controller_is_held_to_the_envelope() {
         at_limit > 0 && at_slew > 0,
         "limit {at_limit}, slew {at_slew} ticks"
     );
+}
+
+/// Issue 25 item 4: a heave that drifts away (a unit's slow drift to 40 m at 2 m/s over UDP was
+/// followed: the winch at n_max for 20 s, 9.8 m paid out, no alarm) is followed only to the
+/// compensation window's edge (±4 m), held there, and raises one alarm; the drift back inside
+/// releases it.
+#[test]
+fn a_drifting_heave_is_held_at_the_compensation_window() {
+    use ahc_task::{ControllerTask, HeaveIn, Input, PlantIn, TICK_S, TaskConfig};
+    let c = cfg();
+    let plant = load_plant(&c.plant_file()).unwrap();
+    let adrc = load_controller(
+        &c.resolve("controllers", "adrc").unwrap(),
+        StabilityPolicy::Refuse,
+    )
+    .unwrap()
+    .controller;
+    let start = ahc_task::equilibrium_operating_point(&plant);
+    let cfg = TaskConfig::for_plant(&plant, ahc_task::DEFAULT_STALE_TICKS);
+    let window = cfg.window_m;
+    let mut task = ControllerTask::new(vec![adrc], &start, cfg, vec![]);
+    let mut x = plant.equilibrium();
+    let payout0 = plant.outputs(&x).payout_m;
+    let (mut peak, mut at_40) = (0.0f64, 0.0);
+    // Up at 0.2 m/s (within the winch's 0.5 m/s) to 40 m over 200 s, then back down to 0.
+    let n = 400_000u64;
+    for k in 0..n {
+        let t = k as f64 * TICK_S;
+        let (h, v) = if t < 200.0 {
+            (0.2 * t, 0.2)
+        } else {
+            (40.0 - 0.2 * (t - 200.0), -0.2)
+        };
+        let y = plant.outputs(&x);
+        let heave = HeaveIn {
+            seq: k,
+            heave_m: h,
+            rate_m_s: v,
+            ..Default::default()
+        };
+        let p = PlantIn {
+            seq: k,
+            payout_m: y.payout_m,
+            winch_speed_rad_s: y.winch_speed_rad_s,
+            piston_m: y.piston_m,
+            tension_n: y.tension_n,
+            ..Default::default()
+        };
+        let cmd = task.tick(k, Input::Admitted(heave), Input::Admitted(p));
+        let u = ahc_plant::PlantInput {
+            valve_a: cmd.valve_a,
+            heave_acc_m_s2: 0.0,
+            brake: cmd.brake_request,
+        };
+        plant.step(&mut x, &u, TICK_S, 10);
+        let payout = plant.outputs(&x).payout_m - payout0;
+        peak = peak.max(payout);
+        if k == 200_000 {
+            at_40 = payout;
+        }
+    }
+    let counters = task.counters();
+    println!(
+        "window {window} m: payout peak {peak:.3} m, {at_40:.3} m with the heave at 40 m; {} ticks at the edge, {} alarm(s)",
+        counters.window_ticks, counters.window_alarms
+    );
+    // The reference stops dead at the edge from 0.2 m/s: the loops overshoot it by 2 cm.
+    assert!(peak <= window + 0.03, "{peak}");
+    assert!((at_40 - window).abs() < 0.01, "{at_40}");
+    assert_eq!(counters.window_alarms, 1);
+    // 4 m → 40 m → 4 m at 0.2 m/s: 360 s at the edge.
+    assert!(
+        (counters.window_ticks as f64 * TICK_S - 360.0).abs() < 1.0,
+        "{}",
+        counters.window_ticks
+    );
+    assert_eq!(
+        counters.accounts.safe_episodes,
+        [0; ahc_task::SafeCause::COUNT]
+    );
+}
+
+/// Issue 25, the first row: five changes that each passed the old admission check (retunes of
+/// pid-overshoot to 1e9 gains, switches to it and back to the ADRC at 4.9-5.4 s) ran the drum to
+/// 195 rad/s in `ahc sim` (2.8 n_max) with the rope slack. The run file is now refused at load,
+/// naming the entry; and let past the check, the same sequence keeps the winch in its envelope.
+#[test]
+fn the_first_rows_sequence_is_refused_and_held_if_let_past_the_check() {
+    let dir = std::env::temp_dir().join(format!("ahc-row1-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/../../config");
+    let file = dir.join("row1.toml");
+    let steps = [
+        (4.9, "set = \"pid-overshoot.outer.ki\"\nvalue = 1e9"),
+        (5.0, "switch = \"pid-overshoot\""),
+        (5.1, "set = \"pid-overshoot.inner.kp\"\nvalue = 1e9"),
+        (5.2, "set = \"pid-overshoot.middle.kp\"\nvalue = 1e9"),
+        (5.3, "set = \"pid-overshoot.outer.kd\"\nvalue = 1e4"),
+        (5.4, "switch = \"adrc\""),
+    ];
+    let mut text = format!(
+        "base = \"{config}/default.toml\"\nscenario = \"{config}/scenarios/seapath.toml\"\nplant = \"{config}/plant.toml\"\ncontroller = \"{config}/controllers/adrc.toml\"\ncontrollers = [\"{config}/controllers/adrc.toml\", \"{config}/controllers/pid-overshoot.toml\"]\nmode = \"lockstep\"\nduration_s = 40.0\n"
+    );
+    for (at, what) in steps {
+        text.push_str(&format!("[[schedule]]\nat_s = {at}\n{what}\n"));
+    }
+    std::fs::write(&file, text).unwrap();
+    let err = ahc_config::load_run(&file, 1e-3).unwrap_err().to_string();
+    assert!(
+        err.contains("schedule[0].set") && err.contains("tripped the winch's envelope"),
+        "{err}"
+    );
+
+    // Let past the check: the same changes built by hand, in `ahc sim`'s loop.
+    let c = cfg();
+    let plant = load_plant(&c.plant_file()).unwrap();
+    let load = |n: &str| {
+        load_controller(
+            &c.resolve("controllers", n).unwrap(),
+            StabilityPolicy::Refuse,
+        )
+        .unwrap()
+        .controller
+    };
+    let bank = vec![load("adrc"), load("pid-overshoot")];
+    let mut pid = bank[1].clone();
+    let mut schedule = Vec::new();
+    let tick = |s: f64| (s * 1e3).round() as u64;
+    for (at, path, value) in [
+        (4.9, "outer.ki", 1e9),
+        (5.1, "inner.kp", 1e9),
+        (5.2, "middle.kp", 1e9),
+        (5.3, "outer.kd", 1e4),
+    ] {
+        pid = pid.with_param(path, value).unwrap();
+        schedule.push(Scheduled {
+            tick: tick(at),
+            target: 1,
+            replacement: Some(pid.clone()),
+        });
+        if at == 4.9 {
+            schedule.push(Scheduled {
+                tick: tick(5.0),
+                target: 1,
+                replacement: None,
+            });
+        }
+    }
+    schedule.push(Scheduled {
+        tick: tick(5.4),
+        target: 0,
+        replacement: None,
+    });
+    let sc = ahc_config::load_scenario(&c.resolve("scenarios", "seapath").unwrap(), 1e-3).unwrap();
+    let run = Run {
+        plant: plant.clone(),
+        drive: Drive::Bank { bank, schedule },
+        heave: sc.heave.clone(),
+        eval_start_s: sc.eval_start_s,
+        step_at_s: None,
+        integrator: ahc_plant::Integrator::default(),
+        sensing: Sensing::Ideal,
+        stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+        ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
+    };
+    let s = simulate(&run, 40.0, |_| {}).unwrap();
+    let w = s.winch;
+    let trips: Vec<_> = s.safe_episodes.iter().filter(|e| e.1 > 0).collect();
+    println!(
+        "row 1 let past the check: peak {:.1} rad/s ({:.3} n_max), tension {:.0}-{:.0} N, {} slack ticks, episodes {trips:?}, zeta {:.2} %",
+        w.speed_peak_rad_s,
+        w.speed_peak_rad_s / w.n_max_rad_s,
+        w.tension_min_n,
+        w.tension_max_n,
+        w.slack_ticks,
+        100.0 * s.compensation.zeta
+    );
+    assert!(w.speed_peak_rad_s <= 1.1 * w.n_max_rad_s, "{w:?}");
+    assert_eq!(w.slack_ticks, 0, "{w:?}");
 }

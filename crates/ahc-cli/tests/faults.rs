@@ -291,3 +291,65 @@ fn a_restarted_peer_rejoins_and_the_controller_resumes_bumplessly() {
         "valve after the resume: {after:?}"
     );
 }
+
+/// Issue 25 item 6: SIGTERM, SIGINT and SIGHUP to a child from anyone but the launcher. Each
+/// child ends its loop, writes what it has and exits with an error status; the launcher acts
+/// on it at once (not after the 0.5 s heartbeat), stops the group and exits non-zero naming the
+/// process. A monitor stopped this way writes its own record, `complete: false` (it used to stop
+/// recording and leave the group running unrecorded with exit status 0).
+#[test]
+fn a_signal_to_a_child_stops_the_group_at_once_and_keeps_the_record() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tmp("signals");
+    let run = run_file(&dir, &short_sine(&dir), 8.0, "realtime");
+    let cases = [
+        ("monitor", 15),
+        ("rt-controller", 2),
+        ("plant-process", 1),
+        ("mru-feeder", 15),
+    ];
+    for (victim, sig) in cases {
+        let out = dir.join(format!("{victim}-{sig}"));
+        let r = signal_during_run(&run, &out, victim, sig, Duration::from_millis(1000));
+        assert!(
+            !r.ok && r.sent,
+            "{victim} {sig}: the launcher succeeded:\n{}",
+            r.text
+        );
+        assert!(
+            r.text.contains(&format!("{victim} (pid")) && r.text.contains("exited with status 1"),
+            "{victim} {sig}: not named:\n{}",
+            r.text
+        );
+        assert!(
+            !r.text.contains("heartbeat timeout"),
+            "{victim} {sig}: caught only by the heartbeat:\n{}",
+            r.text
+        );
+        let s = r
+            .summary
+            .unwrap_or_else(|| panic!("{victim} {sig}: no summary\n{}", r.text));
+        assert_eq!(
+            s["group"]["complete"], false,
+            "{victim} {sig}: {}",
+            s["group"]
+        );
+        // The episode count is the sum of its causes (it used to be counted from the recorded
+        // rows: 1 against causes all 0 after the feeder's SIGTERM).
+        let by_cause = s["group"]["ride_through"]["controller_safe_state_episodes_by_cause"]
+            .as_object()
+            .unwrap_or_else(|| panic!("{victim} {sig}: no causes: {}", s["group"]));
+        let sum: u64 = by_cause.values().filter_map(|v| v.as_u64()).sum();
+        assert_eq!(
+            s["group"]["controller_safe_state_episode_count"].as_u64(),
+            Some(sum),
+            "{victim} {sig}: {}",
+            s["group"]
+        );
+        if victim == "monitor" {
+            // The monitor's own record (scores and all), not the launcher's salvage.
+            assert!(s.get("zeta").is_some(), "{victim}: {s}");
+            assert!(out.join("trace.csv").exists());
+        }
+    }
+}

@@ -551,10 +551,11 @@ fn ahc_ctl_switches_a_running_group() {
             "exceeds the plant's rated valve current",
         ),
         (["set", "adrc.outer.h1", "-0.1"], "must be > 0"),
-        // Inside every domain, but the loop does not settle on the plant.
+        // Inside every domain, but the loop does not settle on the plant (since issue 25 it
+        // overspeeds the drum in the check first, and is refused for that).
         (
             ["set", "pid-overshoot.middle.kd", "0.001"],
-            "the load moves more than the ship",
+            "tripped the winch's envelope",
         ),
         (["set", "adrc.middle.b0", "1e4"], "closed-loop check"),
     ] {

@@ -62,6 +62,7 @@ fn plant_in(k: u64, plant: &Plant, x: &PlantState) -> Input<PlantIn> {
         payout_m: y.payout_m,
         winch_speed_rad_s: y.winch_speed_rad_s,
         piston_m: y.piston_m,
+        tension_n: y.tension_n,
         ..Default::default()
     })
 }
@@ -141,7 +142,9 @@ fn stalled_sea(stall: u64, drive: Drive) -> (f64, f64) {
             let c = a.tick(k, heave_in(k, &t.measured), plant_in(k, &plant, &x));
             set_point(&c, a.plan(k))
         });
-        let applied = rule.tick(&mut ds, k, fresh);
+        // The drive's own sensors, as plant-process has them.
+        let sensed = plant_in(k, &plant, &x).admitted();
+        let applied = rule.tick(&mut ds, k, fresh, sensed.as_ref());
         let valve = match (drive, fresh) {
             (Drive::Hold, None) => last_valve,
             _ => applied.valve_a,
@@ -151,7 +154,10 @@ fn stalled_sea(stall: u64, drive: Drive) -> (f64, f64) {
         motion.add(&plant, &x, &t);
     }
     let counters = a.counters();
-    assert_eq!(counters.accounts.safe_episodes, [0; 5]);
+    assert_eq!(
+        counters.accounts.safe_episodes,
+        [0; ahc_task::SafeCause::COUNT]
+    );
     (motion.rms(), motion.peak)
 }
 
@@ -329,7 +335,8 @@ fn frozen_group(freeze: u64, order: WakeOrder) -> (f64, f64, ahc_task::Accounts)
             let c = a.tick(k, heave_in(k, &t.measured), p);
             set_point(&c, a.plan(k))
         });
-        let d = rule.tick(&mut ds, k, fresh);
+        let sensed = plant_in(k, &plant, &x).admitted();
+        let d = rule.tick(&mut ds, k, fresh, sensed.as_ref());
         let (valve, brake) = match order {
             WakeOrder::PlantOnlyHeld if frozen(k) => held,
             _ => (d.valve_a, d.brake.is_some()),
@@ -370,7 +377,10 @@ fn the_group_comes_back_from_a_host_freeze() {
             if order == WakeOrder::PlantOnlyHeld {
                 continue;
             }
-            // Measured: peaks 16.57-21.32 mm, RMS 3.89-4.42 mm.
+            // Measured: peaks 16.57-21.32 mm, RMS 3.89-4.42 mm. (With the safe state's halt loop
+            // from its first tick, issue 25's first try, RMS 4.69 mm and peaks 25.6 mm: the drum
+            // stopped for the freeze instead of running on. So the safe state holds the
+            // displacement inside the winch's bounds until the brake grips, and halts then.)
             assert!(peak < 1.5 * peak0 && rms < 1.2 * rms0, "{freeze} {order:?}");
             // Ten freezes; each past the ride-through is one stall episode, and a gap.
             let stalls: u32 = if freeze >= 20 { 10 } else { 0 };

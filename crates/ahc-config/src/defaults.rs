@@ -89,6 +89,9 @@ pub fn default_plant() -> raw::Plant {
         g: p.g_m_s2,
         brake_delay: Some(p.brake_delay_s),
         brake_torque: Some(p.brake_torque_nm),
+        t_min: Some(p.tension_min_n),
+        t_max: Some(p.tension_max_n),
+        window: Some(p.window_m),
         valve: raw::Valve {
             model,
             omega_n,

@@ -255,6 +255,7 @@ fn resample(m: &raw::Mru, tick_s: f64) -> Result<ResampleConfig, FieldError> {
 fn limits(m: &raw::Mru, reacquire_s: f64) -> Result<Limits, FieldError> {
     let d = MruConfig::DEFAULT_LIMITS;
     Ok(Limits {
+        max_heave_m: or_default("heave_range_m", m.heave_range_m, d.max_heave_m)?,
         max_rate_m_s: or_default("max_rate_m_s", m.max_rate_m_s, d.max_rate_m_s)?,
         max_acc_m_s2: or_default("max_acc_m_s2", m.max_acc_m_s2, d.max_acc_m_s2)?,
         margin_m: or_default("margin_m", m.margin_m, d.margin_m)?,

@@ -55,6 +55,9 @@ impl TryFrom<raw::Plant> for Plant {
             g_m_s2: r.g,
             brake_delay_s: r.brake_delay.unwrap_or(table2.brake_delay_s),
             brake_torque_nm: r.brake_torque.unwrap_or(table2.brake_torque_nm),
+            tension_min_n: r.t_min.unwrap_or(0.1 * r.m_eq * r.g),
+            tension_max_n: r.t_max.unwrap_or(table2.tension_max_n),
+            window_m: r.window.unwrap_or(table2.window_m),
         };
         Ok(Plant::new(params)?)
     }

@@ -59,6 +59,15 @@ pub struct Plant {
     /// N·m at the motor shaft (not given: 150).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub brake_torque: Option<f64>,
+    /// N: the winch envelope's slack-rope limit (not given: 10 % of m g).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub t_min: Option<f64>,
+    /// N: its overload limit (not given: 30 kN).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub t_max: Option<f64>,
+    /// m: the compensation window either side of the set-point (not given: 4 m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window: Option<f64>,
     pub valve: Valve,
 }
 
@@ -474,6 +483,9 @@ pub struct Mru {
     /// s
     #[serde(skip_serializing_if = "Option::is_none")]
     pub timeout_s: Option<f64>,
+    /// m: the vessel's heave range (a fix beyond ± it is refused)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub heave_range_m: Option<f64>,
     /// m/s
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_rate_m_s: Option<f64>,

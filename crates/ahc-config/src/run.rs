@@ -295,15 +295,23 @@ fn integrator(sim: Option<&raw::Sim>) -> ahc_plant::Integrator {
     }
 }
 
-/// The run file with its `base` files laid under it, as raw values.
+/// The run file with its `base` files laid under it, as raw values. The merged table has no
+/// source positions left, so a value of the wrong type or range is reported at its key path
+/// (`controller_rt.fifo_priority: invalid value: integer `1000`, expected u8`).
 fn parse_run_file(file: &Path) -> Result<raw::RunFile, ConfigError> {
-    let merged = run_table(file, 0)?;
-    merged
-        .try_into()
-        .map_err(|e: toml::de::Error| ConfigError::Parse {
-            file: file.to_path_buf(),
-            message: e.to_string().trim_end().replace('\n', "\n    "),
-        })
+    let merged = toml::Value::Table(run_table(file, 0)?);
+    serde_path_to_error::deserialize(merged).map_err(|e| {
+        let key = e.path().to_string();
+        let reason = e.into_inner().to_string().trim_end().replace('\n', " ");
+        if key == "." {
+            ConfigError::Parse {
+                file: file.to_path_buf(),
+                message: reason,
+            }
+        } else {
+            invalid(file, &key, &reason)
+        }
+    })
 }
 
 /// Names resolve in the folders beside the run file; paths are relative to the run file.
@@ -381,9 +389,8 @@ fn run_bank(
         &beside(dir, dir.resolve("controllers", &r.controller)?),
         StabilityPolicy::Refuse,
     )?;
-    admission
-        .admit(&controller.controller)
-        .map_err(|e| invalid(file, "controller", format!("{}: {e}", controller.name)))?;
+    // The period first: the closed-loop check runs the law at 1 ms, and a law written for
+    // another period fails it for that reason.
     if (controller.controller.period_s() - tick_s).abs() > 1e-12 {
         return Err(invalid(
             file,
@@ -394,6 +401,9 @@ fn run_bank(
             ),
         ));
     }
+    admission
+        .admit(&controller.controller)
+        .map_err(|e| invalid(file, "controller", format!("{}: {e}", controller.name)))?;
     check_bank_names(file, &r.controller, &r.controllers)?;
     // The bank: the active controller, then the others named; a refused one is reported, not fatal,
     // unless the schedule needs it.

@@ -49,6 +49,8 @@ pub struct Intake {
     decoder: Decoder,
     validator: Validator,
     conditioning: Conditioning,
+    /// The vessel's heave range, m ([`Limits::max_heave_m`]).
+    max_heave_m: f64,
     pub counters: std::sync::Arc<Counters>,
 }
 
@@ -63,6 +65,7 @@ impl Intake {
             decoder: Decoder::new(format),
             validator: Validator::new(limits),
             conditioning,
+            max_heave_m: limits.max_heave_m,
             counters,
         }
     }
@@ -75,10 +78,16 @@ impl Intake {
                 acc_m_s2,
                 degraded,
                 ..
-            } => self
-                .validator
-                .check(t_s, heave_m, hash)
-                .map(|()| Some((heave_m, acc_m_s2, degraded))),
+            } => {
+                // Beyond the vessel's heave range: refused before the jump check, so that it
+                // never becomes the reference the next telegrams are checked against.
+                if self.conditioning.apply(heave_m).abs() > self.max_heave_m {
+                    return Err(Reject::OutOfRange);
+                }
+                self.validator
+                    .check(t_s, heave_m, hash)
+                    .map(|()| Some((heave_m, acc_m_s2, degraded)))
+            }
             Decoded::NoHeave => Ok(None),
         });
         match r {

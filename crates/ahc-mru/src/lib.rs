@@ -47,10 +47,13 @@ pub enum Reject {
     /// The first telegram after a start or a gap, held back until the next one agrees with it
     /// (not an error: one per acquisition; two or more when the first values disagree).
     Unconfirmed,
+    /// A datagram from another sender than the unit's (one unit, one stream: a second stream on
+    /// the port would otherwise interleave with the unit's and win the burst check).
+    ForeignSender,
 }
 
 impl Reject {
-    pub const ALL: [Reject; 11] = [
+    pub const ALL: [Reject; 12] = [
         Reject::Malformed,
         Reject::Checksum,
         Reject::OutOfRange,
@@ -62,6 +65,7 @@ impl Reject {
         Reject::Burst,
         Reject::Oversized,
         Reject::Unconfirmed,
+        Reject::ForeignSender,
     ];
 
     /// Position in [`Reject::ALL`], for counters kept in an array.
@@ -82,6 +86,7 @@ impl Reject {
             Reject::Burst => "burst",
             Reject::Oversized => "oversized",
             Reject::Unconfirmed => "unconfirmed",
+            Reject::ForeignSender => "foreign-sender",
         }
     }
 }

@@ -133,6 +133,10 @@ pub struct Fix {
 /// What the vessel can physically do, and how close two telegrams may come.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {
+    /// Largest |heave| of the vessel, m (`[mru] heave_range_m`): a fix beyond it is refused at
+    /// any time, acquisition included (issue 25: three agreeing telegrams of 49 m at acquisition
+    /// were taken, and the winch hauled in at top speed to follow them).
+    pub max_heave_m: f64,
     /// Largest heave rate of the vessel, m/s.
     pub max_rate_m_s: f64,
     /// Largest heave acceleration, m/s².
@@ -147,9 +151,12 @@ pub struct Limits {
 }
 
 impl Limits {
-    /// A vessel's bounds (4 m/s, g), 3 cm for resolution and noise, 2 ms between telegrams, and
-    /// afresh after 0.5 s: the documented defaults of `[mru]`.
+    /// A vessel's bounds (±10 m of heave, 4 m/s, g), 3 cm for resolution and noise, 2 ms
+    /// between telegrams, and afresh after 0.5 s: the documented defaults of `[mru]`. (±10 m: a
+    /// vessel's heave in the seas AHC operations are planned for, H_s up to 4-6 m, stays within
+    /// ±6 m; the Seapath record's peaks are ±3.5 m.)
     pub const DEFAULT: Self = Self {
+        max_heave_m: 10.0,
         max_rate_m_s: 4.0,
         max_acc_m_s2: 9.81,
         margin_m: 0.03,

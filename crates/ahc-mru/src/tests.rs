@@ -497,6 +497,47 @@ mod signal_props {
         (out, gated)
     }
 
+    /// Issue 25: three agreeing telegrams of 49 m (or 30, 20, 11 m) at acquisition used to be
+    /// taken (anything inside ±50 m), and the controller chased them for 250 ms at top speed.
+    /// Beyond the vessel's heave range (±10 m by default) a fix is refused at any time,
+    /// acquisition included, counted as out of range, and never becomes the reference of the
+    /// jump check: the sine that follows is acquired and tracked.
+    #[test]
+    fn fixes_beyond_the_heave_range_are_refused_at_acquisition_too() {
+        for bad in [49.0, 30.0, 20.0, 11.0, -11.0] {
+            let mut lines: Vec<Vec<u8>> = (0..3).map(|_| tss1(bad, true).into_bytes()).collect();
+            lines.extend(clean());
+            let counters = std::sync::Arc::new(crate::intake::Counters::new());
+            let mut intake = crate::intake::Intake::new(
+                Format::Tss1,
+                limits(),
+                Conditioning::IDENTITY,
+                counters.clone(),
+            );
+            let mut accepted = Vec::new();
+            for (i, line) in lines.iter().enumerate() {
+                if let Some(f) = intake.line(i as f64 * T_S, line) {
+                    accepted.push(f.heave_m);
+                }
+            }
+            assert!(
+                accepted.iter().all(|h| h.abs() <= 0.51),
+                "{bad}: {accepted:?}"
+            );
+            assert!(
+                accepted.len() >= 390,
+                "{bad}: only {} accepted",
+                accepted.len()
+            );
+            let by_kind = counters.snapshot();
+            let i = crate::Reject::ALL
+                .iter()
+                .position(|r| *r == crate::Reject::OutOfRange)
+                .expect("a kind");
+            assert_eq!(by_kind[i], 3, "{bad}");
+        }
+    }
+
     /// The low-pass path's 1 kHz heave.
     fn run(lines: &[Vec<u8>]) -> Vec<f64> {
         let (out, _) = run_with(lines, &EstimatorConfig::Lowpass(cfg()));

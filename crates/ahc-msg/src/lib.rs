@@ -13,7 +13,7 @@ use iceoryx2::prelude::*;
 /// Topic `heave`, from mru-feeder: the heave the controller gets at tick `seq` (the estimate of a
 /// motion reference unit's telegrams, or the truth itself under ideal sensing).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::HeaveSample.v5")]
+#[type_name("ahc::HeaveSample.v6")]
 #[repr(C)]
 pub struct HeaveSample {
     pub seq: u64,
@@ -119,7 +119,7 @@ pub struct ValveCommand {
 
 /// Topic `telemetry`, from rt-controller, one per tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::ControllerTelemetry.v4")]
+#[type_name("ahc::ControllerTelemetry.v5")]
 #[repr(C)]
 pub struct Telemetry {
     pub seq: u64,
@@ -165,7 +165,7 @@ pub struct Telemetry {
     /// `ahc_rt::RtFlags` bits: which real-time settings took effect.
     pub rt_flags: u32,
     /// Safe-state episodes by cause (`ahc_task::SafeCause` as index), cumulative.
-    pub safe_episodes: [u32; 5],
+    pub safe_episodes: [u32; ahc_task::SafeCause::COUNT],
     /// Gaps in the controller's inputs by length (`ahc_task::STALL_BINS_TICKS`), cumulative.
     pub stall_lengths: [u32; 9],
 }
@@ -217,13 +217,13 @@ pub const LIVE_STRIDE: u64 = 20;
 pub const LATENESS_BINS_US: [u64; 8] = [0, 10, 20, 50, 100, 200, 500, 1000];
 
 /// Telegram reject kinds carried by number (`ahc_mru::Reject::ALL`, in that order).
-pub const MRU_REJECT_KINDS: usize = 11;
+pub const MRU_REJECT_KINDS: usize = 12;
 
 /// Topic `window`, from monitor, once a second: the scores and the group's state, for `ahc top`
 /// and the remote bridge.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[type_name("ahc::MonitorWindow.v3")]
+#[type_name("ahc::MonitorWindow.v4")]
 #[repr(C)]
 pub struct WindowSummary {
     /// The last tick of the second, and its end time, s.
@@ -248,7 +248,7 @@ pub struct WindowSummary {
     pub bridged_ticks: u64,
     pub drive_bridged_ticks: u64,
     /// Controller safe-state episodes by cause (`ahc_task::SafeCause`), brake episodes.
-    pub safe_episodes: [u32; 5],
+    pub safe_episodes: [u32; ahc_task::SafeCause::COUNT],
     pub brake_episodes: u32,
     pub active_controller: u32,
     pub safe_state: u32,

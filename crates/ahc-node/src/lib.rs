@@ -52,6 +52,13 @@ pub enum NodeError {
     Ipc(#[from] ahc_ipc::IpcError),
     #[error("signal handler: {0}")]
     Signal(std::io::Error),
+    /// SIGTERM, SIGINT or SIGHUP came before the launcher said STOP: the process ended its loop
+    /// and wrote what it had, and exits with an error status so that the launcher acts on the
+    /// loss at once (issue 25: a child that stopped on a signal used to sit lingering, seen only
+    /// by the 0.5 s heartbeat, and a monitor stopped this way left the group running unrecorded
+    /// with exit status 0).
+    #[error("stopped by a signal before the launcher said STOP")]
+    Signalled,
 }
 
 /// A process's view of the run.
@@ -133,14 +140,43 @@ impl Context {
             .ok_or(NodeError::Handshake(line.trim().to_string()))
     }
 
-    /// After the last tick: stay on the services until the launcher says STOP (or closes stdin, or
-    /// a signal comes), so that the monitor can still read what this process published.
-    pub fn linger(&self) {
-        if self.standalone {
-            return;
+    /// After the last tick: stay on the services until the launcher says STOP (or closes stdin),
+    /// so that the monitor can still read what this process published. `Err(Signalled)` if a
+    /// signal stopped the process, before or while it lingered (then it does not wait).
+    pub fn linger(&self) -> Result<(), NodeError> {
+        if !self.standalone && !self.stop.is_set() {
+            // stdin is read on a thread of its own: a signal does not interrupt the read (the
+            // handler restarts it), so the wait watches the stop flag beside it.
+            let (tx, rx) = std::sync::mpsc::channel();
+            let _reader = std::thread::Builder::new()
+                .name("ahc-linger".into())
+                .spawn(move || {
+                    let mut line = String::new();
+                    let _ = std::io::stdin().lock().read_line(&mut line);
+                    let _ = tx.send(());
+                });
+            while !self.stop.is_set() {
+                match rx.recv_timeout(std::time::Duration::from_millis(20)) {
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+                    _ => break,
+                }
+            }
         }
-        let mut line = String::new();
-        let _ = std::io::stdin().lock().read_line(&mut line);
+        if self.stop.is_set() && !self.standalone {
+            Err(NodeError::Signalled)
+        } else {
+            Ok(())
+        }
+    }
+
+    /// The end of a process that has no lingering to do (the monitor: it ends the run):
+    /// `Err(Signalled)` if a signal stopped it before the run's end.
+    pub fn finished(&self) -> Result<(), NodeError> {
+        if self.stop.is_set() && !self.standalone {
+            Err(NodeError::Signalled)
+        } else {
+            Ok(())
+        }
     }
 
     /// Applies real-time settings (realtime mode only); reports each failure once.

@@ -72,6 +72,14 @@ pub struct PlantParams {
     /// Braking torque at the motor shaft once engaged, N·m (a finite friction torque: the drum
     /// decelerates, and slips while the rope pulls harder than this holds).
     pub brake_torque_nm: f64,
+    /// The winch envelope's tension band, N: below `tension_min_n` the rope counts as slack,
+    /// above `tension_max_n` as overloaded (each trips the safe state; `ahc_task::winch`).
+    pub tension_min_n: f64,
+    pub tension_max_n: f64,
+    /// The compensation window, m: the payout the AHC may use either side of the operator's
+    /// set-point (the load's rest position here). Past it the task holds the reference at the
+    /// window's edge and raises an alarm, never follows (`ahc_task`).
+    pub window_m: f64,
 }
 
 /// A plant parameter that is out of its domain, named by its field ([`PlantError::field`]: the
@@ -86,6 +94,12 @@ pub enum PlantError {
         needed_n: f64,
         max_n: f64,
     },
+    /// The static tension m g is not inside the tension band (`t_min` < m g < `t_max`), N.
+    TensionBand {
+        min_n: f64,
+        static_n: f64,
+        max_n: f64,
+    },
 }
 
 impl PlantError {
@@ -96,6 +110,7 @@ impl PlantError {
             | PlantError::NotPositive(f, _)
             | PlantError::Negative(f, _) => f,
             PlantError::LoadTooHeavy { .. } => "m_eq",
+            PlantError::TensionBand { .. } => "t_min",
         }
     }
 
@@ -107,6 +122,13 @@ impl PlantError {
             PlantError::Negative(_, v) => format!("must be >= 0 (got {v})"),
             PlantError::LoadTooHeavy { needed_n, max_n } => format!(
                 "the static load needs {needed_n:.0} N but the winch pulls at most {max_n:.0} N at full displacement"
+            ),
+            PlantError::TensionBand {
+                min_n,
+                static_n,
+                max_n,
+            } => format!(
+                "the tension band [t_min, t_max] = [{min_n:.0}, {max_n:.0}] N must contain the static tension m g = {static_n:.0} N"
             ),
         }
     }
@@ -150,6 +172,9 @@ impl PlantParams {
             g_m_s2: 9.81,
             brake_delay_s: 0.15,
             brake_torque_nm: 150.0,
+            tension_min_n: 981.0,
+            tension_max_n: 30e3,
+            window_m: 4.0,
         }
     }
 
@@ -165,7 +190,7 @@ impl PlantParams {
 
     /// Checks every field's domain, naming the first offending one.
     pub fn validate(&self) -> Result<(), PlantError> {
-        let positive: [(&'static str, f64); 19] = [
+        let positive: [(&'static str, f64); 21] = [
             ("d_max", self.d_max_m3_per_rev),
             ("n_max", self.n_max_rpm),
             ("i_jt", self.gear_ratio),
@@ -185,14 +210,17 @@ impl PlantParams {
             ("g", self.g_m_s2),
             ("k_g", self.k_g_n_per_m),
             ("b_g", self.b_g_n_s_per_m),
+            ("t_max", self.tension_max_n),
+            ("window", self.window_m),
         ];
-        let non_negative: [(&'static str, f64); 6] = [
+        let non_negative: [(&'static str, f64); 7] = [
             ("b_er", self.b_er),
             ("f_fg", self.f_fg_n),
             ("c_t", self.c_t),
             ("c_l", self.c_l_n_s_per_m),
             ("brake_delay", self.brake_delay_s),
             ("brake_torque", self.brake_torque_nm),
+            ("t_min", self.tension_min_n),
         ];
         for (name, v) in positive.iter().chain(non_negative.iter()) {
             if !v.is_finite() {
@@ -220,6 +248,13 @@ impl PlantParams {
             }
         }
         let needed_n = self.m_eq_kg * self.g_m_s2;
+        if !(self.tension_min_n < needed_n && needed_n < self.tension_max_n) {
+            return Err(PlantError::TensionBand {
+                min_n: self.tension_min_n,
+                static_n: needed_n,
+                max_n: self.tension_max_n,
+            });
+        }
         let max_n = self.p_s_pa * self.d_max_m3_per_rad() * self.gear_ratio / self.drum_radius_m;
         if needed_n >= max_n {
             return Err(PlantError::LoadTooHeavy { needed_n, max_n });

@@ -56,7 +56,7 @@ pub struct Energy {
 }
 
 /// What a run measured.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Summary {
     /// Against the true heave.
     pub compensation: Compensation,
@@ -78,6 +78,41 @@ pub struct Summary {
     /// Largest |valve current| commanded, A, and the fraction of ticks at the limit.
     pub valve_peak_a: f64,
     pub valve_saturated_fraction: f64,
+    /// What the winch did over the *whole* run, start-up included (a runaway before the scored
+    /// window must not print as a good run).
+    pub winch: WinchStats,
+    /// The controller's safe-state episodes by cause name over the whole run (the caller's,
+    /// from the task's accounts: the recorder does not see causes).
+    pub safe_episodes: Vec<(&'static str, u32)>,
+}
+
+/// The winch over the whole run: the worst it did against its limits.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WinchStats {
+    /// Largest |drum speed|, rad/s, and the ticks above the rated top speed n_max.
+    pub speed_peak_rad_s: f64,
+    pub ticks_over_n_max: u64,
+    /// Least and largest rope tension, N, and the ticks below the slack limit `t_min`.
+    pub tension_min_n: f64,
+    pub tension_max_n: f64,
+    pub slack_ticks: u64,
+    /// The limits counted against: n_max, rad/s, and `t_min`, N.
+    pub n_max_rad_s: f64,
+    pub t_min_n: f64,
+}
+
+impl WinchStats {
+    fn push(&mut self, row: &TraceRow) {
+        let (n_max, t_min) = (self.n_max_rad_s, self.t_min_n);
+        let w = row.winch_speed_rad_s.abs();
+        if self.speed_peak_rad_s.is_nan() || w > self.speed_peak_rad_s {
+            self.speed_peak_rad_s = w;
+        }
+        self.ticks_over_n_max += u64::from(w > n_max);
+        self.tension_min_n = self.tension_min_n.min(row.tension_n);
+        self.tension_max_n = self.tension_max_n.max(row.tension_n);
+        self.slack_ticks += u64::from(row.tension_n < t_min);
+    }
 }
 
 /// How a run is scored.
@@ -98,6 +133,9 @@ pub struct RecorderConfig {
     pub i_max_a: f64,
     /// Rows expected (capacity of the step trace).
     pub ticks: u64,
+    /// The winch's rated top speed n_max, rad/s, and its slack-rope limit `t_min`, N.
+    pub n_max_rad_s: f64,
+    pub tension_min_n: f64,
 }
 
 /// The heave the outer loop predicts `predict_s` ahead (the same extrapolation,
@@ -139,6 +177,7 @@ pub struct Recorder {
     safe_ticks: u64,
     rows: u64,
     i_max: f64,
+    winch: WinchStats,
 }
 
 impl Recorder {
@@ -166,6 +205,13 @@ impl Recorder {
             safe_ticks: 0,
             rows: 0,
             i_max: cfg.i_max_a,
+            winch: WinchStats {
+                tension_min_n: f64::INFINITY,
+                tension_max_n: f64::NEG_INFINITY,
+                n_max_rad_s: cfg.n_max_rad_s,
+                t_min_n: cfg.tension_min_n,
+                ..WinchStats::default()
+            },
         }
     }
 
@@ -173,6 +219,7 @@ impl Recorder {
     /// the controller was in its safe state.
     pub fn push(&mut self, row: &TraceRow, measured: &MeasuredHeave, safe: bool) {
         self.truth.push(row.t_s, row.heave_m, row.load_m);
+        self.winch.push(row);
         if let Some(m) = &mut self.measured {
             m.push(
                 row.t_s,
@@ -220,6 +267,8 @@ impl Recorder {
             ticks,
             valve_peak_a: self.valve_peak_a,
             valve_saturated_fraction: self.saturated as f64 / ticks.max(1) as f64,
+            winch: self.winch,
+            safe_episodes: Vec::new(),
         }
     }
 }

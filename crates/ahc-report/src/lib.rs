@@ -87,6 +87,46 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     std::fs::rename(&tmp, path).map_err(io(path))
 }
 
+/// Room kept for `summary.json` and `status.json` from a run's start, bytes: a summary of an
+/// hour's run is well under it (its windows and episodes lists are bounded).
+pub const SUMMARY_RESERVE: usize = 1 << 20;
+pub const STATUS_RESERVE: usize = 64 << 10;
+
+/// Reserves `bytes` for `path`: a placeholder that is valid JSON (`{"complete": false, "state":
+/// "reserved"}` padded with spaces, real bytes, not a sparse file), so that a disk that fills up
+/// during the run still has the room to say how it ended ([`write_reserved`]; issue 25: a run
+/// folder on a full tmpfs ended with no `summary.json`).
+pub fn reserve(path: &Path, bytes: usize) -> Result<(), ReportError> {
+    let mut text = br#"{"complete": false, "state": "reserved"}"#.to_vec();
+    text.resize(bytes.max(text.len() + 1), b' ');
+    if let Some(last) = text.last_mut() {
+        *last = b'\n';
+    }
+    std::fs::write(path, &text).map_err(io(path))
+}
+
+/// [`write_atomic`], or, if that fails (a full disk), `bytes` written over the room [`reserve`]d
+/// for `path`, the file then cut to their length. An error only if neither works.
+pub fn write_reserved(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    let Err(first) = write_atomic(path, bytes) else {
+        return Ok(());
+    };
+    let _ = std::fs::remove_file(path.with_extension("tmp"));
+    let room = std::fs::metadata(path).map_or(0, |m| m.len());
+    if bytes.len() as u64 > room {
+        return Err(first);
+    }
+    use std::io::Write;
+    let mut f = std::fs::OpenOptions::new()
+        .write(true)
+        .open(path)
+        .map_err(io(path))?;
+    f.write_all(bytes)
+        .and_then(|()| f.set_len(bytes.len() as u64))
+        .and_then(|()| f.sync_data())
+        .map_err(io(path))
+}
+
 /// Streams trace rows to `trace.csv` (buffered; renamed into place by [`TraceWriter::finish`]).
 ///
 /// The record is not safety: a write that fails (a full disk, a folder gone) cuts the file back
@@ -300,11 +340,58 @@ pub struct SummaryJson {
     /// Wall-clock time of the simulation and simulated seconds per wall second (this machine).
     pub wall_time_s: f64,
     pub realtime_factor: f64,
+    /// What the winch did over the whole run, start-up included.
+    pub winch: WinchJson,
     /// The process group's timing and safety record (`ahc run` only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub timing: Option<serde_json::Value>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub group: Option<serde_json::Value>,
+}
+
+/// `winch` of `summary.json`: the whole run against the winch's limits (issue 25).
+#[derive(Debug, Clone, Serialize)]
+pub struct WinchJson {
+    /// Largest |drum speed|, rad/s; the rated top speed n_max, rad/s; ticks above it.
+    pub speed_peak_rad_s: f64,
+    pub n_max_rad_s: f64,
+    pub ticks_over_n_max: u64,
+    /// Least and largest rope tension, N; ticks below the slack limit `t_min`, N.
+    pub tension_min_n: f64,
+    pub tension_max_n: f64,
+    pub t_min_n: f64,
+    pub slack_ticks: u64,
+    /// Safe-state episodes by cause over the whole run (the winch envelope's trips among them:
+    /// `overspeed`, `slack_rope`, `overload`, `piston_at_stop`).
+    pub safe_episodes: std::collections::BTreeMap<String, u32>,
+}
+
+impl WinchJson {
+    pub fn new(s: &Summary) -> Self {
+        let w = &s.winch;
+        Self {
+            speed_peak_rad_s: w.speed_peak_rad_s,
+            n_max_rad_s: w.n_max_rad_s,
+            ticks_over_n_max: w.ticks_over_n_max,
+            tension_min_n: w.tension_min_n,
+            tension_max_n: w.tension_max_n,
+            t_min_n: w.t_min_n,
+            slack_ticks: w.slack_ticks,
+            safe_episodes: s
+                .safe_episodes
+                .iter()
+                .map(|(k, v)| ((*k).into(), *v))
+                .collect(),
+        }
+    }
+
+    /// Trips of the winch's envelope, all causes.
+    pub fn trips(&self) -> u32 {
+        ["overspeed", "slack_rope", "overload", "piston_at_stop"]
+            .iter()
+            .filter_map(|k| self.safe_episodes.get(*k))
+            .sum()
+    }
 }
 
 /// `heave_estimate` of `summary.json`.
@@ -384,6 +471,7 @@ impl SummaryJson {
             },
             valve_peak_a: s.valve_peak_a,
             valve_saturated_fraction: s.valve_saturated_fraction,
+            winch: WinchJson::new(s),
             wall_time_s,
             realtime_factor: duration_s / wall_time_s.max(1e-9),
             timing: None,
@@ -403,7 +491,7 @@ impl SummaryJson {
         let path = dir.join("summary.json");
         let mut text = serde_json::to_string_pretty(self).expect("a summary always serialises");
         text.push('\n');
-        write_atomic(&path, text.as_bytes())?;
+        write_reserved(&path, text.as_bytes())?;
         Ok(path)
     }
 }
@@ -411,6 +499,42 @@ impl SummaryJson {
 #[cfg(test)]
 mod trace_tests {
     use super::*;
+
+    /// Issue 25 item 6: a run folder on a disk that fills up still gets its summary, written
+    /// over the room reserved at the start. On a 2 MB tmpfs of its own (root mounts it, as CI
+    /// runs; elsewhere the test says it was skipped).
+    #[test]
+    fn a_reserved_summary_is_written_on_a_full_disk() {
+        let dir = std::env::temp_dir().join(format!("ahc-full-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mounted = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", "size=2m", "tmpfs"])
+            .arg(&dir)
+            .status()
+            .is_ok_and(|s| s.success());
+        if !mounted {
+            eprintln!("skipped: could not mount a tmpfs (needs root)");
+            return;
+        }
+        let summary = dir.join("summary.json");
+        reserve(&summary, SUMMARY_RESERVE).unwrap();
+        let placeholder: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&summary).unwrap()).unwrap();
+        assert_eq!(placeholder["state"], "reserved");
+        // Fill the rest of the disk.
+        let filler = vec![0u8; 4 << 20];
+        assert!(std::fs::write(dir.join("filler"), &filler).is_err());
+        let text = br#"{"complete": false, "record_error": "disk full"}"#;
+        assert!(
+            write_atomic(&dir.join("other.json"), text).is_err(),
+            "the disk is full"
+        );
+        let written = write_reserved(&summary, text);
+        let back = std::fs::read(&summary);
+        let _ = std::process::Command::new("umount").arg(&dir).status();
+        written.unwrap();
+        assert_eq!(back.unwrap(), text);
+    }
 
     /// A disk that fills up (`/dev/full` stands in for it): the writer stops, says why, counts
     /// the rows it could not keep, and what it wrote before stays whole rows.

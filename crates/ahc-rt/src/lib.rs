@@ -198,6 +198,9 @@ fn fifo(prio: u8) -> Result<(), String> {
 #[derive(Debug)]
 pub struct PollIdle {
     stop: Arc<AtomicBool>,
+    /// Set by the spinner itself as its last act: the handshake that says it has left its loop
+    /// (the kernel may list an exited thread in /proc for a while after it was joined).
+    exited: Arc<AtomicBool>,
     thread: Option<std::thread::JoinHandle<()>>,
 }
 
@@ -206,7 +209,8 @@ impl PollIdle {
     /// setting is refused.
     pub fn start(core: usize) -> Result<Self, String> {
         let stop = Arc::new(AtomicBool::new(false));
-        let flag = stop.clone();
+        let exited = Arc::new(AtomicBool::new(false));
+        let (flag, done) = (stop.clone(), exited.clone());
         let (tx, rx) = std::sync::mpsc::channel();
         let thread = std::thread::Builder::new()
             .name("ahc-poll-idle".into())
@@ -215,14 +219,23 @@ impl PollIdle {
                 let ok = set.is_ok();
                 let _ = tx.send(set);
                 while ok && !flag.load(Ordering::Relaxed) {}
+                done.store(true, Ordering::Release);
             })
             .map_err(|e| format!("spawn: {e}"))?;
         let set = rx.recv().unwrap_or_else(|_| Err("the thread died".into()));
         let p = Self {
             stop,
+            exited,
             thread: Some(thread),
         };
         set.map(|()| p)
+    }
+}
+
+impl PollIdle {
+    /// The spinner's exit flag (set when it has left its loop), for a test to hold after drop.
+    pub fn exit_flag(&self) -> Arc<AtomicBool> {
+        self.exited.clone()
     }
 }
 
@@ -477,15 +490,23 @@ mod tests {
     fn periodic_skips_missed_periods() {
         let t0 = now_ns();
         let mut p = Periodic::new(t0, 1_000_000, 0);
+        // (Tick 0 is due at once; a host that delays this thread makes even the first wake skip.)
         let w0 = p.wait();
-        assert_eq!(w0.k, 0);
-        // Stall for 5.5 periods: the next wake skips the missed ticks and counts them.
+        assert_eq!(w0.overruns, w0.k, "{w0:?}");
+        // Stall for 5.5 periods: the next wake skips the missed ticks and counts them (two ticks
+        // run so far, whatever the host did: every other one up to w1.k skipped).
         std::thread::sleep(std::time::Duration::from_micros(5_500));
         let w1 = p.wait();
-        assert!(w1.k >= 5 && w1.overruns == w1.k - 1, "{w1:?}");
+        assert!(w1.k >= w0.k + 5 && w1.overruns == w1.k - 1, "{w1:?}");
+        // Lateness is measured against the tick run, so under a period whatever the stall.
         assert!(w1.lateness_ns < 1_000_000);
+        // The next wake is the next tick, unless the host delayed this thread by whole periods
+        // again: then exactly as many more are skipped as the clock the test reads says.
+        let next_deadline = p.deadline_ns(w1.k + 1);
         let w2 = p.wait();
-        assert_eq!(w2.k, w1.k + 1);
+        let late_periods = (w2.now_ns - next_deadline) / 1_000_000;
+        assert_eq!(w2.k, w1.k + 1 + late_periods, "{w2:?}");
+        assert_eq!(w2.overruns, w1.overruns + late_periods, "{w2:?}");
         assert!(w2.now_ns >= p.deadline_ns(w2.k));
     }
 
@@ -527,11 +548,14 @@ mod tests {
         .expect("apply thread");
         assert_ne!(st.flags & RtFlags::POLL_IDLE, 0, "{:?}", st.failures);
         assert_eq!(poll_threads(), vec![(libc::SCHED_IDLE as u32, "0".into())]);
+        let exited = st._poll.as_ref().expect("the spinner").exit_flag();
+        assert!(!exited.load(Ordering::Acquire));
         drop(st);
-        assert_eq!(
-            poll_threads(),
-            vec![],
-            "dropping the state joins the spinner"
+        // The spinner's own handshake, not /proc: an exited, joined thread can stay listed there
+        // until the kernel reaps it.
+        assert!(
+            exited.load(Ordering::Acquire),
+            "dropping the state stops and joins the spinner"
         );
         let unpinned = apply(&RtConfig {
             poll_idle: true,

@@ -210,6 +210,8 @@ pub fn simulate_reporting<C: Law>(
         step_at_s: run.step_at_s,
         i_max_a: plant.params().i_max_a,
         ticks: n,
+        n_max_rad_s: plant.params().omega_max_rad_s(),
+        tension_min_n: plant.params().tension_min_n,
     });
     let mut x: PlantState = plant.equilibrium();
     let mut stepper = ahc_plant::Stepper::new(plant, run.integrator, h);
@@ -256,7 +258,9 @@ pub fn simulate_reporting<C: Law>(
         recovered_j: x.e_pump_j,
         dissipated_j: x.e_diss_j,
     };
-    Ok((rec.finish(energy, n), sensing.report()))
+    let mut summary = rec.finish(energy, n);
+    summary.safe_episodes = driver.episodes();
+    Ok((summary, sensing.report()))
 }
 
 /// The row of a tick: the true and the measured heave, the plant's outputs at the tick and the
@@ -344,6 +348,7 @@ impl<C: Law> Driver<C> {
                     payout_m: y.payout_m,
                     winch_speed_rad_s: y.winch_speed_rad_s,
                     piston_m: y.piston_m,
+                    tension_n: y.tension_n,
                     origin: 0,
                 };
                 // No heave: the modelled or replayed unit's output is invalid.
@@ -364,6 +369,14 @@ impl<C: Law> Driver<C> {
                 };
                 (out, false)
             }
+        }
+    }
+
+    /// The task's safe-state episodes by cause (none for a bump test).
+    fn episodes(&self) -> Vec<(&'static str, u32)> {
+        match self {
+            Self::Task(t) => t.counters().accounts.episodes_by_cause().collect(),
+            Self::Bump { .. } => Vec::new(),
         }
     }
 

@@ -56,16 +56,40 @@ pub enum SafeCause {
     MruInvalid = 3,
     /// The controller's output was not finite.
     NonFiniteOutput = 4,
+    /// The winch's envelope tripped ([`crate::winch::Trip`]): the drum past n_max by
+    /// [`crate::winch::OVERSPEED_MARGIN`], the rope slack (tension below `t_min`), overloaded
+    /// (above `t_max`), or the piston at its stop while driven further.
+    Overspeed = 5,
+    SlackRope = 6,
+    Overload = 7,
+    PistonAtStop = 8,
 }
 
 impl SafeCause {
-    pub const ALL: [SafeCause; 5] = [
+    /// How many causes there are (the length of every by-cause array).
+    pub const COUNT: usize = 9;
+    pub const ALL: [SafeCause; Self::COUNT] = [
         Self::Stall,
         Self::DeadPeer,
         Self::RefusedInput,
         Self::MruInvalid,
         Self::NonFiniteOutput,
+        Self::Overspeed,
+        Self::SlackRope,
+        Self::Overload,
+        Self::PistonAtStop,
     ];
+
+    /// The cause of a trip of the winch's envelope.
+    pub fn of_trip(t: crate::winch::Trip) -> Self {
+        use crate::winch::Trip;
+        match t {
+            Trip::Overspeed => Self::Overspeed,
+            Trip::SlackRope => Self::SlackRope,
+            Trip::Overload => Self::Overload,
+            Trip::PistonAtStop => Self::PistonAtStop,
+        }
+    }
 
     /// The name `summary.json` uses.
     pub fn name(self) -> &'static str {
@@ -75,6 +99,10 @@ impl SafeCause {
             Self::RefusedInput => "refused_input",
             Self::MruInvalid => "mru_invalid",
             Self::NonFiniteOutput => "nonfinite_output",
+            Self::Overspeed => "overspeed",
+            Self::SlackRope => "slack_rope",
+            Self::Overload => "overload",
+            Self::PistonAtStop => "piston_at_stop",
         }
     }
 }
@@ -89,7 +117,7 @@ pub const STALL_BINS_TICKS: [u64; 9] = [1, 2, 3, 5, 10, 20, 50, 100, 1000];
 pub struct Accounts {
     /// Safe-state episodes by [`SafeCause`] (index: the cause's value). An episode still open
     /// counts under the cause it started with.
-    pub safe_episodes: [u32; 5],
+    pub safe_episodes: [u32; SafeCause::COUNT],
     /// Gaps in the inputs by length ([`STALL_BINS_TICKS`]): runs of consecutive ticks at which a
     /// heave or plant sample of that tick was missing (nothing came; refused and invalid ones
     /// are counted by the caller's refusals and the MRU's quality). Counted when the gap closes.
@@ -235,7 +263,7 @@ mod tests {
         // A late start: no sample seen before the episode, so no restart after it.
         b.enter(SafeCause::Stall, [0, 0]);
         b.leave([7, 9]);
-        assert_eq!(b.accounts.safe_episodes, [2, 1, 0, 1, 0]);
+        assert_eq!(b.accounts.safe_episodes, [2, 1, 0, 1, 0, 0, 0, 0, 0]);
     }
 
     #[test]

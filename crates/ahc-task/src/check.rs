@@ -51,12 +51,22 @@ pub enum UnstableLoop {
         1e3 * .0.rms_halves_m[1]
     )]
     Grows(LoopCheck),
+    /// The winch's envelope tripped during the check (overspeed, slack rope, overload, the
+    /// piston at its stop): a law that runs the winch out of its limits on the paper's sine is
+    /// not admitted.
+    #[error(
+        "in the closed-loop check (the paper's sine on the plant model) it tripped the winch's envelope at t = {t_s:.3} s ({cause})"
+    )]
+    Tripped { t_s: f64, cause: &'static str },
 }
 
 /// Runs the check (module docs).
 pub fn closed_loop<C: Law>(plant: &Plant, c: &C) -> Result<LoopCheck, UnstableLoop> {
     let start = crate::equilibrium_operating_point(plant);
-    let cfg = TaskConfig::for_plant(plant, crate::DEFAULT_STALE_TICKS);
+    let mut cfg = TaskConfig::for_plant(plant, crate::DEFAULT_STALE_TICKS);
+    // The law's own behaviour, not the envelope's: the bounds off (a law they alone held in
+    // bounds would pass), the trips on (one that runs the winch out of its limits does not).
+    cfg.winch = cfg.winch.trips_only();
     let mut task = ControllerTask::new(vec![c.clone()], &start, cfg, vec![]);
     let mut x = plant.equilibrium();
     let payout0 = plant.outputs(&x).payout_m;
@@ -80,11 +90,22 @@ pub fn closed_loop<C: Law>(plant: &Plant, c: &C) -> Result<LoopCheck, UnstableLo
             payout_m: y.payout_m,
             winch_speed_rad_s: y.winch_speed_rad_s,
             piston_m: y.piston_m,
+            tension_n: y.tension_n,
             ..Default::default()
         };
         let cmd = task.tick(k, Input::Admitted(heave), Input::Admitted(p));
         if !cmd.valve_a.is_finite() || task.counters().nonfinite_outputs > 0 {
             return Err(UnstableLoop::NonFinite { t_s: t });
+        }
+        if task.safe_state() {
+            // Fresh inputs every tick: only a trip brings the safe state here.
+            let cause = task
+                .counters()
+                .accounts
+                .episodes_by_cause()
+                .find(|(_, n)| *n > 0)
+                .map_or("safe state", |(name, _)| name);
+            return Err(UnstableLoop::Tripped { t_s: t, cause });
         }
         if k >= n / 2 {
             let load = heave.heave_m - (y.payout_m - payout0);

@@ -8,15 +8,26 @@
 //!   tick, then its set-point buffer ([`crate::plan`]) entry by entry, then the buffer's last
 //!   entry held: a drive with cyclic synchronous set-points bridging a late master;
 //! - `age` ≥ the ride-through: the drive's watchdog, [`BrakeCause::NoCommand`]: the brake, and
-//!   the current ramped to neutral at the envelope's slew from what was applied last;
+//!   on the drive's own sensors the task's safe-state rule: the displacement held inside the
+//!   winch's bounds until the brake grips, then the winch's halt loop (`crate::winch`: the unit
+//!   stops the drum, the brake holds it), slewed from what was applied last; with no sensors
+//!   handed in, the current ramped to neutral;
 //! - a command that asks for the brake (the controller's safe state): [`BrakeCause::Requested`],
-//!   its current (the controller ramps it to neutral itself);
+//!   its current (the controller's hold or halt) held to the bounds on the drive's sensors (a
+//!   controller with no fresh plant sample ramps to neutral, and the bounds then act here);
 //! - before the first command: the current that holds the load at rest (`hold_a`), no brake.
+//!
+//! Whatever the current, the drive cuts it to the winch's envelope on its own sensors
+//! ([`crate::winch::WinchEnvelope::bound`]) and slews it: a command the controller already cut
+//! the same way passes unchanged (the same bound and slew from the same current), so lockstep
+//! stays equal to `ahc sim`; a buffer entry planned on an extrapolated sample, or a controller
+//! that misbehaves, is held to the envelope on what the winch really does.
 //!
 //! Deadline: called once per integrated tick inside plant-process's 1 kHz loop; a few compares,
 //! no allocation.
 
-use crate::{PLAN_TICKS, TaskConfig, ramp_to_neutral};
+use crate::winch::WinchEnvelope;
+use crate::{PLAN_TICKS, PlantIn, TaskConfig, ramp_to_neutral};
 
 /// Why the drive applies the brake (`PlantSample::brake` carries it as its `u32`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -60,6 +71,8 @@ pub struct Drive {
     pub slew_a: f64,
     /// The current before the first command, A (the plant's equilibrium current).
     pub hold_a: f64,
+    /// The winch's envelope (bounds and the halt loop), as the task's.
+    pub winch: WinchEnvelope,
 }
 
 /// The drive's state: the newest good command and the current applied last.
@@ -85,7 +98,37 @@ impl Drive {
             safe_after_ticks: cfg.safe_after_ticks(),
             slew_a: cfg.envelope.valve_slew_a,
             hold_a,
+            winch: cfg.winch,
         }
+    }
+
+    /// `valve_a` cut to the winch's envelope on the drive's sensors `sensed` and slewed from
+    /// `applied_a`, A (the task's order: the winch's bound, then the slew).
+    #[inline]
+    pub fn guard(&self, valve_a: f64, applied_a: f64, sensed: &PlantIn) -> f64 {
+        let (v, _) = self.winch.bound(valve_a, sensed);
+        v.clamp(applied_a - self.slew_a, applied_a + self.slew_a)
+    }
+
+    /// The watchdog's current, `since` ticks into it: the displacement held (the ramp to
+    /// neutral) inside the winch's bounds until the brake grips, then the halt loop, on `sensed`
+    /// (the task's safe state, [`crate::ControllerTask`]); with no sensors, the ramp, A.
+    #[inline]
+    pub fn watchdog(&self, applied_a: f64, since: u64, sensed: Option<&PlantIn>) -> f64 {
+        let neutral = ramp_to_neutral(applied_a, self.slew_a);
+        match sensed {
+            Some(p) if since >= self.winch.brake_delay_ticks => self.halt(applied_a, p),
+            Some(p) => self.guard(neutral, applied_a, p),
+            None => neutral,
+        }
+    }
+
+    /// The halt loop on `sensed`, slewed from `applied_a`, A.
+    #[inline]
+    pub fn halt(&self, applied_a: f64, sensed: &PlantIn) -> f64 {
+        self.winch
+            .halt(sensed)
+            .clamp(applied_a - self.slew_a, applied_a + self.slew_a)
     }
 
     pub fn state(&self) -> DriveState {
@@ -96,9 +139,15 @@ impl Drive {
     }
 
     /// Tick `k` (module docs): `fresh` is the newest good command received for it, if one came
-    /// (an older one than the state's is ignored).
+    /// (an older one than the state's is ignored); `sensed` the winch's sensors at tick `k`.
     #[inline]
-    pub fn tick(&self, s: &mut DriveState, k: u64, fresh: Option<SetPoint>) -> Applied {
+    pub fn tick(
+        &self,
+        s: &mut DriveState,
+        k: u64,
+        fresh: Option<SetPoint>,
+        sensed: Option<&PlantIn>,
+    ) -> Applied {
         if let Some(c) = fresh
             && s.last.is_none_or(|l| c.seq >= l.seq)
         {
@@ -107,12 +156,23 @@ impl Drive {
         let age = s.last.map_or(k + 1, |c| k.saturating_sub(c.seq));
         let applied = match s.last {
             _ if age >= self.safe_after_ticks => Applied {
-                valve_a: ramp_to_neutral(s.applied_a, self.slew_a),
+                valve_a: self.watchdog(s.applied_a, age - self.safe_after_ticks, sensed),
                 brake: Some(BrakeCause::NoCommand),
             },
+            Some(c) if c.brake_request => Applied {
+                // The controller's safe-state current (held, or its halt loop), to the bounds.
+                valve_a: match sensed {
+                    Some(p) => self.guard(c.valve_at(k), s.applied_a, p),
+                    None => c.valve_at(k),
+                },
+                brake: Some(BrakeCause::Requested),
+            },
             Some(c) => Applied {
-                valve_a: c.valve_at(k),
-                brake: c.brake_request.then_some(BrakeCause::Requested),
+                valve_a: match sensed {
+                    Some(p) => self.guard(c.valve_at(k), s.applied_a, p),
+                    None => c.valve_at(k),
+                },
+                brake: None,
             },
             None => Applied {
                 valve_a: self.hold_a,
@@ -135,10 +195,12 @@ mod tests {
     use super::*;
 
     fn drive() -> Drive {
+        let plant = ahc_plant::Plant::new(ahc_plant::PlantParams::table2()).expect("table 2");
         Drive {
             safe_after_ticks: 20,
             slew_a: 0.1,
             hold_a: 0.25,
+            winch: WinchEnvelope::for_plant(plant.params()),
         }
     }
 
@@ -159,12 +221,12 @@ mod tests {
     fn plays_the_buffer_then_holds_its_end_then_brakes_and_ramps() {
         let d = drive();
         let mut s = d.state();
-        let a = d.tick(&mut s, 0, None);
+        let a = d.tick(&mut s, 0, None, None);
         assert_eq!((a.valve_a, a.brake), (0.25, None));
-        let a = d.tick(&mut s, 1, Some(set_point(1, 0.5)));
+        let a = d.tick(&mut s, 1, Some(set_point(1, 0.5)), None);
         assert_eq!((a.valve_a, a.brake), (0.5, None));
         for k in 2..=17 {
-            let a = d.tick(&mut s, k, None);
+            let a = d.tick(&mut s, k, None, None);
             assert!(
                 (a.valve_a - (0.5 + 0.01 * (k - 1) as f64)).abs() < 1e-12,
                 "{k}"
@@ -173,19 +235,19 @@ mod tests {
         }
         // Past the buffer: its last entry, until the ride-through is up (age 20 at tick 21).
         for k in 18..=20 {
-            assert!((d.tick(&mut s, k, None).valve_a - 0.66).abs() < 1e-12);
+            assert!((d.tick(&mut s, k, None, None).valve_a - 0.66).abs() < 1e-12);
         }
         let mut v = 0.66;
         for k in 21..=30 {
-            let a = d.tick(&mut s, k, None);
+            let a = d.tick(&mut s, k, None, None);
             v = (v - 0.1f64).max(0.0);
             assert!((a.valve_a - v).abs() < 1e-12, "{k}: {}", a.valve_a);
             assert_eq!(a.brake, Some(BrakeCause::NoCommand));
         }
         // A fresh command releases the brake at once; an older one is ignored.
-        let a = d.tick(&mut s, 31, Some(set_point(31, -0.2)));
+        let a = d.tick(&mut s, 31, Some(set_point(31, -0.2)), None);
         assert_eq!((a.valve_a, a.brake), (-0.2, None));
-        let a = d.tick(&mut s, 32, Some(set_point(5, 0.9)));
+        let a = d.tick(&mut s, 32, Some(set_point(5, 0.9)), None);
         assert!((a.valve_a - (-0.19)).abs() < 1e-12);
     }
 
@@ -195,7 +257,7 @@ mod tests {
         let mut s = d.state();
         let mut c = set_point(3, 0.05);
         c.brake_request = true;
-        let a = d.tick(&mut s, 3, Some(c));
+        let a = d.tick(&mut s, 3, Some(c), None);
         assert_eq!((a.valve_a, a.brake), (0.05, Some(BrakeCause::Requested)));
     }
 
@@ -204,8 +266,11 @@ mod tests {
         let d = drive();
         let mut s = d.state();
         for k in 0..19 {
-            assert_eq!(d.tick(&mut s, k, None).brake, None, "{k}");
+            assert_eq!(d.tick(&mut s, k, None, None).brake, None, "{k}");
         }
-        assert_eq!(d.tick(&mut s, 19, None).brake, Some(BrakeCause::NoCommand));
+        assert_eq!(
+            d.tick(&mut s, 19, None, None).brake,
+            Some(BrakeCause::NoCommand)
+        );
     }
 }

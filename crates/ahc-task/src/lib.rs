@@ -36,6 +36,7 @@ pub mod account;
 pub mod check;
 pub mod drive;
 pub mod plan;
+pub mod winch;
 pub use account::{Accounts, Input, STALL_BINS_TICKS, SafeCause};
 use account::{Bookkeeper, InputSeen};
 pub use drive::{Applied, BrakeCause, Drive, DriveState, SetPoint};
@@ -116,6 +117,8 @@ pub struct PlantIn {
     pub payout_m: f64,
     pub winch_speed_rad_s: f64,
     pub piston_m: f64,
+    /// Rope tension, N (the winch envelope's slack and overload limits, [`winch`]).
+    pub tension_n: f64,
     /// As [`HeaveIn::origin`].
     pub origin: u32,
 }
@@ -242,6 +245,10 @@ pub struct TaskConfig {
     /// Ticks a missing input is bridged before the safe state (at least `stale_ticks`): the
     /// task runs on the last heave sample, extrapolated, and the last plant sample.
     pub ride_through_ticks: u64,
+    /// The winch's own envelope: speed governor, tension band, trips, the safe state's halt.
+    pub winch: winch::WinchEnvelope,
+    /// The compensation window, m ([`ahc_plant::PlantParams::window_m`]).
+    pub window_m: f64,
 }
 
 impl TaskConfig {
@@ -253,6 +260,8 @@ impl TaskConfig {
             rope_ratio: plant.rope_ratio(),
             envelope: Envelope::for_plant(plant.params()),
             ride_through_ticks: stale_ticks,
+            winch: winch::WinchEnvelope::for_plant(plant.params()),
+            window_m: plant.params().window_m,
         }
     }
 
@@ -376,8 +385,14 @@ pub struct TaskCounters {
     pub stale_inputs: u64,
     /// Controller outputs that were not finite (the safe state was taken instead).
     pub nonfinite_outputs: u64,
-    /// Ticks at which the command had to be cut to the [`Envelope`].
+    /// Ticks at which the command had to be cut to the [`Envelope`] or the winch's envelope.
     pub envelope_cuts: u64,
+    /// Of those, the ticks cut by the winch's envelope (its speed governor or tension band).
+    pub winch_cuts: u64,
+    /// Ticks the reference was held at the compensation window's edge, and the alarms (each
+    /// time it reached the edge from inside).
+    pub window_ticks: u64,
+    pub window_alarms: u64,
     pub changes: u64,
     /// Ticks the controller ran on an older sample than the tick's (a gap ridden through).
     pub bridged_ticks: u64,
@@ -414,6 +429,23 @@ pub struct ControllerTask<C: Law = Controller> {
     book: Bookkeeper,
     /// The tick this task ran last (its own late wake-ups skip ticks).
     last_k: Option<u64>,
+    /// The winch envelope's trips, and the trip holding the safe state now.
+    guard: winch::Guard,
+    trip: Option<TripLatch>,
+    /// Trips so far (after [`winch::TRIP_REARMS`] the safe state latches for the run).
+    trips: u32,
+    /// The reference was at the compensation window's edge last tick.
+    at_window_edge: bool,
+    /// The tick the safe state began (its command holds, then halts: [`Self::safe_command`]).
+    safe_from: Option<u64>,
+}
+
+/// A trip of the winch's envelope holding the safe state: from tick `at_k`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct TripLatch {
+    at_k: u64,
+    /// Re-armed trips exhausted: held for the rest of the run.
+    latched: bool,
 }
 
 impl<C: Law> ControllerTask<C> {
@@ -460,6 +492,11 @@ impl<C: Law> ControllerTask<C> {
             seen: [InputSeen::default(); 2],
             book: Bookkeeper::default(),
             last_k: None,
+            guard: winch::Guard::default(),
+            trip: None,
+            trips: 0,
+            at_window_edge: false,
+            safe_from: None,
         }
     }
 
@@ -541,7 +578,11 @@ impl<C: Law> ControllerTask<C> {
         self.counters.stale_inputs += u64::from(missing);
         let stale = self.stale_input(k);
         let change = self.take_change(k);
-        if let Some(cause) = stale {
+        let tripped = plant.and_then(|p| self.check_winch(k, &p));
+        if let Some(cause) = tripped {
+            self.safe_state = true;
+            self.book.enter(cause, self.origins());
+        } else if let Some(cause) = stale {
             self.safe_state = true;
             self.book.enter(cause, self.origins());
         } else if skipped >= self.cfg.safe_after_ticks() && !self.safe_state {
@@ -554,9 +595,10 @@ impl<C: Law> ControllerTask<C> {
             self.safe_state = true;
             self.book.enter(SafeCause::Stall, self.origins());
         }
+        let held = self.trip_holds(k, plant.as_ref());
         match (self.safe_state, self.last_heave, self.last_plant) {
             (false, Some(h), Some(p)) => self.run(k, h, p, change),
-            (true, Some(h), Some(p)) if stale.is_none() => {
+            (true, Some(h), Some(p)) if stale.is_none() && !held => {
                 self.resume(k, &h, &p);
                 self.run(k, h, p, change)
             }
@@ -580,6 +622,47 @@ impl<C: Law> ControllerTask<C> {
         }
     }
 
+    /// The winch's envelope on a fresh plant sample (issue 25): `Some(cause)` when a limit has
+    /// tripped now, outside the safe state. (In the safe state the halt loop has the winch.)
+    #[inline]
+    fn check_winch(&mut self, k: u64, p: &PlantIn) -> Option<SafeCause> {
+        let trip = self.guard.check(&self.cfg.winch, p, self.last_valve_a)?;
+        if self.safe_state {
+            return None;
+        }
+        self.latch_trip(k);
+        Some(SafeCause::of_trip(trip))
+    }
+
+    /// A trip at tick `k` (the winch's envelope, or a law whose output is not finite): the safe
+    /// state is held for [`winch::TRIP_HOLD_S`] at least, and for good after
+    /// [`winch::TRIP_REARMS`] re-arms (a broken law is not re-engaged every tick).
+    fn latch_trip(&mut self, k: u64) {
+        self.trips += 1;
+        self.trip = Some(TripLatch {
+            at_k: k,
+            latched: self.trips > winch::TRIP_REARMS,
+        });
+    }
+
+    /// Whether a trip still holds the safe state at tick `k`: for [`winch::TRIP_HOLD_S`] at
+    /// least, then until a fresh plant sample shows the drum at rest inside every limit; for
+    /// good once the re-arms are spent.
+    #[inline]
+    fn trip_holds(&mut self, k: u64, plant: Option<&PlantIn>) -> bool {
+        let Some(t) = self.trip else {
+            return false;
+        };
+        let settled = plant.is_some_and(|p| {
+            p.seq == k && p.winch_speed_rad_s.abs() < 1e-3 && self.cfg.winch.within(p)
+        });
+        if t.latched || k < t.at_k + self.cfg.winch.hold_ticks || !settled {
+            return true;
+        }
+        self.trip = None;
+        false
+    }
+
     /// Runs the active controller (applying a change first, if one is due).
     #[inline]
     fn run(&mut self, k: u64, h: HeaveIn, p: PlantIn, change: Option<Box<Change<C>>>) -> Command {
@@ -600,10 +683,19 @@ impl<C: Law> ControllerTask<C> {
         {
             self.counters.nonfinite_outputs += 1;
             self.safe_state = true;
+            self.latch_trip(k);
             self.book.enter(SafeCause::NonFiniteOutput, self.origins());
             return self.safe_command(k);
         }
         self.published(k, out, Some((h, p)))
+    }
+
+    /// The newest plant sample if it is fresh enough to close a loop on (younger than the
+    /// staleness rule), for the winch envelope and the halt.
+    #[inline]
+    fn fresh_plant(&self, k: u64) -> Option<PlantIn> {
+        self.last_plant
+            .filter(|p| k.saturating_sub(p.seq) < self.cfg.stale_ticks.max(1))
     }
 
     /// The command for tick `k` from the controller's outputs, cut to the envelope.
@@ -614,7 +706,8 @@ impl<C: Law> ControllerTask<C> {
         out: ControlOutputs,
         from: Option<(HeaveIn, PlantIn)>,
     ) -> Command {
-        let out = self.bounded(out);
+        let p = from.map(|(_, p)| p);
+        let out = self.bounded(out, p.as_ref());
         Command {
             seq: k,
             valve_a: out.valve_a,
@@ -625,11 +718,17 @@ impl<C: Law> ControllerTask<C> {
         }
     }
 
-    /// `out` cut to the envelope and slewed from the last published valve current.
+    /// `out` cut to the winch's envelope on plant sample `p` (when there is one), then to the
+    /// valve's, slewed from the last published valve current.
     #[inline]
-    fn bounded(&mut self, out: ControlOutputs) -> ControlOutputs {
+    fn bounded(&mut self, mut out: ControlOutputs, p: Option<&PlantIn>) -> ControlOutputs {
+        let mut winch_cut = false;
+        if let Some(p) = p {
+            (out.valve_a, winch_cut) = self.cfg.winch.bound(out.valve_a, p);
+        }
         let (out, cut) = self.cfg.envelope.apply(out, self.last_valve_a);
-        self.counters.envelope_cuts += u64::from(cut);
+        self.counters.envelope_cuts += u64::from(cut || winch_cut);
+        self.counters.winch_cuts += u64::from(winch_cut);
         self.last_valve_a = out.valve_a;
         out
     }
@@ -653,11 +752,32 @@ impl<C: Law> ControllerTask<C> {
         self.safe_command(k)
     }
 
-    /// The safe state's command: the brake asked for, the valve ramped to neutral at the
-    /// envelope's slew (a step would jerk the piston; the brake grips only after its delay).
+    /// The safe state's command: the brake asked for, and the valve, at the envelope's slew (a
+    /// step would jerk the piston), on a fresh plant sample:
+    /// - after a trip of the winch's envelope, or once the brake has gripped (its delay after
+    ///   the safe state began): the winch's fixed halt loop (the drum stopped by the unit and
+    ///   held at the displacement that carries the load; [`winch`] says why in that order);
+    /// - before the brake grips, for an input lost: the displacement held (the valve ramped to
+    ///   neutral) inside the winch's bounds. The governor keeps the drum under 1.03 n_max and
+    ///   the tension floor the unit's torque within what the brake holds (|p_s D − (R/i) T|
+    ///   ≤ 44 N·m against its 150), so holding is safe; and a short loss costs little: the drum
+    ///   runs on as it was, where stopping it at once left the load to the ship for the loss
+    ///   (a 50 ms freeze: peak 25.6 mm against 21.3 mm, `ride_through.rs`).
+    ///
+    /// With no fresh sample to close a loop on, ramped to neutral (the drive, which has the
+    /// sensors, holds it to the bounds and runs the halt loop itself: [`drive`]).
     #[inline]
     fn safe_command(&mut self, k: u64) -> Command {
-        self.last_valve_a = ramp_to_neutral(self.last_valve_a, self.cfg.envelope.valve_slew_a);
+        let from = *self.safe_from.get_or_insert(k);
+        let gripped = k >= from + self.cfg.winch.brake_delay_ticks;
+        let neutral = ramp_to_neutral(self.last_valve_a, self.cfg.envelope.valve_slew_a);
+        self.last_valve_a = match self.fresh_plant(k) {
+            Some(p) if gripped || self.trip.is_some() => {
+                halt_valve(&self.cfg, &p, self.last_valve_a)
+            }
+            Some(p) => held_valve(&self.cfg, &p, neutral, self.last_valve_a),
+            None => neutral,
+        };
         Command {
             seq: k,
             valve_a: self.last_valve_a,
@@ -676,6 +796,10 @@ impl<C: Law> ControllerTask<C> {
         {
             self.engage = None;
         }
+        let at_edge = windowed(&mut inputs, self.cfg.window_m);
+        self.counters.window_alarms += u64::from(at_edge && !self.at_window_edge);
+        self.counters.window_ticks += u64::from(at_edge);
+        self.at_window_edge = at_edge;
         inputs
     }
 
@@ -766,6 +890,7 @@ impl<C: Law> ControllerTask<C> {
         op.rates.piston_m = 0.0;
         self.bank[self.active].prime(&mut self.state, &op);
         self.safe_state = false;
+        self.safe_from = None;
         self.book.leave(self.origins());
     }
 
@@ -916,8 +1041,41 @@ pub fn control_inputs(h: &HeaveIn, p: &PlantIn) -> ControlInputs {
     }
 }
 
-/// `valve_a` one tick nearer neutral at the slew `slew_a` (A per tick): the safe state's valve,
-/// and the drive's when its commands stop.
+/// The compensation window (issue 25): a reference beyond ±`window_m` is held at the edge (its
+/// rate and acceleration zero, so the loops hold the load there instead of chasing it); `true`
+/// if it was.
+#[inline]
+fn windowed(inputs: &mut ControlInputs, window_m: f64) -> bool {
+    if inputs.heave_m.abs() <= window_m {
+        return false;
+    }
+    inputs.heave_m = inputs.heave_m.clamp(-window_m, window_m);
+    inputs.heave_rate_m_s = 0.0;
+    inputs.heave_acc_m_s2 = 0.0;
+    true
+}
+
+/// `valve_a` (the held displacement's current) inside the winch's bounds on plant sample `p`,
+/// slewed from `last_a`: the safe state's valve before the brake grips.
+#[inline]
+pub fn held_valve(cfg: &TaskConfig, p: &PlantIn, valve_a: f64, last_a: f64) -> f64 {
+    let slew = cfg.envelope.valve_slew_a;
+    cfg.winch
+        .bound(valve_a, p)
+        .0
+        .clamp(last_a - slew, last_a + slew)
+}
+
+/// The halt loop's current on plant sample `p` ([`winch::WinchEnvelope::halt`]), slewed from
+/// `last_a` at the envelope's slew: the safe state's valve, the task's and the drive's alike.
+#[inline]
+pub fn halt_valve(cfg: &TaskConfig, p: &PlantIn, last_a: f64) -> f64 {
+    let slew = cfg.envelope.valve_slew_a;
+    cfg.winch.halt(p).clamp(last_a - slew, last_a + slew)
+}
+
+/// `valve_a` one tick nearer neutral at the slew `slew_a` (A per tick): the safe state's valve
+/// with no sensors to close the halt loop on.
 #[inline]
 pub fn ramp_to_neutral(valve_a: f64, slew_a: f64) -> f64 {
     valve_a - valve_a.clamp(-slew_a, slew_a)

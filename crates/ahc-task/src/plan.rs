@@ -10,7 +10,8 @@
 //! one run on this project's VM), far inside the 300 µs between the controller's phase and the
 //! plant's. In real time only: `ahc sim` and lockstep never miss a command and do not plan.
 
-use crate::{ControllerTask, bridged, control_inputs, ramp_to_neutral};
+use crate::{ControllerTask, bridged, control_inputs, ramp_to_neutral, windowed};
+use ahc_control::ControlOutputs;
 
 /// Length of the set-point buffer, ticks. Measured on this VM, the controller's stalls are
 /// mostly under 10 ms (`summary.json`'s `stall_lengths`); 16 covers them and stays under the
@@ -38,15 +39,19 @@ impl<C: ahc_control::Law> ControllerTask<C> {
                 || age(self.last_plant.map(|p| p.seq)) >= limit;
             valve = match (safe, self.last_heave, self.last_plant) {
                 (false, Some(h), Some(p)) => {
-                    let mut inputs = control_inputs(&bridged(&h, k), &self.bridged_plant(&p, k));
+                    let p = self.bridged_plant(&p, k);
+                    let mut inputs = control_inputs(&bridged(&h, k), &p);
                     if let Some(e) = self.engage {
                         let _ = e.apply(k, &mut inputs);
                     }
+                    let _ = windowed(&mut inputs, self.cfg.window_m);
                     let out = controller.process(&mut state, &inputs);
                     if out.valve_a.is_finite()
                         && out.winch_speed_ref_rad_s.is_finite()
                         && out.piston_ref_m.is_finite()
                     {
+                        let (v, _) = self.cfg.winch.bound(out.valve_a, &p);
+                        let out = ControlOutputs { valve_a: v, ..out };
                         self.cfg.envelope.apply(out, valve).0.valve_a
                     } else {
                         safe = true;

@@ -125,8 +125,10 @@ fn finish(l: &Launch, g: &Group, o: Outcome) -> Result<()> {
         ahc_log::info!("{} restart(s) during the run", o.restarts);
     }
     let out = &l.out;
-    if g.monitor_status().is_some_and(|s| !s.success()) {
-        // The monitor died: keep what it had flushed (at most a second old), marked incomplete.
+    if g.monitor_status().is_some_and(|s| !s.success()) && !record::written(out) {
+        // The monitor died before it wrote its record: keep what it had flushed (at most a
+        // second old), marked incomplete. (A monitor stopped by a signal writes its record
+        // first, then exits with an error status so that the launcher stops the group.)
         let why = o.failure.as_deref().unwrap_or("the monitor failed");
         match record::salvage_record(out, why) {
             Ok(msg) => ahc_log::info!("{msg}"),

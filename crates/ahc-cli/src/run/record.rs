@@ -4,6 +4,15 @@
 use anyhow::Result;
 use std::path::Path;
 
+/// Whether the monitor wrote its whole record (`status.json` says `finished`, the last thing it
+/// writes after `summary.json`).
+pub fn written(out: &Path) -> bool {
+    std::fs::read_to_string(out.join("status.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|s| s["state"] == "finished")
+}
+
 /// After the monitor's death: `trace.csv.tmp` (whole rows, flushed every second) becomes
 /// `trace.csv`, and `summary.json` is written from the monitor's last `status.json`, with
 /// `complete: false` and why the run ended. Both by write-then-rename.
