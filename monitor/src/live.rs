@@ -27,6 +27,7 @@ struct Seen {
     safe_state: u32,
     safe_episodes: [u32; ahc_task::SafeCause::COUNT],
     brake: u32,
+    window_alarms: u64,
 }
 
 impl LivePorts {
@@ -75,6 +76,7 @@ fn seen(s: &TickSamples) -> Seen {
         safe_state: s.telemetry.safe_state,
         safe_episodes: s.telemetry.safe_episodes,
         brake: s.plant.brake,
+        window_alarms: s.telemetry.window_alarms,
     }
 }
 
@@ -129,7 +131,9 @@ fn events(
         (b, 0) if b != 0 => Some(at(EventKind::BrakeReleased, b, 0, 0.0)),
         _ => None,
     };
-    [change, safe, brake].into_iter().flatten()
+    let window =
+        (now.window_alarms > before.window_alarms).then(|| at(EventKind::WindowAlarm, 0, 0, 0.0));
+    [change, safe, brake, window].into_iter().flatten()
 }
 
 fn live_row(row: &TraceRow, s: &TickSamples) -> LiveRow {

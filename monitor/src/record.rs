@@ -426,6 +426,11 @@ impl GroupRecord {
             .iter()
             .map(|c| (c.name(), tel.safe_episodes[*c as usize]))
             .collect();
+        (
+            summary.winch_cuts,
+            summary.window_ticks,
+            summary.window_alarms,
+        ) = (tel.winch_cuts, tel.window_ticks, tel.window_alarms);
         let mut json = SummaryJson::new(
             &run.scenario.name,
             &run.controller.name,

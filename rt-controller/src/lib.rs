@@ -293,6 +293,9 @@ impl<C: Law> ControllerNode<C> {
                 rt_flags: self.rt_flags,
                 safe_episodes: n.accounts.safe_episodes,
                 stall_lengths: n.accounts.stall_lengths,
+                window_ticks: n.window_ticks,
+                window_alarms: n.window_alarms,
+                winch_cuts: n.winch_cuts,
             },
         );
     }

@@ -392,7 +392,7 @@ pub fn print_scores(s: &SummaryJson) {
 
 /// The whole run against the winch's limits, start-up included: a runaway or a slack rope
 /// before the scored window shows here whatever ζ says.
-fn print_winch(w: &ahc_report::WinchJson) {
+pub fn print_winch(w: &ahc_report::WinchJson) {
     let trips: Vec<String> = w
         .safe_episodes
         .iter()
@@ -413,6 +413,12 @@ fn print_winch(w: &ahc_report::WinchJson) {
             trips.join(", ")
         }
     );
+    if w.winch_cuts > 0 || w.window_alarms > 0 {
+        println!(
+            "  winch envelope: {} ticks cut by its bounds; compensation window: {} alarm(s), {} ticks at its edge",
+            w.winch_cuts, w.window_alarms, w.window_ticks
+        );
+    }
 }
 
 pub fn print_summary(s: &SummaryJson, line: Option<&LineReport>, out: &Path) {

@@ -65,7 +65,9 @@
 //! ## Quality
 //! Invalid before the first fix and after `timeout_s` without one (the next fix starts afresh);
 //! degraded while the filter settles after acquisition (`settle_s`), after `degraded_after_s`
-//! without a fix, or when the unit flags its value.
+//! without a fix, when the unit flags its value, or while its heave is stuck under a moving
+//! acceleration (`Stuck`: unchanged for [`STUCK_S`] while the accelerations reach
+//! [`STUCK_ACC_M_S2`]).
 
 use crate::signal::{Fix, Resampled, SignalQuality};
 
@@ -185,6 +187,46 @@ pub struct Kalman {
     flagged: bool,
     heave_gate: Gate,
     acc_gate: Gate,
+    stuck: Stuck,
+}
+
+/// A heave that stops moving while the unit's accelerations say the vessel moves (issue 25: a
+/// stream frozen at 0.100 m while the unit said ±0.5 m stayed "good"): the heave of the fixes
+/// unchanged to within half the resolution for [`STUCK_S`] while their accelerations reached
+/// [`STUCK_ACC_M_S2`]. Over 2 s an acceleration of 0.1 m/s² (a 0.16 m swell at 8 s) moves a
+/// vessel by far more than a TSS1 step of 1 cm.
+#[derive(Debug, Clone, Copy, Default)]
+struct Stuck {
+    /// The heave of the run of equal fixes, and when it began, s.
+    heave_m: f64,
+    since_s: Option<f64>,
+    /// The largest |acceleration| of the fixes in the run, m/s².
+    acc_m_s2: f64,
+}
+
+/// How long a heave may stay unchanged under a moving acceleration before it is degraded, s.
+pub const STUCK_S: f64 = 2.0;
+/// The acceleration that says the vessel moves, m/s².
+pub const STUCK_ACC_M_S2: f64 = 0.1;
+
+impl Stuck {
+    /// One fix (arrival `t_s`, heave, acceleration if any), with the heave's resolution.
+    fn see(&mut self, t_s: f64, heave_m: f64, acc: Option<f64>, resolution_m: f64) {
+        let same = self.since_s.is_some() && (heave_m - self.heave_m).abs() <= 0.5 * resolution_m;
+        if !same {
+            *self = Self {
+                heave_m,
+                since_s: Some(t_s),
+                acc_m_s2: 0.0,
+            };
+        }
+        self.acc_m_s2 = self.acc_m_s2.max(acc.map_or(0.0, f64::abs));
+    }
+
+    fn is_stuck(&self, t_s: f64) -> bool {
+        self.since_s
+            .is_some_and(|t0| t_s - t0 >= STUCK_S && self.acc_m_s2 >= STUCK_ACC_M_S2)
+    }
 }
 
 impl Kalman {
@@ -199,6 +241,7 @@ impl Kalman {
             flagged: false,
             heave_gate: Gate::new(HEAVE_GATE_SIGMA, HEAVE_REOPEN),
             acc_gate: Gate::new(ACC_GATE_SIGMA, ACC_REOPEN),
+            stuck: Stuck::default(),
         }
     }
 
@@ -223,6 +266,8 @@ impl Kalman {
         }
         self.newest_s = Some(f.t_s);
         self.flagged = f.degraded;
+        let resolution = self.cfg.resolution_m.max(1e-9);
+        self.stuck.see(f.t_s, f.heave_m, f.acc_m_s2, resolution);
     }
 
     /// (Re)acquisition: the state at the fix, the rate unknown (1 m/s), the acceleration the
@@ -346,7 +391,8 @@ impl Kalman {
         let settling = self
             .acquired_s
             .is_some_and(|t0| t_s - t0 < self.cfg.settle_s);
-        let quality = if settling || self.flagged || age_s > self.cfg.degraded_after_s {
+        let stuck = self.stuck.is_stuck(newest);
+        let quality = if settling || self.flagged || stuck || age_s > self.cfg.degraded_after_s {
             SignalQuality::Degraded
         } else {
             SignalQuality::Good

@@ -585,6 +585,65 @@ mod signal_props {
         EstimatorConfig::Kalman(KalmanConfig::DEFAULT)
     }
 
+    /// Issue 25 item 5: a heave that stops moving while the unit's accelerations say the vessel
+    /// moves (here frozen at 0.100 m from 5 s, the accelerations those of a 0.5 m sine) used to
+    /// stay "good". Unchanged for `STUCK_S` (2 s, 40 telegrams at 20 Hz) under accelerations of
+    /// up to 0.31 m/s², it is degraded, and stays so while it is stuck. The same stream unfrozen
+    /// stays good after its acquisition.
+    #[test]
+    fn a_frozen_heave_under_a_moving_acceleration_is_degraded() {
+        let frozen = with_acc(|i| {
+            let t = i as f64 * T_S;
+            if i >= 100 {
+                0.1 - 0.5 * (W * t).sin()
+            } else {
+                0.0
+            }
+        });
+        let quality = |lines: &[Vec<u8>]| {
+            let counters = std::sync::Arc::new(crate::intake::Counters::new());
+            let mut intake = crate::intake::Intake::new(
+                Format::Tss1,
+                limits(),
+                Conditioning::IDENTITY,
+                counters,
+            );
+            let mut e = Estimator::new(&kalman());
+            let mut q = Vec::with_capacity(lines.len());
+            for (i, line) in lines.iter().enumerate() {
+                let t = i as f64 * T_S;
+                if let Some(f) = intake.line(t, line) {
+                    e.push(f);
+                }
+                q.push(e.sample(t + 0.01).quality);
+            }
+            q
+        };
+        let q = quality(&frozen);
+        let first = q[100..]
+            .iter()
+            .position(|s| *s == SignalQuality::Degraded)
+            .expect("degraded at some point");
+        println!(
+            "frozen from 5 s: degraded from {:.2} s",
+            (100 + first) as f64 * T_S
+        );
+        assert!(
+            first <= 42,
+            "degraded only {} telegrams after the freeze",
+            first
+        );
+        assert!(
+            q[100 + first..]
+                .iter()
+                .all(|s| *s == SignalQuality::Degraded),
+            "{:?}",
+            &q[100 + first..]
+        );
+        let clean = quality(&clean_with_acc());
+        assert!(clean[60..].iter().all(|s| *s == SignalQuality::Good));
+    }
+
     /// Largest difference of heave [m] and of acceleration [m/s²] published for `good` and `bad`.
     fn deviations(good: &[Vec<u8>], bad: &[Vec<u8>], est: &EstimatorConfig) -> (f64, f64, Gated) {
         let (d, gated) = deviations_from(good, bad, est, 0);

@@ -168,6 +168,12 @@ pub struct Telemetry {
     pub safe_episodes: [u32; ahc_task::SafeCause::COUNT],
     /// Gaps in the controller's inputs by length (`ahc_task::STALL_BINS_TICKS`), cumulative.
     pub stall_lengths: [u32; 9],
+    /// Ticks the outer reference was held at the compensation window's edge, and the alarms
+    /// (each time it reached the edge), cumulative (`ahc_task::TaskCounters`).
+    pub window_ticks: u64,
+    pub window_alarms: u64,
+    /// Ticks the winch's envelope cut the command (speed governor, tension floor), cumulative.
+    pub winch_cuts: u64,
 }
 
 /// Topic `progress`, from monitor: the last tick it has recorded (lockstep back-pressure).
@@ -288,16 +294,20 @@ pub enum EventKind {
     /// The drive set its brake (`from` = `BrakeCause`), or released it.
     BrakeSet = 5,
     BrakeReleased = 6,
+    /// The outer reference reached the compensation window's edge: held there, not followed
+    /// (`ahc_task`, issue 25).
+    WindowAlarm = 7,
 }
 
 impl EventKind {
-    pub const ALL: [EventKind; 6] = [
+    pub const ALL: [EventKind; 7] = [
         Self::Switch,
         Self::Retune,
         Self::SafeStateEntered,
         Self::SafeStateLeft,
         Self::BrakeSet,
         Self::BrakeReleased,
+        Self::WindowAlarm,
     ];
 
     pub fn from_u32(v: u32) -> Option<Self> {
@@ -313,6 +323,7 @@ impl EventKind {
             Self::SafeStateLeft => "safe-state-left",
             Self::BrakeSet => "brake-set",
             Self::BrakeReleased => "brake-released",
+            Self::WindowAlarm => "window-alarm",
         }
     }
 }
@@ -321,7 +332,7 @@ impl EventKind {
 /// (for `ahc top` and the remote bridge; the run's `summary.json` lists the controller changes).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[type_name("ahc::MonitorEvent.v1")]
+#[type_name("ahc::MonitorEvent.v2")]
 #[repr(C)]
 pub struct GroupEvent {
     /// The tick it happened at, and its time, s.

@@ -84,6 +84,11 @@ pub struct Summary {
     /// The controller's safe-state episodes by cause name over the whole run (the caller's,
     /// from the task's accounts: the recorder does not see causes).
     pub safe_episodes: Vec<(&'static str, u32)>,
+    /// From the task's counters too: ticks its command was cut by the winch's bounds, ticks
+    /// the reference was held at the compensation window's edge, and the window's alarms.
+    pub winch_cuts: u64,
+    pub window_ticks: u64,
+    pub window_alarms: u64,
 }
 
 /// The winch over the whole run: the worst it did against its limits.
@@ -269,6 +274,9 @@ impl Recorder {
             valve_saturated_fraction: self.saturated as f64 / ticks.max(1) as f64,
             winch: self.winch,
             safe_episodes: Vec::new(),
+            winch_cuts: 0,
+            window_ticks: 0,
+            window_alarms: 0,
         }
     }
 }

@@ -244,7 +244,7 @@ mod tests {
         let err = decode::<WindowSummary>(&encode(&e)).unwrap_err();
         assert!(
             matches!(&err, RemoteError::Version { got, want }
-                if got == "ahc::MonitorEvent.v1" && *want == type_name::<WindowSummary>()),
+                if got == type_name::<GroupEvent>() && *want == type_name::<WindowSummary>()),
             "{err}"
         );
         assert!(matches!(

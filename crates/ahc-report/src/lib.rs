@@ -252,6 +252,7 @@ pub struct SummaryView {
     pub duration_s: f64,
     pub eval_start_s: f64,
     pub truth_known: Option<bool>,
+    pub winch: Option<WinchJson>,
     pub timing: Option<TimingView>,
     pub group: Option<GroupView>,
 }
@@ -350,7 +351,7 @@ pub struct SummaryJson {
 }
 
 /// `winch` of `summary.json`: the whole run against the winch's limits (issue 25).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct WinchJson {
     /// Largest |drum speed|, rad/s; the rated top speed n_max, rad/s; ticks above it.
     pub speed_peak_rad_s: f64,
@@ -364,6 +365,11 @@ pub struct WinchJson {
     /// Safe-state episodes by cause over the whole run (the winch envelope's trips among them:
     /// `overspeed`, `slack_rope`, `overload`, `piston_at_stop`).
     pub safe_episodes: std::collections::BTreeMap<String, u32>,
+    /// Ticks the winch's bounds cut the command (speed governor, tension floor).
+    pub winch_cuts: u64,
+    /// The compensation window: ticks the reference was held at its edge, and its alarms.
+    pub window_ticks: u64,
+    pub window_alarms: u64,
 }
 
 impl WinchJson {
@@ -382,6 +388,9 @@ impl WinchJson {
                 .iter()
                 .map(|(k, v)| ((*k).into(), *v))
                 .collect(),
+            winch_cuts: s.winch_cuts,
+            window_ticks: s.window_ticks,
+            window_alarms: s.window_alarms,
         }
     }
 

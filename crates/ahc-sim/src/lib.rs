@@ -260,6 +260,14 @@ pub fn simulate_reporting<C: Law>(
     };
     let mut summary = rec.finish(energy, n);
     summary.safe_episodes = driver.episodes();
+    if let Driver::Task(t) = &driver {
+        let c = t.counters();
+        (
+            summary.winch_cuts,
+            summary.window_ticks,
+            summary.window_alarms,
+        ) = (c.winch_cuts, c.window_ticks, c.window_alarms);
+    }
     Ok((summary, sensing.report()))
 }
 

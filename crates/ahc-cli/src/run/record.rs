@@ -72,6 +72,9 @@ pub fn print_headline(text: &str, out: &Path) {
         ),
         None => println!("  ζ and Δmax: none (no evaluated samples: see summary.json)"),
     }
+    if let Some(w) = &s.winch {
+        crate::sim::print_winch(w);
+    }
     if let Some(t) = &s.timing {
         let w = &t.wake_lateness;
         println!(
