@@ -114,14 +114,7 @@ impl Winch<'_> {
     /// The winch's sensors now (the drive's own, for the winch envelope and the halt loop).
     #[inline]
     fn sensed(&self) -> ahc_task::PlantIn {
-        let y = self.plant.outputs(&self.x);
-        ahc_task::PlantIn {
-            payout_m: y.payout_m,
-            winch_speed_rad_s: y.winch_speed_rad_s,
-            piston_m: y.piston_m,
-            tension_n: y.tension_n,
-            ..Default::default()
-        }
+        ahc_task::PlantIn::sensed(0, &self.plant.outputs(&self.x))
     }
 
     /// Integrates tick k with `input` and publishes plant(k+1) (`brake`: why `input` brakes).

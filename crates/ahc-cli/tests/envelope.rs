@@ -324,14 +324,7 @@ fn a_drifting_heave_is_held_at_the_compensation_window() {
             rate_m_s: v,
             ..Default::default()
         };
-        let p = PlantIn {
-            seq: k,
-            payout_m: y.payout_m,
-            winch_speed_rad_s: y.winch_speed_rad_s,
-            piston_m: y.piston_m,
-            tension_n: y.tension_n,
-            ..Default::default()
-        };
+        let p = PlantIn::sensed(k, &y);
         let cmd = task.tick(k, Input::Admitted(heave), Input::Admitted(p));
         let u = ahc_plant::PlantInput {
             valve_a: cmd.valve_a,

@@ -56,15 +56,7 @@ fn heave_in(k: u64, h: &ahc_heave::HeaveSample) -> Input<HeaveIn> {
 }
 
 fn plant_in(k: u64, plant: &Plant, x: &PlantState) -> Input<PlantIn> {
-    let y = plant.outputs(x);
-    Input::Admitted(PlantIn {
-        seq: k,
-        payout_m: y.payout_m,
-        winch_speed_rad_s: y.winch_speed_rad_s,
-        piston_m: y.piston_m,
-        tension_n: y.tension_n,
-        ..Default::default()
-    })
+    Input::Admitted(PlantIn::sensed(k, &plant.outputs(x)))
 }
 
 fn step(plant: &Plant, x: &mut PlantState, valve_a: f64, acc: f64) {

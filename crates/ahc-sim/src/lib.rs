@@ -350,15 +350,7 @@ impl<C: Law> Driver<C> {
                     acc_m_s2: m.acc_m_s2,
                     origin: 0,
                 });
-                let p = PlantIn {
-                    seq: k,
-                    t_ns: 0,
-                    payout_m: y.payout_m,
-                    winch_speed_rad_s: y.winch_speed_rad_s,
-                    piston_m: y.piston_m,
-                    tension_n: y.tension_n,
-                    origin: 0,
-                };
+                let p = PlantIn::sensed(k, y);
                 // No heave: the modelled or replayed unit's output is invalid.
                 let h = h.map_or(ahc_task::Input::Invalid, ahc_task::Input::Admitted);
                 let c = task.tick(k, h, ahc_task::Input::Admitted(p));

@@ -85,14 +85,7 @@ pub fn closed_loop<C: Law>(plant: &Plant, c: &C) -> Result<LoopCheck, UnstableLo
             acc_m_s2: -AMPLITUDE_M * w * w * s,
             ..Default::default()
         };
-        let p = PlantIn {
-            seq: k,
-            payout_m: y.payout_m,
-            winch_speed_rad_s: y.winch_speed_rad_s,
-            piston_m: y.piston_m,
-            tension_n: y.tension_n,
-            ..Default::default()
-        };
+        let p = PlantIn::sensed(k, &y);
         let cmd = task.tick(k, Input::Admitted(heave), Input::Admitted(p));
         if !cmd.valve_a.is_finite() || task.counters().nonfinite_outputs > 0 {
             return Err(UnstableLoop::NonFinite { t_s: t });

@@ -123,6 +123,22 @@ pub struct PlantIn {
     pub origin: u32,
 }
 
+impl PlantIn {
+    /// The sample of tick `seq` from the plant's sensor view (simulation, the drive's own
+    /// sensors; in real time the `plant` topic carries the same fields).
+    pub fn sensed(seq: u64, y: &ahc_plant::PlantOutputs) -> Self {
+        Self {
+            seq,
+            t_ns: 0,
+            payout_m: y.payout_m,
+            winch_speed_rad_s: y.winch_speed_rad_s,
+            piston_m: y.piston_m,
+            tension_n: y.tension_n,
+            origin: 0,
+        }
+    }
+}
+
 /// What the task commands for a tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Command {

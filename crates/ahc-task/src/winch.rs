@@ -295,14 +295,7 @@ mod tests {
     }
 
     fn sensed(plant: &Plant, x: &ahc_plant::PlantState) -> PlantIn {
-        let y = plant.outputs(x);
-        PlantIn {
-            payout_m: y.payout_m,
-            winch_speed_rad_s: y.winch_speed_rad_s,
-            piston_m: y.piston_m,
-            tension_n: y.tension_n,
-            ..Default::default()
-        }
+        PlantIn::sensed(0, &plant.outputs(x))
     }
 
     #[test]
