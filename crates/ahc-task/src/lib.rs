@@ -662,15 +662,17 @@ impl<C: Law> ControllerTask<C> {
     }
 
     /// Whether a trip still holds the safe state at tick `k`: for [`winch::TRIP_HOLD_S`] at
-    /// least, then until a fresh plant sample shows the drum at rest inside every limit; for
-    /// good once the re-arms are spent.
+    /// least, then until a fresh plant sample shows the drum at rest (under 1 % of the governor's
+    /// speed: a real speed sensor is never exactly 0) inside every limit; for good once the
+    /// re-arms are spent.
     #[inline]
     fn trip_holds(&mut self, k: u64, plant: Option<&PlantIn>) -> bool {
         let Some(t) = self.trip else {
             return false;
         };
+        let at_rest = 0.01 * self.cfg.winch.governor_rad_s;
         let settled = plant.is_some_and(|p| {
-            p.seq == k && p.winch_speed_rad_s.abs() < 1e-3 && self.cfg.winch.within(p)
+            p.seq == k && p.winch_speed_rad_s.abs() < at_rest && self.cfg.winch.within(p)
         });
         if t.latched || k < t.at_k + self.cfg.winch.hold_ticks || !settled {
             return true;
