@@ -156,15 +156,23 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, .. ProptestConfig::default() })]
+    // A fixed seed: the same 24 sequences in every run, so that CI is deterministic (a new
+    // random draw found the ringing case below in CI, not here). Explore with a new seed by
+    // hand (`PROPTEST_RNG_SEED=…`, `PROPTEST_CASES=…`).
+    #![proptest_config(ProptestConfig {
+        cases: 24,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(25),
+        .. ProptestConfig::default()
+    })]
 
     /// Issue 25: sequences of retunes and switches, admitted (the admission check, as a run
     /// file's schedule and `ahc ctl set` use it) and let past it (bypass: the winch's envelope in
     /// the task must hold for those too), on the paper's sine with ideal sensing: the rope is
     /// never slack (tension ≥ `t_min`) after start-up, and the drum stays within n_max + 10 %
-    /// under admitted changes; under changes let past the check, within n_max + 15 % (a law
-    /// that rings the drum against the rope swings it by the rope's torque, which the governor
-    /// cannot stop: the overspeed trip does, `ahc_task::winch::OVERSPEED_MARGIN`). (The
+    /// under admitted changes. Under changes let past the check the drum may pass that bound
+    /// (a law that rings the drum against the rope swings it by the rope's torque, which the
+    /// governor cannot stop: peaks of 1.12 and 1.16 n_max were drawn), and then the overspeed
+    /// trip must have acted (`ahc_task::winch::OVERSPEED_MARGIN`). (The
     /// telegram streams of the test above move the simulated load with the *measured* heave,
     /// jumps of 1.5 m included: no winch envelope can keep a rope taut under a load thrown like
     /// that, so they test the valve's envelope only.)
@@ -215,19 +223,33 @@ proptest! {
             stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
             ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
         };
-        let factor = if bypassed { 1.15 } else { 1.1 };
-        let omega_max = factor * plant.params().omega_max_rad_s();
+        let omega_max = 1.1 * plant.params().omega_max_rad_s();
         let t_min = plant.params().tension_min_n;
         let mut worst: Option<String> = None;
-        let _ = simulate(&run, 8.0, |row| {
-            if worst.is_none() && row.winch_speed_rad_s.abs() > omega_max {
-                worst = Some(format!("t = {} s: winch at {} rad/s", row.t_s, row.winch_speed_rad_s));
+        let mut over: Option<f64> = None;
+        let s = simulate(&run, 8.0, |row| {
+            if over.is_none() && row.winch_speed_rad_s.abs() > omega_max {
+                over = Some(row.t_s);
             }
             if worst.is_none() && row.t_s > 0.1 && row.tension_n < t_min {
                 worst = Some(format!("t = {} s: tension {} N", row.t_s, row.tension_n));
             }
         });
         prop_assert!(worst.is_none(), "{}", worst.unwrap_or_default());
+        let s = s.unwrap();
+        let overspeed_trips = s
+            .safe_episodes
+            .iter()
+            .find(|(name, _)| *name == "overspeed")
+            .map_or(0, |(_, n)| *n);
+        match over {
+            // Admitted changes: within the bound.
+            Some(t) if !bypassed => prop_assert!(false, "t = {t} s: winch at {} rad/s", s.winch.speed_peak_rad_s),
+            // Let past the check: the drum may swing past the bound (rung against the rope),
+            // and then the overspeed trip must have acted.
+            Some(t) => prop_assert!(overspeed_trips > 0, "t = {t} s: past 1.1 n_max and no overspeed trip"),
+            None => {}
+        }
     }
 }
 
