@@ -74,7 +74,12 @@ fn stream(kinds: &[u8], bad_start: bool) -> String {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 40, .. ProptestConfig::default() })]
+    // A fixed seed, as below: the same 40 draws in every run (CI deterministic).
+    #![proptest_config(ProptestConfig {
+        cases: 40,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(15),
+        .. ProptestConfig::default()
+    })]
 
     #[test]
     fn the_valve_command_stays_within_the_envelope(
