@@ -200,6 +200,18 @@ impl<C: Law> Server<'_, C> {
                 Err(e) => return Reply::refused(self.tick(), format!("refused: {e}")),
             },
         };
+        // What will run after the change: the switched-to controller, or the retuned one if
+        // it is the active one (a retune of another is checked again when switched to).
+        let runs = match &replacement {
+            None => Some(&self.s.mirror[target]),
+            Some(c) if target == self.active() => Some(c),
+            Some(_) => None,
+        };
+        if let Some(c) = runs
+            && let Err(e) = self.admitted_now(c)
+        {
+            return Reply::refused(self.tick(), format!("refused: {name}: {e}"));
+        }
         let id = self.next_id;
         self.next_id += 1;
         let change = Box::new(Change {
@@ -243,6 +255,16 @@ impl<C: Law> Server<'_, C> {
             .admit(&c)
             .map_err(|e| format!("{name}: {e}"))?;
         Ok(c)
+    }
+
+    /// The check of `c` from the winch's state as the real-time thread last sensed it (none
+    /// before its first plant sample: the run starts from rest, where every law was checked).
+    fn admitted_now(&self, c: &C) -> Result<(), ahc_task::check::NotAdmitted> {
+        let Some((p, valve_a)) = self.shared.winch.load() else {
+            return Ok(());
+        };
+        let now = ahc_task::check::Start::plant_in(self.s.admission.plant(), &p, valve_a);
+        self.s.admission.admit_now(c, &now).map(|_| ())
     }
 
     /// The real-time thread's answer to change `id`, given at the tick boundary where it took

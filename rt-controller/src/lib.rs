@@ -34,6 +34,48 @@ pub struct Shared {
     pub last_change_tick: AtomicU64,
     pub last_change_from: AtomicU64,
     pub last_bump_bits: AtomicU64,
+    /// The winch as the task last sensed it, and the valve current it commanded then: where a
+    /// change asked for now is checked from ([`ahc_task::check::Admission::admit_now`]).
+    pub winch: SharedWinch,
+}
+
+/// A plant sample and a valve current as f64 bits, one atomic each, and the sample's tick + 1
+/// (0: none yet). Written every tick, read by
+/// the control thread at a change: a read between two ticks' stores mixes them, harmless for
+/// the start of a model check (the values of consecutive ticks differ by one tick's motion).
+#[derive(Debug, Default)]
+pub struct SharedWinch([AtomicU64; 6]);
+
+impl SharedWinch {
+    pub fn store(&self, p: &PlantIn, valve_a: f64) {
+        let v = [
+            p.payout_m,
+            p.winch_speed_rad_s,
+            p.piston_m,
+            p.tension_n,
+            valve_a,
+        ];
+        for (a, x) in self.0.iter().zip(v) {
+            a.store(x.to_bits(), Ordering::Relaxed);
+        }
+        self.0[5].store(p.seq + 1, Ordering::Relaxed);
+    }
+
+    /// The sample and the valve current, `None` before the first tick with a plant sample.
+    pub fn load(&self) -> Option<(PlantIn, f64)> {
+        let [payout_m, winch_speed_rad_s, piston_m, tension_n, valve_a] =
+            core::array::from_fn(|i| f64::from_bits(self.0[i].load(Ordering::Relaxed)));
+        let seq = self.0[5].load(Ordering::Relaxed).checked_sub(1)?;
+        let p = PlantIn {
+            seq,
+            payout_m,
+            winch_speed_rad_s,
+            piston_m,
+            tension_n,
+            ..PlantIn::default()
+        };
+        Some((p, valve_a))
+    }
 }
 
 /// The ports of the controller.
@@ -191,6 +233,7 @@ impl<C: Law> ControllerNode<C> {
         let h = self.heave_in(latest(&self.ports.heave), t.wake_ns);
         let p = self.plant_in(latest(&self.ports.plant), t.wake_ns);
         let cmd = self.task.tick(k, h, p);
+        self.share_winch(&p, &cmd);
         // The drive plays the buffer if the next commands are late (never in lockstep).
         let plan = self.task.plan(k);
         self.publish(k, &cmd, plan, t);
@@ -213,6 +256,7 @@ impl<C: Law> ControllerNode<C> {
         // Virtual time: values checked, time stamps not.
         let (h, p) = (self.heave_in(Some(h), 0), self.plant_in(Some(p), 0));
         let cmd = self.task.tick(k, h, p);
+        self.share_winch(&p, &cmd);
         self.publish(k, &cmd, [0.0; PLAN_TICKS], TickTiming::default());
         Ok(())
     }
@@ -235,6 +279,14 @@ impl<C: Law> ControllerNode<C> {
         send(&self.ports.cmd, msg);
         self.telemetry(k, woke, t, &msg, cmd.from);
         self.share(k);
+    }
+
+    /// The winch as sensed this tick, in the safe state too (where a change is checked from).
+    #[inline]
+    fn share_winch(&self, p: &Input<PlantIn>, cmd: &ahc_task::Command) {
+        if let Some(p) = p.admitted() {
+            self.shared.winch.store(&p, cmd.valve_a);
+        }
     }
 
     /// What the control thread reads.

@@ -73,6 +73,95 @@ fn stream(kinds: &[u8], bad_start: bool) -> String {
     text
 }
 
+/// One drawn retune: target (0 adrc, 1 pid-overshoot), loop, parameter, value, tick, and
+/// whether it is let past the admission check.
+type Retune = (usize, usize, usize, f64, u64, bool);
+
+fn retune() -> impl Strategy<Value = Retune> {
+    (
+        0usize..2,
+        0usize..3,
+        0usize..PARAMS.len(),
+        value(),
+        100u64..5500,
+        any::<bool>(),
+    )
+}
+
+/// The bank the property tests start from, as shipped.
+fn shipped_bank() -> Vec<Controller> {
+    let c = cfg();
+    ["adrc", "pid-overshoot"]
+        .map(|n| {
+            load_controller(
+                &c.resolve("controllers", n).unwrap(),
+                StabilityPolicy::Refuse,
+            )
+            .unwrap()
+            .controller
+        })
+        .to_vec()
+}
+
+/// The schedule a draw makes: each retune built on the one before it of its target (as a run
+/// file's schedule and `ahc ctl set` build them), kept if `admitted` takes it or it is let past,
+/// and switched to a tick later (the task refuses a switch to the active one, harmlessly).
+/// `true` with it: some change was let past the check.
+fn schedule_of(
+    retunes: &[Retune],
+    bank: &[Controller],
+    admitted: impl Fn(&Controller) -> bool,
+) -> (Vec<Scheduled>, bool) {
+    let mut current = bank.to_vec();
+    let (mut schedule, mut bypassed) = (Vec::new(), false);
+    let mut ticks = retunes.to_vec();
+    ticks.sort_by_key(|r| r.4);
+    ticks.dedup_by_key(|r| r.4 / 2);
+    for (target, lp, param, v, tick, bypass) in ticks {
+        let path = format!("{}.{}", LOOPS[lp], PARAMS[param]);
+        let Ok(new) = current[target].with_param(&path, v) else {
+            continue;
+        };
+        let ok = admitted(&new);
+        if bypass || ok {
+            bypassed |= !ok;
+            current[target] = new.clone();
+            schedule.push(Scheduled {
+                tick,
+                target,
+                replacement: Some(new),
+            });
+            schedule.push(Scheduled {
+                tick: tick + 1,
+                target,
+                replacement: None,
+            });
+        }
+    }
+    (schedule, bypassed)
+}
+
+/// A run of `bank` under `schedule` on `heave`, sensed as `sensing`, from rest.
+fn run_of(
+    plant: &ahc_plant::Plant,
+    bank: Vec<Controller>,
+    schedule: Vec<Scheduled>,
+    heave: &ahc_heave::HeaveConfig,
+    sensing: Sensing,
+) -> Run {
+    Run {
+        plant: plant.clone(),
+        drive: Drive::Bank { bank, schedule },
+        heave: heave.clone(),
+        eval_start_s: 0.0,
+        step_at_s: None,
+        integrator: ahc_plant::Integrator::default(),
+        sensing,
+        stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+        ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
+    }
+}
+
 proptest! {
     // A fixed seed, as below: the same 40 draws in every run (CI deterministic).
     #![proptest_config(ProptestConfig {
@@ -83,42 +172,17 @@ proptest! {
 
     #[test]
     fn the_valve_command_stays_within_the_envelope(
-        retunes in prop::collection::vec(
-            (0usize..2, 0usize..3, 0usize..PARAMS.len(), value(), 100u64..5500, any::<bool>()),
-            0..8,
-        ),
+        retunes in prop::collection::vec(retune(), 0..8),
         kinds in prop::collection::vec(telegram(), 120..130),
         bad_start in any::<bool>(),
     ) {
         let c = cfg();
         let plant = load_plant(&c.plant_file()).unwrap();
         let envelope = Envelope::for_plant(plant.params());
-        let load = |n: &str| {
-            load_controller(&c.resolve("controllers", n).unwrap(), StabilityPolicy::Refuse)
-                .unwrap()
-                .controller
-        };
-        let mut bank: Vec<Controller> = vec![load("adrc"), load("pid-overshoot")];
-        let mut current = bank.clone();
-        let mut schedule = Vec::new();
-        let mut ticks: Vec<_> = retunes.clone();
-        ticks.sort_by_key(|r| r.4);
-        ticks.dedup_by_key(|r| r.4 / 2);
-        for (target, lp, param, v, tick, bypass) in ticks {
-            let path = format!("{}.{}", LOOPS[lp], PARAMS[param]);
-            let Ok(new) = current[target].with_param(&path, v) else {
-                continue;
-            };
-            // Admitted retunes, and (bypass) ones the admission check would refuse: the task's
-            // clamp must hold for those too.
-            if envelope.admits(&new).is_ok() || bypass {
-                current[target] = new.clone();
-                schedule.push(Scheduled { tick, target, replacement: Some(new) });
-                // Run what was retuned: switch to it a tick later (the task refuses a switch to
-                // the active one, harmlessly).
-                schedule.push(Scheduled { tick: tick + 1, target, replacement: None });
-            }
-        }
+        let mut bank = shipped_bank();
+        // Admitted retunes, and (bypass) ones the admission check would refuse: the task's
+        // clamp must hold for those too.
+        let (schedule, _) = schedule_of(&retunes, &bank, |new| envelope.admits(new).is_ok());
         // A wild controller from the start too, sometimes.
         if retunes.first().is_some_and(|r| r.5)
             && let Ok(wild) = bank[0].with_param("inner.limit", 0.09)
@@ -134,17 +198,8 @@ proptest! {
             estimator: ahc_mru::chain::EstimatorConfig::Kalman(ahc_mru::estimate::KalmanConfig::DEFAULT),
         };
         let sc = ahc_config::load_scenario(&c.resolve("scenarios", "mru").unwrap(), 1e-3).unwrap();
-        let run = Run {
-            plant: plant.clone(),
-            drive: Drive::Bank { bank, schedule },
-            heave: sc.heave.clone(),
-            eval_start_s: 0.0,
-            step_at_s: None,
-            integrator: ahc_plant::Integrator::default(),
-            sensing: Sensing::Replayed { replay: Arc::new(replay), receiver, truth: false },
-            stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
-            ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
-        };
+        let sensing = Sensing::Replayed { replay: Arc::new(replay), receiver, truth: false };
+        let run = run_of(&plant, bank, schedule, &sc.heave, sensing);
         let mut last = plant.equilibrium_current_a();
         let mut worst: Option<String> = None;
         let _ = simulate(&run, 6.0, |row| {
@@ -183,51 +238,15 @@ proptest! {
     /// that, so they test the valve's envelope only.)
     #[test]
     fn the_winch_stays_within_its_envelope(
-        retunes in prop::collection::vec(
-            (0usize..2, 0usize..3, 0usize..PARAMS.len(), value(), 100u64..5500, any::<bool>()),
-            1..8,
-        ),
+        retunes in prop::collection::vec(retune(), 1..8),
     ) {
         let c = cfg();
         let plant = load_plant(&c.plant_file()).unwrap();
         let admission = ahc_task::check::Admission::for_plant(&plant);
-        let load = |n: &str| {
-            load_controller(&c.resolve("controllers", n).unwrap(), StabilityPolicy::Refuse)
-                .unwrap()
-                .controller
-        };
-        let bank: Vec<Controller> = vec![load("adrc"), load("pid-overshoot")];
-        let mut current = bank.clone();
-        let mut schedule = Vec::new();
-        let mut ticks: Vec<_> = retunes.clone();
-        ticks.sort_by_key(|r| r.4);
-        ticks.dedup_by_key(|r| r.4 / 2);
-        let mut bypassed = false;
-        for (target, lp, param, v, tick, bypass) in ticks {
-            let path = format!("{}.{}", LOOPS[lp], PARAMS[param]);
-            let Ok(new) = current[target].with_param(&path, v) else {
-                continue;
-            };
-            let admitted = admission.admit(&new).is_ok();
-            if bypass || admitted {
-                bypassed |= !admitted;
-                current[target] = new.clone();
-                schedule.push(Scheduled { tick, target, replacement: Some(new) });
-                schedule.push(Scheduled { tick: tick + 1, target, replacement: None });
-            }
-        }
+        let bank = shipped_bank();
+        let (schedule, bypassed) = schedule_of(&retunes, &bank, |new| admission.admit(new).is_ok());
         let sc = ahc_config::load_scenario(&c.resolve("scenarios", "sine").unwrap(), 1e-3).unwrap();
-        let run = Run {
-            plant: plant.clone(),
-            drive: Drive::Bank { bank, schedule },
-            heave: sc.heave.clone(),
-            eval_start_s: 0.0,
-            step_at_s: None,
-            integrator: ahc_plant::Integrator::default(),
-            sensing: Sensing::Ideal,
-            stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
-            ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
-        };
+        let run = run_of(&plant, bank, schedule, &sc.heave, Sensing::Ideal);
         let omega_max = 1.1 * plant.params().omega_max_rad_s();
         let t_min = plant.params().tension_min_n;
         let mut worst: Option<String> = None;
@@ -278,20 +297,7 @@ fn a_wild_controller_is_held_to_the_envelope() {
         .unwrap();
     assert!(envelope.admits(&wild).is_err());
     let sc = ahc_config::load_scenario(&c.resolve("scenarios", "sine").unwrap(), 1e-3).unwrap();
-    let run = Run {
-        plant: plant.clone(),
-        drive: Drive::Bank {
-            bank: vec![wild],
-            schedule: vec![],
-        },
-        heave: sc.heave.clone(),
-        eval_start_s: 0.0,
-        step_at_s: None,
-        integrator: ahc_plant::Integrator::default(),
-        sensing: Sensing::Ideal,
-        stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
-        ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
-    };
+    let run = run_of(&plant, vec![wild], vec![], &sc.heave, Sensing::Ideal);
     let mut last = plant.equilibrium_current_a();
     let (mut at_limit, mut at_slew) = (0, 0);
     let _ = simulate(&run, 5.0, |row| {
@@ -331,10 +337,19 @@ fn a_drifting_heave_is_held_at_the_compensation_window() {
     let start = ahc_task::equilibrium_operating_point(&plant);
     let cfg = TaskConfig::for_plant(&plant, ahc_task::DEFAULT_STALE_TICKS);
     let window = cfg.window_m;
-    let mut task = ControllerTask::new(vec![adrc], &start, cfg, vec![]);
+    // A switch between two copies of the law every 10 s, most of them at the edge: the window's
+    // ticks are counted once a tick, a change's included.
+    let switches = (1..40u64)
+        .map(|i| ahc_task::Scheduled {
+            tick: i * 10_000,
+            target: (i % 2) as usize,
+            replacement: None,
+        })
+        .collect();
+    let mut task = ControllerTask::new(vec![adrc.clone(), adrc], &start, cfg, switches);
     let mut x = plant.equilibrium();
     let payout0 = plant.outputs(&x).payout_m;
-    let (mut peak, mut at_40) = (0.0f64, 0.0);
+    let (mut peak, mut at_40, mut beyond) = (0.0f64, 0.0, 0u64);
     // Up at 0.2 m/s (within the winch's 0.5 m/s) to 40 m over 200 s, then back down to 0.
     let n = 400_000u64;
     for k in 0..n {
@@ -344,6 +359,7 @@ fn a_drifting_heave_is_held_at_the_compensation_window() {
         } else {
             (40.0 - 0.2 * (t - 200.0), -0.2)
         };
+        beyond += u64::from(h.abs() > window);
         let y = plant.outputs(&x);
         let heave = HeaveIn {
             seq: k,
@@ -374,12 +390,10 @@ fn a_drifting_heave_is_held_at_the_compensation_window() {
     assert!(peak <= window + 0.03, "{peak}");
     assert!((at_40 - window).abs() < 0.01, "{at_40}");
     assert_eq!(counters.window_alarms, 1);
-    // 4 m → 40 m → 4 m at 0.2 m/s: 360 s at the edge.
-    assert!(
-        (counters.window_ticks as f64 * TICK_S - 360.0).abs() < 1.0,
-        "{}",
-        counters.window_ticks
-    );
+    // 4 m → 40 m → 4 m at 0.2 m/s: 360 s at the edge, each tick once.
+    assert_eq!(counters.window_ticks, beyond);
+    assert!((beyond as f64 * TICK_S - 360.0).abs() < 1.0, "{beyond}");
+    assert_eq!(counters.changes, 39);
     assert_eq!(
         counters.accounts.safe_episodes,
         [0; ahc_task::SafeCause::COUNT]

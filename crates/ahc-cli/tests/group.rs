@@ -1023,3 +1023,175 @@ fn sighup_stops_the_group_cleanly() {
     );
     assert!(out.join("summary.json").exists());
 }
+
+/// Issue 25, the fifth row: a second sender on the unit's UDP port (`:000000  0010f 0000  0000`,
+/// 0.10 m, at 20 Hz), starting 0.5 s after the unit. It won before, the genuine telegrams were
+/// dropped as bursts and the heave froze at 0.100 m. Now the first stream is the unit: every
+/// foreign datagram is refused and counted, the feeder's log names its address, and the heave
+/// published is the unit's sine (within TSS1's centimetre).
+#[test]
+fn a_second_sender_on_the_units_port_is_refused_and_counted() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tmp("mru-second-sender");
+    let c = cfg_dir();
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let scen = dir.join("mru-short.toml");
+    std::fs::write(
+        &scen,
+        "duration_s = 9.0\neval_start_s = 1.0\n[heave]\nkind = \"still\"\n",
+    )
+    .unwrap();
+    let run = dir.join("run.toml");
+    std::fs::write(
+        &run,
+        format!(
+            "base = \"{0}/mru-udp.toml\"\nscenario = \"{1}\"\ncontroller = \"{0}/controllers/adrc.toml\"\ncontrollers = [\"{0}/controllers/adrc.toml\"]\nplant = \"{0}/plant.toml\"\nduration_s = 9.0\n[mru]\nbind = \"127.0.0.1:{port}\"\nformat = \"tss1\"\n",
+            c.display(),
+            scen.display()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let log = dir.join("stderr.log");
+    let mut group = ahc()
+        .arg("run")
+        .arg(&run)
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(std::fs::File::create(&log).unwrap())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(group.stdout.take().unwrap()).lines();
+    assert!(lines.any(|l| l.is_ok_and(|l| l.contains("all four connected"))));
+    std::thread::spawn(move || lines.for_each(drop));
+    std::thread::sleep(Duration::from_millis(1000));
+    let sim = ahc()
+        .args(["mru-sim", "--scenario"])
+        .arg(c.join("scenarios/sine.toml"))
+        .args(["--rate", "20", "--duration", "6"])
+        .args(["--to", &format!("127.0.0.1:{port}")])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    let intruder = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let from = intruder.local_addr().unwrap();
+    let telegram = ":000000  0010f 0000  0000\r\n";
+    let sent = 80;
+    for _ in 0..sent {
+        intruder
+            .send_to(telegram.as_bytes(), ("127.0.0.1", port))
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let sim = sim.wait_with_output().unwrap();
+    let said = String::from_utf8_lossy(&sim.stderr).to_string();
+    assert!(sim.status.success(), "{said}");
+    assert!(group.wait().unwrap().success());
+
+    let m = json(&out.join("mru.json"));
+    assert_eq!(m["dropped_by_kind"]["foreign-sender"], sent, "{m}");
+    assert_eq!(m["dropped_by_kind"]["burst"], 0, "{m}");
+    let log = std::fs::read_to_string(&log).unwrap();
+    assert!(
+        log.contains(&format!("{sent} datagram(s) from {from} refused")),
+        "the feeder's log does not name {from}: {log}"
+    );
+    // The heave published is the unit's sine: within 1 cm (TSS1's resolution) from 1 s after
+    // its first telegram to its last, on the group's clock.
+    let sim_t0: u64 = said
+        .split("clock start ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no clock start in {said}"));
+    let t0 = json(&out.join("summary.json"))["group"]["t0_ns"]
+        .as_u64()
+        .unwrap();
+    let offset_s = (sim_t0 as f64 - t0 as f64) * 1e-9;
+    let w = 2.0 * std::f64::consts::PI / 10.0;
+    let trace = out.join("trace.csv");
+    let (ts, heave) = (column(&trace, "t_s"), column(&trace, "heave_m"));
+    let worst = ts
+        .iter()
+        .zip(&heave)
+        .filter(|(t, _)| (1.0..5.95).contains(&(**t - offset_s)))
+        .map(|(t, h)| (h - 0.5 * (w * (t - offset_s)).sin()).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 0.01, "the heave left the unit's sine by {worst} m");
+}
+
+/// Issue 25, the second row: the first row's retunes and switches done live with `ahc ctl`, then
+/// `adrc.outer.predict_s 1`, `outer.ff 1`, `outer.c 1e6`. They ran the drum at −507 to −688 rad/s
+/// for 3 s with the valve at 0 and the brake requested (ζ −1 974 %). Now each is refused or
+/// admitted from the winch's state then, and whatever is admitted runs inside the envelope: the
+/// drum within n_max + 10 %, the rope never slack, no trip, ζ still positive.
+#[test]
+fn live_retunes_and_switches_keep_the_winch_in_its_envelope() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tmp("ctl-sequence");
+    let run = run_file(&dir, &short_sine(&dir), 10.0, "realtime");
+    let prefix = format!("ahc-ctl-seq-{}", std::process::id());
+    let out = dir.join("out");
+    let mut launcher = spawn_group(&run, &prefix, &out, "all four connected");
+    std::thread::sleep(Duration::from_millis(1500));
+    let ctl = |args: &[&str]| {
+        let o = ahc()
+            .args(["ctl", "--prefix", &prefix])
+            .args(args)
+            .output()
+            .unwrap();
+        let text =
+            String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr);
+        (o.status.success(), text)
+    };
+    let steps: [&[&str]; 9] = [
+        &["set", "pid-overshoot.outer.ki", "1e9"],
+        &["switch", "pid-overshoot"],
+        &["set", "pid-overshoot.inner.kp", "1e9"],
+        &["set", "pid-overshoot.middle.kp", "1e9"],
+        &["set", "pid-overshoot.outer.kd", "1e4"],
+        &["switch", "adrc"],
+        &["set", "adrc.outer.predict_s", "1"],
+        &["set", "adrc.outer.ff", "1"],
+        &["set", "adrc.outer.c", "1e6"],
+    ];
+    let mut admitted = 0;
+    for args in steps {
+        let (ok, text) = ctl(args);
+        println!("{args:?}: {}", text.trim());
+        assert!(
+            text.contains(if ok { " at tick " } else { "refused" }),
+            "{args:?}: {text}"
+        );
+        admitted += usize::from(ok);
+    }
+    // (outer.ki and middle.kp 1e9, outer.kd 1e4 and predict_s 1 trip the winch in the check
+    // from rest; the others are checked from the state of the moment too, so which of them are
+    // admitted depends on when they come: in one run on this VM, both switches, inner.kp and
+    // outer.ff, with outer.c 1e6 refused from the state then, ζ −47.5 %. inner.kp on the
+    // controller not running is admitted whatever the moment.)
+    assert!(admitted >= 1, "{admitted} admitted");
+    assert!(launcher.wait().unwrap().success());
+    let s = json(&out.join("summary.json"));
+    let w = &s["winch"];
+    let (peak, n_max) = (
+        w["speed_peak_rad_s"].as_f64().unwrap(),
+        w["n_max_rad_s"].as_f64().unwrap(),
+    );
+    println!("{w}");
+    assert!(peak <= 1.1 * n_max, "drum at {peak} rad/s (n_max {n_max})");
+    assert_eq!(w["slack_ticks"], 0, "{w}");
+    let trips: u64 = ["overspeed", "slack_rope", "overload", "piston_at_stop"]
+        .iter()
+        .map(|c| w["safe_episodes"][*c].as_u64().unwrap_or(0))
+        .sum();
+    assert_eq!(trips, 0, "{w}");
+    let zeta = s["zeta"].as_f64().unwrap();
+    assert!(zeta > 0.0, "ζ {zeta}: {s}");
+}

@@ -389,16 +389,26 @@ pub(crate) fn load_mru_model(
 }
 
 /// The true heave of a run whose telegrams come from a recording: the spline through the record's
-/// accepted fixes ([`ahc_mru::truth_points`]). `None` when the record does not cover the run (the
-/// group then has no truth, as with a live unit).
-pub(crate) fn record_truth(cfg: &MruConfig, tick_s: f64, duration_s: f64) -> Option<HeaveConfig> {
-    let MruSource::File { replay, .. } = &cfg.source else {
-        return None;
+/// accepted fixes ([`ahc_mru::truth_points`]). `Ok(None)` when the record does not cover the run
+/// (the group then has no truth, as with a live unit); an error, naming the record and the time,
+/// when those fixes accelerate as no vessel does ([`ahc_heave::MAX_VESSEL_ACC_M_S2`]).
+pub(crate) fn record_truth(
+    file: &Path,
+    cfg: &MruConfig,
+    tick_s: f64,
+    duration_s: f64,
+) -> Result<Option<HeaveConfig>, ConfigError> {
+    let MruSource::File { replay, path } = &cfg.source else {
+        return Ok(None);
     };
     let counters = Arc::new(ahc_mru::intake::Counters::new());
     let mut intake =
         ahc_mru::intake::Intake::new(cfg.format, cfg.limits, cfg.conditioning, counters);
-    let (t_s, heave_m) = ahc_mru::truth_points(replay, &mut intake, cfg.estimator.latency_s())?;
+    let Some((t_s, heave_m)) =
+        ahc_mru::truth_points(replay, &mut intake, cfg.estimator.latency_s())
+    else {
+        return Ok(None);
+    };
     let truth = HeaveConfig {
         spec: HeaveSpec::Recorded(Recording {
             t_s,
@@ -410,5 +420,13 @@ pub(crate) fn record_truth(cfg: &MruConfig, tick_s: f64, duration_s: f64) -> Opt
         tick_s,
         duration_s,
     };
-    ahc_heave::HeaveGenerator::new(&truth).ok().map(|_| truth)
+    match ahc_heave::HeaveGenerator::new(&truth) {
+        Ok(_) => Ok(Some(truth)),
+        Err(e @ ahc_heave::HeaveError::Implausible { .. }) => Err(FieldError::new(
+            "mru.file",
+            format!("{}, its accepted fixes: {}", path.display(), e.reason()),
+        )
+        .in_file(file)),
+        Err(_) => Ok(None),
+    }
 }

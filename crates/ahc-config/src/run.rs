@@ -255,7 +255,7 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
     check_sources(file, &mru, &scenario, &supervision)?;
     let truth = match &mru {
         None => Some(scenario.heave.clone()),
-        Some(m) => mru::record_truth(m, tick_s, scenario.duration_s),
+        Some(m) => mru::record_truth(file, m, tick_s, scenario.duration_s)?,
     };
     let ph = &r.phases_us;
     let run = RunConfig {

@@ -45,6 +45,10 @@ pub fn load_scenario_for(
     let in_file = |e: FieldError| e.in_file(file);
     let timing = Timing::try_from(&r).map_err(in_file)?;
     let heave = raw::Heave::from_table(&r.heave).map_err(|e| invalid_heave(file, e))?;
+    let recorded = match &heave {
+        raw::Heave::Recorded(rec) => Some(file.parent().unwrap_or(Path::new(".")).join(&rec.file)),
+        _ => None,
+    };
     let step_at_s = match &heave {
         raw::Heave::Step { at_s, .. } => Some(non_negative("heave.at_s", *at_s).map_err(in_file)?),
         _ => None,
@@ -58,7 +62,8 @@ pub fn load_scenario_for(
     };
     // Catch what the heave source refuses (a recording too short, a bad JONSWAP field) now, not
     // when the run starts.
-    ahc_heave::HeaveGenerator::new(&heave).map_err(|e| in_file(heave_field(e)))?;
+    ahc_heave::HeaveGenerator::new(&heave)
+        .map_err(|e| in_file(heave_field(e, recorded.as_deref())))?;
     let measurement = r
         .mru_model
         .as_ref()
@@ -86,10 +91,16 @@ fn invalid_heave(file: &Path, reason: String) -> ConfigError {
 }
 
 /// A heave source's error as a key of the scenario: under `heave`, a JONSWAP field directly so.
-fn heave_field(e: HeaveError) -> FieldError {
-    match e {
-        HeaveError::Jonswap { field, .. } => FieldError::new(field, e.reason()),
-        e => e.into(),
+/// What the heave source refused, as the key of the scenario that is at fault (`heave.file`,
+/// the recording named, for a recorded heave that no vessel has).
+fn heave_field(e: HeaveError, recording: Option<&Path>) -> FieldError {
+    match (&e, recording) {
+        (HeaveError::Jonswap { field, .. }, _) => FieldError::new(*field, e.reason()),
+        (HeaveError::Implausible { .. }, Some(data)) => {
+            FieldError::new("file", format!("{}: {}", data.display(), e.reason()))
+        }
+        (HeaveError::Implausible { .. }, None) => FieldError::new("kind", e.reason()),
+        _ => e.into(),
     }
     .under("heave")
 }

@@ -409,3 +409,78 @@ fn poll_idle_needs_a_core() {
     assert_eq!(e.key, "poll_idle", "{e:?}");
     assert!(ahc_rt::RtConfig::try_from(&rt(Some(0))).unwrap().poll_idle);
 }
+
+/// A TSS1 recording in target/ (outside config/, names given as paths): `outliers` telegrams of
+/// `outlier_m` at acquisition, then the paper's sine (0.5 m, 10 s) at 20 Hz for 70 s; the run
+/// file that replays it (60 s).
+fn replay_run(name: &str, outliers: usize, outlier_m: f64) -> PathBuf {
+    let dir = config().root.join("..").join("target").join("replay-truth");
+    std::fs::create_dir_all(&dir).unwrap();
+    let telegram = |heave_m: f64| {
+        ahc_mru::format_tss1(&ahc_mru::Tss1 {
+            horizontal_acc_m_s2: 0.0,
+            vertical_acc_m_s2: 0.0,
+            heave_m,
+            status: ahc_mru::Tss1Status {
+                aiding: b'F',
+                settled: true,
+            },
+            roll_deg: 0.0,
+            pitch_deg: 0.0,
+        })
+    };
+    let mut text: String = (0..outliers).map(|_| telegram(outlier_m)).collect();
+    let w = std::f64::consts::TAU / 10.0;
+    text.extend((0..1400).map(|i| telegram(0.5 * (w * i as f64 / 20.0).sin())));
+    std::fs::write(dir.join(format!("{name}.tss1")), text).unwrap();
+    let run = std::fs::read_to_string(config().root.join("default.toml"))
+        .unwrap()
+        .replace(
+            "plant = \"plant.toml\"",
+            "plant = \"../../config/plant.toml\"",
+        )
+        .replace(
+            "scenario = \"seapath\"",
+            "scenario = \"../../config/scenarios/mru.toml\"",
+        )
+        .replace(
+            "controller = \"adrc\"",
+            "controller = \"../../config/controllers/adrc.toml\"",
+        )
+        + &format!(
+            "\n[mru]\nsource = \"file\"\nformat = \"tss1\"\nfile = \"{name}.tss1\"\nrate_hz = 20.0\n"
+        );
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, run).unwrap();
+    p
+}
+
+/// Issue 25, the third row: outliers at acquisition. Outside the heave range (49 m) the intake
+/// refuses them and the record's truth is the sine alone; inside it (8 m) they are fixes, and
+/// the truth they make accelerates as no vessel does: refused at load, the record and the time
+/// named (it flew the simulated load 200 m before).
+#[test]
+fn a_record_truth_is_made_of_accepted_fixes_and_refused_if_no_vessel_moves_so() {
+    let run = load_run(&replay_run("sine", 0, 0.0), 1e-3).unwrap();
+    let peak = |run: &RunConfig| {
+        let mut g = ahc_heave::HeaveGenerator::new(run.truth.as_ref().unwrap()).unwrap();
+        (0..60_000)
+            .map(|_| g.next_tick().measured.pos_m.abs())
+            .fold(0.0, f64::max)
+    };
+    let clean = peak(&run);
+    assert!((clean - 0.5).abs() < 0.01, "{clean}");
+    let run = load_run(&replay_run("far", 3, 49.0), 1e-3).unwrap();
+    assert!((peak(&run) - clean).abs() < 0.01, "{}", peak(&run));
+    let msg = load_run(&replay_run("near", 3, 8.0), 1e-3)
+        .unwrap_err()
+        .to_string();
+    println!("{msg}");
+    assert!(
+        msg.contains("mru.file")
+            && msg.contains("near.tss1")
+            && msg.contains("no vessel heaves so")
+            && msg.contains("at t = 0."),
+        "{msg}"
+    );
+}

@@ -88,7 +88,19 @@ pub enum HeaveError {
         field: &'static str,
         reason: &'static str,
     },
+    /// The heave accelerates beyond [`MAX_VESSEL_ACC_M_S2`] at `t_s` (s from the run's start):
+    /// no vessel moves so, so the signal is wrong (an outlier a recording kept, a typing error).
+    Implausible {
+        t_s: f64,
+        acc_m_s2: f64,
+    },
 }
+
+/// The largest heave acceleration a vessel can have, m/s²: free fall. Downward a floating hull
+/// cannot beat it; upward it is generous too (a wave at its steepness limit H/λ = 1/7 moves the
+/// water at π g H / λ ≈ 0.45 g, and a hull heaves less than the water). A signal past it is
+/// refused at load, the time named, rather than flung at the simulated load.
+pub const MAX_VESSEL_ACC_M_S2: f64 = 9.81;
 
 impl HeaveError {
     /// The field refused.
@@ -100,6 +112,7 @@ impl HeaveError {
             HeaveError::RecordingTooShort { .. } => "duration".into(),
             HeaveError::ZeroSignal => "scale.target_max_m".into(),
             HeaveError::Jonswap { field, .. } => format!("jonswap.{field}"),
+            HeaveError::Implausible { .. } => "heave".into(),
         }
     }
 
@@ -119,6 +132,9 @@ impl HeaveError {
                 "the signal is identically zero over the run, it cannot be rescaled".into()
             }
             HeaveError::Jonswap { reason, .. } => (*reason).to_string(),
+            HeaveError::Implausible { t_s, acc_m_s2 } => format!(
+                "the heave accelerates at {acc_m_s2:.1} m/s² at t = {t_s:.3} s: no vessel heaves so (at most {MAX_VESSEL_ACC_M_S2} m/s², free fall)"
+            ),
         }
     }
 }
@@ -180,7 +196,30 @@ impl HeaveGenerator {
                 target / peak
             }
         };
+        g.check_plausible((cfg.duration_s / cfg.tick_s).round() as u64)?;
         Ok(g)
+    }
+
+    /// The first tick of the first `n` whose heave acceleration (measured, or applied to the
+    /// load at mid-tick) is beyond [`MAX_VESSEL_ACC_M_S2`], as an error.
+    fn check_plausible(&self, n: u64) -> Result<(), HeaveError> {
+        let mut probe = self.clone();
+        for _ in 0..n {
+            let h = probe.next_tick();
+            let a = if h.load_acc_mid_m_s2.abs() > h.measured.acc_m_s2.abs() {
+                h.load_acc_mid_m_s2
+            } else {
+                h.measured.acc_m_s2
+            };
+            // (A NaN is refused too.)
+            if a.is_nan() || a.abs() > MAX_VESSEL_ACC_M_S2 {
+                return Err(HeaveError::Implausible {
+                    t_s: h.t_s,
+                    acc_m_s2: a,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The heave of the next tick (tick 0 at t = 0).

@@ -228,3 +228,63 @@ fn recording_must_cover_the_run() {
     .unwrap_err();
     assert!(matches!(err, HeaveError::RecordingTooShort { .. }), "{err}");
 }
+
+/// A heave no vessel has is refused with its first time past free fall (issue 25, item 4): a
+/// 1 m, 1 s sine (39.5 m/s² at its crests, past 9.81 first at t ≈ 0.041 s, where sin = 0.25),
+/// and a recording with a 5 m spike; the paper's sine and the Seapath log are not.
+#[test]
+fn a_heave_no_vessel_has_is_refused_at_its_time() {
+    let cfg = |spec| HeaveConfig {
+        spec,
+        scale: Scale::Factor(1.0),
+        fade_in_s: 0.0,
+        tick_s: 1e-3,
+        duration_s: 20.0,
+    };
+    let wild = HeaveGenerator::new(&cfg(HeaveSpec::Sine {
+        amplitude_m: 1.0,
+        period_s: 1.0,
+    }));
+    let Err(HeaveError::Implausible { t_s, acc_m_s2 }) = wild else {
+        panic!("{wild:?}")
+    };
+    let expect =
+        (MAX_VESSEL_ACC_M_S2 / (std::f64::consts::TAU.powi(2))).asin() / std::f64::consts::TAU;
+    assert!((t_s - expect).abs() <= 1.5e-3, "{t_s} against {expect}");
+    assert!(acc_m_s2.abs() > MAX_VESSEL_ACC_M_S2);
+    let t: Vec<f64> = (0..=210).map(|i| i as f64 * 0.1).collect();
+    let mut h: Vec<f64> = t
+        .iter()
+        .map(|t| 0.5 * (std::f64::consts::TAU * t / 10.0).sin())
+        .collect();
+    h[120] = 5.0;
+    let spike = HeaveGenerator::new(&cfg(HeaveSpec::Recorded(Recording {
+        t_s: t,
+        heave_m: h,
+        skipped: recorded::Skipped::default(),
+    })));
+    let Err(HeaveError::Implausible { t_s, .. }) = spike else {
+        panic!("{spike:?}")
+    };
+    // (The spline rings ahead of the spike: past g from 11.55 s.)
+    assert!((11.0..12.1).contains(&t_s), "{t_s}");
+    assert!(
+        HeaveGenerator::new(&cfg(HeaveSpec::Sine {
+            amplitude_m: 0.5,
+            period_s: 10.0,
+        }))
+        .is_ok()
+    );
+    let fmt = RecordingFormat::NmeaPsxn23 {
+        untimed_rate_hz: 1.0,
+    };
+    let rec = Recording::parse(SEAPATH, fmt, false, false, 0.0).unwrap();
+    let d = rec.duration_s();
+    assert!(
+        HeaveGenerator::new(&HeaveConfig {
+            duration_s: d - 1.0,
+            ..cfg(HeaveSpec::Recorded(rec))
+        })
+        .is_ok()
+    );
+}

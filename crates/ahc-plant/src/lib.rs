@@ -144,7 +144,7 @@ impl Plant {
         let tension = p.m_eq_kg * p.g_m_s2;
         let d = self.rope_ratio * tension / p.p_s_pa;
         let x_g = d / self.disp_gain;
-        let pressure = (p.k_g_n_per_m * x_g + 0.0) / p.a_g_m2;
+        let pressure = self.spring_pressure_pa(x_g);
         let q = p.c_t * pressure;
         PlantState {
             x_g,
@@ -156,6 +156,40 @@ impl Plant {
             omega: 0.0,
             s: self.s0,
             s_dot: 0.0,
+            e_motor_j: 0.0,
+            e_pump_j: 0.0,
+            e_diss_j: 0.0,
+            brake_s: 0.0,
+        }
+    }
+
+    /// The cylinder pressure that holds the piston at `x_g` against its spring at rest (eq. 5
+    /// with the piston still), Pa.
+    pub fn spring_pressure_pa(&self, x_g: f64) -> f64 {
+        self.p.k_g_n_per_m * x_g / self.p.a_g_m2
+    }
+
+    /// A state that reads `y` (the inverse of [`Plant::outputs`] for what the sensors give): the
+    /// piston, the pressure and the drum speed as read; the load where the payout puts it, moving
+    /// with the drum (`s' = −(R/i) ω`, so the rope's stretch is steady); the stretch that gives
+    /// the tension read, `dl = T / k_l`; the piston at rest and the valve's flow balancing the
+    /// leakage (eq. 3). What the sensors do not see (the rope's and the piston's velocities
+    /// against their steady values) is taken at rest. Energies 0, brake released.
+    pub fn state_from_outputs(&self, y: &PlantOutputs) -> PlantState {
+        let p = &self.p;
+        let s = self.s0 + y.payout_m;
+        let dl = y.tension_n.max(0.0) / p.k_l_n_per_m;
+        PlantState {
+            x_g: y.piston_m,
+            v_g: 0.0,
+            p: y.pressure_pa,
+            q_v: p.c_t * y.pressure_pa,
+            q_v_dot: 0.0,
+            // dl = s − L0 + (R/i) θ (module docs).
+            theta: (dl - s + self.l0) / self.rope_ratio,
+            omega: y.winch_speed_rad_s,
+            s,
+            s_dot: -self.rope_ratio * y.winch_speed_rad_s,
             e_motor_j: 0.0,
             e_pump_j: 0.0,
             e_diss_j: 0.0,

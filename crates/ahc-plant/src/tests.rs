@@ -223,3 +223,38 @@ fn a_brake_at_full_speed_decelerates_through_the_rope() {
     );
     assert_eq!(x.omega, 0.0);
 }
+
+/// The state built from a sensor view reads that view again (the equilibrium's exactly, and a
+/// state moving mid-run to rounding), and is at the equilibrium when the view is.
+#[test]
+fn state_from_outputs_reads_its_outputs() {
+    let p = plant();
+    let eq = p.equilibrium();
+    assert_eq!(p.state_from_outputs(&p.outputs(&eq)), eq);
+    let mut x = eq;
+    let u = PlantInput {
+        valve_a: 0.02,
+        heave_acc_m_s2: 0.3,
+        brake: false,
+    };
+    for _ in 0..300 {
+        p.step(&mut x, &u, 1e-3, 10);
+    }
+    let (y, z) = (
+        p.outputs(&x),
+        p.outputs(&p.state_from_outputs(&p.outputs(&x))),
+    );
+    assert!(y.winch_speed_rad_s.abs() > 1.0, "moving: {y:?}");
+    for (a, b) in [
+        (y.piston_m, z.piston_m),
+        (y.winch_speed_rad_s, z.winch_speed_rad_s),
+        (y.payout_m, z.payout_m),
+        (y.pressure_pa, z.pressure_pa),
+        (y.tension_n, z.tension_n),
+    ] {
+        assert!(
+            (a - b).abs() <= 1e-9 * a.abs().max(1.0),
+            "{y:?} against {z:?}"
+        );
+    }
+}

@@ -3,17 +3,22 @@
 //! the paper's sine (0.5 m, 10 s) on the nonlinear plant model for [`CHECK_S`]. Refused when it
 //! does not settle: a non-finite command, a load that moves more than the ship over the last
 //! period (ζ < [`MIN_ZETA`]), or motion that still grows (the last half period's RMS more than
-//! [`MAX_GROWTH`] times the one before, plus 1 mm).
+//! [`MAX_GROWTH`] times the one before, plus 1 mm), or a trip of the winch's envelope.
+//!
+//! It starts from rest (the law alone) and from the edges of what the envelope lets a law reach
+//! (the law inside the envelope; [`Start::edges`]); a change asked for while the winch runs
+//! also from where it is then ([`Admission::admit_now`]). Issue 25: laws that settle from rest
+//! but not from the drum at the governor's speed exist among the retunes inside every domain.
 //!
 //! Why a simulated check and not a linearised one: the loops act through saturations (valve,
 //! stroke, rope speed) and the ADRC's fal() nonlinearity, so a linearisation at the equilibrium
 //! says nothing about the limit cycles that made retunes harmful (issue 15: `h1 = 1e308` gave
 //! ζ = −377 %); the model run sees them. Its cost: ≈ 20 000 plant ticks, ≈ 25 ms, off the
-//! real-time thread (the control thread, or the loading of a run file).
+//! real-time thread (the control thread, or the loading of a run file); the admission runs three.
 
 use crate::{ControllerTask, HeaveIn, Input, PlantIn, TICK_S, TaskConfig};
 use ahc_control::Law;
-use ahc_plant::{Plant, PlantInput};
+use ahc_plant::{Plant, PlantInput, PlantOutputs, PlantState};
 
 /// Length of the check, s (two periods of the sine: the first to start, the second scored).
 pub const CHECK_S: f64 = 20.0;
@@ -60,16 +65,95 @@ pub enum UnstableLoop {
     Tripped { t_s: f64, cause: &'static str },
 }
 
-/// Runs the check (module docs).
+/// Where a check starts: the winch's state and the valve current applied there. The law is primed
+/// at it as a change primes the incoming law (bumpless, [`crate::operating_point_at`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Start {
+    pub x: PlantState,
+    /// A.
+    pub valve_a: f64,
+}
+
+impl Start {
+    /// The static equilibrium, where a run starts.
+    pub fn equilibrium(plant: &Plant) -> Self {
+        Self {
+            x: plant.equilibrium(),
+            valve_a: plant.equilibrium_current_a(),
+        }
+    }
+
+    /// Where the winch is now, as its sensors read it ([`Plant::state_from_outputs`]).
+    pub fn sensed(plant: &Plant, y: &PlantOutputs, valve_a: f64) -> Self {
+        Self {
+            x: plant.state_from_outputs(y),
+            valve_a,
+        }
+    }
+
+    /// Where the winch is as the task last sensed it (`p`), with `valve_a` applied; the
+    /// pressure not sensed is the one that holds the piston against its spring.
+    pub fn plant_in(plant: &Plant, p: &PlantIn, valve_a: f64) -> Self {
+        let y = PlantOutputs {
+            piston_m: p.piston_m,
+            winch_speed_rad_s: p.winch_speed_rad_s,
+            payout_m: p.payout_m,
+            pressure_pa: plant.spring_pressure_pa(p.piston_m),
+            tension_n: p.tension_n,
+            hydraulic_power_w: 0.0,
+        };
+        Self::sensed(plant, &y, valve_a)
+    }
+
+    /// The edges of what the winch's envelope lets any law reach: the drum at the governor's
+    /// speed ((1 + [`crate::winch::GOVERNOR_MARGIN`]) n_max), paying out and hauling in, the load and the
+    /// piston at the equilibrium's. A law admitted from these and from rest cannot be made
+    /// unstable by the state an earlier law left behind, as far as these three reach.
+    pub fn edges(plant: &Plant) -> [Self; 2] {
+        let w = (1.0 + crate::winch::GOVERNOR_MARGIN) * plant.params().omega_max_rad_s();
+        let eq = plant.outputs(&plant.equilibrium());
+        [-w, w].map(|winch_speed_rad_s| {
+            let y = PlantOutputs {
+                winch_speed_rad_s,
+                ..eq
+            };
+            Self::sensed(plant, &y, plant.equilibrium_current_a())
+        })
+    }
+}
+
+/// Runs the check (module docs) from the equilibrium.
 pub fn closed_loop<C: Law>(plant: &Plant, c: &C) -> Result<LoopCheck, UnstableLoop> {
-    let start = crate::equilibrium_operating_point(plant);
+    closed_loop_from(plant, c, &Start::equilibrium(plant), Bounds::Off)
+}
+
+/// Whether the winch's envelope bounds the law in a check (its trips are always on).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Bounds {
+    /// The law alone: one the bounds alone held in the envelope would pass with them.
+    Off,
+    /// The law inside the envelope, as it runs.
+    On,
+}
+
+/// Runs the check (module docs) from `start`, with or without the winch's bounds. The load's
+/// motion is scored as heave − payout, the payout from the equilibrium's (where the law's outer
+/// loop aims it: at the heave), whatever the payout at the start: a start away from it is a
+/// transient the first period absorbs.
+pub fn closed_loop_from<C: Law>(
+    plant: &Plant,
+    c: &C,
+    start: &Start,
+    bounds: Bounds,
+) -> Result<LoopCheck, UnstableLoop> {
+    let mut x = start.x;
+    let y0 = plant.outputs(&x);
+    let op = crate::operating_point_at(plant, &y0, start.valve_a);
     let mut cfg = TaskConfig::for_plant(plant, crate::DEFAULT_STALE_TICKS);
-    // The law's own behaviour, not the envelope's: the bounds off (a law they alone held in
-    // bounds would pass), the trips on (one that runs the winch out of its limits does not).
-    cfg.winch = cfg.winch.trips_only();
-    let mut task = ControllerTask::new(vec![c.clone()], &start, cfg, vec![]);
-    let mut x = plant.equilibrium();
-    let payout0 = plant.outputs(&x).payout_m;
+    if bounds == Bounds::Off {
+        cfg.winch = cfg.winch.trips_only();
+    }
+    let mut task = ControllerTask::new(vec![c.clone()], &op, cfg, vec![]);
     let n = (CHECK_S / TICK_S).round() as u64;
     let half = n / 4;
     let (mut load2, mut heave2, mut halves) = (0.0, 0.0, [0.0f64; 2]);
@@ -101,7 +185,7 @@ pub fn closed_loop<C: Law>(plant: &Plant, c: &C) -> Result<LoopCheck, UnstableLo
             return Err(UnstableLoop::Tripped { t_s: t, cause });
         }
         if k >= n / 2 {
-            let load = heave.heave_m - (y.payout_m - payout0);
+            let load = heave.heave_m - y.payout_m;
             load2 += load * load;
             heave2 += heave.heave_m * heave.heave_m;
             halves[usize::from(k >= n / 2 + half)] += load * load;
@@ -129,18 +213,51 @@ pub fn closed_loop<C: Law>(plant: &Plant, c: &C) -> Result<LoopCheck, UnstableLo
     }
 }
 
+/// Where a refused check started.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StartedAt {
+    /// The equilibrium, the law alone ([`Bounds::Off`]).
+    Rest,
+    /// An edge of [`Start::edges`], the law inside the envelope.
+    PayingOut,
+    HaulingIn,
+    /// The winch's state when the change was asked for, the law inside the envelope.
+    Now,
+}
+
+impl std::fmt::Display for StartedAt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            StartedAt::Rest => "from rest",
+            StartedAt::PayingOut => "from paying out at the governor's speed",
+            StartedAt::HaulingIn => "from hauling in at the governor's speed",
+            StartedAt::Now => "from the winch's state now",
+        })
+    }
+}
+
 /// Why a controller may not run on this plant.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum NotAdmitted {
     #[error(transparent)]
     Envelope(#[from] crate::EnvelopeError),
-    #[error(transparent)]
-    Unstable(#[from] UnstableLoop),
+    /// (From rest the message is the check's alone, as before the other starts existed.)
+    #[error("{why}{}", if *from == StartedAt::Rest { String::new() } else { format!(", started {from}") })]
+    Unstable { from: StartedAt, why: UnstableLoop },
 }
 
 /// The admission rule, written once: a controller may run (at start-up, as a scheduled change,
 /// as a retune) when its limits are inside the plant's [`crate::Envelope`] and it passes the
-/// closed-loop check on the plant.
+/// closed-loop check on the plant: the law alone from rest, and inside the winch's envelope from
+/// the envelope's edges ([`Start::edges`]); a change asked for while the winch runs also from
+/// the winch's state then ([`Admission::admit_now`]).
+///
+/// What that proves: on the plant model and the paper's sine, the law settles without a trip
+/// from those starts, so a sequence of admitted changes cannot leave the next law a state it
+/// was not checked from, as far as the edges reach (the speed band; not the load's or the
+/// piston's far states, nor another sea). What it does not: the real winch is not the model,
+/// the sea is not the sine, and a sensor can lie. The winch's envelope ([`crate::winch`]) is
+/// there for those: it bounds and trips whatever the check did not see.
 #[derive(Debug, Clone)]
 pub struct Admission {
     pub envelope: crate::Envelope,
@@ -155,10 +272,29 @@ impl Admission {
         }
     }
 
-    /// What the check measured, or why the controller is refused. ≈ 25 ms: never on the
-    /// real-time thread.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// What the check measured from rest, or why the controller is refused. Three checks,
+    /// ≈ 60 ms: never on the real-time thread.
     pub fn admit<C: Law>(&self, c: &C) -> Result<LoopCheck, NotAdmitted> {
         self.envelope.admits(c)?;
-        Ok(closed_loop(&self.plant, c)?)
+        let refused = |from| move |why| NotAdmitted::Unstable { from, why };
+        let rest = closed_loop(&self.plant, c).map_err(refused(StartedAt::Rest))?;
+        let [out, haul] = Start::edges(&self.plant);
+        for (start, from) in [(out, StartedAt::PayingOut), (haul, StartedAt::HaulingIn)] {
+            closed_loop_from(&self.plant, c, &start, Bounds::On).map_err(refused(from))?;
+        }
+        Ok(rest)
+    }
+
+    /// The check of a controller already admitted, from the winch's state `now` (a switch or a
+    /// retune asked for while the winch runs; ≈ 20 ms).
+    pub fn admit_now<C: Law>(&self, c: &C, now: &Start) -> Result<LoopCheck, NotAdmitted> {
+        closed_loop_from(&self.plant, c, now, Bounds::On).map_err(|why| NotAdmitted::Unstable {
+            from: StartedAt::Now,
+            why,
+        })
     }
 }

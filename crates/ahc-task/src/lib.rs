@@ -686,7 +686,8 @@ impl<C: Law> ControllerTask<C> {
     fn run(&mut self, k: u64, h: HeaveIn, p: PlantIn, change: Option<Box<Change<C>>>) -> Command {
         self.counters.bridged_ticks += u64::from(h.seq != k || p.seq != k);
         let (h, p) = (bridged(&h, k), self.bridged_plant(&p, k));
-        let inputs = self.inputs_at(k, &h, &p);
+        let (inputs, at_edge) = self.inputs_at(k, &h, &p);
+        self.count_window(at_edge);
         let out = match change {
             Some(c) => {
                 let (out, c, ack) = self.apply_change(k, c, &h, &p, &inputs);
@@ -805,9 +806,10 @@ impl<C: Law> ControllerTask<C> {
     }
 
     /// The controller's inputs at tick `k`: the samples', with the reference blended while an
-    /// engagement is under way ([`ENGAGE_S`]).
+    /// engagement is under way ([`ENGAGE_S`]) and held inside the compensation window (`true`:
+    /// at its edge). Counts nothing: [`Self::run`] counts the window once a tick.
     #[inline]
-    fn inputs_at(&mut self, k: u64, h: &HeaveIn, p: &PlantIn) -> ControlInputs {
+    fn inputs_at(&mut self, k: u64, h: &HeaveIn, p: &PlantIn) -> (ControlInputs, bool) {
         let mut inputs = control_inputs(h, p);
         if let Some(e) = self.engage
             && e.apply(k, &mut inputs).is_none()
@@ -815,10 +817,15 @@ impl<C: Law> ControllerTask<C> {
             self.engage = None;
         }
         let at_edge = windowed(&mut inputs, self.cfg.window_m);
+        (inputs, at_edge)
+    }
+
+    /// The compensation window's ticks at its edge, and an alarm each time the edge is reached.
+    #[inline]
+    fn count_window(&mut self, at_edge: bool) {
         self.counters.window_alarms += u64::from(at_edge && !self.at_window_edge);
         self.counters.window_ticks += u64::from(at_edge);
         self.at_window_edge = at_edge;
-        inputs
     }
 
     fn operating_point(
@@ -828,7 +835,7 @@ impl<C: Law> ControllerTask<C> {
         p: &PlantIn,
         outputs: ControlOutputs,
     ) -> OperatingPoint {
-        let inputs = self.inputs_at(k, h, p);
+        let (inputs, _) = self.inputs_at(k, h, p);
         let mut rates = self.rates(h, p);
         // The blend's own rate and acceleration are part of the reference's.
         rates.heave_m = inputs.heave_rate_m_s;
@@ -1118,8 +1125,18 @@ fn bridged(h: &HeaveIn, k: u64) -> HeaveIn {
 /// The operating point at the plant's static equilibrium, where a run starts: nothing moves, the
 /// middle loop holds the piston where the load is held, the inner loop holds the leakage current.
 pub fn equilibrium_operating_point(plant: &ahc_plant::Plant) -> OperatingPoint {
-    let eq = plant.equilibrium();
-    let y = plant.outputs(&eq);
+    let y = plant.outputs(&plant.equilibrium());
+    operating_point_at(plant, &y, plant.equilibrium_current_a())
+}
+
+/// The operating point of a winch that reads `y` with `valve_a` applied and a ship at rest: the
+/// middle loop holds the piston and the outer loop the drum speed where they are, the payout
+/// moves with the drum.
+pub fn operating_point_at(
+    plant: &ahc_plant::Plant,
+    y: &ahc_plant::PlantOutputs,
+    valve_a: f64,
+) -> OperatingPoint {
     OperatingPoint {
         inputs: ControlInputs {
             heave_m: 0.0,
@@ -1129,10 +1146,13 @@ pub fn equilibrium_operating_point(plant: &ahc_plant::Plant) -> OperatingPoint {
             winch_speed_rad_s: y.winch_speed_rad_s,
             piston_m: y.piston_m,
         },
-        rates: ControlInputs::default(),
+        rates: ControlInputs {
+            payout_m: -plant.rope_ratio() * y.winch_speed_rad_s,
+            ..ControlInputs::default()
+        },
         outputs: ControlOutputs {
-            valve_a: plant.equilibrium_current_a(),
-            winch_speed_ref_rad_s: 0.0,
+            valve_a,
+            winch_speed_ref_rad_s: y.winch_speed_rad_s,
             piston_ref_m: y.piston_m,
         },
     }
