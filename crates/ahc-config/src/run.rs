@@ -303,6 +303,10 @@ fn parse_run_file(file: &Path) -> Result<raw::RunFile, ConfigError> {
     serde_path_to_error::deserialize(merged).map_err(|e| {
         let key = e.path().to_string();
         let reason = e.into_inner().to_string().trim_end().replace('\n', " ");
+        // (toml's own message ends with the key too: named once, first.)
+        let reason = reason
+            .strip_suffix(&format!(" in `{key}`"))
+            .map_or(reason.clone(), str::to_string);
         if key == "." {
             ConfigError::Parse {
                 file: file.to_path_buf(),
