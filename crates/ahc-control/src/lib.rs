@@ -199,7 +199,7 @@ pub struct Domain {
     pub name: &'static str,
     pub min: f64,
     pub max: f64,
-    /// For the error message and the README's table.
+    /// For the error message and the domains' table of docs/safety.md.
     pub range: &'static str,
 }
 
