@@ -168,6 +168,8 @@ struct LoadMotion {
     payout0: f64,
     from_s: f64,
     sum2: f64,
+    /// Σ heave², for ζ.
+    heave2: f64,
     n: u64,
     peak: f64,
 }
@@ -178,6 +180,7 @@ impl LoadMotion {
             payout0: plant.outputs(x).payout_m,
             from_s,
             sum2: 0.0,
+            heave2: 0.0,
             n: 0,
             peak: 0.0,
         }
@@ -187,6 +190,7 @@ impl LoadMotion {
         if t.t_s >= self.from_s {
             let load = t.measured.pos_m - (plant.outputs(x).payout_m - self.payout0);
             self.sum2 += load * load;
+            self.heave2 += t.measured.pos_m * t.measured.pos_m;
             self.n += 1;
             self.peak = self.peak.max(load.abs());
         }
@@ -194,6 +198,11 @@ impl LoadMotion {
 
     fn rms(&self) -> f64 {
         (self.sum2 / self.n as f64).sqrt()
+    }
+
+    /// ζ = 1 − RMS(load) / RMS(heave).
+    fn zeta(&self) -> f64 {
+        1.0 - (self.sum2 / self.heave2).sqrt()
     }
 }
 
@@ -216,16 +225,19 @@ fn the_buffer_rides_through_a_controller_stall_better_than_holding() {
             rms_p * 1e3,
             peak_p * 1e3
         );
-        // Measured: the same within 0.1 % up to 5 ticks; from 10 ticks on, 1-7 % less (the
-        // controller's extrapolation follows the sea where a held current does not).
-        if stall >= 10 {
-            assert!(rms_p < 0.99 * rms_h, "{stall}: buffer {rms_p} hold {rms_h}");
-        } else {
-            assert!(
-                rms_p < 1.002 * rms_h,
-                "{stall}: buffer {rms_p} hold {rms_h}"
-            );
-        }
+        // Measured before the task caught up on the ticks it missed (issue 27): the same within
+        // 0.1 % up to 5 ticks; from 10 ticks on the buffer 1-7 % better (4.63 against 4.69 mm
+        // at 10 ticks, 4.91 against 5.27 at 19), both well above the 3.89 mm of no stall: the
+        // law's observers took the stall's motion as one tick's. Caught up, a stall costs
+        // (almost) nothing either way; the buffer is never worse.
+        assert!(
+            rms_p <= 1.002 * rms0,
+            "{stall}: buffer {rms_p}, no stall {rms0}"
+        );
+        assert!(
+            rms_p <= 1.002 * rms_h,
+            "{stall}: buffer {rms_p} hold {rms_h}"
+        );
     }
 }
 
@@ -384,5 +396,115 @@ fn the_group_comes_back_from_a_host_freeze() {
                 "{freeze} {order:?}"
             );
         }
+    }
+}
+
+/// What a run's actuator did: the largest change of the winch-speed set-point from one tick to
+/// the next, rad/s (across a gap of the controller, per tick of it), the valve's peak |current|
+/// after the first second, A, and ζ from 20 s.
+#[derive(Debug, Clone, Copy)]
+struct Actuator {
+    set_point_step: f64,
+    valve_peak: f64,
+    zeta: f64,
+}
+
+/// 60 s of the sea, with gaps of 1-5 ticks at pseudo-random ticks (a seeded LCG, one gap every
+/// ≈ 150 ms on average): in the controller (not run, the drive bridging with its buffer), in the
+/// heave sample or in the plant sample (missing, the task bridging), or both samples, as
+/// `kinds` says.
+fn gaps_on_the_sea(kinds: &[Gap]) -> Actuator {
+    let (plant, mut heave, mut a) = setup();
+    let rule = ahc_task::Drive::new(&task_config(&plant), plant.equilibrium_current_a());
+    let mut ds = rule.state();
+    let mut x = plant.equilibrium();
+    let mut motion = LoadMotion::new(&plant, &x, 20.0);
+    let (mut rng, mut gap, mut kind) = (0x2545_f491_4f6c_dd1du64, (0u64, 0u64), Gap::Controller);
+    let (mut last_sp, mut sp_step, mut valve_peak) = ((0.0f64, 0u64), 0.0f64, 0.0f64);
+    for k in 0..60_000u64 {
+        let t = heave.next_tick();
+        if !kinds.is_empty() && k > 1_000 && k > gap.1 {
+            rng = rng.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            if (rng >> 33) % 150 == 0 {
+                let len = 1 + (rng >> 40) % 5;
+                gap = (k, k + len - 1);
+                kind = kinds[((rng >> 50) % kinds.len() as u64) as usize];
+            }
+        }
+        let in_gap = (gap.0..=gap.1).contains(&k);
+        let h = match (in_gap, kind) {
+            (true, Gap::Heave | Gap::Inputs) => Input::Missing,
+            _ => heave_in(k, &t.measured),
+        };
+        let p = match (in_gap, kind) {
+            (true, Gap::Plant | Gap::Inputs) => Input::Missing,
+            _ => plant_in(k, &plant, &x),
+        };
+        let fresh = (!(in_gap && kind == Gap::Controller)).then(|| {
+            let c = a.tick(k, h, p);
+            // Per tick: over a gap of the controller, the change since its last command
+            // divided by the ticks since.
+            let ticks = (k - last_sp.1) as f64;
+            sp_step = sp_step.max((c.winch_speed_ref_rad_s - last_sp.0).abs() / ticks);
+            last_sp = (c.winch_speed_ref_rad_s, k);
+            set_point(&c, a.plan(k))
+        });
+        let sensed = plant_in(k, &plant, &x).admitted();
+        let applied = rule.tick(&mut ds, k, fresh, sensed.as_ref());
+        if k > 1_000 {
+            valve_peak = valve_peak.max(applied.valve_a.abs());
+        }
+        step(&plant, &mut x, applied.valve_a, t.load_acc_mid_m_s2);
+        motion.add(&plant, &x, &t);
+    }
+    assert_eq!(
+        a.counters().accounts.safe_episodes,
+        [0; ahc_task::SafeCause::COUNT]
+    );
+    Actuator {
+        set_point_step: sp_step,
+        valve_peak,
+        zeta: motion.zeta(),
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Gap {
+    Controller,
+    Heave,
+    Plant,
+    /// Both samples missing, the controller running.
+    Inputs,
+}
+
+/// Issue 27, items 1-2: gaps of 1-5 ticks of the controller, the heave sample, the plant
+/// sample or both, at random ticks, leave the actuator as smooth as a run without them: the
+/// largest per-tick set-point change and the valve's peak within 1.5×, ζ within 0.05 points.
+/// Before the task caught up on the ticks it missed, the controller's gaps gave a set-point
+/// step of 48.7 rad/s against 0.077 (×633) and a valve peak ×35 (measured on this test).
+#[test]
+fn short_gaps_leave_the_actuator_smooth() {
+    let clean = gaps_on_the_sea(&[]);
+    println!("no gaps: {clean:?}");
+    for kinds in [
+        &[Gap::Controller][..],
+        &[Gap::Heave],
+        &[Gap::Plant],
+        &[Gap::Inputs],
+        &[Gap::Controller, Gap::Heave, Gap::Plant],
+    ] {
+        let a = gaps_on_the_sea(kinds);
+        println!(
+            "{kinds:?}: {a:?}: set-point step ×{:.2}, valve peak ×{:.2}, ζ {:+.4} points",
+            a.set_point_step / clean.set_point_step,
+            a.valve_peak / clean.valve_peak,
+            100.0 * (a.zeta - clean.zeta)
+        );
+        assert!(
+            a.set_point_step <= 1.5 * clean.set_point_step,
+            "{kinds:?}: {a:?}"
+        );
+        assert!(a.valve_peak <= 1.5 * clean.valve_peak, "{kinds:?}: {a:?}");
+        assert!((a.zeta - clean.zeta).abs() <= 0.0005, "{kinds:?}: {a:?}");
     }
 }

@@ -570,6 +570,7 @@ impl<C: Law> ControllerTask<C> {
     pub fn tick(&mut self, k: u64, heave: Input<HeaveIn>, plant: Input<PlantIn>) -> Command {
         // Ticks this task did not run (a late wake-up of its own process): a gap in its inputs.
         let skipped = self.last_k.map_or(0, |j| k.saturating_sub(j + 1));
+        self.catch_up(k, skipped);
         self.last_k = Some(k);
         self.book.skipped(skipped);
         self.seen[0].see(&heave, |h| h.origin);
@@ -621,6 +622,40 @@ impl<C: Law> ControllerTask<C> {
             (false, _, _) => self.hold(k, change),
             (true, _, _) => self.safe(k, change),
         }
+    }
+
+    /// Runs the active law through the `skipped` ticks before `k` that this task missed (a
+    /// late wake-up of its own process), on the samples it had, carried to each tick: what its
+    /// set-point buffer told the drive to play meanwhile, so its state and its last valve are
+    /// the drive's again. Without it the law's observers and differentiators took the two
+    /// ticks' motion as one tick's: the set-point jumped by up to 49 rad/s and the valve peaked
+    /// 35 times higher than without gaps (issue 27, `ride_through.rs`). Only for a gap shorter
+    /// than the ride-through while compensating (a longer one is a stall, and a resume);
+    /// cost ≈ 1 µs a tick caught up, at most `safe_after_ticks() − 1` of them.
+    #[inline]
+    fn catch_up(&mut self, k: u64, skipped: u64) {
+        if skipped == 0 || skipped >= self.cfg.safe_after_ticks() || self.safe_state {
+            return;
+        }
+        let (Some(h), Some(p)) = (self.last_heave, self.last_plant) else {
+            return;
+        };
+        let mut state = self.state;
+        let mut valve = self.last_valve_a;
+        for j in k - skipped..k {
+            let age = |seq: u64| j.saturating_sub(seq);
+            let limit = self.cfg.safe_after_ticks();
+            if age(h.seq) >= limit || age(p.seq) >= limit {
+                return;
+            }
+            match self.bridged_step(&self.bank[self.active], &mut state, j, &h, &p, valve) {
+                Some(v) => valve = v,
+                // (Left to tick `k`'s own run to find and count.)
+                None => return,
+            }
+        }
+        self.state = state;
+        self.last_valve_a = valve;
     }
 
     /// The staleness rule: `Some(why)` when the newest good heave or plant sample is as old as

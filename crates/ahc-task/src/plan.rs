@@ -19,6 +19,38 @@ use ahc_control::ControlOutputs;
 pub const PLAN_TICKS: usize = 16;
 
 impl<C: ahc_control::Law> ControllerTask<C> {
+    /// One tick `k` of `controller` (state `state`) with no sample this tick: the last heave
+    /// `h` and plant `p` samples carried to `k`, the reference as [`ControllerTask::tick`]
+    /// makes it, the output inside the winch's bounds and the envelope after `last_a`. The
+    /// valve current, A; `None` if the law's output is not finite. (The plan runs it on a copy
+    /// of the state; a task that missed ticks runs it on its own, [`ControllerTask::tick`].)
+    #[inline]
+    pub(crate) fn bridged_step(
+        &self,
+        controller: &C,
+        state: &mut C::State,
+        k: u64,
+        h: &crate::HeaveIn,
+        p: &crate::PlantIn,
+        last_a: f64,
+    ) -> Option<f64> {
+        let p = self.bridged_plant(p, k);
+        let mut inputs = control_inputs(&bridged(h, k), &p);
+        if let Some(e) = self.engage {
+            let _ = e.apply(k, &mut inputs);
+        }
+        let _ = windowed(&mut inputs, self.cfg.window_m);
+        let out = controller.process(state, &inputs);
+        let finite = out.valve_a.is_finite()
+            && out.winch_speed_ref_rad_s.is_finite()
+            && out.piston_ref_m.is_finite();
+        finite.then(|| {
+            let (v, _) = self.cfg.winch.bound(out.valve_a, &p);
+            let out = ControlOutputs { valve_a: v, ..out };
+            self.cfg.envelope.apply(out, last_a).0.valve_a
+        })
+    }
+
     /// The valve currents, A, that [`ControllerTask::tick`] would return at ticks
     /// `k + 1 ..= k + PLAN_TICKS` if every input were [`crate::Input::Missing`] meanwhile (called
     /// after the tick `k`). Exact, except when a scheduled or requested change falls in the window
@@ -39,23 +71,12 @@ impl<C: ahc_control::Law> ControllerTask<C> {
                 || age(self.last_plant.map(|p| p.seq)) >= limit;
             valve = match (safe, self.last_heave, self.last_plant) {
                 (false, Some(h), Some(p)) => {
-                    let p = self.bridged_plant(&p, k);
-                    let mut inputs = control_inputs(&bridged(&h, k), &p);
-                    if let Some(e) = self.engage {
-                        let _ = e.apply(k, &mut inputs);
-                    }
-                    let _ = windowed(&mut inputs, self.cfg.window_m);
-                    let out = controller.process(&mut state, &inputs);
-                    if out.valve_a.is_finite()
-                        && out.winch_speed_ref_rad_s.is_finite()
-                        && out.piston_ref_m.is_finite()
-                    {
-                        let (v, _) = self.cfg.winch.bound(out.valve_a, &p);
-                        let out = ControlOutputs { valve_a: v, ..out };
-                        self.cfg.envelope.apply(out, valve).0.valve_a
-                    } else {
-                        safe = true;
-                        ramp_to_neutral(valve, slew)
+                    match self.bridged_step(controller, &mut state, k, &h, &p, valve) {
+                        Some(v) => v,
+                        None => {
+                            safe = true;
+                            ramp_to_neutral(valve, slew)
+                        }
                     }
                 }
                 (false, _, _) => {
