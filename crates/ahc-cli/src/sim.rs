@@ -360,7 +360,7 @@ pub fn print_scores(s: &SummaryJson) {
         }
         _ => println!("  compensation rate zeta   unknown: no true heave on a live unit"),
     }
-    print_winch(&s.winch);
+    print_winch(&s.winch, s.valve_peak_a);
     if let Some(e) = &s.heave_estimate {
         println!(
             "  against the measured heave: zeta {:.2} %, Δmax {:.4} m",
@@ -392,7 +392,7 @@ pub fn print_scores(s: &SummaryJson) {
 
 /// The whole run against the winch's limits, start-up included: a runaway or a slack rope
 /// before the scored window shows here whatever ζ says.
-pub fn print_winch(w: &ahc_report::WinchJson) {
+pub fn print_winch(w: &ahc_report::WinchJson, valve_peak_a: f64) {
     let trips: Vec<String> = w
         .safe_episodes
         .iter()
@@ -419,6 +419,16 @@ pub fn print_winch(w: &ahc_report::WinchJson) {
             w.winch_cuts, w.window_alarms, w.window_ticks
         );
     }
+    let (step, median) = (w.set_point_step_max_rad_s, w.set_point_step_median_rad_s);
+    println!(
+        "  actuator: valve peak {:.3} mA; winch-speed set-point step largest {step:.3} rad/s, median {median:.2e} rad/s ({})",
+        1e3 * valve_peak_a,
+        if median > 0.0 {
+            format!("{:.0}× the median", step / median)
+        } else {
+            "no median".into()
+        }
+    );
 }
 
 pub fn print_summary(s: &SummaryJson, line: Option<&LineReport>, out: &Path) {

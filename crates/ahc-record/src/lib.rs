@@ -104,10 +104,65 @@ pub struct WinchStats {
     /// The limits counted against: n_max, rad/s, and `t_min`, N.
     pub n_max_rad_s: f64,
     pub t_min_n: f64,
+    /// The winch-speed set-point's change from one row to the next, rad/s: a spiky actuator
+    /// shows as a largest step far above the median (issue 27).
+    pub set_point_steps: Steps,
+}
+
+/// The sizes of a signal's steps from one row to the next: the largest, and a histogram of
+/// [`Steps::BINS`] logarithmic bins from 1e-9 (8 a decade; a step below 1e-9 counts in the
+/// first, one above 1e3 in the last) for the median.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Steps {
+    pub max: f64,
+    last: Option<f64>,
+    bins: [u64; Steps::BINS],
+}
+
+impl Default for Steps {
+    fn default() -> Self {
+        Self {
+            max: 0.0,
+            last: None,
+            bins: [0; Steps::BINS],
+        }
+    }
+}
+
+impl Steps {
+    pub const BINS: usize = 96;
+    const PER_DECADE: f64 = 8.0;
+    const FLOOR_LOG10: f64 = -9.0;
+
+    fn push(&mut self, x: f64) {
+        if let Some(last) = self.last.replace(x) {
+            let step = (x - last).abs();
+            if step.is_finite() {
+                self.max = self.max.max(step);
+                let i = ((step.log10() - Self::FLOOR_LOG10) * Self::PER_DECADE).floor();
+                self.bins[(i.max(0.0) as usize).min(Self::BINS - 1)] += 1;
+            }
+        }
+    }
+
+    /// The median step, to its bin (the bin's geometric centre: within a factor 1.16); 0
+    /// before two rows.
+    pub fn median(&self) -> f64 {
+        let n: u64 = self.bins.iter().sum();
+        let mut below = 0;
+        for (i, c) in self.bins.iter().enumerate() {
+            below += c;
+            if n > 0 && 2 * below >= n {
+                return 10f64.powf(Self::FLOOR_LOG10 + (i as f64 + 0.5) / Self::PER_DECADE);
+            }
+        }
+        0.0
+    }
 }
 
 impl WinchStats {
     fn push(&mut self, row: &TraceRow) {
+        self.set_point_steps.push(row.winch_speed_ref_rad_s);
         let (n_max, t_min) = (self.n_max_rad_s, self.t_min_n);
         let w = row.winch_speed_rad_s.abs();
         if self.speed_peak_rad_s.is_nan() || w > self.speed_peak_rad_s {
@@ -461,5 +516,29 @@ impl Plot {
             }
             self.stride *= 2;
         }
+    }
+}
+
+#[cfg(test)]
+mod steps_tests {
+    use super::Steps;
+
+    /// The largest step exactly, the median to its bin: 999 steps of 0.01 and one of 50.
+    #[test]
+    fn steps_keep_the_largest_and_the_median() {
+        let mut s = Steps::default();
+        assert_eq!(s.median(), 0.0);
+        let mut x = 0.0;
+        for i in 0..1000 {
+            x += if i == 500 { 50.0 } else { 0.01 };
+            s.push(x);
+        }
+        assert!((s.max - 50.0).abs() < 1e-9, "{}", s.max);
+        let m = s.median();
+        assert!((0.01 / 1.16..=0.01 * 1.16).contains(&m), "{m}");
+        // Out of the histogram's range: counted at its ends, the largest still exact.
+        s.push(x + 1e6);
+        s.push(x + 1e6);
+        assert!((s.max - 1e6).abs() < 1e-6, "{}", s.max);
     }
 }

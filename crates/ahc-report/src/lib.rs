@@ -252,6 +252,8 @@ pub struct SummaryView {
     pub duration_s: f64,
     pub eval_start_s: f64,
     pub truth_known: Option<bool>,
+    /// Largest |valve current|, A.
+    pub valve_peak_a: Option<f64>,
     pub winch: Option<WinchJson>,
     pub timing: Option<TimingView>,
     pub group: Option<GroupView>,
@@ -370,6 +372,13 @@ pub struct WinchJson {
     /// The compensation window: ticks the reference was held at its edge, and its alarms.
     pub window_ticks: u64,
     pub window_alarms: u64,
+    /// The winch-speed set-point's largest change from one row to the next, and its median
+    /// change (to a factor 1.16), rad/s: a spiky actuator at a glance (issue 27). (0 when
+    /// read from a record written before them.)
+    #[serde(default)]
+    pub set_point_step_max_rad_s: f64,
+    #[serde(default)]
+    pub set_point_step_median_rad_s: f64,
 }
 
 impl WinchJson {
@@ -391,15 +400,9 @@ impl WinchJson {
             winch_cuts: s.winch_cuts,
             window_ticks: s.window_ticks,
             window_alarms: s.window_alarms,
+            set_point_step_max_rad_s: w.set_point_steps.max,
+            set_point_step_median_rad_s: w.set_point_steps.median(),
         }
-    }
-
-    /// Trips of the winch's envelope, all causes.
-    pub fn trips(&self) -> u32 {
-        ["overspeed", "slack_rope", "overload", "piston_at_stop"]
-            .iter()
-            .filter_map(|k| self.safe_episodes.get(*k))
-            .sum()
     }
 }
 

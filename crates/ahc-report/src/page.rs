@@ -252,10 +252,10 @@ fn trace_charts(t: &Trace, s: &Value, markers: &[(f64, String)]) -> Vec<String> 
             )],
         ),
         (
-            "system pressure",
+            "control-cylinder pressure difference (not the 18 MPa network)",
             "MPa",
             vec![series(
-                "pressure",
+                "Δp across the piston",
                 "#9467bd",
                 false,
                 t.points("pressure_pa", 1e-6),

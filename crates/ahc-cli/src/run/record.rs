@@ -73,7 +73,7 @@ pub fn print_headline(text: &str, out: &Path) {
         None => println!("  ζ and Δmax: none (no evaluated samples: see summary.json)"),
     }
     if let Some(w) = &s.winch {
-        crate::sim::print_winch(w);
+        crate::sim::print_winch(w, s.valve_peak_a.unwrap_or(f64::NAN));
     }
     if let Some(t) = &s.timing {
         let w = &t.wake_lateness;
