@@ -12,9 +12,9 @@ pub mod control;
 pub mod process;
 
 use ahc_control::{Controller, Law, OperatingPoint};
-use ahc_ipc::{Pub, Sub, latest, send};
+use ahc_ipc::{Pub, Sub, send};
 use ahc_msg::{HeaveSample, PlantSample, Plausible, Refusal, Telemetry, ValveCommand, check_time};
-use ahc_node::{LOCKSTEP_TIMEOUT_NS, WaitEnd, wait_seq};
+use ahc_node::{LOCKSTEP_TIMEOUT_NS, WaitEnd, latest_upto, wait_seq};
 use ahc_rt::{StopFlag, now_ns};
 pub use ahc_task::{
     Ack, Change, ControlEnd, ControllerTask, HeaveIn, Input, MAILBOX, Mailbox, PLAN_TICKS, PlantIn,
@@ -116,6 +116,8 @@ impl Refused {
 pub struct ControllerNode<C: Law = Controller> {
     pub task: ControllerTask<C>,
     ports: Ports,
+    /// Samples of a later tick than the one running, held for their own ([`latest_upto`]).
+    ahead: (Option<HeaveSample>, Option<PlantSample>),
     stale_ticks: u64,
     rt_flags: u32,
     plausible: Plausible,
@@ -136,6 +138,7 @@ impl<C: Law> ControllerNode<C> {
         Self {
             task: ControllerTask::new(bank, start, cfg, schedule),
             ports,
+            ahead: (None, None),
             stale_ticks: cfg.stale_ticks,
             rt_flags,
             // Table 2's plant; `with_plausible` sets the run's.
@@ -230,8 +233,9 @@ impl<C: Law> ControllerNode<C> {
     /// Realtime: one tick `k` at its wake-up; inputs are the freshest samples.
     #[inline]
     pub fn tick_realtime(&mut self, k: u64, t: TickTiming) {
-        let h = self.heave_in(latest(&self.ports.heave), t.wake_ns);
-        let p = self.plant_in(latest(&self.ports.plant), t.wake_ns);
+        let h = latest_upto(&self.ports.heave, k, &mut self.ahead.0);
+        let p = latest_upto(&self.ports.plant, k, &mut self.ahead.1);
+        let (h, p) = (self.heave_in(h, t.wake_ns), self.plant_in(p, t.wake_ns));
         let cmd = self.task.tick(k, h, p);
         self.share_winch(&p, &cmd);
         // The drive plays the buffer if the next commands are late (never in lockstep).

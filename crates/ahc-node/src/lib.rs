@@ -226,6 +226,25 @@ pub enum WaitEnd {
     Gap(u64),
 }
 
+/// Realtime: the newest sample on `s` of tick `k` or before, a sample of a later tick kept in
+/// `ahead` for its own tick (the newest such; one a tick ahead of another is dropped). A process
+/// that wakes late at tick `k` can find its peer's sample of `k + 1` already published: used at
+/// `k` it is a tick from the future, and at `k + 1` it came again as if nothing had moved, which
+/// jolted the controller's observers (issue 27). Allocation-free.
+#[inline]
+pub fn latest_upto<T: Topic + HasSeq>(s: &Sub<T>, k: u64, ahead: &mut Option<T>) -> Option<T> {
+    let mut newest = ahead.take_if(|a| a.seq() <= k);
+    while let Ok(Some(sample)) = s.receive() {
+        let x = *sample;
+        if x.seq() <= k {
+            newest = Some(x);
+        } else {
+            *ahead = Some(x);
+        }
+    }
+    newest
+}
+
 /// Lockstep: waits for the sample of tick `k` on `s` (spinning briefly, then yielding the CPU to the
 /// other processes of the group). Allocation-free.
 #[inline]
