@@ -35,7 +35,7 @@ fn sample(
     plant: &Plant,
     x: &PlantState,
     seq: u64,
-    s2a_ns: u64,
+    (valve_applied_a, s2a_ns): (f64, u64),
     brake: Option<BrakeCause>,
     (stale, rejected): (u32, u32),
 ) -> PlantSample {
@@ -52,6 +52,7 @@ fn sample(
         energy_motor_j: x.e_motor_j,
         energy_pump_j: x.e_pump_j,
         energy_diss_j: x.e_diss_j,
+        valve_applied_a,
         s2a_ns,
         brake: brake.map_or(0, |c| c as u32),
         stale_commands: stale,
@@ -122,7 +123,8 @@ impl Winch<'_> {
     fn step(&mut self, k: u64, input: &PlantInput, s2a_ns: u64, brake: Option<BrakeCause>) {
         self.stepper.step(&self.plant, &mut self.x, input);
         let counts = (self.stale, self.rejected);
-        let y = sample(&self.plant, &self.x, k + 1, s2a_ns, brake, counts);
+        let applied = (input.valve_a, s2a_ns);
+        let y = sample(&self.plant, &self.x, k + 1, applied, brake, counts);
         send(&self.publ, y);
     }
 }
@@ -187,7 +189,7 @@ fn main() -> Result<()> {
         received: Received::new(),
     };
     if !ctx.restarted {
-        send(&w.publ, sample(&w.plant, &w.x, 0, 0, None, (0, 0)));
+        send(&w.publ, sample(&w.plant, &w.x, 0, (0.0, 0), None, (0, 0)));
     }
     match ctx.mode {
         Mode::Realtime => run_realtime(&mut w, t0),

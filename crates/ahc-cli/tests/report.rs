@@ -30,7 +30,7 @@ fn check_page(html: &str) {
         "heave, payout and load against time",
         "load error",
         "servo-valve current",
-        "system pressure",
+        "control-cylinder pressure difference",
         "winch speed",
         "<h2>summary.json</h2>",
         "ζ = ",

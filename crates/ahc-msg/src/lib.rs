@@ -64,7 +64,7 @@ pub enum Quality {
 
 /// Topic `plant`, from plant-process (or the winch's hardware I/O): the sensors at tick `seq`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::PlantSample.v3")]
+#[type_name("ahc::PlantSample.v4")]
 #[repr(C)]
 pub struct PlantSample {
     pub seq: u64,
@@ -79,6 +79,9 @@ pub struct PlantSample {
     pub energy_motor_j: f64,
     pub energy_pump_j: f64,
     pub energy_diss_j: f64,
+    /// The valve current the drive applied over the previous tick, A: the command's, its
+    /// buffer's entry, or the halt loop's (what the valve got, for the record; issue 27).
+    pub valve_applied_a: f64,
     /// Sensor-to-actuator latency of the command applied over the previous tick, ns: from the
     /// publication of the newest input of that command to its application here. 0 if none.
     pub s2a_ns: u64,
