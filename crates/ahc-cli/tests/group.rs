@@ -606,27 +606,7 @@ fn mru_sim_over_udp_drives_the_group_and_its_loss_brings_the_safe_state() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let dir = tmp("mru-udp");
     let c = cfg_dir();
-    let port = std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let scen = dir.join("mru-short.toml");
-    std::fs::write(
-        &scen,
-        "duration_s = 12.0\neval_start_s = 1.0\n[heave]\nkind = \"still\"\n",
-    )
-    .unwrap();
-    let run = dir.join("run.toml");
-    std::fs::write(
-        &run,
-        format!(
-            "base = \"{0}/mru-udp.toml\"\nscenario = \"{1}\"\ncontroller = \"{0}/controllers/adrc.toml\"\ncontrollers = [\"{0}/controllers/adrc.toml\"]\nplant = \"{0}/plant.toml\"\nduration_s = 12.0\n[mru]\nbind = \"127.0.0.1:{port}\"\nformat = \"tss1\"\n",
-            c.display(),
-            scen.display()
-        ),
-    )
-    .unwrap();
+    let (run, scen, port) = udp_run(&dir, 12.0);
     let out = dir.join("out");
     let mut group = ahc()
         .arg("run")
@@ -653,12 +633,7 @@ fn mru_sim_over_udp_drives_the_group_and_its_loss_brings_the_safe_state() {
         .unwrap();
     let said = String::from_utf8_lossy(&sim.stderr).to_string();
     assert!(sim.status.success(), "{said}");
-    let sim_t0: u64 = said
-        .split("clock start ")
-        .nth(1)
-        .and_then(|r| r.split(' ').next())
-        .and_then(|n| n.parse().ok())
-        .unwrap_or_else(|| panic!("no clock start in {said}"));
+    let sim_t0 = clock_start(&said);
     assert!(group.wait().unwrap().success());
 
     let s = json(&out.join("summary.json"));
@@ -1034,27 +1009,7 @@ fn a_second_sender_on_the_units_port_is_refused_and_counted() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let dir = tmp("mru-second-sender");
     let c = cfg_dir();
-    let port = std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let scen = dir.join("mru-short.toml");
-    std::fs::write(
-        &scen,
-        "duration_s = 9.0\neval_start_s = 1.0\n[heave]\nkind = \"still\"\n",
-    )
-    .unwrap();
-    let run = dir.join("run.toml");
-    std::fs::write(
-        &run,
-        format!(
-            "base = \"{0}/mru-udp.toml\"\nscenario = \"{1}\"\ncontroller = \"{0}/controllers/adrc.toml\"\ncontrollers = [\"{0}/controllers/adrc.toml\"]\nplant = \"{0}/plant.toml\"\nduration_s = 9.0\n[mru]\nbind = \"127.0.0.1:{port}\"\nformat = \"tss1\"\n",
-            c.display(),
-            scen.display()
-        ),
-    )
-    .unwrap();
+    let (run, _, port) = udp_run(&dir, 9.0);
     let out = dir.join("out");
     let log = dir.join("stderr.log");
     let mut group = ahc()
@@ -1104,12 +1059,7 @@ fn a_second_sender_on_the_units_port_is_refused_and_counted() {
     );
     // The heave published is the unit's sine: within 1 cm (TSS1's resolution) from 1 s after
     // its first telegram to its last, on the group's clock.
-    let sim_t0: u64 = said
-        .split("clock start ")
-        .nth(1)
-        .and_then(|r| r.split(' ').next())
-        .and_then(|n| n.parse().ok())
-        .unwrap_or_else(|| panic!("no clock start in {said}"));
+    let sim_t0 = clock_start(&said);
     let t0 = json(&out.join("summary.json"))["group"]["t0_ns"]
         .as_u64()
         .unwrap();
@@ -1194,4 +1144,41 @@ fn live_retunes_and_switches_keep_the_winch_in_its_envelope() {
     assert_eq!(trips, 0, "{w}");
     let zeta = s["zeta"].as_f64().unwrap();
     assert!(zeta > 0.0, "ζ {zeta}: {s}");
+}
+
+/// A run file in `dir` for `duration_s` of the heave from a TSS1 unit over UDP on a free loopback
+/// port (the scenario's own heave still); the run file, the scenario and the port.
+fn udp_run(dir: &Path, duration_s: f64) -> (PathBuf, PathBuf, u16) {
+    let c = cfg_dir();
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let scen = dir.join("mru-short.toml");
+    std::fs::write(
+        &scen,
+        format!("duration_s = {duration_s:?}\neval_start_s = 1.0\n[heave]\nkind = \"still\"\n"),
+    )
+    .unwrap();
+    let run = dir.join("run.toml");
+    std::fs::write(
+        &run,
+        format!(
+            "base = \"{0}/mru-udp.toml\"\nscenario = \"{1}\"\ncontroller = \"{0}/controllers/adrc.toml\"\ncontrollers = [\"{0}/controllers/adrc.toml\"]\nplant = \"{0}/plant.toml\"\nduration_s = {duration_s:?}\n[mru]\nbind = \"127.0.0.1:{port}\"\nformat = \"tss1\"\n",
+            c.display(),
+            scen.display()
+        ),
+    )
+    .unwrap();
+    (run, scen, port)
+}
+
+/// The group-clock time, ns, at which `ahc mru-sim` says (on stderr, `said`) it started sending.
+fn clock_start(said: &str) -> u64 {
+    said.split("clock start ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no clock start in {said}"))
 }

@@ -304,9 +304,10 @@ fn parse_run_file(file: &Path) -> Result<raw::RunFile, ConfigError> {
         let key = e.path().to_string();
         let reason = e.into_inner().to_string().trim_end().replace('\n', " ");
         // (toml's own message ends with the key too: named once, first.)
-        let reason = reason
-            .strip_suffix(&format!(" in `{key}`"))
-            .map_or(reason.clone(), str::to_string);
+        let reason = match reason.strip_suffix(&format!(" in `{key}`")) {
+            Some(r) => r.to_string(),
+            None => reason,
+        };
         if key == "." {
             ConfigError::Parse {
                 file: file.to_path_buf(),

@@ -637,14 +637,14 @@ impl<C: Law> ControllerTask<C> {
         if skipped == 0 || skipped >= self.cfg.safe_after_ticks() || self.safe_state {
             return;
         }
+        // (The samples are as of the last tick run: not yet replaced by this tick's.)
         let (Some(h), Some(p)) = (self.last_heave, self.last_plant) else {
             return;
         };
         let mut state = self.state;
-        let mut valve = self.last_valve_a;
+        let (mut valve, limit) = (self.last_valve_a, self.cfg.safe_after_ticks());
         for j in k - skipped..k {
             let age = |seq: u64| j.saturating_sub(seq);
-            let limit = self.cfg.safe_after_ticks();
             if age(h.seq) >= limit || age(p.seq) >= limit {
                 return;
             }
