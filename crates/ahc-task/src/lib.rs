@@ -630,8 +630,9 @@ impl<C: Law> ControllerTask<C> {
     /// the drive's again. Without it the law's observers and differentiators took the two
     /// ticks' motion as one tick's: the set-point jumped by up to 49 rad/s and the valve peaked
     /// 35 times higher than without gaps (issue 27, `ride_through.rs`). Only for a gap shorter
-    /// than the ride-through while compensating (a longer one is a stall, and a resume);
-    /// cost ≈ 1 µs a tick caught up, at most `safe_after_ticks() − 1` of them.
+    /// than the ride-through while compensating (a longer one is a stall, and a resume). Cost:
+    /// one of the plan's runs a tick caught up (the plan's 16 add ≈ 1.6 µs, `plan.rs`), at most
+    /// `safe_after_ticks() − 1` of them; not measured on its own.
     #[inline]
     fn catch_up(&mut self, k: u64, skipped: u64) {
         if skipped == 0 || skipped >= self.cfg.safe_after_ticks() || self.safe_state {
