@@ -125,6 +125,7 @@ fn main() {
                 sensing: ahc_sim::Sensing::Ideal,
                 stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
                 ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
+                faults: Vec::new(),
             };
             let full = median(
                 (0..REPS)

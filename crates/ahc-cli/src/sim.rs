@@ -146,6 +146,8 @@ pub struct Case {
     pub sensing: Sensing,
     pub stale_ticks: u64,
     pub ride_through_ticks: u64,
+    /// A run file's `[[fault]]`s.
+    pub faults: Vec<ahc_task::fault::Fault>,
     /// A run file's `[sim] integrator` (`None`: not a run file).
     pub integrator: Option<ahc_plant::Integrator>,
 }
@@ -195,6 +197,7 @@ impl Case {
             schedule: Vec::new(),
             stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
             ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
+            faults: Vec::new(),
             integrator: None,
         })
     }
@@ -224,6 +227,7 @@ impl Case {
             sensing,
             stale_ticks: u64::from(run.stale_ticks),
             ride_through_ticks: run.ride_through_ticks,
+            faults: run.faults.clone(),
             integrator: Some(run.integrator),
         })
     }
@@ -252,6 +256,7 @@ impl Case {
             sensing: self.sensing.clone(),
             stale_ticks: self.stale_ticks,
             ride_through_ticks: self.ride_through_ticks,
+            faults: self.faults.clone(),
         };
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         let (summary, line, plot, wall) = self.simulate_into(&run, out)?;

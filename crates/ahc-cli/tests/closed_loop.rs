@@ -29,6 +29,7 @@ fn run_with(scenario: &str, controller: &str, policy: StabilityPolicy) -> Result
         sensing: sc.measurement.into(),
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
         ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
+        faults: Vec::new(),
     };
     simulate(&run, sc.duration_s, |_| {}).map_err(|e| e.to_string())
 }
@@ -232,6 +233,7 @@ fn sea_mru_run(edit: impl FnOnce(&mut ahc_mru::chain::Measurement)) -> (Run, f64
         sensing: sc.measurement.into(),
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
         ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
+        faults: Vec::new(),
     };
     (run, sc.duration_s)
 }
@@ -317,6 +319,7 @@ fn pid_feedforward_helps_and_retunes_to_the_plain_pid() {
             step_at_s: None,
             integrator: ahc_plant::Integrator::default(),
             sensing: ahc_sim::Sensing::Ideal,
+            faults: Vec::new(),
             stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
             ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
         };
@@ -351,6 +354,7 @@ fn scheduled_switch_in_the_simulator() {
             eval_start_s: sc.eval_start_s,
             step_at_s: None,
             integrator: ahc_plant::Integrator::default(),
+            faults: Vec::new(),
             sensing: ahc_sim::Sensing::Ideal,
             stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
             ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,

@@ -159,6 +159,7 @@ fn run_of(
         sensing,
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
         ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
+        faults: Vec::new(),
     }
 }
 
@@ -482,6 +483,7 @@ fn the_first_rows_sequence_is_refused_and_held_if_let_past_the_check() {
         sensing: Sensing::Ideal,
         stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
         ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
+        faults: Vec::new(),
     };
     let s = simulate(&run, 40.0, |_| {}).unwrap();
     let w = s.winch;

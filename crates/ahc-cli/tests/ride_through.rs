@@ -6,6 +6,7 @@ use ahc_config::{ConfigDir, load_controller, load_plant, load_scenario};
 use ahc_control::StabilityPolicy;
 use ahc_heave::HeaveGenerator;
 use ahc_plant::{Plant, PlantInput, PlantState};
+use ahc_task::fault::{Fault, FaultKind};
 use ahc_task::{
     Command, ControllerTask, HeaveIn, Input, PLAN_TICKS, PlantIn, SafeCause, SetPoint, TICK_S,
     TaskConfig, equilibrium_operating_point,
@@ -506,5 +507,65 @@ fn short_gaps_leave_the_actuator_smooth() {
         );
         assert!(a.valve_peak <= 1.5 * clean.valve_peak, "{kinds:?}: {a:?}");
         assert!((a.zeta - clean.zeta).abs() <= 0.0005, "{kinds:?}: {a:?}");
+    }
+}
+
+/// 120 s of the sea through `ahc_sim` (the controller task and the drive, as the group runs
+/// them) with `faults` played on them.
+fn sea_with(faults: Vec<Fault>) -> ahc_sim::Summary {
+    let c = cfg();
+    let plant = load_plant(&c.plant_file()).unwrap();
+    let sc = load_scenario(&c.resolve("scenarios", "sea").unwrap(), TICK_S).unwrap();
+    let ctl = load_controller(
+        &c.resolve("controllers", "adrc").unwrap(),
+        StabilityPolicy::Refuse,
+    )
+    .unwrap();
+    let run = ahc_sim::Run {
+        plant,
+        drive: ahc_sim::Drive::Closed(ctl.controller),
+        heave: sc.heave.clone(),
+        eval_start_s: sc.eval_start_s,
+        step_at_s: None,
+        integrator: ahc_plant::Integrator::default(),
+        sensing: ahc_sim::Sensing::Ideal,
+        stale_ticks: ahc_task::DEFAULT_STALE_TICKS,
+        ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
+        faults,
+    };
+    ahc_sim::simulate(&run, 120.0, |_| {}).unwrap()
+}
+
+/// Issue 27 item 4: a loss past the ride-through that ends before the brake grips (0.15 s) costs
+/// what the loss costs. Stalls of the controller and losses of either sample, 25-100 ms every
+/// 2 s on the sea (50 safe-state episodes each): measured ζ −0.02 to −0.04 points and Δmax
+/// ≤ 1.03× against no loss. Before, each resume blended the reference in over 3 s as after a
+/// braked stop, so the load was held off its reference most of the time: −1.62 to −1.64 points
+/// for all nine (a 25 ms stall as dear as a 100 ms one).
+#[test]
+fn a_short_loss_costs_a_short_loss() {
+    let clean = sea_with(Vec::new());
+    let (z0, d0) = (clean.compensation.zeta, clean.compensation.delta_max_m);
+    for kind in [
+        FaultKind::StallController,
+        FaultKind::DropHeave,
+        FaultKind::DropPlant,
+    ] {
+        for ms in [25, 50, 100] {
+            let s = sea_with(vec![Fault::every(kind, 20_000, ms, 2_000)]);
+            let (z, d) = (s.compensation.zeta, s.compensation.delta_max_m);
+            println!(
+                "{} {ms} ms every 2 s: ζ {:+.3} points, Δmax ×{:.3}, {:?}",
+                kind.name(),
+                100.0 * (z - z0),
+                d / d0,
+                s.safe_episodes
+            );
+            // Each loss is one episode (past the ride-through), so each is a resume.
+            let episodes: u32 = s.safe_episodes.iter().map(|e| e.1).sum();
+            assert_eq!(episodes, 50, "{kind:?} {ms}: {:?}", s.safe_episodes);
+            assert!(z0 - z <= 0.002, "{kind:?} {ms} ms: ζ {z} against {z0}");
+            assert!(d <= 1.1 * d0, "{kind:?} {ms} ms: Δmax {d} against {d0}");
+        }
     }
 }

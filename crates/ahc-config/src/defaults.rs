@@ -28,6 +28,7 @@ pub fn default_run() -> raw::RunFile {
         .map(String::from)
         .to_vec(),
         schedule: Vec::new(),
+        fault: Vec::new(),
         plant: "plant.toml".into(),
         duration_s: Some(60.0),
         mode: crate::Mode::Realtime,

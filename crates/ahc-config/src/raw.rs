@@ -327,6 +327,9 @@ pub struct RunFile {
     /// Scripted switches and retunes.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub schedule: Vec<ScheduleEntry>,
+    /// Faults `ahc sim` plays (`ahc_task::fault`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub fault: Vec<FaultEntry>,
     pub plant: String,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub duration_s: Option<f64>,
@@ -613,6 +616,23 @@ pub struct ScheduleEntry {
     pub set: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub value: Option<f64>,
+}
+
+/// One `[[fault]]`: `kind` for `for_s` from `at_s`, again every `every_s` (if given) while the
+/// start is before `until_s` (if given; else the run's end).
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultEntry {
+    /// `stall-controller`, `drop-heave`, `drop-plant` or `drop-command`.
+    pub kind: String,
+    /// s from the start of the run.
+    pub at_s: f64,
+    /// s, a whole number of ticks.
+    pub for_s: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub every_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub until_s: Option<f64>,
 }
 
 fn default_ride_through_s() -> f64 {

@@ -23,6 +23,8 @@ pub struct RunConfig {
     pub bank_refused: Vec<(String, String)>,
     /// Scripted changes, in time order, prepared (built and validated) at load.
     pub schedule: Vec<ScheduledChange>,
+    /// Faults to play (`[[fault]]`): `ahc sim` only, so far.
+    pub faults: Vec<ahc_task::fault::Fault>,
     pub plant: Plant,
     pub mode: Mode,
     /// Empty: the launcher picks `ahc-<pid>`.
@@ -120,6 +122,23 @@ impl RunConfig {
             }
             _ => Ok(()),
         }
+    }
+}
+
+impl RunConfig {
+    /// What the group needs of the run to start it in `mode` ([`Self::check_mode`]), and no
+    /// `[[fault]]`: the processes do not play faults yet (issue 26 item 1); running the group
+    /// without the faults asked for would pass off a clean run as a faulty one.
+    pub fn check_for_group(&self, mode: Mode) -> Result<(), ConfigError> {
+        self.check_mode(mode)?;
+        if self.faults.is_empty() {
+            return Ok(());
+        }
+        Err(invalid(
+            &self.file,
+            "fault",
+            "faults are played by `ahc sim RUN.toml` only (the group does not play them yet)",
+        ))
     }
 }
 
@@ -245,6 +264,15 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
     let admission = ahc_task::check::Admission::for_plant(&plant);
     let (controller, bank, bank_refused) = run_bank(file, &r, &dir, &admission, tick_s)?;
     let schedule = run_schedule(file, &r, &bank, &admission, scenario.duration_s, tick_s)?;
+    let faults = r
+        .fault
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            run_fault(e, scenario.duration_s, tick_s)
+                .map_err(|e| e.under(&format!("fault[{i}]")).in_file(file))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     check_run_settings(file, &r, tick_s)?;
     let supervision = run_supervision(file, &r)?;
     let mru = r
@@ -266,6 +294,7 @@ pub fn load_run(file: &Path, tick_s: f64) -> Result<RunConfig, ConfigError> {
         bank,
         bank_refused,
         schedule,
+        faults,
         plant,
         mode: r.mode,
         phases_us: [ph.feeder, ph.controller, ph.plant],
@@ -478,6 +507,63 @@ fn run_schedule(
         schedule.push(ch);
     }
     Ok(schedule)
+}
+
+/// One `[[fault]]`, in ticks: inside the run, lasting a whole number of ticks (at least one),
+/// repeating at a period longer than itself.
+fn run_fault(
+    e: &raw::FaultEntry,
+    duration_s: f64,
+    tick_s: f64,
+) -> Result<ahc_task::fault::Fault, FieldError> {
+    let kind = ahc_task::fault::FaultKind::from_name(&e.kind).ok_or_else(|| {
+        let names: Vec<_> = ahc_task::fault::FaultKind::NAMED.map(|(n, _)| n).into();
+        FieldError::new(
+            "kind",
+            format!("unknown fault {:?}: one of {}", e.kind, names.join(", ")),
+        )
+    })?;
+    let within = |key: &str, v: f64| {
+        if v.is_finite() && (0.0..duration_s).contains(&v) {
+            Ok((v / tick_s).round() as u64)
+        } else {
+            Err(FieldError::new(
+                key,
+                format!("must be within the run (0 .. {duration_s} s), got {v}"),
+            ))
+        }
+    };
+    let from = within("at_s", e.at_s)?;
+    let ticks = (crate::field::positive("for_s", e.for_s)? / tick_s).round() as u64;
+    if ticks == 0 || (ticks as f64 * tick_s - e.for_s).abs() > 1e-9 {
+        return Err(FieldError::new(
+            "for_s",
+            format!(
+                "must be a whole number of {tick_s} s ticks, got {}",
+                e.for_s
+            ),
+        ));
+    }
+    let every = match e.every_s {
+        None => 0,
+        Some(v) => match (crate::field::positive("every_s", v)? / tick_s).round() as u64 {
+            n if n > ticks => n,
+            _ => {
+                return Err(FieldError::new(
+                    "every_s",
+                    format!("must be longer than for_s ({} s), got {v}", e.for_s),
+                ));
+            }
+        },
+    };
+    let until = e.until_s.map(|u| within("until_s", u)).transpose()?;
+    Ok(ahc_task::fault::Fault {
+        kind,
+        from,
+        ticks,
+        every,
+        until: until.unwrap_or(u64::MAX),
+    })
 }
 
 /// One entry of `[[schedule]]`: a switch to a controller of the bank, or a retune of one

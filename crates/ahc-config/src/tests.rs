@@ -484,3 +484,58 @@ fn a_record_truth_is_made_of_accepted_fixes_and_refused_if_no_vessel_moves_so() 
         "{msg}"
     );
 }
+
+/// `[[fault]]`: each one read into ticks; a bad one refused naming its entry and key; the group
+/// refuses a run with faults (it does not play them), `ahc sim` takes it.
+#[test]
+fn faults_are_read_in_ticks_and_refused_by_the_group() {
+    use ahc_task::fault::{Fault, FaultKind};
+    let cfg = config().root.display().to_string();
+    let head = format!(
+        "base = \"{cfg}/default.toml\"\nscenario = \"{cfg}/scenarios/sine.toml\"\ncontroller = \"{cfg}/controllers/adrc.toml\"\ncontrollers = [\"{cfg}/controllers/adrc.toml\"]\nplant = \"{cfg}/plant.toml\"\nduration_s = 30.0\n"
+    );
+    let file = |faults: &str| write("faults.toml", &format!("{head}{faults}"));
+    let two = "[[fault]]\nkind = \"stall-controller\"\nat_s = 10.0\nfor_s = 0.025\nevery_s = 2.0\nuntil_s = 20.0\n[[fault]]\nkind = \"drop-plant\"\nat_s = 5.0\nfor_s = 0.003\n";
+    let run = load_run(&file(two), 1e-3).unwrap();
+    assert_eq!(
+        run.faults,
+        [
+            Fault {
+                until: 20_000,
+                ..Fault::every(FaultKind::StallController, 10_000, 25, 2_000)
+            },
+            Fault::once(FaultKind::DropPlant, 5_000, 3),
+        ]
+    );
+    let msg = run.check_for_group(Mode::Lockstep).unwrap_err().to_string();
+    assert!(msg.contains("fault") && msg.contains("ahc sim"), "{msg}");
+    let key_of = |faults: &str| match load_run(&file(faults), 1e-3).unwrap_err() {
+        ConfigError::Invalid { key, reason, .. } => format!("{key}: {reason}"),
+        other => panic!("not a field error: {other}"),
+    };
+    for (faults, said) in [
+        (
+            "[[fault]]\nkind = \"stall\"\nat_s = 1.0\nfor_s = 0.01\n",
+            "fault[0].kind: unknown fault \"stall\": one of stall-controller, drop-heave",
+        ),
+        (
+            "[[fault]]\nkind = \"drop-heave\"\nat_s = 40.0\nfor_s = 0.01\n",
+            "fault[0].at_s: must be within the run",
+        ),
+        (
+            "[[fault]]\nkind = \"drop-heave\"\nat_s = 1.0\nfor_s = 0.0105\n",
+            "fault[0].for_s: must be a whole number",
+        ),
+        (
+            "[[fault]]\nkind = \"drop-heave\"\nat_s = 1.0\nfor_s = 0.0\n",
+            "fault[0].for_s: must be a finite number > 0",
+        ),
+        (
+            "[[fault]]\nkind = \"drop-heave\"\nat_s = 1.0\nfor_s = 0.05\nevery_s = 0.05\n",
+            "fault[0].every_s: must be longer than for_s",
+        ),
+    ] {
+        let got = key_of(faults);
+        assert!(got.starts_with(said), "{got}");
+    }
+}

@@ -8,13 +8,20 @@
 //!    through (model → telegram bytes → decode → validate → estimator);
 //! 3. the plant's sensors are read at t;
 //! 4. the controller task (`ahc_task`, the code rt-controller runs: bank, safe state, schedule)
-//!    turns the measured heave and the sensors into a valve current (or, in a bump test, the
+//!    turns the measured heave and the sensors into a command (or, in a bump test, the
 //!    equilibrium current plus the bump);
-//! 5. the plant integrates from t to t + h with the current held (zero-order hold), the brake as
-//!    the task asks, and the *true* mid-tick heave acceleration applied to the load.
+//! 5. the drive (`ahc_task::drive`, the code plant-process runs) applies the command to the winch
+//!    on its own sensors: the winch's bounds, the slew, the brake, and its set-point buffer when
+//!    no command came;
+//! 6. the plant integrates from t to t + h with the current held (zero-order hold), the brake as
+//!    the drive applies it, and the *true* mid-tick heave acceleration applied to the load.
 //!
-//! The row written for tick k holds the true and the measured heave, the sensors at t and the
-//! current commanded at t. ζ and Δmax are scored against the true heave (the load's height in the
+//! Faults (`Run::faults`, `ahc_task::fault`) are played at steps 2-5: a stalled controller, a
+//! heave or plant sample or a command that does not arrive.
+//!
+//! The row written for tick k holds the true and the measured heave, the sensors at t, the
+//! set-points commanded at t and the current applied over the tick (as the group's monitor
+//! records them). ζ and Δmax are scored against the true heave (the load's height in the
 //! earth frame); `zeta_measured` against the heave the controller got.
 
 pub mod envelope;
@@ -24,7 +31,8 @@ use ahc_mru::chain::{LineReport, ModelledUnit};
 use ahc_mru::signal::SignalQuality;
 use ahc_plant::{Plant, PlantInput, PlantState};
 use ahc_record::{Energy, MeasuredHeave, Recorder, RecorderConfig};
-use ahc_task::{ControllerTask, HeaveIn, PlantIn, Scheduled, TaskConfig};
+use ahc_task::fault::Fault;
+use ahc_task::{ControllerTask, HeaveIn, Input, PlantIn, Scheduled, TaskConfig};
 
 pub use ahc_mru::chain::Measurement;
 use ahc_mru::chain::{ReceiverConfig, ReplayedUnit};
@@ -156,6 +164,8 @@ pub struct Run<C = Controller> {
     /// ride-through (`ride_through_s`), ticks.
     pub stale_ticks: u64,
     pub ride_through_ticks: u64,
+    /// Faults played on the group's tasks (`ahc_task::fault`; a run file's `[[fault]]`).
+    pub faults: Vec<Fault>,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -236,8 +246,7 @@ pub fn simulate_reporting<C: Law>(
         };
         rec.push(&row, &m, brake);
 
-        // As plant-process applies a command: the current commanded (ramping to neutral in the
-        // safe state), the brake as asked for.
+        // As plant-process applies a command: the drive's current and brake.
         let input = PlantInput {
             valve_a: out.valve_a,
             heave_acc_m_s2: load_acc,
@@ -260,7 +269,7 @@ pub fn simulate_reporting<C: Law>(
     };
     let mut summary = rec.finish(energy, n);
     summary.safe_episodes = driver.episodes();
-    if let Driver::Task(t) = &driver {
+    if let Some(t) = driver.task() {
         let c = t.counters();
         (
             summary.winch_cuts,
@@ -297,12 +306,86 @@ fn trace_row(
     }
 }
 
-/// What commands the valve: the controller task (as rt-controller runs it) or a bump test.
-/// (One value per run: the size difference does not matter.)
+/// What commands the valve: the controller task (as rt-controller runs it) and the drive (as
+/// plant-process applies it), or a bump test. (One value per run: the size difference does not
+/// matter.)
 #[allow(clippy::large_enum_variant)]
 enum Driver<C: Law> {
-    Task(Box<ControllerTask<C>>),
+    Task(Box<Closed<C>>),
     Bump { step_a: f64, at_s: f64, i_eq: f64 },
+}
+
+/// The closed loop's two tasks and the faults played on them (`ahc_task::fault`).
+struct Closed<C: Law> {
+    task: ControllerTask<C>,
+    drive: ahc_task::Drive,
+    drive_state: ahc_task::DriveState,
+    faults: Vec<Fault>,
+    /// The last command published: the trace's set-points while the controller does not run.
+    last: ControlOutputs,
+}
+
+impl<C: Law> Closed<C> {
+    /// Tick `k`: the controller on the heave `heave` (`None`: invalid) and the sensors `y`, as
+    /// the faults let it run, then the drive on what reached it. The outputs (the valve as
+    /// applied) and why the brake is applied.
+    fn tick(
+        &mut self,
+        k: u64,
+        heave: Option<&HeaveSample>,
+        y: &ahc_plant::PlantOutputs,
+    ) -> (ControlOutputs, Option<ahc_task::BrakeCause>) {
+        let f = ahc_task::fault::at(&self.faults, k);
+        let sensed = PlantIn::sensed(k, y);
+        let fresh = (!f.controller_stalled).then(|| {
+            let h = match heave {
+                _ if f.heave_dropped => Input::Missing,
+                // No heave: the modelled or replayed unit's output is invalid.
+                None => Input::Invalid,
+                Some(m) => Input::Admitted(HeaveIn {
+                    seq: k,
+                    t_ns: 0,
+                    heave_m: m.pos_m,
+                    rate_m_s: m.vel_m_s,
+                    acc_m_s2: m.acc_m_s2,
+                    origin: 0,
+                }),
+            };
+            let p = if f.plant_dropped {
+                Input::Missing
+            } else {
+                Input::Admitted(sensed)
+            };
+            let c = self.task.tick(k, h, p);
+            self.last = ControlOutputs {
+                valve_a: c.valve_a,
+                winch_speed_ref_rad_s: c.winch_speed_ref_rad_s,
+                piston_ref_m: c.piston_ref_m,
+            };
+            // Without faults every command reaches the drive and its buffer is never played:
+            // not planned (16 more runs of the law a tick), as lockstep does not.
+            let plan_valve_a = if self.faults.is_empty() {
+                [c.valve_a; ahc_task::PLAN_TICKS]
+            } else {
+                self.task.plan(k)
+            };
+            ahc_task::SetPoint {
+                seq: k,
+                valve_a: c.valve_a,
+                plan_valve_a,
+                brake_request: c.brake_request,
+            }
+        });
+        let fresh = fresh.filter(|_| !f.command_dropped);
+        let a = self
+            .drive
+            .tick(&mut self.drive_state, k, fresh, Some(&sensed));
+        let out = ControlOutputs {
+            valve_a: a.valve_a,
+            ..self.last
+        };
+        (out, a.brake)
+    }
 }
 
 impl<C: Law> Driver<C> {
@@ -321,18 +404,30 @@ impl<C: Law> Driver<C> {
         let cfg = TaskConfig::for_plant(&run.plant, run.stale_ticks)
             .with_ride_through(run.ride_through_ticks);
         let start = equilibrium_operating_point(&run.plant);
-        Self::Task(Box::new(ControllerTask::new(bank, &start, cfg, schedule)))
+        let drive = ahc_task::Drive::new(&cfg, run.plant.equilibrium_current_a());
+        Self::Task(Box::new(Closed {
+            task: ControllerTask::new(bank, &start, cfg, schedule),
+            drive_state: drive.state(),
+            drive,
+            faults: run.faults.clone(),
+            last: start.outputs,
+        }))
+    }
+
+    fn task(&self) -> Option<&ControllerTask<C>> {
+        match self {
+            Self::Task(c) => Some(&c.task),
+            Self::Bump { .. } => None,
+        }
     }
 
     /// The prediction horizon of the controller active at the start, s.
     fn predict_s(&self) -> f64 {
-        match self {
-            Self::Task(t) => t.active_controller().predict_s(),
-            Self::Bump { .. } => 0.0,
-        }
+        self.task()
+            .map_or(0.0, |t| t.active_controller().predict_s())
     }
 
-    /// The outputs for tick `k` and whether the brake is asked for.
+    /// The outputs for tick `k` (the valve as applied) and whether the brake is applied.
     fn command(
         &mut self,
         k: u64,
@@ -341,25 +436,9 @@ impl<C: Law> Driver<C> {
         y: &ahc_plant::PlantOutputs,
     ) -> (ControlOutputs, bool) {
         match self {
-            Self::Task(task) => {
-                let h = heave.map(|m| HeaveIn {
-                    seq: k,
-                    t_ns: 0,
-                    heave_m: m.pos_m,
-                    rate_m_s: m.vel_m_s,
-                    acc_m_s2: m.acc_m_s2,
-                    origin: 0,
-                });
-                let p = PlantIn::sensed(k, y);
-                // No heave: the modelled or replayed unit's output is invalid.
-                let h = h.map_or(ahc_task::Input::Invalid, ahc_task::Input::Admitted);
-                let c = task.tick(k, h, ahc_task::Input::Admitted(p));
-                let out = ControlOutputs {
-                    valve_a: c.valve_a,
-                    winch_speed_ref_rad_s: c.winch_speed_ref_rad_s,
-                    piston_ref_m: c.piston_ref_m,
-                };
-                (out, c.brake_request)
+            Self::Task(closed) => {
+                let (out, brake) = closed.tick(k, heave, y);
+                (out, brake.is_some())
             }
             Self::Bump { step_a, at_s, i_eq } => {
                 let bump = if t_s >= *at_s { *step_a } else { 0.0 };
@@ -374,22 +453,18 @@ impl<C: Law> Driver<C> {
 
     /// The task's safe-state episodes by cause (none for a bump test).
     fn episodes(&self) -> Vec<(&'static str, u32)> {
-        match self {
-            Self::Task(t) => t.counters().accounts.episodes_by_cause().collect(),
-            Self::Bump { .. } => Vec::new(),
-        }
+        self.task().map_or_else(Vec::new, |t| {
+            t.counters().accounts.episodes_by_cause().collect()
+        })
     }
 
     fn divergence_hint(&self) -> String {
-        match self {
-            Self::Task(t) => match t.active_controller().eso_report() {
-                Some(r) if r.iter().any(|&v| v >= 1.0) => format!(
-                    " (the controller's discrete ESO is unstable: spectral radii outer/middle/inner {:.2}/{:.2}/{:.2})",
-                    r[0], r[1], r[2]
-                ),
-                _ => String::new(),
-            },
-            Self::Bump { .. } => String::new(),
+        match self.task().and_then(|t| t.active_controller().eso_report()) {
+            Some(r) if r.iter().any(|&v| v >= 1.0) => format!(
+                " (the controller's discrete ESO is unstable: spectral radii outer/middle/inner {:.2}/{:.2}/{:.2})",
+                r[0], r[1], r[2]
+            ),
+            _ => String::new(),
         }
     }
 }

@@ -102,12 +102,15 @@ impl Drive {
         }
     }
 
-    /// `valve_a` cut to the winch's envelope on the drive's sensors `sensed` and slewed from
-    /// `applied_a`, A (the task's order: the winch's bound, then the slew).
+    /// `valve_a` cut to the winch's envelope on the drive's sensors `sensed` and to the valve's
+    /// range, and slewed from `applied_a`, A (the task's order: the winch's bound, the range,
+    /// the slew). Without the range, a band that called for more than the valve gives was
+    /// applied as it was: 12 mA on the 10 mA valve (`envelope.rs`, once `ahc sim` ran the drive).
     #[inline]
     pub fn guard(&self, valve_a: f64, applied_a: f64, sensed: &PlantIn) -> f64 {
-        let (v, _) = self.winch.bound(valve_a, sensed);
-        v.clamp(applied_a - self.slew_a, applied_a + self.slew_a)
+        self.winch
+            .limit(valve_a, sensed)
+            .clamp(applied_a - self.slew_a, applied_a + self.slew_a)
     }
 
     /// The watchdog's current, `since` ticks into it: the displacement held (the ramp to

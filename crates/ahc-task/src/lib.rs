@@ -35,6 +35,7 @@ use ahc_control::{ControlInputs, ControlOutputs, Controller, Law, OperatingPoint
 pub mod account;
 pub mod check;
 pub mod drive;
+pub mod fault;
 pub mod plan;
 pub mod winch;
 pub use account::{Accounts, Input, STALL_BINS_TICKS, SafeCause};
@@ -452,7 +453,9 @@ pub struct ControllerTask<C: Law = Controller> {
     trips: u32,
     /// The reference was at the compensation window's edge last tick.
     at_window_edge: bool,
-    /// The tick the safe state began (its command holds, then halts: [`Self::safe_command`]).
+    /// The tick the brake was first asked for in this safe state: by the task
+    /// ([`Self::safe_command`]: it holds, then halts), or by the drive's watchdog while the task
+    /// did not run. Whether it has gripped decides how the task resumes ([`Self::resume`]).
     safe_from: Option<u64>,
 }
 
@@ -611,6 +614,8 @@ impl<C: Law> ControllerTask<C> {
             // So an episode, and a resume at once on the fresh samples.
             self.safe_state = true;
             self.book.enter(SafeCause::Stall, self.origins());
+            // The drive's watchdog asked for the brake a ride-through after the last command.
+            self.safe_from = Some(k - skipped - 1 + self.cfg.safe_after_ticks());
         }
         let held = self.trip_holds(k, plant.as_ref());
         match (self.safe_state, self.last_heave, self.last_plant) {
@@ -821,23 +826,32 @@ impl<C: Law> ControllerTask<C> {
     ///
     /// With no fresh sample to close a loop on, ramped to neutral (the drive, which has the
     /// sensors, holds it to the bounds and runs the halt loop itself: [`drive`]).
+    ///
+    /// Its set-points say what the winch is made to do, on the newest plant sample: the drum
+    /// speed as it runs (held) or 0 (halted), the piston where it is; not a 0 that the trace
+    /// would show as a step of the set-point at each safe state (35 rad/s after a lost sample).
     #[inline]
     fn safe_command(&mut self, k: u64) -> Command {
         let from = *self.safe_from.get_or_insert(k);
         let gripped = k >= from + self.cfg.winch.brake_delay_ticks;
+        let halting = gripped || self.trip.is_some();
         let neutral = ramp_to_neutral(self.last_valve_a, self.cfg.envelope.valve_slew_a);
         self.last_valve_a = match self.fresh_plant(k) {
-            Some(p) if gripped || self.trip.is_some() => {
-                halt_valve(&self.cfg, &p, self.last_valve_a)
-            }
+            Some(p) if halting => halt_valve(&self.cfg, &p, self.last_valve_a),
             Some(p) => held_valve(&self.cfg, &p, neutral, self.last_valve_a),
             None => neutral,
         };
+        let (speed, piston) = self.last_plant.map_or((0.0, 0.0), |p| {
+            let speed = if halting { 0.0 } else { p.winch_speed_rad_s };
+            (speed, p.piston_m)
+        });
         Command {
             seq: k,
             valve_a: self.last_valve_a,
+            winch_speed_ref_rad_s: speed,
+            piston_ref_m: piston,
             brake_request: true,
-            ..Default::default()
+            from: None,
         }
     }
 
@@ -933,22 +947,41 @@ impl<C: Law> ControllerTask<C> {
     }
 
     /// Leaves the safe state: primes the active controller at the measured operating point,
-    /// continuing from the neutral valve and the winch's current speed and piston position.
+    /// continuing from the valve applied last and the winch's current speed and piston position.
+    ///
+    /// How depends on whether the brake has gripped (its delay since it was asked for):
+    /// - it has (or a trip held the winch, or this process restarted): the drum is at rest and
+    ///   the load off its reference by the motion of the loss; the reference is blended in over
+    ///   [`ENGAGE_S`] from where the winch is, and the rates are taken as zero (the last two
+    ///   samples' difference is the brake's stop, not a motion to follow: priming the ESOs with
+    ///   it made the winch run away in a soak);
+    /// - it has not (a short loss): the drum is still running as the held displacement drives
+    ///   it, and the load has moved only by the loss; the law is primed on the measured motion
+    ///   and compensates at once. With the blend after every short loss, stalls of 25-100 ms
+    ///   every 2 s on the sea cost 1.6 points of ζ (the load held off for 3 s each time);
+    ///   without, 0.02-0.04 points (`ride_through.rs`, `a_short_loss_costs_a_short_loss`).
     fn resume(&mut self, k: u64, h: &HeaveIn, p: &PlantIn) {
+        let braked = self
+            .safe_from
+            .is_none_or(|f| k >= f + self.cfg.winch.brake_delay_ticks);
         let outputs = ControlOutputs {
-            valve_a: 0.0,
+            valve_a: if braked { 0.0 } else { self.last_valve_a },
             winch_speed_ref_rad_s: p.winch_speed_rad_s,
             piston_ref_m: p.piston_m,
         };
-        self.engage = Some(Engage {
-            from_k: k,
-            offset_m: h.heave_m - p.payout_m,
-        });
+        // (A short loss inside an engagement leaves it running: dropping it would step the
+        // reference by the part of its offset not yet taken up.)
+        if braked {
+            self.engage = Some(Engage {
+                from_k: k,
+                offset_m: h.heave_m - p.payout_m,
+            });
+        }
         let mut op = self.operating_point(k, h, p, outputs);
-        // The brake has just held the drum: the last two samples' difference is the brake's stop,
-        // not a motion to follow (priming the ESOs with it made the winch run away in a soak).
-        op.rates.winch_speed_rad_s = 0.0;
-        op.rates.piston_m = 0.0;
+        if braked {
+            op.rates.winch_speed_rad_s = 0.0;
+            op.rates.piston_m = 0.0;
+        }
         self.bank[self.active].prime(&mut self.state, &op);
         self.safe_state = false;
         self.safe_from = None;
@@ -1116,14 +1149,13 @@ fn windowed(inputs: &mut ControlInputs, window_m: f64) -> bool {
     true
 }
 
-/// `valve_a` (the held displacement's current) inside the winch's bounds on plant sample `p`,
-/// slewed from `last_a`: the safe state's valve before the brake grips.
+/// `valve_a` (the held displacement's current) inside the winch's bounds and the valve's range
+/// on plant sample `p`, slewed from `last_a`: the safe state's valve before the brake grips.
 #[inline]
 pub fn held_valve(cfg: &TaskConfig, p: &PlantIn, valve_a: f64, last_a: f64) -> f64 {
     let slew = cfg.envelope.valve_slew_a;
     cfg.winch
-        .bound(valve_a, p)
-        .0
+        .limit(valve_a, p)
         .clamp(last_a - slew, last_a + slew)
 }
 

@@ -225,6 +225,14 @@ impl WinchEnvelope {
             .clamp(-self.valve_max_a, self.valve_max_a)
     }
 
+    /// `valve_a` cut to the band ([`Self::bound`]) and to the valve's own range, A: what may
+    /// reach the valve whoever asks (the band can call for more than the valve gives).
+    #[inline]
+    pub fn limit(&self, valve_a: f64, p: &PlantIn) -> f64 {
+        let (v, _) = self.bound(valve_a, p);
+        v.clamp(-self.valve_max_a, self.valve_max_a)
+    }
+
     /// Whether a sample is inside every limit (the piston's stop aside: it needs the valve).
     #[inline]
     pub fn within(&self, p: &PlantIn) -> bool {

@@ -55,7 +55,7 @@ fn resolve(args: &RunArgs) -> Result<Launch> {
         .unwrap_or_else(|| crate::sim::config_dir(None).root.join("default.toml"));
     let run = load_run(&cfg_path, crate::sim::TICK_S)?;
     let mode = args.mode.unwrap_or(run.mode);
-    run.check_mode(mode)?;
+    run.check_for_group(mode)?;
     let prefix = args.prefix.clone().unwrap_or_else(|| {
         if run.prefix.is_empty() {
             format!("ahc-{}", std::process::id())
