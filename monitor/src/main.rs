@@ -287,8 +287,8 @@ fn record_rows(
 
 /// Rows from `at.k` on, as far as the streams have them. Realtime: a row is given up once the
 /// streams are well past it, or once they have gone quiet (the end of the run: no newer sample
-/// will come to fill it); a tick the controller skipped is a row with the command the drive held,
-/// only a tick without heave or plant is a hole.
+/// will come to fill it); a tick the controller skipped (in lockstep: one the run's faults stall
+/// it) is a row with the command the drive held, only a tick without heave or plant is a hole.
 fn take_rows(
     ctx: &Context,
     ports: &Ports,
@@ -299,6 +299,11 @@ fn take_rows(
 ) -> Result<()> {
     let realtime = ctx.mode == Mode::Realtime;
     while at.k < ctx.ticks {
+        // In lockstep a row waits for the current the drive applied (plant(k + 1)): with faults
+        // it is not the command's (the plant's last tick has none after it).
+        if !realtime && at.k + 1 < ctx.ticks && !streams.applied_known(at.k) {
+            break;
+        }
         let recorded = (at.k - at.missing, at.missing);
         match streams.row(at.k) {
             Some(s) => {
@@ -307,7 +312,11 @@ fn take_rows(
             }
             None => {
                 let newest = streams.newest().unwrap_or(0);
-                if !(realtime && (newest > at.k + GIVE_UP_TICKS || (quiet && newest >= at.k))) {
+                let given_up =
+                    realtime && (newest > at.k + GIVE_UP_TICKS || (quiet && newest >= at.k));
+                // In lockstep a tick the run's faults stall the controller has no command.
+                let stalled = ahc_task::fault::at(&ctx.run.faults, at.k).controller_stalled;
+                if !(given_up || stalled) {
                     break;
                 }
                 match prev.as_ref().and_then(|p| streams.row_held(at.k, p)) {
@@ -315,6 +324,8 @@ fn take_rows(
                         record_row(rec, ports.live, streams, &s, recorded)?;
                         at.held += 1;
                     }
+                    // (Its heave and plant samples are on their way.)
+                    None if !given_up => break,
                     None => at.missing += 1,
                 }
             }

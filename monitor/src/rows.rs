@@ -159,6 +159,11 @@ impl Streams {
         }
     }
 
+    /// Whether plant(k + 1), which carries the current the drive applied over tick k, is there.
+    pub fn applied_known(&self, k: u64) -> bool {
+        self.plant.get(k + 1).is_some()
+    }
+
     /// Tick k, if every sample of it is there.
     pub fn row(&self, k: u64) -> Option<TickSamples> {
         let truth = self.truth_at(k)?;

@@ -336,14 +336,21 @@ fn run_realtime(w: &mut Winch, t0: u64) {
     let _ = reporter.join();
 }
 
-/// Lockstep: tick k waits for command(k) and the ship's motion at k; a refused command or one
-/// asking for the brake applies it. A missing one ends the run with the brake applied.
+/// Lockstep: tick k waits for the ship's motion at k and for command(k), unless the run's faults
+/// stall the controller at k (no command comes: the drive bridges it, as in realtime); the drive's
+/// rule applies what came (`ahc_task::drive`, as `ahc sim` runs it), a refused or dropped command
+/// counting as none. A peer gone ends the run with the brake applied; a motion sample that is not
+/// finite brakes and halts.
 fn run_lockstep(w: &mut Winch) {
     let ctx = w.ctx;
     let drive = Drive::new(&ctx.run.task_config(), w.plant.equilibrium_current_a());
-    let mut applied = w.plant.equilibrium_current_a();
+    let mut ds = drive.state();
     for k in 0..ctx.ticks {
-        let c = wait_seq(&w.cmd, k, &ctx.stop, LOCKSTEP_TIMEOUT_NS);
+        let f = ahc_task::fault::at(&ctx.run.faults, k);
+        let c = match f.controller_stalled {
+            true => Ok(None),
+            false => wait_seq(&w.cmd, k, &ctx.stop, LOCKSTEP_TIMEOUT_NS).map(Some),
+        };
         let acc = w.motion.wait_acc(k, &ctx.stop);
         let (c, acc) = match (c, acc) {
             (Ok(c), Ok(a)) => (c, a),
@@ -364,25 +371,23 @@ fn run_lockstep(w: &mut Winch) {
                 break;
             }
         };
-        let refused = c.check(&w.plausible).is_err();
+        let refused = c.is_some_and(|c| c.check(&w.plausible).is_err());
         w.rejected += u32::from(refused);
-        let brake = (refused || acc.is_none())
-            .then_some(BrakeCause::NoCommand)
-            .or((c.brake_request != 0).then_some(BrakeCause::Requested));
-        // A refused command is not applied: the drive's halt loop stops the drum. Any other is
-        // held to the winch's envelope (a command the controller cut the same way passes
-        // unchanged: `ahc_task::drive`).
+        let fresh = c
+            .filter(|_| !(refused || f.command_dropped))
+            .map(|c| c.set_point());
         let sensed = w.sensed();
-        applied = if refused || acc.is_none() {
-            drive.halt(applied, &sensed)
-        } else {
-            drive.guard(c.valve_a, applied, &sensed)
+        let a = match acc {
+            Some(_) => drive.tick(&mut ds, k, fresh, Some(&sensed)),
+            None => {
+                ds.applied_a = drive.halt(ds.applied_a, &sensed);
+                Applied {
+                    valve_a: ds.applied_a,
+                    brake: Some(BrakeCause::NoCommand),
+                }
+            }
         };
-        let input = PlantInput {
-            valve_a: applied,
-            heave_acc_m_s2: acc.unwrap_or(0.0),
-            brake: brake.is_some(),
-        };
-        w.step(k, &input, 0, brake);
+        w.stale += u32::from(!Drive::fresh_at(&ds, k));
+        w.step(k, &input(a, acc.unwrap_or(0.0)), 0, a.brake);
     }
 }

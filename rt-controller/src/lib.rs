@@ -226,6 +226,7 @@ impl<C: Law> ControllerNode<C> {
             winch_speed_rad_s: p.winch_speed_rad_s,
             piston_m: p.piston_m,
             tension_n: p.tension_n,
+            drive_watchdog: p.brake == ahc_task::BrakeCause::NoCommand as u32,
             origin: p.origin,
         })
     }
@@ -245,8 +246,17 @@ impl<C: Law> ControllerNode<C> {
     }
 
     /// Lockstep: waits for heave(k) and plant(k), then runs the tick. A peer that is gone or
-    /// stopped ends the wait: the safe state is published and the error returned.
-    pub fn tick_lockstep(&mut self, k: u64, stop: &StopFlag) -> Result<(), WaitEnd> {
+    /// stopped ends the wait: the safe state is published and the error returned. `f`: what the
+    /// run's faults do at tick k (`ahc_task::fault`, as `ahc sim` plays them): a dropped sample
+    /// is waited for all the same (the group's step) and handed to the task as missing; `plan`:
+    /// publish the set-point buffer (a run with faults, where the drive may play it).
+    pub fn tick_lockstep(
+        &mut self,
+        k: u64,
+        stop: &StopFlag,
+        f: ahc_task::fault::Faulted,
+        plan: bool,
+    ) -> Result<(), WaitEnd> {
         let h = wait_seq(&self.ports.heave, k, stop, LOCKSTEP_TIMEOUT_NS);
         let p = wait_seq(&self.ports.plant, k, stop, LOCKSTEP_TIMEOUT_NS);
         let (h, p) = match (h, p) {
@@ -258,10 +268,22 @@ impl<C: Law> ControllerNode<C> {
             }
         };
         // Virtual time: values checked, time stamps not.
-        let (h, p) = (self.heave_in(Some(h), 0), self.plant_in(Some(p), 0));
+        let h = match f.heave_dropped {
+            true => Input::Missing,
+            false => self.heave_in(Some(h), 0),
+        };
+        let p = match f.plant_dropped {
+            true => Input::Missing,
+            false => self.plant_in(Some(p), 0),
+        };
         let cmd = self.task.tick(k, h, p);
         self.share_winch(&p, &cmd);
-        self.publish(k, &cmd, [0.0; PLAN_TICKS], TickTiming::default());
+        let plan = if plan {
+            self.task.plan(k)
+        } else {
+            [0.0; PLAN_TICKS]
+        };
+        self.publish(k, &cmd, plan, TickTiming::default());
         Ok(())
     }
 

@@ -230,10 +230,16 @@ fn run_realtime<C: Law>(ctx: &Context, node: &mut ControllerNode<C>, t0: u64) {
     let _ = reporter.join();
 }
 
-/// Tick k as soon as heave(k) and plant(k) are there.
+/// Tick k as soon as heave(k) and plant(k) are there; a tick the run's faults stall this
+/// process is not run (the drive bridges it; the next tick catches up, as after a late wake-up).
 fn run_lockstep<C: Law>(ctx: &Context, node: &mut ControllerNode<C>) {
+    let faults = &ctx.run.faults;
     for k in 0..ctx.ticks {
-        if let Err(e) = node.tick_lockstep(k, &ctx.stop) {
+        let f = ahc_task::fault::at(faults, k);
+        if f.controller_stalled {
+            continue;
+        }
+        if let Err(e) = node.tick_lockstep(k, &ctx.stop, f, !faults.is_empty()) {
             if !ctx.stop.is_set() {
                 ahc_log::error!(
                     "tick {k}: {e:?} waiting for inputs: safe state published, stopping"

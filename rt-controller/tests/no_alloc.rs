@@ -155,7 +155,13 @@ fn controller_tick_allocates_nothing_of_its_own() {
     for k in 1100..1600 {
         feed(k, true);
         let before = ALLOCS.load(Ordering::Relaxed);
-        node.tick_lockstep(k, &stop).unwrap();
+        // With faults played (a sample dropped now and then, the buffer published) as without.
+        let f = ahc_task::fault::Faulted {
+            heave_dropped: k % 7 == 0,
+            plant_dropped: k % 11 == 0,
+            ..Default::default()
+        };
+        node.tick_lockstep(k, &stop, f, k % 2 == 0).unwrap();
         counted += ALLOCS.load(Ordering::Relaxed) - before;
         drain();
     }

@@ -589,8 +589,8 @@ fn a_nearly_full_dev_shm_is_refused_before_anything_starts() {
 
 /// The shipped fault example: `ahc sim` plays its `[[fault]]`s (15 stalls of the controller
 /// past the ride-through, one heave loss past the brake's grip: 16 episodes, each named), and
-/// costs little against the same run without them; `ahc run` refuses it rather than run it
-/// clean.
+/// costs little against the same run without them; `ahc run` in realtime refuses it rather than
+/// run it clean (lockstep plays it: `group.rs`).
 #[test]
 fn sim_plays_the_shipped_faults_and_the_group_refuses_them() {
     let out = tmp("stalls");
@@ -622,12 +622,12 @@ fn sim_plays_the_shipped_faults_and_the_group_refuses_them() {
     println!("with the faults ζ {z}, without {z0}");
     assert!(z < z0 && z0 - z < 0.02, "{z} against {z0}");
     let o = ahc()
-        .args(["run", "../../config/stalls.toml", "--mode", "lockstep"])
+        .args(["run", "../../config/stalls.toml", "--mode", "realtime"])
         .output()
         .unwrap();
     assert!(!o.status.success());
     assert!(
-        printed(&o).contains("fault: faults are played by `ahc sim"),
+        printed(&o).contains("fault: faults are played in lockstep and by `ahc sim"),
         "{}",
         printed(&o)
     );

@@ -811,11 +811,36 @@ fn sim_of_a_run_file_equals_its_lockstep_run() {
     );
     // The exact integrator: plant-process and `ahc sim` both take it from `[sim]`.
     let exact = format!("{modelled}[sim]\nintegrator = \"exact\"\n");
+    // Faults of every kind, played by the processes in lockstep as `ahc sim` plays them: stalls
+    // of the controller past the ride-through (the drive's buffer, then its brake; the task
+    // catching up or resuming), lost samples and lost commands (the drive's watchdog), and a
+    // stall past the brake's grip (the engagement's blend).
+    let faults = format!(
+        "{common}scenario = \"{c}/scenarios/sea.toml\"\ncontroller = \"{c}/controllers/adrc.toml\"\ncontrollers = [\"{c}/controllers/adrc.toml\"]\nduration_s = 40.0\n{}",
+        [
+            ("stall-controller", 5.0, 0.03, "every_s = 2.0\n"),
+            (
+                "stall-controller",
+                5.5,
+                0.007,
+                "every_s = 0.01\nuntil_s = 6.0\n"
+            ),
+            ("drop-heave", 6.0, 0.005, "every_s = 1.5\n"),
+            ("drop-plant", 6.3, 0.004, "every_s = 1.1\n"),
+            ("drop-command", 7.2, 0.06, "every_s = 3.0\n"),
+            ("stall-controller", 33.0, 0.3, ""),
+        ]
+        .map(|(kind, at, dur, more)| format!(
+            "[[fault]]\nkind = \"{kind}\"\nat_s = {at}\nfor_s = {dur}\n{more}"
+        ))
+        .concat()
+    );
     for (name, text) in [
         ("scheduled", scheduled),
         ("record", record),
         ("modelled", modelled),
         ("exact", exact),
+        ("faults", faults),
     ] {
         let run = dir.join(format!("{name}.toml"));
         std::fs::write(&run, text).unwrap();
@@ -853,6 +878,11 @@ fn sim_of_a_run_file_equals_its_lockstep_run() {
         if name == "scheduled" {
             let events = g["group"]["events"].as_array().unwrap();
             assert_eq!(events.len(), 3, "{name}: {events:?}");
+        }
+        if name == "faults" {
+            let by = &g["group"]["ride_through"]["controller_safe_state_episodes_by_cause"];
+            assert!(by["stall"].as_u64().unwrap() > 10, "{by}");
+            assert!(by["drive_watchdog"].as_u64().unwrap() > 5, "{by}");
         }
     }
 }

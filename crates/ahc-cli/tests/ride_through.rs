@@ -513,9 +513,14 @@ fn short_gaps_leave_the_actuator_smooth() {
 /// 120 s of the sea through `ahc_sim` (the controller task and the drive, as the group runs
 /// them) with `faults` played on them.
 fn sea_with(faults: Vec<Fault>) -> ahc_sim::Summary {
+    faulted("sea", 120.0, faults)
+}
+
+/// `duration_s` of `scenario` under the ADRC through `ahc_sim` with `faults`.
+fn faulted(scenario: &str, duration_s: f64, faults: Vec<Fault>) -> ahc_sim::Summary {
     let c = cfg();
     let plant = load_plant(&c.plant_file()).unwrap();
-    let sc = load_scenario(&c.resolve("scenarios", "sea").unwrap(), TICK_S).unwrap();
+    let sc = load_scenario(&c.resolve("scenarios", scenario).unwrap(), TICK_S).unwrap();
     let ctl = load_controller(
         &c.resolve("controllers", "adrc").unwrap(),
         StabilityPolicy::Refuse,
@@ -533,15 +538,18 @@ fn sea_with(faults: Vec<Fault>) -> ahc_sim::Summary {
         ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
         faults,
     };
-    ahc_sim::simulate(&run, 120.0, |_| {}).unwrap()
+    ahc_sim::simulate(&run, duration_s, |_| {}).unwrap()
 }
 
 /// Issue 27 item 4: a loss past the ride-through that ends before the brake grips (0.15 s) costs
-/// what the loss costs. Stalls of the controller and losses of either sample, 25-100 ms every
-/// 2 s on the sea (50 safe-state episodes each): measured ζ −0.02 to −0.04 points and Δmax
-/// ≤ 1.03× against no loss. Before, each resume blended the reference in over 3 s as after a
-/// braked stop, so the load was held off its reference most of the time: −1.62 to −1.64 points
-/// for all nine (a 25 ms stall as dear as a 100 ms one).
+/// what the loss costs. Stalls of the controller, losses of either sample and of the commands,
+/// 25-100 ms every 2 s on the sea (50 safe-state episodes each): measured ζ −0.02 to −0.04
+/// points, Δmax ≤ 1.03× and the valve's peak ≤ 0.31 mA (0.036 mA without) against no loss.
+/// Before, each resume blended the reference in over 3 s as after a braked stop, so the load
+/// was held off its reference most of the time: −1.62 to −1.64 points for all nine (a 25 ms
+/// stall as dear as a 100 ms one); and a loss of the commands the drive braked for went
+/// unnoticed by the controller, whose loops wound up against the braked drum: 100 ms of it
+/// every 2 s cost 7.9 points and kicked the valve to 9.7 mA.
 #[test]
 fn a_short_loss_costs_a_short_loss() {
     let clean = sea_with(Vec::new());
@@ -550,15 +558,18 @@ fn a_short_loss_costs_a_short_loss() {
         FaultKind::StallController,
         FaultKind::DropHeave,
         FaultKind::DropPlant,
+        FaultKind::DropCommand,
     ] {
         for ms in [25, 50, 100] {
             let s = sea_with(vec![Fault::every(kind, 20_000, ms, 2_000)]);
             let (z, d) = (s.compensation.zeta, s.compensation.delta_max_m);
             println!(
-                "{} {ms} ms every 2 s: ζ {:+.3} points, Δmax ×{:.3}, {:?}",
+                "{} {ms} ms every 2 s: ζ {:+.3} points, Δmax ×{:.3}, valve peak {:.3} mA against {:.3}, {:?}",
                 kind.name(),
                 100.0 * (z - z0),
                 d / d0,
+                1e3 * s.valve_peak_a,
+                1e3 * clean.valve_peak_a,
                 s.safe_episodes
             );
             // Each loss is one episode (past the ride-through), so each is a resume.
@@ -566,6 +577,44 @@ fn a_short_loss_costs_a_short_loss() {
             assert_eq!(episodes, 50, "{kind:?} {ms}: {:?}", s.safe_episodes);
             assert!(z0 - z <= 0.002, "{kind:?} {ms} ms: ζ {z} against {z0}");
             assert!(d <= 1.1 * d0, "{kind:?} {ms} ms: Δmax {d} against {d0}");
+            assert!(
+                s.valve_peak_a <= 0.5e-3,
+                "{kind:?} {ms} ms: {}",
+                s.valve_peak_a
+            );
         }
+    }
+}
+
+/// A controller that runs only a tick or two in every 9-21 for 2 s of the Seapath sea (a host
+/// that preempts its vCPU back to back, as the realtime default run met once in ten: a
+/// 67 rad/s step of the set-point): each tick it runs ends a bridge of 5-19 ticks on
+/// extrapolated samples. Measured: ζ as without (98.41 %), set-point steps ≤ 8.2 rad/s, valve
+/// ≤ 1.40 mA. When the drum's acceleration was extrapolated from the last two samples alone
+/// (one tick apart here, the hydraulic mode's ringing in it), 15.7 and 30.8 rad/s and 2.7 mA.
+#[test]
+fn back_to_back_stalls_leave_the_set_point_smooth() {
+    for (stall, every) in [(5, 9), (10, 13), (15, 17), (19, 21)] {
+        let f = Fault {
+            until: 42_000,
+            ..Fault::every(FaultKind::StallController, 40_000, stall, every)
+        };
+        let s = faulted("seapath", 60.0, vec![f]);
+        let step = s.winch.set_point_steps.max;
+        println!(
+            "{stall} of every {every} ticks: ζ {:.2} %, set-point step {step:.3} rad/s, valve peak {:.3} mA",
+            100.0 * s.compensation.zeta,
+            1e3 * s.valve_peak_a
+        );
+        assert!(
+            s.compensation.zeta > 0.9835,
+            "{stall}/{every}: {:?}",
+            s.compensation
+        );
+        assert!(
+            step < 10.0 && s.valve_peak_a < 1.6e-3,
+            "{stall}/{every}: {step} {}",
+            s.valve_peak_a
+        );
     }
 }

@@ -23,7 +23,7 @@ pub struct RunConfig {
     pub bank_refused: Vec<(String, String)>,
     /// Scripted changes, in time order, prepared (built and validated) at load.
     pub schedule: Vec<ScheduledChange>,
-    /// Faults to play (`[[fault]]`): `ahc sim` only, so far.
+    /// Faults to play (`[[fault]]`): by `ahc sim` and the group in lockstep.
     pub faults: Vec<ahc_task::fault::Fault>,
     pub plant: Plant,
     pub mode: Mode,
@@ -127,17 +127,18 @@ impl RunConfig {
 
 impl RunConfig {
     /// What the group needs of the run to start it in `mode` ([`Self::check_mode`]), and no
-    /// `[[fault]]`: the processes do not play faults yet (issue 26 item 1); running the group
-    /// without the faults asked for would pass off a clean run as a faulty one.
+    /// `[[fault]]` in realtime: the processes play faults in lockstep only (tick for tick as
+    /// `ahc sim`); running a realtime group without the faults asked for would pass off a clean
+    /// run as a faulty one.
     pub fn check_for_group(&self, mode: Mode) -> Result<(), ConfigError> {
         self.check_mode(mode)?;
-        if self.faults.is_empty() {
+        if self.faults.is_empty() || mode == Mode::Lockstep {
             return Ok(());
         }
         Err(invalid(
             &self.file,
             "fault",
-            "faults are played by `ahc sim RUN.toml` only (the group does not play them yet)",
+            "faults are played in lockstep and by `ahc sim RUN.toml`, not in realtime (where the host deals its own)",
         ))
     }
 }
@@ -533,7 +534,12 @@ fn run_fault(
             ))
         }
     };
+    // (Not at 0: the group's first tick runs every process, so that a stall has a command to
+    // hold.)
     let from = within("at_s", e.at_s)?;
+    if from == 0 {
+        return Err(FieldError::new("at_s", "must be after the first tick"));
+    }
     let ticks = (crate::field::positive("for_s", e.for_s)? / tick_s).round() as u64;
     if ticks == 0 || (ticks as f64 * tick_s - e.for_s).abs() > 1e-9 {
         return Err(FieldError::new(

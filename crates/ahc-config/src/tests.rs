@@ -507,8 +507,12 @@ fn faults_are_read_in_ticks_and_refused_by_the_group() {
             Fault::once(FaultKind::DropPlant, 5_000, 3),
         ]
     );
-    let msg = run.check_for_group(Mode::Lockstep).unwrap_err().to_string();
-    assert!(msg.contains("fault") && msg.contains("ahc sim"), "{msg}");
+    assert!(run.check_for_group(Mode::Lockstep).is_ok());
+    let msg = run.check_for_group(Mode::Realtime).unwrap_err().to_string();
+    assert!(
+        msg.contains("fault") && msg.contains("not in realtime"),
+        "{msg}"
+    );
     let key_of = |faults: &str| match load_run(&file(faults), 1e-3).unwrap_err() {
         ConfigError::Invalid { key, reason, .. } => format!("{key}: {reason}"),
         other => panic!("not a field error: {other}"),
@@ -521,6 +525,10 @@ fn faults_are_read_in_ticks_and_refused_by_the_group() {
         (
             "[[fault]]\nkind = \"drop-heave\"\nat_s = 40.0\nfor_s = 0.01\n",
             "fault[0].at_s: must be within the run",
+        ),
+        (
+            "[[fault]]\nkind = \"drop-heave\"\nat_s = 0.0\nfor_s = 0.01\n",
+            "fault[0].at_s: must be after the first tick",
         ),
         (
             "[[fault]]\nkind = \"drop-heave\"\nat_s = 1.0\nfor_s = 0.0105\n",

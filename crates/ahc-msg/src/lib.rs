@@ -85,7 +85,8 @@ pub struct PlantSample {
     /// Sensor-to-actuator latency of the command applied over the previous tick, ns: from the
     /// publication of the newest input of that command to its application here. 0 if none.
     pub s2a_ns: u64,
-    /// While the brake is applied, why ([`BrakeCause`]); 0 while it is released.
+    /// While the brake is applied, why ([`BrakeCause`]); 0 while it is released. The
+    /// controller takes `NoCommand` as its commands lost on the way (`PlantIn::drive_watchdog`).
     pub brake: u32,
     /// Ticks for which the command was missing or stale, cumulative.
     pub stale_commands: u32,
@@ -122,7 +123,7 @@ pub struct ValveCommand {
 
 /// Topic `telemetry`, from rt-controller, one per tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::ControllerTelemetry.v5")]
+#[type_name("ahc::ControllerTelemetry.v6")]
 #[repr(C)]
 pub struct Telemetry {
     pub seq: u64,
@@ -232,7 +233,7 @@ pub const MRU_REJECT_KINDS: usize = 12;
 /// and the remote bridge.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[type_name("ahc::MonitorWindow.v4")]
+#[type_name("ahc::MonitorWindow.v5")]
 #[repr(C)]
 pub struct WindowSummary {
     /// The last tick of the second, and its end time, s.

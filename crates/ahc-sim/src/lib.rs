@@ -236,7 +236,7 @@ pub fn simulate_reporting<C: Law>(
             (measured, measured.acc_m_s2)
         };
         let y = plant.outputs(&x);
-        let (out, brake) = driver.command(k, tick.t_s, usable.then_some(&measured), &y);
+        let (out, brake, safe) = driver.command(k, tick.t_s, usable.then_some(&measured), &y);
         let row = trace_row(tick.t_s, &truth, &measured, &y, &out);
         sink(&row);
         let m = MeasuredHeave {
@@ -244,7 +244,7 @@ pub fn simulate_reporting<C: Law>(
             rate_m_s: measured.vel_m_s,
             acc_m_s2: measured.acc_m_s2,
         };
-        rec.push(&row, &m, brake);
+        rec.push(&row, &m, safe);
 
         // As plant-process applies a command: the drive's current and brake.
         let input = PlantInput {
@@ -323,20 +323,27 @@ struct Closed<C: Law> {
     faults: Vec<Fault>,
     /// The last command published: the trace's set-points while the controller does not run.
     last: ControlOutputs,
+    /// The drive's brake over the last tick was its watchdog's (the plant sample says so).
+    watchdog: bool,
+    /// The last command asked for the brake (the controller's safe state).
+    safe: bool,
 }
 
 impl<C: Law> Closed<C> {
     /// Tick `k`: the controller on the heave `heave` (`None`: invalid) and the sensors `y`, as
     /// the faults let it run, then the drive on what reached it. The outputs (the valve as
-    /// applied) and why the brake is applied.
+    /// applied), why the brake is applied, and whether the last command was the safe state's.
     fn tick(
         &mut self,
         k: u64,
         heave: Option<&HeaveSample>,
         y: &ahc_plant::PlantOutputs,
-    ) -> (ControlOutputs, Option<ahc_task::BrakeCause>) {
+    ) -> (ControlOutputs, Option<ahc_task::BrakeCause>, bool) {
         let f = ahc_task::fault::at(&self.faults, k);
-        let sensed = PlantIn::sensed(k, y);
+        let sensed = PlantIn {
+            drive_watchdog: self.watchdog,
+            ..PlantIn::sensed(k, y)
+        };
         let fresh = (!f.controller_stalled).then(|| {
             let h = match heave {
                 _ if f.heave_dropped => Input::Missing,
@@ -357,6 +364,7 @@ impl<C: Law> Closed<C> {
                 Input::Admitted(sensed)
             };
             let c = self.task.tick(k, h, p);
+            self.safe = c.brake_request;
             self.last = ControlOutputs {
                 valve_a: c.valve_a,
                 winch_speed_ref_rad_s: c.winch_speed_ref_rad_s,
@@ -380,11 +388,12 @@ impl<C: Law> Closed<C> {
         let a = self
             .drive
             .tick(&mut self.drive_state, k, fresh, Some(&sensed));
+        self.watchdog = a.brake == Some(ahc_task::BrakeCause::NoCommand);
         let out = ControlOutputs {
             valve_a: a.valve_a,
             ..self.last
         };
-        (out, a.brake)
+        (out, a.brake, self.safe)
     }
 }
 
@@ -411,6 +420,8 @@ impl<C: Law> Driver<C> {
             drive,
             faults: run.faults.clone(),
             last: start.outputs,
+            watchdog: false,
+            safe: false,
         }))
     }
 
@@ -427,18 +438,20 @@ impl<C: Law> Driver<C> {
             .map_or(0.0, |t| t.active_controller().predict_s())
     }
 
-    /// The outputs for tick `k` (the valve as applied) and whether the brake is applied.
+    /// The outputs for tick `k` (the valve as applied), whether the brake is applied, and
+    /// whether the controller's last command was its safe state's (the record's safe-state
+    /// ticks, as the group's monitor counts them from its telemetry).
     fn command(
         &mut self,
         k: u64,
         t_s: f64,
         heave: Option<&HeaveSample>,
         y: &ahc_plant::PlantOutputs,
-    ) -> (ControlOutputs, bool) {
+    ) -> (ControlOutputs, bool, bool) {
         match self {
             Self::Task(closed) => {
-                let (out, brake) = closed.tick(k, heave, y);
-                (out, brake.is_some())
+                let (out, brake, safe) = closed.tick(k, heave, y);
+                (out, brake.is_some(), safe)
             }
             Self::Bump { step_a, at_s, i_eq } => {
                 let bump = if t_s >= *at_s { *step_a } else { 0.0 };
@@ -446,7 +459,7 @@ impl<C: Law> Driver<C> {
                     valve_a: *i_eq + bump,
                     ..Default::default()
                 };
-                (out, false)
+                (out, false, false)
             }
         }
     }

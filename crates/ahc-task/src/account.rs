@@ -63,11 +63,14 @@ pub enum SafeCause {
     SlackRope = 6,
     Overload = 7,
     PistonAtStop = 8,
+    /// The drive applied its brake on its own watchdog while this task ran (its plant samples
+    /// say so): its commands did not reach the drive for the ride-through.
+    DriveWatchdog = 9,
 }
 
 impl SafeCause {
     /// How many causes there are (the length of every by-cause array).
-    pub const COUNT: usize = 9;
+    pub const COUNT: usize = 10;
     pub const ALL: [SafeCause; Self::COUNT] = [
         Self::Stall,
         Self::DeadPeer,
@@ -78,6 +81,7 @@ impl SafeCause {
         Self::SlackRope,
         Self::Overload,
         Self::PistonAtStop,
+        Self::DriveWatchdog,
     ];
 
     /// The cause of a trip of the winch's envelope.
@@ -103,6 +107,7 @@ impl SafeCause {
             Self::SlackRope => "slack_rope",
             Self::Overload => "overload",
             Self::PistonAtStop => "piston_at_stop",
+            Self::DriveWatchdog => "drive_watchdog",
         }
     }
 }
@@ -263,7 +268,7 @@ mod tests {
         // A late start: no sample seen before the episode, so no restart after it.
         b.enter(SafeCause::Stall, [0, 0]);
         b.leave([7, 9]);
-        assert_eq!(b.accounts.safe_episodes, [2, 1, 0, 1, 0, 0, 0, 0, 0]);
+        assert_eq!(b.accounts.safe_episodes, [2, 1, 0, 1, 0, 0, 0, 0, 0, 0]);
     }
 
     #[test]

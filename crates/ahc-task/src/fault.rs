@@ -3,7 +3,10 @@
 //! instead of waited for on a busy host.
 //!
 //! Each fault is one process or topic failing for a number of ticks, once or every so many
-//! ticks; [`at`] says what the schedule does at tick `k`. The scheduler (`ahc_sim`) plays it:
+//! ticks; [`at`] says what the schedule does at tick `k`. The scheduler (`ahc_sim`) plays it, and
+//! so do the group's processes in lockstep, each from the same schedule (a dropped sample is
+//! published and received all the same, and handed to the task as missing), so that lockstep
+//! stays equal to `ahc sim` byte for byte:
 //! - [`FaultKind::StallController`]: rt-controller does not run (a late wake-up, its vCPU
 //!   preempted); no command comes, and the drive bridges on the set-point buffer
 //!   ([`crate::drive`]). When it runs again it catches up as it does in real time

@@ -66,6 +66,10 @@ pub const DEFAULT_RIDE_THROUGH_S: f64 = DEFAULT_RIDE_THROUGH_TICKS as f64 * TICK
 /// winch's 0.5 m/s.
 pub const ENGAGE_S: f64 = 3.0;
 
+/// The weight of each new difference in the smoothed plant slopes ([`ControllerTask`]'s
+/// bridging): about a 5-tick average.
+const SLOPE_WEIGHT: f64 = 0.2;
+
 /// An engagement under way: from tick `from_k`, the load `offset_m` off its reference, m.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Engage {
@@ -120,6 +124,9 @@ pub struct PlantIn {
     pub piston_m: f64,
     /// Rope tension, N (the winch envelope's slack and overload limits, [`winch`]).
     pub tension_n: f64,
+    /// The drive's own watchdog had the brake applied over the tick before this sample
+    /// ([`BrakeCause::NoCommand`]: no fresh command reached it for the ride-through).
+    pub drive_watchdog: bool,
     /// As [`HeaveIn::origin`].
     pub origin: u32,
 }
@@ -135,6 +142,7 @@ impl PlantIn {
             winch_speed_rad_s: y.winch_speed_rad_s,
             piston_m: y.piston_m,
             tension_n: y.tension_n,
+            drive_watchdog: false,
             origin: 0,
         }
     }
@@ -444,6 +452,8 @@ pub struct ControllerTask<C: Law = Controller> {
     /// What came for the heave and the plant since their last good samples.
     seen: [InputSeen; 2],
     book: Bookkeeper,
+    /// The drum speed's and the piston's change per tick, smoothed ([`Self::track_slope`]).
+    slope: [f64; 2],
     /// The tick this task ran last (its own late wake-ups skip ticks).
     last_k: Option<u64>,
     /// The winch envelope's trips, and the trip holding the safe state now.
@@ -511,6 +521,7 @@ impl<C: Law> ControllerTask<C> {
             seen: [InputSeen::default(); 2],
             book: Bookkeeper::default(),
             last_k: None,
+            slope: [0.0; 2],
             guard: winch::Guard::default(),
             trip: None,
             trips: 0,
@@ -591,6 +602,7 @@ impl<C: Law> ControllerTask<C> {
             self.last_heave = Some(h);
         }
         if let Some(p) = plant {
+            self.track_slope(&p);
             self.prev_plant = self.last_plant;
             self.last_plant = Some(p);
         }
@@ -599,25 +611,10 @@ impl<C: Law> ControllerTask<C> {
         let stale = self.stale_input(k);
         let change = self.take_change(k);
         let tripped = plant.and_then(|p| self.check_winch(k, &p));
-        if let Some(cause) = tripped {
-            self.safe_state = true;
-            self.book.enter(cause, self.origins());
-        } else if let Some(cause) = stale {
-            self.safe_state = true;
-            self.book.enter(cause, self.origins());
-        } else if skipped >= self.cfg.safe_after_ticks() && !self.safe_state {
-            // Not run for the ride-through: the drive has braked meanwhile (`drive`), and the
-            // loops' states are that many ticks old. Carrying on from them after a host freeze
-            // (a freeze of the whole VM: the first samples after it are fresh) threw the load
-            // 60 mm off after 80 ms and 180 mm after 120 ms, where a resume keeps it within
-            // 5 mm of an undisturbed run (`ride_through.rs`, `the_group_comes_back_from_a_host_freeze`).
-            // So an episode, and a resume at once on the fresh samples.
-            self.safe_state = true;
-            self.book.enter(SafeCause::Stall, self.origins());
-            // The drive's watchdog asked for the brake a ride-through after the last command.
-            self.safe_from = Some(k - skipped - 1 + self.cfg.safe_after_ticks());
-        }
-        let held = self.trip_holds(k, plant.as_ref());
+        self.enter_safe(k, tripped.or(stale), skipped, plant.as_ref());
+        // A trip, or the drive's watchdog on the newest plant sample, holds the safe state.
+        let held =
+            self.trip_holds(k, plant.as_ref()) || self.last_plant.is_some_and(|p| p.drive_watchdog);
         match (self.safe_state, self.last_heave, self.last_plant) {
             (false, Some(h), Some(p)) => self.run(k, h, p, change),
             (true, Some(h), Some(p)) if stale.is_none() && !held => {
@@ -626,6 +623,49 @@ impl<C: Law> ControllerTask<C> {
             }
             (false, _, _) => self.hold(k, change),
             (true, _, _) => self.safe(k, change),
+        }
+    }
+
+    /// Whether tick `k` takes the safe state, and why, in this order: `cause` (a trip of the
+    /// winch's envelope, then a stale input), a stall of this task past the ride-through
+    /// (`skipped` ticks it did not run), the drive's watchdog on the fresh plant sample.
+    #[inline]
+    fn enter_safe(
+        &mut self,
+        k: u64,
+        cause: Option<SafeCause>,
+        skipped: u64,
+        plant: Option<&PlantIn>,
+    ) {
+        if let Some(cause) = cause {
+            self.safe_state = true;
+            self.book.enter(cause, self.origins());
+            return;
+        }
+        if self.safe_state {
+            return;
+        }
+        if skipped >= self.cfg.safe_after_ticks() {
+            // Not run for the ride-through: the drive has braked meanwhile (`drive`), and the
+            // loops' states are that many ticks old. Carrying on from them after a host freeze
+            // (a freeze of the whole VM: the first samples after it are fresh) threw the load
+            // 60 mm off after 80 ms and 180 mm after 120 ms, where a resume keeps it within
+            // 5 mm of an undisturbed run (`ride_through.rs`, `the_group_comes_back_from_a_host_freeze`).
+            // So an episode, and a resume on the fresh samples once the drive has this task's
+            // commands again (its plant samples no longer say its watchdog braked).
+            self.safe_state = true;
+            self.book.enter(SafeCause::Stall, self.origins());
+            // The drive's watchdog asked for the brake a ride-through after the last command.
+            self.safe_from = Some(k - skipped - 1 + self.cfg.safe_after_ticks());
+        } else if plant.is_some_and(|p| p.drive_watchdog) {
+            // The drive braked on its own while this task ran (not for a stall of its own,
+            // above): its commands are lost on the way, and the loops have been commanding a
+            // winch that did not follow. (Unseen before, a 100 ms loss of the commands every
+            // 2 s on the sea kicked the valve to 9.7 mA when the drive took them again, ζ −7.9
+            // points.) The brake was asked for since the last sample without it.
+            self.safe_state = true;
+            self.book.enter(SafeCause::DriveWatchdog, self.origins());
+            self.safe_from = Some(self.prev_plant.map_or(k, |q| q.seq));
         }
     }
 
@@ -919,30 +959,44 @@ impl<C: Law> ControllerTask<C> {
     }
 
     /// The plant sample of an earlier tick carried to tick `k` (a gap being ridden through): the
-    /// drum speed and the piston along their rates over the last two samples (held if those are
-    /// not consecutive), the payout along the drum speed (−rope_ratio·ω). Holding them instead
-    /// made the loops wind up against a winch that seemed not to move: a drive playing the
-    /// plan through 10-tick stalls then did worse than one holding the last command (the test
-    /// `the_buffer_rides_through_a_controller_stall_better_than_holding`).
+    /// drum speed and the piston along their smoothed slopes ([`Self::track_slope`]), the
+    /// payout along the drum speed (−rope_ratio·ω). Holding them instead made the loops wind up
+    /// against a winch that seemed not to move: a drive playing the plan through 10-tick stalls
+    /// then did worse than one holding the last command (the test
+    /// `the_buffer_rides_through_a_controller_stall_better_than_holding`). The slope of the last
+    /// two samples alone carries the hydraulic mode's ringing: over 15-19 ticks bridged back to
+    /// back it stepped the set-point by up to 30.8 rad/s (`back_to_back_stalls_…`, 8.2 now).
     #[inline]
     fn bridged_plant(&self, p: &PlantIn, k: u64) -> PlantIn {
         if p.seq >= k {
             return *p;
         }
         let n = (k - p.seq) as f64;
-        let (dw, dx) = match self.prev_plant {
-            Some(q) if q.seq + 1 == p.seq => (
-                p.winch_speed_rad_s - q.winch_speed_rad_s,
-                p.piston_m - q.piston_m,
-            ),
-            _ => (0.0, 0.0),
-        };
+        let [dw, dx] = self.slope;
         PlantIn {
             payout_m: p.payout_m
                 - self.cfg.rope_ratio * n * TICK_S * (p.winch_speed_rad_s + 0.5 * n * dw),
             winch_speed_rad_s: p.winch_speed_rad_s + n * dw,
             piston_m: p.piston_m + n * dx,
             ..*p
+        }
+    }
+
+    /// The drum speed's and the piston's change per tick, smoothed over the plant samples
+    /// (each difference per tick between a sample and the one before it, averaged with
+    /// weight [`SLOPE_WEIGHT`]; 0.1-0.3 did alike on the back-to-back stalls, 0.05 lagged
+    /// at 19 of 21 ticks, 0.5 let more ringing through).
+    fn track_slope(&mut self, p: &PlantIn) {
+        let Some(q) = self.last_plant.filter(|q| q.seq < p.seq) else {
+            return;
+        };
+        let n = (p.seq - q.seq) as f64;
+        let d = [
+            (p.winch_speed_rad_s - q.winch_speed_rad_s) / n,
+            (p.piston_m - q.piston_m) / n,
+        ];
+        for (s, d) in self.slope.iter_mut().zip(d) {
+            *s += SLOPE_WEIGHT * (d - *s);
         }
     }
 
