@@ -345,44 +345,9 @@ impl<C: Law> Closed<C> {
             ..PlantIn::sensed(k, y)
         };
         let fresh = (!f.controller_stalled).then(|| {
-            let h = match heave {
-                _ if f.heave_dropped => Input::Missing,
-                // No heave: the modelled or replayed unit's output is invalid.
-                None => Input::Invalid,
-                Some(m) => Input::Admitted(HeaveIn {
-                    seq: k,
-                    t_ns: 0,
-                    heave_m: m.pos_m,
-                    rate_m_s: m.vel_m_s,
-                    acc_m_s2: m.acc_m_s2,
-                    origin: 0,
-                }),
-            };
-            let p = if f.plant_dropped {
-                Input::Missing
-            } else {
-                Input::Admitted(sensed)
-            };
+            let (h, p) = task_inputs(k, &f, heave, sensed);
             let c = self.task.tick(k, h, p);
-            self.safe = c.brake_request;
-            self.last = ControlOutputs {
-                valve_a: c.valve_a,
-                winch_speed_ref_rad_s: c.winch_speed_ref_rad_s,
-                piston_ref_m: c.piston_ref_m,
-            };
-            // Without faults every command reaches the drive and its buffer is never played:
-            // not planned (16 more runs of the law a tick), as lockstep does not.
-            let plan_valve_a = if self.faults.is_empty() {
-                [c.valve_a; ahc_task::PLAN_TICKS]
-            } else {
-                self.task.plan(k)
-            };
-            ahc_task::SetPoint {
-                seq: k,
-                valve_a: c.valve_a,
-                plan_valve_a,
-                brake_request: c.brake_request,
-            }
+            self.set_point(k, &c)
         });
         let fresh = fresh.filter(|_| !f.command_dropped);
         let a = self
@@ -395,6 +360,58 @@ impl<C: Law> Closed<C> {
         };
         (out, a.brake, self.safe)
     }
+}
+
+impl<C: Law> Closed<C> {
+    /// The command of tick `k` as the drive keeps it (and as the trace's set-points).
+    fn set_point(&mut self, k: u64, c: &ahc_task::Command) -> ahc_task::SetPoint {
+        self.safe = c.brake_request;
+        self.last = ControlOutputs {
+            valve_a: c.valve_a,
+            winch_speed_ref_rad_s: c.winch_speed_ref_rad_s,
+            piston_ref_m: c.piston_ref_m,
+        };
+        // Without faults every command reaches the drive and its buffer is never played: not
+        // planned (16 more runs of the law a tick), as lockstep does not.
+        let plan_valve_a = if self.faults.is_empty() {
+            [c.valve_a; ahc_task::PLAN_TICKS]
+        } else {
+            self.task.plan(k)
+        };
+        ahc_task::SetPoint {
+            seq: k,
+            valve_a: c.valve_a,
+            plan_valve_a,
+            brake_request: c.brake_request,
+        }
+    }
+}
+
+/// What the controller is handed at tick `k` under the faults `f`: the heave (`None`: the unit's
+/// output is invalid) and the sensors, or nothing for a dropped one.
+fn task_inputs(
+    k: u64,
+    f: &ahc_task::fault::Faulted,
+    heave: Option<&HeaveSample>,
+    sensed: PlantIn,
+) -> (Input<HeaveIn>, Input<PlantIn>) {
+    let h = match heave {
+        _ if f.heave_dropped => Input::Missing,
+        None => Input::Invalid,
+        Some(m) => Input::Admitted(HeaveIn {
+            seq: k,
+            t_ns: 0,
+            heave_m: m.pos_m,
+            rate_m_s: m.vel_m_s,
+            acc_m_s2: m.acc_m_s2,
+            origin: 0,
+        }),
+    };
+    let p = match f.plant_dropped {
+        true => Input::Missing,
+        false => Input::Admitted(sensed),
+    };
+    (h, p)
 }
 
 impl<C: Law> Driver<C> {
