@@ -590,33 +590,25 @@ fn a_nearly_full_dev_shm_is_refused_before_anything_starts() {
 /// The shipped fault example: `ahc sim` plays its `[[fault]]`s (15 stalls of the controller
 /// past the ride-through, one heave loss past the brake's grip: 16 episodes, each named), and
 /// costs little against the same run without them; `ahc run` in realtime refuses it rather than
-/// run it clean (lockstep plays it: `group.rs`).
+/// run it clean (lockstep plays faults: `group.rs`).
 #[test]
 fn sim_plays_the_shipped_faults_and_the_group_refuses_them() {
-    let out = tmp("stalls");
-    let o = ahc()
-        .args(["sim", "../../config/stalls.toml", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", printed(&o));
-    assert!(
-        printed(&o).contains("safe-state episodes: stall 16\n"),
-        "{}",
-        printed(&o)
-    );
-    let s: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
-    let clean = tmp("stalls-clean");
-    let o = ahc()
-        .args(["sim", "../../config/default.toml", "--out"])
-        .arg(&clean)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", printed(&o));
-    let c: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(clean.join("summary.json")).unwrap()).unwrap();
-    let (z, z0) = (s["zeta"].as_f64().unwrap(), c["zeta"].as_f64().unwrap());
+    // `ahc sim RUN.toml`: what it printed and its ζ.
+    let sim = |run: &str, name: &str| {
+        let out = tmp(name);
+        let o = ahc()
+            .args(["sim", run, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", printed(&o));
+        let s: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+        (printed(&o), s["zeta"].as_f64().unwrap())
+    };
+    let (text, z) = sim("../../config/stalls.toml", "stalls");
+    assert!(text.contains("safe-state episodes: stall 16\n"), "{text}");
+    let (_, z0) = sim("../../config/default.toml", "stalls-clean");
     // Measured: 97.32 % against 98.41 %, nearly all of it the heave loss (the load left to the
     // ship for 0.3 s, then the blend); the five stalls in the scored window cost ≈ 0.03 points.
     println!("with the faults ζ {z}, without {z0}");

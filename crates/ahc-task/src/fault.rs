@@ -20,8 +20,6 @@
 //! plant-process applies to the ticks it catches up on, and the feeder's first sample after the
 //! freeze is fresh.
 
-use crate::TICK_S;
-
 /// What fails.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FaultKind {
@@ -99,11 +97,6 @@ impl Fault {
         };
         start < self.until && into < self.ticks
     }
-
-    /// How long it lasts each time, s.
-    pub fn duration_s(&self) -> f64 {
-        self.ticks as f64 * TICK_S
-    }
 }
 
 /// What the schedule does at one tick.
@@ -113,12 +106,6 @@ pub struct Faulted {
     pub heave_dropped: bool,
     pub plant_dropped: bool,
     pub command_dropped: bool,
-}
-
-impl Faulted {
-    pub fn any(&self) -> bool {
-        self.controller_stalled || self.heave_dropped || self.plant_dropped || self.command_dropped
-    }
 }
 
 /// What `faults` do at tick `k` (a few compares a fault; no allocation).
@@ -152,8 +139,8 @@ mod tests {
         let held: Vec<u64> = (0..60).filter(|&k| every.active(k)).collect();
         assert_eq!(held, [5, 6, 15, 16, 25, 26]);
         let f = at(&[once, every], 11);
-        assert!(f.heave_dropped && !f.controller_stalled && f.any());
-        assert!(!at(&[once, every], 13).any());
+        assert!(f.heave_dropped && !f.controller_stalled);
+        assert_eq!(at(&[once, every], 13), Faulted::default());
     }
 
     #[test]
