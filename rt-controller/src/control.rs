@@ -27,13 +27,14 @@ pub struct ControlService<C> {
     pub admission: ahc_task::check::Admission,
 }
 
-/// Serves requests until `stop`.
+/// Serves requests until `stop`; `ready` is called once the service can be found.
 pub fn serve_control<C: Law>(
     prefix: &str,
     service: ControlService<C>,
     end: ControlEnd<C>,
     shared: &Shared,
     stop: &AtomicBool,
+    ready: impl FnOnce(),
 ) -> Result<(), RunError> {
     let group = Group::join(prefix, "rt-controller-control")?;
     let svc = group.control()?;
@@ -41,6 +42,7 @@ pub fn serve_control<C: Law>(
         .server_builder()
         .create()
         .map_err(|e| RunError::Server(format!("{e:?}")))?;
+    ready();
     let mut s = Server {
         s: service,
         end,
@@ -59,7 +61,8 @@ pub fn serve_control<C: Law>(
                 vec![Reply::refused(s.tick(), why)]
             };
             for r in replies {
-                let _ = req.send_copy(CtlResponse::new(r.accepted, r.last, r.tick, &r.text));
+                let id = req.payload().id;
+                let _ = req.send_copy(CtlResponse::new(id, r.accepted, r.last, r.tick, &r.text));
             }
         }
         std::thread::sleep(Duration::from_millis(2));

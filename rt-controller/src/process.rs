@@ -21,6 +21,7 @@ use ahc_rt::Periodic;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
+use std::time::Duration;
 
 /// Why the process could not run.
 #[derive(Debug, thiserror::Error)]
@@ -182,6 +183,7 @@ fn build<C: Law>(
     let stop = Arc::new(AtomicBool::new(false));
     let (prefix, stop2, shared) = (ctx.prefix.clone(), stop.clone(), node.shared.clone());
     let rt_core = ctx.run.controller_rt.core;
+    let (serving, up) = std::sync::mpsc::channel();
     let thread = std::thread::Builder::new()
         .name("control".into())
         .spawn(move || {
@@ -190,10 +192,17 @@ fn build<C: Law>(
             if let Err(e) = ahc_rt::demote_current_thread(rt_core) {
                 ahc_log::warn!("the control thread stays real-time: {e}");
             }
-            if let Err(e) = serve_control(&prefix, service, end, &shared, &stop2) {
+            let ready = move || {
+                let _ = serving.send(());
+            };
+            if let Err(e) = serve_control(&prefix, service, end, &shared, &stop2, ready) {
                 ahc_log::error!("control service stopped: {e}");
             }
         })?;
+    // The group is announced connected only once `ahc ctl` and `ahc top` can find it (on a busy
+    // host the thread's start took longer than the handshake, and `ahc top` saw no group). A
+    // service that failed to start has said why; the group runs without it.
+    let _ = up.recv_timeout(Duration::from_secs_f64(ctx.run.connect_timeout_s));
     Ok((node, ControlThread { stop, thread }))
 }
 

@@ -266,6 +266,13 @@ fn assert_placement(pids: &[i32], launcher: i32) {
         stray.is_empty(),
         "rt-controller's threads on its loop's core: {stray:?}"
     );
+    // Its demoted threads (the control service, the reporter) are ordinary ones: SCHED_OTHER at
+    // nice 0, not nice 19, where any busy process starved `ahc ctl`'s answers for seconds.
+    let niced: Vec<_> = threads
+        .iter()
+        .filter(|t| t.pid == ctl && t.policy == 0 && t.nice != 0)
+        .collect();
+    assert!(niced.is_empty(), "rt-controller's threads niced: {niced:?}");
     assert!(
         threads.iter().any(|t| t.pid == ctl
             && t.name == "ahc-poll-idle"
@@ -290,6 +297,7 @@ struct ThreadPlace {
     tid: i32,
     name: String,
     policy: u32,
+    nice: i32,
     cpus: Vec<usize>,
 }
 
@@ -303,20 +311,25 @@ fn threads_of(pid: i32) -> Vec<ThreadPlace> {
         let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap_or_default();
         let (stat, status) = (read("stat"), read("status"));
         // stat(5): the policy is field 41, the 39th after the parenthesised name.
-        let policy = stat
-            .rsplit_once(')')
-            .and_then(|(_, r)| r.split_whitespace().nth(38)?.parse().ok());
+        let field = |n: usize| stat.rsplit_once(')')?.1.split_whitespace().nth(n);
+        let policy = field(38).and_then(|f| f.parse().ok());
+        // Field 19, the 17th after the name.
+        let nice = field(16).and_then(|f| f.parse().ok());
         let cpus = status
             .lines()
             .find_map(|l| l.strip_prefix("Cpus_allowed_list:"));
-        if let (Some(policy), Some(cpus), Ok(tid)) =
-            (policy, cpus, task.file_name().to_string_lossy().parse())
-        {
+        if let (Some(policy), Some(nice), Some(cpus), Ok(tid)) = (
+            policy,
+            nice,
+            cpus,
+            task.file_name().to_string_lossy().parse(),
+        ) {
             out.push(ThreadPlace {
                 pid,
                 tid,
                 name: read("comm").trim().to_string(),
                 policy,
+                nice,
                 cpus: cpu_list(cpus.trim()),
             });
         }

@@ -238,6 +238,10 @@ impl Group {
             .client_builder()
             .create()
             .map_err(|e| failed(format!("{e:?}")))?;
+        let req = CtlRequest {
+            id: request_id(),
+            ..req
+        };
         let pending = client
             .send_copy(req)
             .map_err(|e| failed(format!("sending: {e:?}")))?;
@@ -245,6 +249,7 @@ impl Group {
         let mut replies = Vec::new();
         loop {
             match pending.receive() {
+                Ok(Some(r)) if r.request_id != req.id => {} // another's, late (CtlResponse)
                 Ok(Some(r)) => {
                     let r: CtlResponse = *r;
                     replies.push(r);
@@ -273,6 +278,14 @@ impl Group {
             .create()
             .map_err(|e| IpcError::Port(self.service_name::<T>(), format!("{e:?}")))
     }
+}
+
+/// An id for a control request: the process id and a count in it, unique among the clients
+/// alive on a machine (a late reply is for a client that has gone, with another pid).
+fn request_id() -> u64 {
+    static COUNT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    (u64::from(std::process::id()) << 32) | u64::from(n)
 }
 
 /// Whether a service has its whole group on it: one publisher and `T::SUBSCRIBERS` subscribers.

@@ -84,6 +84,7 @@ impl Heartbeat {
                     .map(|c| match c.as_str() {
                         "T" | "t" => "stopped by a signal".to_string(),
                         "D" => "in uninterruptible sleep".into(),
+                        "Z" => "dead but not all its threads exited".into(),
                         "R" => "running but not publishing".into(),
                         other => format!("state {other}"),
                     })
@@ -103,18 +104,20 @@ impl Heartbeat {
 }
 
 /// How much longer than the heartbeat timeout a process waiting on the disk (uninterruptible
-/// sleep) may stay silent before it counts as hung, ns. Its peers ride through or take their
-/// safe state meanwhile, as for any silent peer.
-const IO_WAIT_GRACE_NS: u64 = 10_000_000_000;
+/// sleep) or dying (a zombie whose threads have not all exited) may stay silent before it counts
+/// as hung, ns. Its peers ride through or take their safe state meanwhile, as for any silent peer.
+const GRACE_NS: u64 = 10_000_000_000;
 
-/// Whether a process silent since `t` (ns) is hung at `now`, given its state letter: waiting on
-/// the disk is not being hung. An hour's soak lost the whole group to a 0.5 s disk stall of the
-/// monitor writing its record (and the record is not safety).
+/// Whether a process silent since `t` (ns) is hung at `now`, given its state letter. Waiting on
+/// the disk is not being hung: an hour's soak lost the whole group to a 0.5 s disk stall of the
+/// monitor writing its record (and the record is not safety). Nor is dying: rt-controller killed
+/// beside two busy processes stayed a zombie for over 0.5 s (its idle-priority spinner had to run
+/// to exit), was called hung and its SIGKILL went unreported; its exit status, read once it has
+/// exited, says how it ended.
 fn is_hung(now: u64, t: u64, timeout_ns: u64, state: Option<&str>) -> bool {
-    let grace = if state == Some("D") {
-        IO_WAIT_GRACE_NS
-    } else {
-        0
+    let grace = match state {
+        Some("D" | "Z") => GRACE_NS,
+        _ => 0,
     };
     now > t + timeout_ns + grace
 }
@@ -131,7 +134,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_process_waiting_on_the_disk_gets_longer_before_it_counts_as_hung() {
+    fn a_process_waiting_on_the_disk_or_dying_gets_longer_before_it_counts_as_hung() {
         let (t, timeout) = (1_000_000_000, 500_000_000);
         let after = |s: f64| t + (s * 1e9) as u64;
         assert!(!is_hung(after(0.4), t, timeout, Some("S")));
@@ -141,5 +144,7 @@ mod tests {
         assert!(!is_hung(after(0.6), t, timeout, Some("D")));
         assert!(!is_hung(after(10.4), t, timeout, Some("D")));
         assert!(is_hung(after(10.6), t, timeout, Some("D")));
+        assert!(!is_hung(after(10.4), t, timeout, Some("Z")));
+        assert!(is_hung(after(10.6), t, timeout, Some("Z")));
     }
 }

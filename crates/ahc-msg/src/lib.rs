@@ -518,7 +518,7 @@ pub const CTL_REPLY_TEXT: usize = 1024;
 
 /// Service `control` (request-response), `ahc ctl` → rt-controller.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("ahc::ControlRequest.v1")]
+#[type_name("ahc::ControlRequest.v2")]
 #[repr(C)]
 pub struct CtlRequest {
     /// [`CtlOp`].
@@ -528,6 +528,8 @@ pub struct CtlRequest {
     pub arg: [u8; CTL_TEXT],
     /// `set`: the new value.
     pub value: f64,
+    /// Set by the sender for each request; every reply carries it back ([`CtlResponse::request_id`]).
+    pub id: u64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -541,7 +543,7 @@ pub enum CtlOp {
 
 /// A reply to a [`CtlRequest`]; `list` streams one per controller, `last` = 1 on the final one.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("ahc::ControlResponse.v1")]
+#[type_name("ahc::ControlResponse.v2")]
 #[repr(C)]
 pub struct CtlResponse {
     /// 1 accepted, 0 refused.
@@ -549,6 +551,10 @@ pub struct CtlResponse {
     pub last: u32,
     /// The tick at which the change took effect (accepted switch or set), else the current tick.
     pub tick: u64,
+    /// The [`CtlRequest::id`] this answers. A reply to a request whose sender gave up waiting
+    /// (a retune's check on a busy host) was seen delivered to the next client on the service,
+    /// which printed it as the answer to its own request: the sender drops replies not to it.
+    pub request_id: u64,
     pub text_len: u32,
     pub _pad: u32,
     pub text: [u8; CTL_REPLY_TEXT],
@@ -568,6 +574,7 @@ impl CtlRequest {
             arg_len: n as u32,
             arg: a,
             value,
+            id: 0,
         }
     }
 
@@ -577,7 +584,8 @@ impl CtlRequest {
 }
 
 impl CtlResponse {
-    pub fn new(accepted: bool, last: bool, tick: u64, text: &str) -> Self {
+    /// The reply to request `request_id`.
+    pub fn new(request_id: u64, accepted: bool, last: bool, tick: u64, text: &str) -> Self {
         let mut t = [0u8; CTL_REPLY_TEXT];
         // Cut on a character boundary.
         let mut n = text.len().min(CTL_REPLY_TEXT);
@@ -589,6 +597,7 @@ impl CtlResponse {
             accepted: u32::from(accepted),
             last: u32::from(last),
             tick,
+            request_id,
             text_len: n as u32,
             _pad: 0,
             text: t,

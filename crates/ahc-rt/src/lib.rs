@@ -261,21 +261,27 @@ fn pin_and_idle(core: usize) -> Result<(), String> {
     Ok(())
 }
 
-/// Makes the calling thread an ordinary one, off the real-time core: SCHED_OTHER, and allowed on
-/// every CPU but `rt_core` (`None`: its affinity is left as it is). For the threads a real-time
-/// process spawns for requests, receivers and reports, which would otherwise inherit its
+/// Makes the calling thread an ordinary one, off the real-time core: SCHED_OTHER at nice 0, and
+/// allowed on every CPU but `rt_core` (`None`: its affinity is left as it is). For the threads a
+/// real-time process spawns for requests, receivers and reports, which would otherwise inherit its
 /// SCHED_FIFO priority and its pinning, so that a flood of requests or datagrams, or a reporter's
 /// wake-ups, could delay the 1 kHz loop. Says what failed, if anything.
+///
+/// Nice 0, not the lowest: these threads serve the operator (`ahc ctl`) and the unit (the MRU's
+/// datagrams). thread-priority's `Crossplatform(0)` with SCHED_OTHER is nice 19, a weight of 15
+/// against 1 024 for any ordinary process: beside two busy ones the control thread ran 41 ms in
+/// 3 s and `ahc ctl` timed out, and the MRU's receiver read its datagrams in bursts.
 pub fn demote_current_thread(rt_core: Option<usize>) -> Result<(), String> {
-    use thread_priority::*;
-    set_thread_priority_and_policy(
-        thread_native_id(),
-        ThreadPriority::Crossplatform(
-            ThreadPriorityValue::try_from(0u8).map_err(|e| format!("{e:?}"))?,
-        ),
-        ThreadSchedulePolicy::Normal(NormalThreadSchedulePolicy::Other),
-    )
-    .map_err(|e| format!("SCHED_OTHER: {e:?}"))?;
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: plain syscall on the calling thread (pid 0).
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_OTHER, &param) } != 0 {
+        return Err(format!("SCHED_OTHER: {}", std::io::Error::last_os_error()));
+    }
+    // SAFETY: plain syscall; PRIO_PROCESS 0 is the calling thread on Linux (nice is per thread).
+    // From FIFO the nice level is the one it had before (0); this only makes sure of it.
+    if unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, 0) } != 0 {
+        return Err(format!("nice 0: {}", std::io::Error::last_os_error()));
+    }
     match rt_core.and_then(|c| CpuSet::all_but(&[c])) {
         Some(set) => set.apply_to_current().map_err(|e| format!("affinity: {e}")),
         None => Ok(()),
@@ -508,6 +514,26 @@ mod tests {
         assert_eq!(w2.k, w1.k + 1 + late_periods, "{w2:?}");
         assert_eq!(w2.overruns, w1.overruns + late_periods, "{w2:?}");
         assert!(w2.now_ns >= p.deadline_ns(w2.k));
+    }
+
+    /// A demoted thread is an ordinary one at nice 0: not nice 19, where any busy process starves
+    /// it (the control service and the MRU's receiver run so).
+    #[test]
+    fn a_demoted_thread_is_ordinary_at_nice_0() {
+        let got = std::thread::spawn(|| {
+            demote_current_thread(None).map(|()| {
+                // SAFETY: plain syscalls on the calling thread.
+                unsafe {
+                    (
+                        libc::sched_getscheduler(0),
+                        libc::getpriority(libc::PRIO_PROCESS, 0),
+                    )
+                }
+            })
+        })
+        .join()
+        .expect("the thread ran");
+        assert_eq!(got, Ok((libc::SCHED_OTHER, 0)));
     }
 
     /// The spinner's threads in this process, as (policy, allowed CPUs) from /proc.
