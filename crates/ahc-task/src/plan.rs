@@ -10,7 +10,8 @@
 //! one run on this project's VM), far inside the 300 µs between the controller's phase and the
 //! plant's. In real time only: `ahc sim` and lockstep never miss a command and do not plan.
 
-use crate::{ControllerTask, bridged, control_inputs, ramp_to_neutral, windowed};
+use crate::inputs::{bridged, windowed};
+use crate::{ControllerTask, control_inputs, ramp_to_neutral};
 use ahc_control::ControlOutputs;
 
 /// Length of the set-point buffer, ticks. Measured on this VM, the controller's stalls are
@@ -59,7 +60,7 @@ impl<C: ahc_control::Law> ControllerTask<C> {
     pub fn plan(&self, k: u64) -> [f64; PLAN_TICKS] {
         let mut state = self.state;
         let mut valve = self.last_valve_a;
-        let mut safe = self.safe_state;
+        let mut safe = self.safety.is_safe();
         let limit = self.cfg.safe_after_ticks();
         let slew = self.cfg.envelope.valve_slew_a;
         let controller = &self.bank[self.active];
