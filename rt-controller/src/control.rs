@@ -4,7 +4,6 @@
 //! a switch or a retune builds and admits the change, hands it to the real-time thread through
 //! the wait-free mailbox, waits for the tick at which it took effect and replies.
 
-use crate::process::RunError;
 use crate::{Ack, Change, ControlEnd, Shared};
 use ahc_control::Law;
 use ahc_ipc::Group;
@@ -27,6 +26,15 @@ pub struct ControlService<C> {
     pub admission: ahc_task::check::Admission,
 }
 
+/// Why the control service stopped (it is logged: the group runs on without it).
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error(transparent)]
+    Ipc(#[from] ahc_ipc::IpcError),
+    #[error("its server port: {0}")]
+    Server(String),
+}
+
 /// Serves requests until `stop`; `ready` is called once the service can be found.
 pub fn serve_control<C: Law>(
     prefix: &str,
@@ -35,13 +43,13 @@ pub fn serve_control<C: Law>(
     shared: &Shared,
     stop: &AtomicBool,
     ready: impl FnOnce(),
-) -> Result<(), RunError> {
+) -> Result<(), ServeError> {
     let group = Group::join(prefix, "rt-controller-control")?;
     let svc = group.control()?;
     let server = svc
         .server_builder()
         .create()
-        .map_err(|e| RunError::Server(format!("{e:?}")))?;
+        .map_err(|e| ServeError::Server(format!("{e:?}")))?;
     ready();
     let mut s = Server {
         s: service,

@@ -32,8 +32,6 @@ pub enum RunError {
     Ipc(#[from] IpcError),
     #[error("the control thread could not start: {0}")]
     Thread(#[from] std::io::Error),
-    #[error("the control service: {0}")]
-    Server(String),
     #[error("the controller bank: {0}")]
     Bank(String),
 }
