@@ -52,6 +52,19 @@ impl Launch {
     }
 }
 
+/// The heartbeat's timeout, s: the run file's; in lockstep at least as long as the peers' own
+/// wait for a sample ([`ahc_task::LOCKSTEP_TIMEOUT_NS`]). A lockstep group has no deadline: on a
+/// busy host (two CPU hogs and a build) the feeder went 0.5 s without publishing and the
+/// heartbeat killed it, where its peers would have waited.
+fn heartbeat_timeout_s(run: &RunConfig) -> f64 {
+    match run.mode {
+        Mode::Realtime => run.heartbeat_timeout_s,
+        Mode::Lockstep => run
+            .heartbeat_timeout_s
+            .max(ahc_task::LOCKSTEP_TIMEOUT_NS as f64 * 1e-9),
+    }
+}
+
 /// The supervisor's period: how often it looks at the children and the heartbeats.
 const LOOK_EVERY: Duration = Duration::from_millis(2);
 
@@ -196,7 +209,7 @@ impl Group {
     ) -> Result<Outcome, LaunchError> {
         let run = &l.run;
         let ticks = (run.scenario.duration_s / ahc_task::TICK_S).round() as u64;
-        let mut hb = Heartbeat::new(&l.prefix, t0, run.heartbeat_timeout_s, ticks)?;
+        let mut hb = Heartbeat::new(&l.prefix, t0, heartbeat_timeout_s(run), ticks)?;
         let mut o = Outcome::default();
         loop {
             self.take_lines(t0, &mut hb);

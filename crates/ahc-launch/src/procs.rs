@@ -197,7 +197,7 @@ pub fn poll_children_all(procs: &mut [Proc]) -> Vec<(ProcessName, String)> {
     let mut out = Vec::new();
     for p in procs.iter_mut() {
         if p.status.is_none()
-            && let Ok(Some(s)) = p.child.try_wait()
+            && let Some(s) = ended(&mut p.child)
         {
             p.status = Some(s);
             if !s.success() {
@@ -216,7 +216,7 @@ pub fn poll_children(procs: &mut [Proc]) -> Option<String> {
     let mut failure = None;
     for p in procs.iter_mut() {
         if p.status.is_none()
-            && let Ok(Some(s)) = p.child.try_wait()
+            && let Some(s) = ended(&mut p.child)
         {
             p.status = Some(s);
             if !s.success() && failure.is_none() {
@@ -230,6 +230,30 @@ pub fn poll_children(procs: &mut [Proc]) -> Option<String> {
         }
     }
     failure
+}
+
+/// How `child` ended, if it has: its exit status once reaped, or already while it is a zombie
+/// whose threads have not all exited. rt-controller killed beside two busy processes stayed so
+/// for the rest of an 8 s run (its idle-priority spinner, on a CPU the busy ones shared, had to
+/// run to exit): dead, publishing nothing, but not reapable, so the group ran on to a record
+/// that said complete. The zombie's exit code (/proc/<pid>/stat, field 52, in waitpid's form)
+/// is the status it will be reaped with.
+pub fn ended(child: &mut Child) -> Option<ExitStatus> {
+    match child.try_wait() {
+        Ok(Some(s)) => Some(s),
+        _ => zombie_status(child.id()),
+    }
+}
+
+/// The status process `pid` will be reaped with, if it is a zombie.
+fn zombie_status(pid: u32) -> Option<ExitStatus> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+    // Field 3 (the state) is the first after the name, field 52 (the exit code) the 50th.
+    match (fields.first(), fields.get(49).and_then(|c| c.parse().ok())) {
+        (Some(&"Z"), Some(code)) => Some(ExitStatus::from_raw(code)),
+        _ => None,
+    }
 }
 
 pub fn describe_status(s: ExitStatus) -> String {
@@ -280,6 +304,41 @@ pub fn stop_group(pgid: i32, procs: &mut [Proc]) {
     for p in procs.iter_mut() {
         if p.status.is_none() {
             p.status = p.child.wait().ok();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A child that has died but is not reaped yet says how it ended, from /proc: by a signal,
+    /// or with its exit status.
+    #[test]
+    fn a_zombie_says_how_it_ended() {
+        for (script, want) in [
+            ("kill -9 $$", "was killed by signal 9 (SIGKILL)"),
+            ("exit 3", "exited with status 3"),
+        ] {
+            let mut child = Command::new("sh").args(["-c", script]).spawn().unwrap();
+            let t0 = Instant::now();
+            let status = loop {
+                // Not reaped (no wait): the child stays a zombie until the end of this loop.
+                if let Some(s) = zombie_status(child.id()) {
+                    break s;
+                }
+                assert!(
+                    t0.elapsed() < Duration::from_secs(10),
+                    "{script}: never a zombie"
+                );
+                std::thread::sleep(Duration::from_millis(5));
+            };
+            assert_eq!(describe_status(status), want, "{script}");
+            assert_eq!(
+                child.wait().unwrap(),
+                status,
+                "{script}: reaped with another status"
+            );
         }
     }
 }

@@ -284,7 +284,6 @@ pub fn wait_seq<T: Topic + HasSeq>(
     }
 }
 
-/// Lockstep waits give up after this long without a sample (a dead or stopped peer), ns.
 /// This process's id, read once: what its samples carry as `origin` (after a gap, samples of
 /// another origin mean the peer was restarted). Read once so that the 1 kHz path makes no
 /// `getpid` call.
@@ -293,7 +292,7 @@ pub fn origin() -> u32 {
     *PID.get_or_init(std::process::id)
 }
 
-pub const LOCKSTEP_TIMEOUT_NS: u64 = 2_000_000_000;
+pub use ahc_task::LOCKSTEP_TIMEOUT_NS;
 
 /// Messages that carry a tick sequence number.
 pub trait HasSeq {

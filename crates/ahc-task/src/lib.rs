@@ -62,6 +62,11 @@ use safe::{Engage, Safety};
 pub const TICK_S: f64 = 1e-3;
 pub const TICK_NS: u64 = 1_000_000;
 
+/// Lockstep waits give up after this long without a sample (a dead or stopped peer), ns; the
+/// launcher's heartbeat in lockstep waits as long at least (a lockstep process on a busy host is
+/// slow, not hung).
+pub const LOCKSTEP_TIMEOUT_NS: u64 = 2_000_000_000;
+
 /// The staleness rule's default, ticks (`stale_ticks` of a run file): a sample this old, or none
 /// for this long, brings the safe state.
 pub const DEFAULT_STALE_TICKS: u64 = 3;
