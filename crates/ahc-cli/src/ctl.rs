@@ -31,6 +31,9 @@ pub enum CtlCmd {
     /// negative values are values, not options: `ahc ctl set pid-overshoot.outer.kff -1`).
     #[command(allow_negative_numbers = true)]
     Set { path: String, value: f64 },
+    /// The parameters a loop of each kind takes: key, unit, domain, what it is (no group needed;
+    /// the table of docs/controllers.md).
+    Describe,
 }
 
 /// How to reach a group: a remote bridge's zenoh endpoint, and the TLS files for it.
@@ -69,6 +72,10 @@ pub fn main(args: CtlArgs) -> Result<()> {
         CtlCmd::Status => CtlQuery::new(CtlOp::Status, "", 0.0),
         CtlCmd::Switch { name } => CtlQuery::new(CtlOp::Switch, name, 0.0),
         CtlCmd::Set { path, value } => CtlQuery::new(CtlOp::Set, path, *value),
+        CtlCmd::Describe => {
+            print!("{}", ahc_control::markdown_table());
+            return Ok(());
+        }
     };
     let replies = Link::open(args.prefix, &args.remote)?.request(&query)?;
     for r in &replies {

@@ -97,3 +97,35 @@ fn the_architecture_table_is_the_dependency_graph() {
         );
     }
 }
+
+/// docs/controllers.md's parameter table is ahc-control's one description of the parameters
+/// (`ahc_control::markdown_table`), between its two markers (issue 26, item 5).
+#[test]
+fn the_parameter_table_is_the_one_description() {
+    let doc = std::fs::read_to_string(root().join("docs/controllers.md")).unwrap();
+    let (begin, end) = ("<!-- parameters: begin -->\n", "<!-- parameters: end -->");
+    let table = doc
+        .split_once(begin)
+        .and_then(|(_, rest)| rest.split_once(end))
+        .map(|(t, _)| t)
+        .expect("docs/controllers.md has no parameter markers");
+    let want = ahc_control::markdown_table();
+    assert!(
+        table == want,
+        "docs/controllers.md's parameter table differs; it should read:\n{want}"
+    );
+}
+
+/// `ahc ctl describe` prints that table, with no group running.
+#[test]
+fn ahc_ctl_describe_prints_the_parameters() {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_ahc"))
+        .args(["ctl", "--prefix", "ahc-no-such-group", "describe"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout),
+        ahc_control::markdown_table()
+    );
+}

@@ -638,3 +638,56 @@ pub struct FaultEntry {
 fn default_ride_through_s() -> f64 {
     ahc_task::DEFAULT_RIDE_THROUGH_S
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The keys a loop table takes, as serde lists them when refusing an unknown one.
+    fn keys_of<T: serde::de::DeserializeOwned + std::fmt::Debug>() -> Vec<String> {
+        let e = toml::from_str::<T>("not_a_parameter = 1.0").unwrap_err();
+        let text = e.to_string();
+        let list = text
+            .split("expected one of ")
+            .nth(1)
+            .unwrap_or_else(|| panic!("{text}"));
+        let mut keys: Vec<String> = list
+            .split(',')
+            .map(|k| k.trim().trim_matches('`').to_string())
+            .filter(|k| !k.is_empty())
+            .collect();
+        keys.sort();
+        keys
+    }
+
+    /// The controller files' loop tables take exactly the parameters of ahc-control's one
+    /// description of them (`ahc_control::ADRC`, `PID`, the per-loop ones), with the file's
+    /// two others: `eso_bandwidth` (β01..β03 from eq. 18) and `fal_corrected`.
+    #[test]
+    fn a_loop_table_takes_the_parameters_of_the_one_description() {
+        let expected = |keys: Vec<&str>, extra: &[&str]| {
+            let mut k: Vec<String> = keys
+                .into_iter()
+                .chain(extra.iter().copied())
+                .map(String::from)
+                .collect();
+            k.sort();
+            k
+        };
+        let adrc = ahc_control::ADRC
+            .iter()
+            .filter(|p| p.retune)
+            .map(|p| p.key)
+            .collect();
+        assert_eq!(
+            keys_of::<AdrcLoop>(),
+            expected(adrc, &["eso_bandwidth", "fal_corrected"])
+        );
+        let pid = ahc_control::PID
+            .iter()
+            .filter(|p| p.retune)
+            .map(|p| p.key)
+            .collect();
+        assert_eq!(keys_of::<PidLoop>(), expected(pid, &[]));
+    }
+}

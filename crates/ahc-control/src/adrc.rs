@@ -2,9 +2,7 @@
 //! (eq. 15), nonlinear state error feedback (eq. 19) and disturbance compensation (eq. 20).
 
 use crate::han::{Fal, fhan};
-use crate::{
-    ADRC_DOMAINS, Loop, ParamError, Reference, Shaping, check_domain, check_finite, check_positive,
-};
+use crate::{ADRC, Loop, ParamError, Reference, Shaping, check_params};
 
 /// Which of the two forms of eq. 20 closes the loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -74,44 +72,9 @@ pub fn bandwidth_gains(
 }
 
 impl AdrcConfig {
-    /// Domain checks of every field, naming the first offending one.
+    /// Domain checks of every field ([`crate::ADRC`]), naming the first offending one.
     pub fn check_domain(&self) -> Result<(), ParamError> {
-        let fields = [
-            ("h", self.h),
-            ("td_r", self.td_r),
-            ("td_h0", self.td_h0),
-            ("beta01", self.beta01),
-            ("beta02", self.beta02),
-            ("beta03", self.beta03),
-            ("alpha1", self.alpha1),
-            ("alpha2", self.alpha2),
-            ("delta", self.delta),
-            ("b0", self.b0),
-            ("nlsef_r", self.nlsef_r),
-            ("h1", self.h1),
-            ("c", self.c),
-            ("limit", self.limit),
-        ];
-        for (name, v) in fields {
-            check_finite(name, v)?;
-        }
-        for (name, v) in fields {
-            check_positive(name, v)?;
-        }
-        for (name, v) in fields {
-            check_domain(&ADRC_DOMAINS, name, v)?;
-        }
-        self.shaping.check("ff", 1.0)?;
-        for (name, v) in [("alpha1", self.alpha1), ("alpha2", self.alpha2)] {
-            if v > 1.0 {
-                return Err(ParamError::OutOfRange {
-                    field: name,
-                    value: v,
-                    range: "(0, 1]",
-                });
-            }
-        }
-        Ok(())
+        check_params(&ADRC, self)
     }
 
     /// Spectral radius of the linearised discrete observer error dynamics.

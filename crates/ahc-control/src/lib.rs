@@ -29,9 +29,8 @@ mod reference;
 pub use adrc::{Adrc, AdrcConfig, AdrcState, Compensation, Prime, bandwidth_gains};
 pub use cascade::{Cascade, ControlInputs, ControlOutputs, OperatingPoint};
 pub use params::{
-    ADRC_DOMAINS, ADRC_PARAMS, Domain, PID_DOMAINS, PID_PARAMS, ParamError, RetuneError,
+    ADRC, PID, Param, ParamError, RetuneError, Sign, check_params, markdown_table, retune_keys,
 };
-pub(crate) use params::{check_finite, check_non_negative, check_positive};
 pub use pid::{Pid, PidConfig, PidState};
 pub use reference::{Reference, Shaping};
 
@@ -125,22 +124,6 @@ impl Law for Controller {
     }
     fn retuned(&self, path: &str, value: f64) -> Result<Self, String> {
         self.with_param(path, value).map_err(|e| e.to_string())
-    }
-}
-
-/// `v` of the parameter `name` within its domain in `table` (a name not in it passes).
-pub(crate) fn check_domain(table: &[Domain], name: &'static str, v: f64) -> Result<(), ParamError> {
-    match table.iter().find(|d| d.name == name) {
-        // A gain of exactly 0 switches a term off; any other value must have a physical size.
-        Some(d) if v == 0.0 && d.min == 0.0 => Ok(()),
-        Some(d) if !(v >= d.min.max(f64::MIN_POSITIVE) && v <= d.max) => {
-            Err(ParamError::OutOfRange {
-                field: d.name,
-                value: v,
-                range: d.range,
-            })
-        }
-        _ => Ok(()),
     }
 }
 

@@ -1,7 +1,11 @@
 //! The tuning parameters: their domains (refused outside at load and at retune), the errors that
 //! name them, and a retune of one parameter by its key in the controller files.
 
-use crate::{ControlError, Controller, LOOP_NAMES, StabilityPolicy, bandwidth_gains};
+use crate::pid::MAX_KFF;
+use crate::reference::MAX_PREDICT_S;
+use crate::{
+    AdrcConfig, ControlError, Controller, LOOP_NAMES, PidConfig, StabilityPolicy, bandwidth_gains,
+};
 
 /// A parameter outside its domain, named by its field.
 #[derive(Debug, Clone, PartialEq)]
@@ -48,158 +52,421 @@ impl std::fmt::Display for ParamError {
 
 impl std::error::Error for ParamError {}
 
-pub(crate) fn check_finite(name: &'static str, v: f64) -> Result<(), ParamError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(ParamError::NonFinite(name))
-    }
+/// Whether a parameter must be above 0, or may be 0 (a term switched off). Checked after
+/// finiteness and before the magnitudes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sign {
+    Positive,
+    NonNegative,
 }
 
-pub(crate) fn check_positive(name: &'static str, v: f64) -> Result<(), ParamError> {
-    if v > 0.0 {
-        Ok(())
-    } else {
-        Err(ParamError::NotPositive(name, v))
-    }
-}
-
-pub(crate) fn check_non_negative(name: &'static str, v: f64) -> Result<(), ParamError> {
-    if v >= 0.0 {
-        Ok(())
-    } else {
-        Err(ParamError::Negative(name, v))
-    }
-}
-
-/// The domain of a tuning parameter: the orders of magnitude a physical tuning of any of the three
-/// loops can have (the shipped controllers, the paper's Table 3 included, lie well inside). Outside
-/// it a value is a typing error or an attack (`h1 = 1e308`, `kp = 1e-320`), refused at load and at
-/// retune. Sign and finiteness are checked first; these are the magnitudes.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Domain {
-    pub name: &'static str,
+/// One tuning parameter of a loop, described once: its key in the controller files, in `ahc ctl
+/// set` and in the docs; its unit and meaning; its domain; how to read and write it. From this
+/// come the domain checks at load and at retune ([`check_params`]), a retune by key
+/// ([`Controller::with_param`]), `ahc ctl list`'s text ([`Controller::describe`]) and the
+/// parameter table of docs/controllers.md ([`markdown_table`], held equal to it by a test).
+///
+/// The domain: the orders of magnitude a physical tuning of any of the three loops can have (the
+/// shipped controllers, the paper's Table 3 included, lie well inside). Outside it a value is a
+/// typing error or an attack (`h1 = 1e308`, `kp = 1e-320`), refused at load and at retune.
+#[derive(Clone, Copy)]
+pub struct Param<C> {
+    pub key: &'static str,
+    /// The unit, with [y] the loop's output and [u] its control (m, rad/s, A by loop).
+    pub unit: &'static str,
+    pub doc: &'static str,
+    pub sign: Sign,
+    /// Magnitudes: `min ≤ v ≤ max`; a `NonNegative` parameter with `min` 0 may also be exactly 0.
     pub min: f64,
     pub max: f64,
-    /// For the error message and the domains' table of docs/safety.md.
+    /// The domain as the error message and the docs write it.
     pub range: &'static str,
+    /// Set per loop by `ahc ctl set` (`h` is the file's, one period for the three loops).
+    pub retune: bool,
+    pub get: fn(&C) -> f64,
+    pub set: fn(&mut C, f64),
 }
 
-/// ADRC (per loop; `alpha1`/`alpha2` are also ≤ 1, `limit` is bounded by the plant's envelope).
-pub const ADRC_DOMAINS: [Domain; 12] = [
-    Domain {
-        name: "h",
-        min: 1e-5,
-        max: 1.0,
-        range: "[1e-5, 1] s",
-    },
-    Domain {
-        name: "td_r",
-        min: 1e-3,
-        max: 1e10,
-        range: "[1e-3, 1e10]",
-    },
-    Domain {
-        name: "td_h0",
-        min: 1e-5,
-        max: 10.0,
-        range: "[1e-5, 10] s",
-    },
-    Domain {
-        name: "beta01",
-        min: 1e-6,
-        max: 1e13,
-        range: "[1e-6, 1e13]",
-    },
-    Domain {
-        name: "beta02",
-        min: 1e-6,
-        max: 1e13,
-        range: "[1e-6, 1e13]",
-    },
-    Domain {
-        name: "beta03",
-        min: 1e-6,
-        max: 1e13,
-        range: "[1e-6, 1e13]",
-    },
-    Domain {
-        name: "delta",
-        min: 1e-9,
-        max: 1e3,
-        range: "[1e-9, 1e3]",
-    },
-    Domain {
-        name: "b0",
-        min: 1e-9,
-        max: 1e12,
-        range: "[1e-9, 1e12]",
-    },
-    Domain {
-        name: "nlsef_r",
-        min: 1e-6,
-        max: 1e12,
-        range: "[1e-6, 1e12]",
-    },
-    Domain {
-        name: "h1",
-        min: 1e-5,
-        max: 10.0,
-        range: "[1e-5, 10] s",
-    },
-    Domain {
-        name: "c",
-        min: 1e-6,
-        max: 1e6,
-        range: "[1e-6, 1e6]",
-    },
-    Domain {
-        name: "limit",
-        min: 1e-12,
-        max: 1e6,
-        range: "(0, 1e6]",
-    },
+macro_rules! param {
+    ($cfg:ty, $key:literal, $($field:ident).+, $unit:literal, $sign:ident, $min:expr, $max:expr, $range:literal, $retune:literal, $doc:literal) => {
+        Param::<$cfg> {
+            key: $key,
+            unit: $unit,
+            doc: $doc,
+            sign: Sign::$sign,
+            min: $min,
+            max: $max,
+            range: $range,
+            retune: $retune,
+            get: |c| c.$($field).+,
+            set: |c, v| c.$($field).+ = v,
+        }
+    };
+}
+
+/// The ADRC loop's parameters (eqs. 12-20), in the order they are checked and listed.
+pub const ADRC: [Param<AdrcConfig>; 16] = [
+    param!(
+        AdrcConfig,
+        "h",
+        h,
+        "s",
+        Positive,
+        1e-5,
+        1.0,
+        "[1e-5, 1] s",
+        false,
+        "integration step of TD and ESO: the control period (the file's, for the three loops)"
+    ),
+    param!(
+        AdrcConfig,
+        "td_r",
+        td_r,
+        "[y]/s²",
+        Positive,
+        1e-3,
+        1e10,
+        "[1e-3, 1e10]",
+        true,
+        "TD speed factor r (eq. 12)"
+    ),
+    param!(
+        AdrcConfig,
+        "td_h0",
+        td_h0,
+        "s",
+        Positive,
+        1e-5,
+        10.0,
+        "[1e-5, 10] s",
+        true,
+        "TD filtering factor h0 (eq. 12; h0 > h reduces overshoot; default h)"
+    ),
+    param!(
+        AdrcConfig,
+        "beta01",
+        beta01,
+        "1/s",
+        Positive,
+        1e-6,
+        1e13,
+        "[1e-6, 1e13]",
+        true,
+        "ESO gain β01 (eq. 15), or all three from `eso_bandwidth` (eq. 18)"
+    ),
+    param!(
+        AdrcConfig,
+        "beta02",
+        beta02,
+        "see eq. 15",
+        Positive,
+        1e-6,
+        1e13,
+        "[1e-6, 1e13]",
+        true,
+        "ESO gain β02 (eq. 15)"
+    ),
+    param!(
+        AdrcConfig,
+        "beta03",
+        beta03,
+        "see eq. 15",
+        Positive,
+        1e-6,
+        1e13,
+        "[1e-6, 1e13]",
+        true,
+        "ESO gain β03 (eq. 15)"
+    ),
+    param!(
+        AdrcConfig,
+        "alpha1",
+        alpha1,
+        "",
+        Positive,
+        0.0,
+        1.0,
+        "(0, 1]",
+        true,
+        "fal exponent of the ESO's second equation (eq. 15; default 0.5)"
+    ),
+    param!(
+        AdrcConfig,
+        "alpha2",
+        alpha2,
+        "",
+        Positive,
+        0.0,
+        1.0,
+        "(0, 1]",
+        true,
+        "fal exponent of the ESO's third equation (eq. 15; default 0.25)"
+    ),
+    param!(
+        AdrcConfig,
+        "delta",
+        delta,
+        "[y]",
+        Positive,
+        1e-9,
+        1e3,
+        "[1e-9, 1e3]",
+        true,
+        "fal linear zone δ (eqs. 16-17)"
+    ),
+    param!(
+        AdrcConfig,
+        "b0",
+        b0,
+        "[y]/(s²·[u])",
+        Positive,
+        1e-9,
+        1e12,
+        "[1e-9, 1e12]",
+        true,
+        "control gain estimate b0 (eqs. 15, 20)"
+    ),
+    param!(
+        AdrcConfig,
+        "nlsef_r",
+        nlsef_r,
+        "[y]/s²",
+        Positive,
+        1e-6,
+        1e12,
+        "[1e-6, 1e12]",
+        true,
+        "NLSEF speed factor r (eq. 19)"
+    ),
+    param!(
+        AdrcConfig,
+        "h1",
+        h1,
+        "s",
+        Positive,
+        1e-5,
+        10.0,
+        "[1e-5, 10] s",
+        true,
+        "NLSEF precision factor h1 (eq. 19): the loop's poles at −1/h1"
+    ),
+    param!(
+        AdrcConfig,
+        "c",
+        c,
+        "",
+        Positive,
+        1e-6,
+        1e6,
+        "[1e-6, 1e6]",
+        true,
+        "NLSEF damping factor c (eq. 19)"
+    ),
+    param!(
+        AdrcConfig,
+        "limit",
+        limit,
+        "[u]",
+        Positive,
+        1e-12,
+        1e6,
+        "(0, 1e6], and the envelope",
+        true,
+        "symmetric output limit ±limit"
+    ),
+    param!(
+        AdrcConfig,
+        "predict_s",
+        shaping.predict_s,
+        "s",
+        NonNegative,
+        0.0,
+        MAX_PREDICT_S,
+        "[0, 1] s",
+        true,
+        "prediction horizon of the heave (outer loop only; default 0)"
+    ),
+    param!(
+        AdrcConfig,
+        "ff",
+        shaping.ff,
+        "",
+        NonNegative,
+        0.0,
+        1.0,
+        "[0, 1]",
+        true,
+        "weight of the heave feedforward (outer loop only; default 0)"
+    ),
 ];
 
-/// PID (per loop; the gains may be 0: a P or PI loop).
-pub const PID_DOMAINS: [Domain; 6] = [
-    Domain {
-        name: "h",
-        min: 1e-5,
-        max: 1.0,
-        range: "[1e-5, 1] s",
-    },
-    Domain {
-        name: "kp",
-        min: 0.0,
-        max: 1e9,
-        range: "0 or up to 1e9",
-    },
-    Domain {
-        name: "ki",
-        min: 0.0,
-        max: 1e9,
-        range: "0 or up to 1e9",
-    },
-    Domain {
-        name: "kd",
-        min: 0.0,
-        max: 1e9,
-        range: "0 or up to 1e9",
-    },
-    Domain {
-        name: "tf",
-        min: 0.0,
-        max: 10.0,
-        range: "[0, 10] s",
-    },
-    Domain {
-        name: "limit",
-        min: 1e-12,
-        max: 1e6,
-        range: "(0, 1e6]",
-    },
+/// The PID loop's parameters, in the order they are checked and listed.
+pub const PID: [Param<PidConfig>; 8] = [
+    param!(
+        PidConfig,
+        "h",
+        h,
+        "s",
+        Positive,
+        1e-5,
+        1.0,
+        "[1e-5, 1] s",
+        false,
+        "control period (the file's, for the three loops)"
+    ),
+    param!(
+        PidConfig,
+        "kp",
+        kp,
+        "[u]/[y]",
+        NonNegative,
+        0.0,
+        1e9,
+        "0 or up to 1e9",
+        true,
+        "proportional gain"
+    ),
+    param!(
+        PidConfig,
+        "ki",
+        ki,
+        "[u]/([y]·s)",
+        NonNegative,
+        0.0,
+        1e9,
+        "0 or up to 1e9",
+        true,
+        "integral gain (default 0)"
+    ),
+    param!(
+        PidConfig,
+        "kd",
+        kd,
+        "[u]·s/[y]",
+        NonNegative,
+        0.0,
+        1e9,
+        "0 or up to 1e9",
+        true,
+        "derivative gain, on the measurement (default 0)"
+    ),
+    param!(
+        PidConfig,
+        "tf",
+        tf,
+        "s",
+        NonNegative,
+        0.0,
+        10.0,
+        "[0, 10] s",
+        true,
+        "time constant of the derivative's filter (default 0.01)"
+    ),
+    param!(
+        PidConfig,
+        "limit",
+        limit,
+        "[u]",
+        Positive,
+        1e-12,
+        1e6,
+        "(0, 1e6], and the envelope",
+        true,
+        "symmetric output limit ±limit"
+    ),
+    param!(
+        PidConfig,
+        "predict_s",
+        shaping.predict_s,
+        "s",
+        NonNegative,
+        0.0,
+        MAX_PREDICT_S,
+        "[0, 1] s",
+        true,
+        "prediction horizon of the heave (outer loop only; default 0)"
+    ),
+    param!(
+        PidConfig,
+        "kff",
+        shaping.ff,
+        "[u]/([y]/s)",
+        NonNegative,
+        0.0,
+        MAX_KFF,
+        "[0, 1e4]",
+        true,
+        "feedforward gain on the heave rate (outer loop only; default 0)"
+    ),
 ];
+
+/// Checks every parameter of `cfg` against `table`, naming the first offending one: all finite
+/// first, then each of the right sign, then each within its magnitudes.
+pub fn check_params<C>(table: &[Param<C>], cfg: &C) -> Result<(), ParamError> {
+    for p in table {
+        let v = (p.get)(cfg);
+        if !v.is_finite() {
+            return Err(ParamError::NonFinite(p.key));
+        }
+    }
+    for p in table {
+        let v = (p.get)(cfg);
+        match p.sign {
+            Sign::Positive if v <= 0.0 => return Err(ParamError::NotPositive(p.key, v)),
+            Sign::NonNegative if v < 0.0 => return Err(ParamError::Negative(p.key, v)),
+            _ => {}
+        }
+    }
+    for p in table {
+        let v = (p.get)(cfg);
+        // A gain of exactly 0 switches a term off; any other value must have a physical size.
+        let off = v == 0.0 && p.sign == Sign::NonNegative && p.min == 0.0;
+        let inside = v >= p.min.max(f64::MIN_POSITIVE) && v <= p.max;
+        if !(off || inside) {
+            return Err(ParamError::OutOfRange {
+                field: p.key,
+                value: v,
+                range: p.range,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The keys `ahc ctl set` takes for a loop of this table, comma-separated.
+pub fn retune_keys<C>(table: &[Param<C>]) -> String {
+    let keys: Vec<&str> = table.iter().filter(|p| p.retune).map(|p| p.key).collect();
+    keys.join(", ")
+}
+
+/// The table of docs/controllers.md: every parameter of both kinds, its unit, domain and meaning.
+pub fn markdown_table() -> String {
+    use core::fmt::Write;
+    let mut s = String::from("| kind | key | unit | domain | what |\n|---|---|---|---|---|\n");
+    let mut rows = |kind: &str, rows: &mut dyn Iterator<Item = (&str, &str, &str, &str)>| {
+        for (key, unit, range, doc) in rows {
+            let _ = writeln!(s, "| {kind} | `{key}` | {unit} | {range} | {doc} |");
+        }
+    };
+    rows(
+        "ADRC",
+        &mut ADRC.iter().map(|p| (p.key, p.unit, p.range, p.doc)),
+    );
+    rows(
+        "ADRC",
+        &mut core::iter::once((
+            "eso_bandwidth",
+            "rad/s",
+            "as β01..β03",
+            "sets β01 = 3ω, β02 = 3ω², β03 = ω³ (eq. 18, corrected for fal's slope in its linear zone)",
+        )),
+    );
+    rows(
+        "PID",
+        &mut PID.iter().map(|p| (p.key, p.unit, p.range, p.doc)),
+    );
+    s
+}
 
 /// Why a retune was refused before validation (the path does not name a parameter).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -210,22 +477,39 @@ pub enum RetuneError {
     UnknownParam {
         kind: &'static str,
         param: String,
-        known: &'static str,
+        known: String,
     },
     #[error(transparent)]
     Invalid(#[from] ControlError),
 }
 
-/// The parameters [`Controller::with_param`] knows, as the TOML keys of the controller files.
-pub const ADRC_PARAMS: &str = "td_r, td_h0, eso_bandwidth, beta01, beta02, beta03, alpha1, alpha2, delta, b0, nlsef_r, h1, c, limit, predict_s, ff";
-
-pub const PID_PARAMS: &str = "kp, ki, kd, tf, limit, predict_s, kff";
+/// Sets the retunable parameter `key` of `cfg` from `table`, or says which keys there are.
+fn set_by_key<C>(
+    table: &[Param<C>],
+    kind: &'static str,
+    cfg: &mut C,
+    key: &str,
+    value: f64,
+) -> Result<(), RetuneError> {
+    match table.iter().find(|p| p.retune && p.key == key) {
+        Some(p) => {
+            (p.set)(cfg, value);
+            Ok(())
+        }
+        None => Err(RetuneError::UnknownParam {
+            kind,
+            param: key.into(),
+            known: retune_keys(table)
+                + if kind == "adrc" {
+                    ", eso_bandwidth"
+                } else {
+                    ""
+                },
+        }),
+    }
+}
 
 impl Controller {
-    /// A copy of this controller with one parameter changed (`path` = `<loop>.<param>`, the keys of
-    /// the controller files; `eso_bandwidth` sets beta01..03 by eq. 18 with the fal correction),
-    /// validated exactly as a loaded file is. Allocates nothing, but call it off the real-time path:
-    /// validation computes eigenvalues.
     /// Each loop's output limit: outer (winch speed set-point, rad/s), middle (piston set-point,
     /// m), inner (valve current, A).
     pub fn output_limits(&self) -> [f64; 3] {
@@ -236,6 +520,10 @@ impl Controller {
         [c.outer, c.middle, c.inner]
     }
 
+    /// A copy of this controller with one parameter changed (`path` = `<loop>.<param>`, the keys of
+    /// the controller files, [`ADRC`] and [`PID`]; `eso_bandwidth` sets beta01..03 by eq. 18 with
+    /// the fal correction), validated exactly as a loaded file is. Call it off the real-time path:
+    /// validation computes eigenvalues, and a refusal's message allocates.
     pub fn with_param(&self, path: &str, value: f64) -> Result<Controller, RetuneError> {
         let (loop_name, param) = path
             .split_once('.')
@@ -248,103 +536,51 @@ impl Controller {
             Self::Adrc(c) => {
                 let mut cfg = c.map(|l| *l.config());
                 let l = cfg.loop_mut(idx);
-                match param {
-                    "td_r" => l.td_r = value,
-                    "td_h0" => l.td_h0 = value,
-                    "beta01" => l.beta01 = value,
-                    "beta02" => l.beta02 = value,
-                    "beta03" => l.beta03 = value,
-                    "alpha1" => l.alpha1 = value,
-                    "alpha2" => l.alpha2 = value,
-                    "delta" => l.delta = value,
-                    "b0" => l.b0 = value,
-                    "nlsef_r" => l.nlsef_r = value,
-                    "h1" => l.h1 = value,
-                    "c" => l.c = value,
-                    "limit" => l.limit = value,
-                    "predict_s" => l.shaping.predict_s = value,
-                    "ff" => l.shaping.ff = value,
-                    "eso_bandwidth" => {
-                        if !value.is_finite() {
-                            return Err(ControlError::Param {
-                                loop_name: LOOP_NAMES[idx],
-                                source: ParamError::NonFinite("eso_bandwidth"),
-                            }
-                            .into());
+                if param == "eso_bandwidth" {
+                    if !value.is_finite() {
+                        return Err(ControlError::Param {
+                            loop_name: LOOP_NAMES[idx],
+                            source: ParamError::NonFinite("eso_bandwidth"),
                         }
-                        (l.beta01, l.beta02, l.beta03) =
-                            bandwidth_gains(value, l.delta, l.alpha1, l.alpha2, true);
+                        .into());
                     }
-                    _ => {
-                        return Err(RetuneError::UnknownParam {
-                            kind: "adrc",
-                            param: param.into(),
-                            known: ADRC_PARAMS,
-                        });
-                    }
+                    (l.beta01, l.beta02, l.beta03) =
+                        bandwidth_gains(value, l.delta, l.alpha1, l.alpha2, true);
+                } else {
+                    set_by_key(&ADRC, "adrc", l, param, value)?;
                 }
                 Ok(Controller::adrc(&cfg, StabilityPolicy::Refuse)?)
             }
             Self::Pid(c) => {
                 let mut cfg = c.map(|l| *l.config());
-                let l = cfg.loop_mut(idx);
-                match param {
-                    "kp" => l.kp = value,
-                    "ki" => l.ki = value,
-                    "kd" => l.kd = value,
-                    "tf" => l.tf = value,
-                    "limit" => l.limit = value,
-                    "predict_s" => l.shaping.predict_s = value,
-                    "kff" => l.shaping.ff = value,
-                    _ => {
-                        return Err(RetuneError::UnknownParam {
-                            kind: "pid",
-                            param: param.into(),
-                            known: PID_PARAMS,
-                        });
-                    }
-                }
+                set_by_key(&PID, "pid", cfg.loop_mut(idx), param, value)?;
                 Ok(Controller::pid(&cfg)?)
             }
         }
     }
 
-    /// The parameters of each loop, as `key = value` text (for `ahc ctl list`).
+    /// The parameters of each loop, as `key value` text (for `ahc ctl list`), the ADRC's with its
+    /// ESO's spectral radius.
     pub fn describe(&self) -> String {
         use core::fmt::Write;
+        fn line<C>(s: &mut String, name: &str, table: &[Param<C>], cfg: &C) {
+            let _ = write!(s, "  {name}:");
+            for p in table.iter().filter(|p| p.retune) {
+                let _ = write!(s, " {} {}", p.key, (p.get)(cfg));
+            }
+        }
         let mut s = String::new();
         match self {
             Self::Adrc(c) => {
                 for (n, l) in LOOP_NAMES.iter().zip(c.as_array()) {
-                    let l = l.config();
-                    let _ = writeln!(
-                        s,
-                        "  {n}: td_r {} td_h0 {} beta01 {} beta02 {} beta03 {} delta {} b0 {} nlsef_r {} h1 {} c {} limit {} predict_s {} ff {} (ESO radius {:.3})",
-                        l.td_r,
-                        l.td_h0,
-                        l.beta01,
-                        l.beta02,
-                        l.beta03,
-                        l.delta,
-                        l.b0,
-                        l.nlsef_r,
-                        l.h1,
-                        l.c,
-                        l.limit,
-                        l.shaping.predict_s,
-                        l.shaping.ff,
-                        l.eso_spectral_radius()
-                    );
+                    line(&mut s, n, &ADRC, l.config());
+                    let _ = writeln!(s, " (ESO radius {:.3})", l.config().eso_spectral_radius());
                 }
             }
             Self::Pid(c) => {
                 for (n, l) in LOOP_NAMES.iter().zip(c.as_array()) {
-                    let l = l.config();
-                    let _ = writeln!(
-                        s,
-                        "  {n}: kp {} ki {} kd {} tf {} limit {} predict_s {} kff {}",
-                        l.kp, l.ki, l.kd, l.tf, l.limit, l.shaping.predict_s, l.shaping.ff
-                    );
+                    line(&mut s, n, &PID, l.config());
+                    s.push('\n');
                 }
             }
         }

@@ -1,10 +1,7 @@
 //! PID loop with a filtered derivative on the measurement and conditional-integration anti-windup.
 
 use crate::adrc::Prime;
-use crate::{
-    Loop, PID_DOMAINS, ParamError, Reference, Shaping, check_domain, check_finite,
-    check_non_negative, check_positive,
-};
+use crate::{Loop, PID, ParamError, Reference, Shaping, check_params};
 
 /// PID parameters. `e = r - y`; `u = kp e + ki ∫e dt - kd (filtered dy/dt)`, saturated to ±limit.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,32 +49,9 @@ pub struct PidState {
 }
 
 impl Pid {
+    /// A loop of `cfg`, every field within its domain ([`crate::PID`]).
     pub fn new(cfg: PidConfig) -> Result<Self, ParamError> {
-        let fields = [
-            ("h", cfg.h),
-            ("kp", cfg.kp),
-            ("ki", cfg.ki),
-            ("kd", cfg.kd),
-            ("tf", cfg.tf),
-            ("limit", cfg.limit),
-        ];
-        for (name, v) in fields {
-            check_finite(name, v)?;
-        }
-        cfg.shaping.check("kff", MAX_KFF)?;
-        check_positive("h", cfg.h)?;
-        check_positive("limit", cfg.limit)?;
-        for (name, v) in [
-            ("kp", cfg.kp),
-            ("ki", cfg.ki),
-            ("kd", cfg.kd),
-            ("tf", cfg.tf),
-        ] {
-            check_non_negative(name, v)?;
-        }
-        for (name, v) in fields {
-            check_domain(&PID_DOMAINS, name, v)?;
-        }
+        check_params(&PID, &cfg)?;
         Ok(Self { cfg })
     }
 

@@ -21,8 +21,6 @@
 //! reference acceleration (`u = (u0 + ff·r̈ − z3)/b0`: the loop's model `y'' = f + b0 u` asks for
 //! `y'' = r̈`); for PID the rate times `kff` is added to the output.
 
-use crate::{ParamError, check_finite, check_non_negative};
-
 /// A loop's reference: value [y], rate [y]/s, acceleration [y]/s².
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Reference {
@@ -71,29 +69,6 @@ impl Shaping {
         predict_s: 0.0,
         ff: 0.0,
     };
-
-    /// Domain of both fields; `ff_max` is 1 for ADRC's weight, a bound on the gain for PID.
-    pub fn check(&self, ff_name: &'static str, ff_max: f64) -> Result<(), ParamError> {
-        check_finite("predict_s", self.predict_s)?;
-        check_finite(ff_name, self.ff)?;
-        check_non_negative("predict_s", self.predict_s)?;
-        check_non_negative(ff_name, self.ff)?;
-        if self.predict_s > MAX_PREDICT_S {
-            return Err(ParamError::OutOfRange {
-                field: "predict_s",
-                value: self.predict_s,
-                range: "[0, 1] s",
-            });
-        }
-        if self.ff > ff_max {
-            return Err(ParamError::OutOfRange {
-                field: ff_name,
-                value: self.ff,
-                range: if ff_max == 1.0 { "[0, 1]" } else { "[0, 1e4]" },
-            });
-        }
-        Ok(())
-    }
 
     pub fn is_none(&self) -> bool {
         self.predict_s == 0.0 && self.ff == 0.0
