@@ -87,9 +87,14 @@ pub struct Param<C> {
     pub set: fn(&mut C, f64),
 }
 
+/// One [`Param`] of a table: `field: "key", unit, Sign in [min, max] "range", retune|file, "doc"`
+/// (`file`: set in the file only, not by `ahc ctl set`). Written so that rustfmt leaves each
+/// entry as it reads, its field and key first.
 macro_rules! param {
-    ($cfg:ty, $key:literal, $($field:ident).+, $unit:literal, $sign:ident, $min:expr, $max:expr, $range:literal, $retune:literal, $doc:literal) => {
-        Param::<$cfg> {
+    (@retune retune) => { true };
+    (@retune file) => { false };
+    ($($field:ident).+ : $key:literal, $unit:literal, $sign:ident in [$min:expr, $max:expr] $range:literal, $retune:ident, $doc:literal) => {
+        Param {
             key: $key,
             unit: $unit,
             doc: $doc,
@@ -97,7 +102,7 @@ macro_rules! param {
             min: $min,
             max: $max,
             range: $range,
-            retune: $retune,
+            retune: param!(@retune $retune),
             get: |c| c.$($field).+,
             set: |c, v| c.$($field).+ = v,
         }
@@ -106,298 +111,58 @@ macro_rules! param {
 
 /// The ADRC loop's parameters (eqs. 12-20), in the order they are checked and listed.
 pub const ADRC: [Param<AdrcConfig>; 16] = [
-    param!(
-        AdrcConfig,
-        "h",
-        h,
-        "s",
-        Positive,
-        1e-5,
-        1.0,
-        "[1e-5, 1] s",
-        false,
-        "integration step of TD and ESO: the control period (the file's, for the three loops)"
-    ),
-    param!(
-        AdrcConfig,
-        "td_r",
-        td_r,
-        "[y]/s²",
-        Positive,
-        1e-3,
-        1e10,
-        "[1e-3, 1e10]",
-        true,
-        "TD speed factor r (eq. 12)"
-    ),
-    param!(
-        AdrcConfig,
-        "td_h0",
-        td_h0,
-        "s",
-        Positive,
-        1e-5,
-        10.0,
-        "[1e-5, 10] s",
-        true,
-        "TD filtering factor h0 (eq. 12; h0 > h reduces overshoot; default h)"
-    ),
-    param!(
-        AdrcConfig,
-        "beta01",
-        beta01,
-        "1/s",
-        Positive,
-        1e-6,
-        1e13,
-        "[1e-6, 1e13]",
-        true,
-        "ESO gain β01 (eq. 15), or all three from `eso_bandwidth` (eq. 18)"
-    ),
-    param!(
-        AdrcConfig,
-        "beta02",
-        beta02,
-        "see eq. 15",
-        Positive,
-        1e-6,
-        1e13,
-        "[1e-6, 1e13]",
-        true,
-        "ESO gain β02 (eq. 15)"
-    ),
-    param!(
-        AdrcConfig,
-        "beta03",
-        beta03,
-        "see eq. 15",
-        Positive,
-        1e-6,
-        1e13,
-        "[1e-6, 1e13]",
-        true,
-        "ESO gain β03 (eq. 15)"
-    ),
-    param!(
-        AdrcConfig,
-        "alpha1",
-        alpha1,
-        "",
-        Positive,
-        0.0,
-        1.0,
-        "(0, 1]",
-        true,
-        "fal exponent of the ESO's second equation (eq. 15; default 0.5)"
-    ),
-    param!(
-        AdrcConfig,
-        "alpha2",
-        alpha2,
-        "",
-        Positive,
-        0.0,
-        1.0,
-        "(0, 1]",
-        true,
-        "fal exponent of the ESO's third equation (eq. 15; default 0.25)"
-    ),
-    param!(
-        AdrcConfig,
-        "delta",
-        delta,
-        "[y]",
-        Positive,
-        1e-9,
-        1e3,
-        "[1e-9, 1e3]",
-        true,
-        "fal linear zone δ (eqs. 16-17)"
-    ),
-    param!(
-        AdrcConfig,
-        "b0",
-        b0,
-        "[y]/(s²·[u])",
-        Positive,
-        1e-9,
-        1e12,
-        "[1e-9, 1e12]",
-        true,
-        "control gain estimate b0 (eqs. 15, 20)"
-    ),
-    param!(
-        AdrcConfig,
-        "nlsef_r",
-        nlsef_r,
-        "[y]/s²",
-        Positive,
-        1e-6,
-        1e12,
-        "[1e-6, 1e12]",
-        true,
-        "NLSEF speed factor r (eq. 19)"
-    ),
-    param!(
-        AdrcConfig,
-        "h1",
-        h1,
-        "s",
-        Positive,
-        1e-5,
-        10.0,
-        "[1e-5, 10] s",
-        true,
-        "NLSEF precision factor h1 (eq. 19): the loop's poles at −1/h1"
-    ),
-    param!(
-        AdrcConfig,
-        "c",
-        c,
-        "",
-        Positive,
-        1e-6,
-        1e6,
-        "[1e-6, 1e6]",
-        true,
-        "NLSEF damping factor c (eq. 19)"
-    ),
-    param!(
-        AdrcConfig,
-        "limit",
-        limit,
-        "[u]",
-        Positive,
-        1e-12,
-        1e6,
-        "(0, 1e6], and the envelope",
-        true,
-        "symmetric output limit ±limit"
-    ),
-    param!(
-        AdrcConfig,
-        "predict_s",
-        shaping.predict_s,
-        "s",
-        NonNegative,
-        0.0,
-        MAX_PREDICT_S,
-        "[0, 1] s",
-        true,
-        "prediction horizon of the heave (outer loop only; default 0)"
-    ),
-    param!(
-        AdrcConfig,
-        "ff",
-        shaping.ff,
-        "",
-        NonNegative,
-        0.0,
-        1.0,
-        "[0, 1]",
-        true,
-        "weight of the heave feedforward (outer loop only; default 0)"
-    ),
+    param!(h: "h", "s", Positive in [1e-5, 1.0] "[1e-5, 1] s", file,
+        "integration step of TD and ESO: the control period (the file's, for the three loops)"),
+    param!(td_r: "td_r", "[y]/s²", Positive in [1e-3, 1e10] "[1e-3, 1e10]", retune,
+        "TD speed factor r (eq. 12)"),
+    param!(td_h0: "td_h0", "s", Positive in [1e-5, 10.0] "[1e-5, 10] s", retune,
+        "TD filtering factor h0 (eq. 12; h0 > h reduces overshoot; default h)"),
+    param!(beta01: "beta01", "1/s", Positive in [1e-6, 1e13] "[1e-6, 1e13]", retune,
+        "ESO gain β01 (eq. 15), or all three from `eso_bandwidth` (eq. 18)"),
+    param!(beta02: "beta02", "see eq. 15", Positive in [1e-6, 1e13] "[1e-6, 1e13]", retune,
+        "ESO gain β02 (eq. 15)"),
+    param!(beta03: "beta03", "see eq. 15", Positive in [1e-6, 1e13] "[1e-6, 1e13]", retune,
+        "ESO gain β03 (eq. 15)"),
+    param!(alpha1: "alpha1", "", Positive in [0.0, 1.0] "(0, 1]", retune,
+        "fal exponent of the ESO's second equation (eq. 15; default 0.5)"),
+    param!(alpha2: "alpha2", "", Positive in [0.0, 1.0] "(0, 1]", retune,
+        "fal exponent of the ESO's third equation (eq. 15; default 0.25)"),
+    param!(delta: "delta", "[y]", Positive in [1e-9, 1e3] "[1e-9, 1e3]", retune,
+        "fal linear zone δ (eqs. 16-17)"),
+    param!(b0: "b0", "[y]/(s²·[u])", Positive in [1e-9, 1e12] "[1e-9, 1e12]", retune,
+        "control gain estimate b0 (eqs. 15, 20)"),
+    param!(nlsef_r: "nlsef_r", "[y]/s²", Positive in [1e-6, 1e12] "[1e-6, 1e12]", retune,
+        "NLSEF speed factor r (eq. 19)"),
+    param!(h1: "h1", "s", Positive in [1e-5, 10.0] "[1e-5, 10] s", retune,
+        "NLSEF precision factor h1 (eq. 19): the loop's poles at −1/h1"),
+    param!(c: "c", "", Positive in [1e-6, 1e6] "[1e-6, 1e6]", retune,
+        "NLSEF damping factor c (eq. 19)"),
+    param!(limit: "limit", "[u]", Positive in [1e-12, 1e6] "(0, 1e6], and the envelope", retune,
+        "symmetric output limit ±limit"),
+    param!(shaping.predict_s: "predict_s", "s", NonNegative in [0.0, MAX_PREDICT_S] "[0, 1] s", retune,
+        "prediction horizon of the heave (outer loop only; default 0)"),
+    param!(shaping.ff: "ff", "", NonNegative in [0.0, 1.0] "[0, 1]", retune,
+        "weight of the heave feedforward (outer loop only; default 0)"),
 ];
 
 /// The PID loop's parameters, in the order they are checked and listed.
 pub const PID: [Param<PidConfig>; 8] = [
-    param!(
-        PidConfig,
-        "h",
-        h,
-        "s",
-        Positive,
-        1e-5,
-        1.0,
-        "[1e-5, 1] s",
-        false,
-        "control period (the file's, for the three loops)"
-    ),
-    param!(
-        PidConfig,
-        "kp",
-        kp,
-        "[u]/[y]",
-        NonNegative,
-        0.0,
-        1e9,
-        "0 or up to 1e9",
-        true,
-        "proportional gain"
-    ),
-    param!(
-        PidConfig,
-        "ki",
-        ki,
-        "[u]/([y]·s)",
-        NonNegative,
-        0.0,
-        1e9,
-        "0 or up to 1e9",
-        true,
-        "integral gain (default 0)"
-    ),
-    param!(
-        PidConfig,
-        "kd",
-        kd,
-        "[u]·s/[y]",
-        NonNegative,
-        0.0,
-        1e9,
-        "0 or up to 1e9",
-        true,
-        "derivative gain, on the measurement (default 0)"
-    ),
-    param!(
-        PidConfig,
-        "tf",
-        tf,
-        "s",
-        NonNegative,
-        0.0,
-        10.0,
-        "[0, 10] s",
-        true,
-        "time constant of the derivative's filter (default 0.01)"
-    ),
-    param!(
-        PidConfig,
-        "limit",
-        limit,
-        "[u]",
-        Positive,
-        1e-12,
-        1e6,
-        "(0, 1e6], and the envelope",
-        true,
-        "symmetric output limit ±limit"
-    ),
-    param!(
-        PidConfig,
-        "predict_s",
-        shaping.predict_s,
-        "s",
-        NonNegative,
-        0.0,
-        MAX_PREDICT_S,
-        "[0, 1] s",
-        true,
-        "prediction horizon of the heave (outer loop only; default 0)"
-    ),
-    param!(
-        PidConfig,
-        "kff",
-        shaping.ff,
-        "[u]/([y]/s)",
-        NonNegative,
-        0.0,
-        MAX_KFF,
-        "[0, 1e4]",
-        true,
-        "feedforward gain on the heave rate (outer loop only; default 0)"
-    ),
+    param!(h: "h", "s", Positive in [1e-5, 1.0] "[1e-5, 1] s", file,
+        "control period (the file's, for the three loops)"),
+    param!(kp: "kp", "[u]/[y]", NonNegative in [0.0, 1e9] "0 or up to 1e9", retune,
+        "proportional gain"),
+    param!(ki: "ki", "[u]/([y]·s)", NonNegative in [0.0, 1e9] "0 or up to 1e9", retune,
+        "integral gain (default 0)"),
+    param!(kd: "kd", "[u]·s/[y]", NonNegative in [0.0, 1e9] "0 or up to 1e9", retune,
+        "derivative gain, on the measurement (default 0)"),
+    param!(tf: "tf", "s", NonNegative in [0.0, 10.0] "[0, 10] s", retune,
+        "time constant of the derivative's filter (default 0.01)"),
+    param!(limit: "limit", "[u]", Positive in [1e-12, 1e6] "(0, 1e6], and the envelope", retune,
+        "symmetric output limit ±limit"),
+    param!(shaping.predict_s: "predict_s", "s", NonNegative in [0.0, MAX_PREDICT_S] "[0, 1] s", retune,
+        "prediction horizon of the heave (outer loop only; default 0)"),
+    param!(shaping.ff: "kff", "[u]/([y]/s)", NonNegative in [0.0, MAX_KFF] "[0, 1e4]", retune,
+        "feedforward gain on the heave rate (outer loop only; default 0)"),
 ];
 
 /// Checks every parameter of `cfg` against `table`, naming the first offending one: all finite
