@@ -21,10 +21,11 @@ use ahc_config::Mode;
 use ahc_ipc::{Group, Pub, connected, describe, send};
 use ahc_msg::{HeaveSample, PlantSample, Progress, Telemetry, TruthSample, ValveCommand};
 use ahc_node::{Context, ProcessArgs, TICK_S};
+use ahc_report::record::Status;
 use ahc_rt::now_ns;
 use anyhow::{Context as _, Result};
 use clap::Parser;
-use record::GroupRecord;
+use record::{End, GroupRecord};
 use rows::{Streams, Subs};
 use std::time::Duration;
 
@@ -75,13 +76,10 @@ fn main() -> Result<()> {
     let end = record_rows(&ctx, &ports, &mut streams, &mut rec)?;
     let wall = wall0.elapsed().as_secs_f64();
     let complete = end.k >= ctx.ticks;
-    let g = group_json(&ctx, &streams, &end, t0_ns);
-    rec.finish(&ctx, &streams, end.k, wall, epoch0, g)?;
+    rec.finish(&ctx, &streams, &end, wall, epoch0, t0_ns)?;
     ahc_report::write_reserved(
         &ctx.out.join("status.json"),
-        serde_json::json!({ "complete": complete, "state": "finished" })
-            .to_string()
-            .as_bytes(),
+        Status::finished(complete).to_json().as_bytes(),
     )?;
     if !complete {
         ahc_log::warn!("run incomplete: {} of {} ticks recorded", end.k, ctx.ticks);
@@ -151,57 +149,6 @@ impl Services {
         ]
         .join("; ")
     }
-}
-
-/// `summary.json`'s `group`: how the run went as the monitor saw it.
-fn group_json(
-    ctx: &Context,
-    streams: &Streams,
-    end: &End,
-    t0_ns: u64,
-) -> serde_json::Map<String, serde_json::Value> {
-    let brake_first = streams.brake.list.first().and_then(|e| e[0]);
-    let safe_first = streams.safe.list.first().and_then(|e| e[0]);
-    let mut g = serde_json::Map::new();
-    for (key, v) in [
-        ("mode", serde_json::json!(ctx.mode.as_str())),
-        ("prefix", ctx.prefix.clone().into()),
-        ("complete", (end.k >= ctx.ticks).into()),
-        ("ticks_planned", ctx.ticks.into()),
-        ("rows_recorded", (end.k - end.missing).into()),
-        ("rows_missing", end.missing.into()),
-        ("rows_command_held", end.held.into()),
-        ("samples_received", streams.received_json()),
-        ("t0_ns", t0_ns.into()),
-        ("truth_known", ctx.run.truth.is_some().into()),
-        ("controller_safe_state_tick", safe_first.into()),
-        (
-            "controller_safe_state_episodes",
-            serde_json::json!(streams.safe.list),
-        ),
-        (
-            "controller_safe_state_episode_count",
-            streams.safe.count.into(),
-        ),
-        (
-            "plant_brake_episodes",
-            serde_json::json!(streams.brake.list),
-        ),
-        ("plant_brake_episode_count", streams.brake.count.into()),
-        ("plant_brake_tick", brake_first.into()),
-        ("last_seq", streams.last_seq_json()),
-    ] {
-        g.insert(key.into(), v);
-    }
-    g
-}
-
-/// Where the recording stopped: ticks assembled (`k`), of which `missing` were given up and
-/// `held` recorded with the command the drive held (the controller skipped them).
-struct End {
-    k: u64,
-    missing: u64,
-    held: u64,
 }
 
 /// What the recording loop reads and writes on the group.
@@ -354,18 +301,18 @@ fn write_status(
     k: u64,
     missing: u64,
 ) -> Result<()> {
-    let status = serde_json::json!({
-        "complete": false,
-        "state": "running",
-        "ticks_planned": ctx.ticks,
-        "rows_recorded": k - missing,
-        "rows_missing": missing,
-        "t_s": k as f64 * TICK_S,
-        "last_window": rec.window_list.last().map(record::window_json),
-        "controller_safe_state_episodes": streams.safe.list,
-        "plant_brake_episodes": streams.brake.list,
-        "last_seq": streams.last_seq_json(),
-    });
-    ahc_report::write_reserved(&ctx.out.join("status.json"), status.to_string().as_bytes())?;
+    let status = Status {
+        complete: false,
+        state: "running".into(),
+        ticks_planned: Some(ctx.ticks),
+        rows_recorded: Some(k - missing),
+        rows_missing: Some(missing),
+        t_s: Some(k as f64 * TICK_S),
+        last_window: rec.window_list.last().map(Into::into),
+        controller_safe_state_episodes: Some(streams.safe.list.clone()),
+        plant_brake_episodes: Some(streams.brake.list.clone()),
+        last_seq: Some(streams.last_seq()),
+    };
+    ahc_report::write_reserved(&ctx.out.join("status.json"), status.to_json().as_bytes())?;
     Ok(())
 }

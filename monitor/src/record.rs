@@ -14,20 +14,20 @@ use ahc_node::{Context, TICK_S};
 use ahc_record::{
     Energy, MeasuredHeave, Plot, Recorder, RecorderConfig, Segments, TraceRow, Window, Windows,
 };
-use ahc_report::{EstimateJson, SummaryJson, TraceWriter, write_atomic};
+use ahc_report::record::{
+    self, BrakeCauses, Bridged, Estimate, Event, Group, Percentiles, Recorded, RideThrough, RunOf,
+    RunRecord, StallBin,
+};
+use ahc_report::{TraceWriter, write_atomic};
 use anyhow::Result;
 use std::time::Duration;
 
-/// A controller change as the telemetry reports it.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct Event {
-    pub tick: u64,
-    pub t_s: f64,
-    pub kind: &'static str,
-    pub from: String,
-    pub to: String,
-    pub requester: &'static str,
-    pub valve_bump_a: f64,
+/// Where the recording stopped: ticks assembled (`k`), of which `missing` were given up and
+/// `held` recorded with the command the drive held (the controller skipped them).
+pub struct End {
+    pub k: u64,
+    pub missing: u64,
+    pub held: u64,
 }
 
 /// The controller's timing (realtime only): HDR histograms of each figure, and the count of
@@ -96,14 +96,7 @@ impl Timing {
     }
 
     /// `summary.json`'s `timing`, and the `.hlog`/`.hgrm`/`.hdr` files of each figure.
-    fn finish(
-        &mut self,
-        k: u64,
-        tel: &Telemetry,
-        epoch0: f64,
-        ctx: &Context,
-    ) -> Result<serde_json::Value> {
-        let mut timing = serde_json::Map::new();
+    fn finish(&mut self, k: u64, tel: &Telemetry, epoch0: f64, ctx: &Context) -> record::Timing {
         for m in &mut self.metrics {
             m.close_interval(
                 Duration::from_millis(k - k % 1000),
@@ -120,12 +113,13 @@ impl Timing {
                     ahc_log::warn!("{name} not written: {e}");
                 }
             }
-            timing.insert(m.name.into(), m.json());
         }
-        timing.insert("overruns".into(), tel.overruns.into());
-        timing.insert("wakeups_over_500us".into(), self.over_500us.into());
-        timing.insert("rt_flags".into(), rt_flags_json(tel.rt_flags));
-        Ok(serde_json::Value::Object(timing))
+        let rt_flags = ahc_rt::RtFlags::named(tel.rt_flags)
+            .into_iter()
+            .map(|(name, on)| (name.to_string(), on))
+            .collect();
+        let metrics = std::array::from_fn(|i| Percentiles::of(&self.metrics[i].total));
+        record::Timing::new(metrics, tel.overruns, self.over_500us, rt_flags)
     }
 }
 
@@ -150,16 +144,16 @@ impl HeaveQuality {
         self.last = Some(*h);
     }
 
-    fn json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "ticks_good": self.ticks[0],
-            "ticks_degraded": self.ticks[1],
-            "ticks_invalid": self.ticks[2],
-            "first_invalid_tick": self.first_invalid,
-            "last_usable_tick": self.last_usable,
-            "delay_s": self.last.map_or(0.0, |h| h.delay_s),
-            "telegrams_rejected": self.last.map_or(0, |h| h.rejected),
-        })
+    fn record(&self) -> record::HeaveQuality {
+        record::HeaveQuality {
+            ticks_good: self.ticks[0],
+            ticks_degraded: self.ticks[1],
+            ticks_invalid: self.ticks[2],
+            first_invalid_tick: self.first_invalid,
+            last_usable_tick: self.last_usable,
+            delay_s: self.last.map_or(0.0, |h| h.delay_s),
+            telegrams_rejected: self.last.map_or(0, |h| h.rejected),
+        }
     }
 }
 
@@ -347,14 +341,15 @@ impl GroupRecord {
         self.events.push(Event {
             tick: t.last_change_tick,
             t_s: t.last_change_tick as f64 * TICK_S,
-            kind: if retune { "retune" } else { "switch" },
+            kind: if retune { "retune" } else { "switch" }.into(),
             from: self.name(t.last_change_from),
             to,
             requester: if t.last_requester == Requester::Operator as u32 {
                 "operator"
             } else {
                 "schedule"
-            },
+            }
+            .into(),
             valve_bump_a: t.last_bump_a,
         });
         self.segments.switch(k, &self.name(t.active_controller));
@@ -392,26 +387,21 @@ impl GroupRecord {
         }
     }
 
-    /// Closes the trace and writes `summary.json`, the timing files and `plot.svg`. `k`: ticks
-    /// assembled (rows and missing rows), `group`: the group's own section, filled in here with
-    /// the record's parts.
+    /// Closes the trace and writes `summary.json`, the timing files and `plot.svg`. `end`: where
+    /// the recording stopped; `t0_ns`: the group's clock origin.
     pub fn finish(
         mut self,
         ctx: &Context,
         streams: &Streams,
-        k: u64,
+        end: &End,
         wall_s: f64,
         epoch0: f64,
-        mut group: serde_json::Map<String, serde_json::Value>,
-    ) -> Result<SummaryJson> {
-        let run = &ctx.run;
+        t0_ns: u64,
+    ) -> Result<RunRecord> {
+        let (run, k) = (&ctx.run, end.k);
         self.flush();
-        self.record_parts(&mut group, k)?;
         let record_error = self.trace.failure().map(str::to_string);
         let rows_lost = self.trace.rows_lost;
-        if let Err(e) = self.trace.finish() {
-            ahc_log::error!("{e}");
-        }
         // The energy integrals at the end of the last recorded tick.
         let end_plant = streams
             .plant
@@ -422,8 +412,12 @@ impl GroupRecord {
             recovered_j: p.energy_pump_j,
             dissipated_j: p.energy_diss_j,
         });
-        let mut summary = self.scores.finish(energy, k);
         let tel = self.last_tel.unwrap_or_default();
+        let mut recorded = self.recorded(ctx, streams, end, t0_ns, &tel, end_plant.as_ref());
+        if let Err(e) = self.trace.finish() {
+            ahc_log::error!("{e}");
+        }
+        let mut summary = self.scores.finish(energy, k);
         summary.safe_episodes = ahc_task::SafeCause::ALL
             .iter()
             .map(|c| (c.name(), tel.safe_episodes[*c as usize]))
@@ -433,86 +427,105 @@ impl GroupRecord {
             summary.window_ticks,
             summary.window_alarms,
         ) = (tel.winch_cuts, tel.window_ticks, tel.window_alarms);
-        let mut json = SummaryJson::new(
-            &run.scenario.name,
-            &run.controller.name,
-            k as f64 * TICK_S,
-            run.scenario.eval_start_s,
-            &summary,
-            wall_s,
-        );
+        let of = RunOf {
+            scenario: &run.scenario.name,
+            controller: &run.controller.name,
+            duration_s: k as f64 * TICK_S,
+            eval_start_s: run.scenario.eval_start_s,
+        };
+        let mut rec = RunRecord::new(&of, &summary, wall_s);
         if run.truth.is_none() {
-            json = json.without_truth();
+            rec = rec.without_truth();
         }
-        json.heave_estimate = estimate_json(run, &summary);
+        rec.heave_estimate = estimate(run, &summary);
         if let Some(tm) = &mut self.timing {
-            json.timing = Some(tm.finish(k, &tel, epoch0, ctx)?);
+            rec.timing = Some(tm.finish(k, &tel, epoch0, ctx));
         }
-        if let Some(why) = record_error {
-            group.insert("complete".into(), false.into());
-            group.insert("record_error".into(), why.into());
-            group.insert("trace_rows_lost".into(), rows_lost.into());
+        if record_error.is_some() {
+            recorded.trace_rows_lost = Some(rows_lost);
         }
-        inputs_json(&mut group, &tel, end_plant.as_ref());
-        // The episode count is the task's own, the sum of its causes (issue 25: counted from the
-        // recorded rows it could differ, 1 against causes all 0 after a peer's SIGTERM, 8 against
-        // 10 in a flood: episodes begin and end in rows that were never recorded). What the
-        // record shows stays beside it.
-        let by_task: u32 = tel.safe_episodes.iter().sum();
-        let in_record = group.insert("controller_safe_state_episode_count".into(), by_task.into());
-        if let Some(n) = in_record {
-            group.insert("controller_safe_state_episodes_in_record".into(), n);
-        }
-        group.insert(
-            "ride_through".into(),
-            ride_through_json(&tel, end_plant.as_ref(), streams),
-        );
-        json.group = Some(serde_json::Value::Object(group));
-        json.write(&ctx.out)?;
+        recorded.record_error = record_error;
+        rec.group = Some(Group {
+            complete: k >= ctx.ticks && recorded.record_error.is_none(),
+            ended: None,
+            rows_in_trace: None,
+            last_status: None,
+            recorded: Some(recorded),
+        });
+        rec.write(&ctx.out)?;
         // The plot is an extra: a full disk loses it, not the summary just written.
-        if let Err(e) = write_plot(ctx, &json, streams, &self.plot, &self.events) {
+        if let Err(e) = write_plot(ctx, &rec, streams, &self.plot, &self.events) {
             ahc_log::warn!("plot.svg not written: {e:#}");
         }
-        Ok(json)
+        Ok(rec)
     }
 }
 
 impl GroupRecord {
-    /// `group`'s windows, events, segments and heave sources.
-    fn record_parts(
+    /// `summary.json`'s `group`: how the run went as the monitor saw it.
+    fn recorded(
         &mut self,
-        group: &mut serde_json::Map<String, serde_json::Value>,
-        k: u64,
-    ) -> Result<()> {
-        let segments: Vec<serde_json::Value> = self
+        ctx: &Context,
+        streams: &Streams,
+        end: &End,
+        t0_ns: u64,
+        tel: &Telemetry,
+        end_plant: Option<&PlantSample>,
+    ) -> Recorded {
+        let segments = self
             .segments
-            .finish(k, TICK_S)
+            .finish(end.k, TICK_S)
             .iter()
-            .map(|s| {
-                serde_json::json!({
-                    "controller": s.controller,
-                    "from_s": s.from_s,
-                    "to_s": s.to_s,
-                    "zeta": s.compensation.map(|c| c.zeta),
-                    "delta_max_m": s.compensation.map(|c| c.delta_max_m),
-                    "evaluated_samples": s.compensation.map_or(0, |c| c.samples),
-                })
+            .map(|s| record::Segment {
+                controller: s.controller.clone(),
+                from_s: s.from_s,
+                to_s: s.to_s,
+                zeta: s.compensation.map(|c| c.zeta),
+                delta_max_m: s.compensation.map(|c| c.delta_max_m),
+                evaluated_samples: s.compensation.map_or(0, |c| c.samples),
             })
             .collect();
-        let windows: Vec<serde_json::Value> = self.window_list.iter().map(window_json).collect();
-        group.insert("windows".into(), windows.into());
-        group.insert("events".into(), serde_json::to_value(&self.events)?);
-        group.insert("segments".into(), segments.into());
-        group.insert("heave".into(), self.heave.json());
-        Ok(())
+        Recorded {
+            mode: ctx.mode.as_str().into(),
+            prefix: ctx.prefix.clone(),
+            ticks_planned: ctx.ticks,
+            rows_recorded: end.k - end.missing,
+            rows_missing: end.missing,
+            rows_command_held: end.held,
+            samples_received: streams.received(),
+            t0_ns,
+            truth_known: ctx.run.truth.is_some(),
+            controller_safe_state_tick: streams.safe.list.first().and_then(|e| e[0]),
+            controller_safe_state_episodes: streams.safe.list.clone(),
+            // The task's own count, the sum of its causes (issue 25: counted from the recorded
+            // rows it could differ, 1 against causes all 0 after a peer's SIGTERM, 8 against 10
+            // in a flood: episodes begin and end in rows that were never recorded). What the
+            // record shows stays beside it.
+            controller_safe_state_episode_count: tel.safe_episodes.iter().sum(),
+            controller_safe_state_episodes_in_record: streams.safe.count,
+            plant_brake_episodes: streams.brake.list.clone(),
+            plant_brake_episode_count: streams.brake.count,
+            plant_brake_tick: streams.brake.list.first().and_then(|e| e[0]),
+            last_seq: streams.last_seq(),
+            windows: self.window_list.iter().map(Into::into).collect(),
+            events: self.events.clone(),
+            segments,
+            heave: self.heave.record(),
+            record_error: None,
+            trace_rows_lost: None,
+            stale_inputs: tel.stale_inputs,
+            rejected_nonfinite: tel.rejected_nonfinite,
+            rejected_absurd: tel.rejected_absurd,
+            rejected_time: tel.rejected_time,
+            plant_rejected_commands: end_plant.map_or(0, |p| p.rejected_commands.into()),
+            plant_stale_commands: end_plant.map_or(0, |p| p.stale_commands.into()),
+            ride_through: ride_through(tel, end_plant, streams),
+        }
     }
 }
 
 /// How well the heave estimate followed the truth, where the controller got an estimate.
-fn estimate_json(
-    run: &ahc_config::RunConfig,
-    summary: &ahc_record::Summary,
-) -> Option<EstimateJson> {
+fn estimate(run: &ahc_config::RunConfig, summary: &ahc_record::Summary) -> Option<Estimate> {
     let e = summary.heave_estimate.as_ref()?;
     let estimator = match (&run.mru, &run.scenario.measurement) {
         (Some(m), _) => m.estimator.name(),
@@ -520,7 +533,7 @@ fn estimate_json(
         (None, None) => "none",
     };
     let predict_s = run.controller.controller.predict_s();
-    Some(EstimateJson::new(
+    Some(Estimate::new(
         estimator,
         e,
         predict_s,
@@ -528,65 +541,47 @@ fn estimate_json(
     ))
 }
 
-/// The inputs refused or found stale, by the controller and by the plant.
-fn inputs_json(
-    group: &mut serde_json::Map<String, serde_json::Value>,
-    tel: &Telemetry,
-    end_plant: Option<&PlantSample>,
-) {
-    group.insert("stale_inputs".into(), tel.stale_inputs.into());
-    group.insert("rejected_nonfinite".into(), tel.rejected_nonfinite.into());
-    group.insert("rejected_absurd".into(), tel.rejected_absurd.into());
-    group.insert("rejected_time".into(), tel.rejected_time.into());
-    group.insert(
-        "plant_rejected_commands".into(),
-        end_plant.map_or(0, |p| p.rejected_commands).into(),
-    );
-    group.insert(
-        "plant_stale_commands".into(),
-        end_plant.map_or(0, |p| p.stale_commands).into(),
-    );
-}
-
 /// What the group rode through and what it did not: ticks bridged by each process, the
 /// controller's safe-state episodes by cause, the drive's brake episodes by cause, the lengths
 /// of the gaps in the controller's inputs.
-fn ride_through_json(
+fn ride_through(
     tel: &Telemetry,
     end_plant: Option<&PlantSample>,
     streams: &Streams,
-) -> serde_json::Value {
+) -> RideThrough {
     let accounts = ahc_task::Accounts {
         safe_episodes: tel.safe_episodes,
         stall_lengths: tel.stall_lengths,
     };
-    let by_cause: serde_json::Map<String, serde_json::Value> = accounts
-        .episodes_by_cause()
-        .map(|(name, n)| (name.to_string(), n.into()))
-        .collect();
-    let stalls: Vec<serde_json::Value> = accounts
-        .stall_bins()
-        .map(|(from, to, n)| serde_json::json!({ "from_ticks": from, "to_ticks": to, "count": n }))
-        .collect();
     let brake = &streams.brake.by_value;
-    serde_json::json!({
-        "bridged_ticks": {
-            "rt-controller": tel.bridged_ticks,
-            "plant-process": end_plant.map_or(0, |p| p.stale_commands),
+    RideThrough {
+        bridged_ticks: Bridged {
+            rt_controller: tel.bridged_ticks,
+            plant_process: end_plant.map_or(0, |p| p.stale_commands.into()),
         },
-        "controller_safe_state_episodes_by_cause": by_cause,
-        "plant_brake_episodes_by_cause": {
-            "no_command": brake[BrakeCause::NoCommand as usize],
-            "requested": brake[BrakeCause::Requested as usize],
+        controller_safe_state_episodes_by_cause: accounts
+            .episodes_by_cause()
+            .map(|(name, n)| (name.to_string(), n))
+            .collect(),
+        plant_brake_episodes_by_cause: BrakeCauses {
+            no_command: brake[BrakeCause::NoCommand as usize],
+            requested: brake[BrakeCause::Requested as usize],
         },
-        "stall_lengths": stalls,
-    })
+        stall_lengths: accounts
+            .stall_bins()
+            .map(|(from_ticks, to_ticks, count)| StallBin {
+                from_ticks,
+                to_ticks,
+                count,
+            })
+            .collect(),
+    }
 }
 
 /// `plot.svg`: the curves, the controller changes and the first brake marked.
 fn write_plot(
     ctx: &Context,
-    json: &SummaryJson,
+    rec: &RunRecord,
     streams: &Streams,
     plot: &Plot,
     events: &[Event],
@@ -600,9 +595,9 @@ fn write_plot(
             Mode::Realtime => "ahc run, realtime",
             Mode::Lockstep => "ahc run, lockstep",
         },
-        100.0 * json.zeta.unwrap_or(json.zeta_measured),
-        json.delta_max_m.unwrap_or(json.delta_max_measured_m),
-        if json.truth_known {
+        100.0 * rec.zeta().unwrap_or(f64::NAN),
+        rec.delta_max_m().unwrap_or(f64::NAN),
+        if rec.truth_known {
             ""
         } else {
             " (against the measured heave: no truth)"
@@ -618,16 +613,4 @@ fn write_plot(
     let svg = ahc_report::fig8_svg(&title, plot, run.scenario.eval_start_s, &markers);
     write_atomic(&ctx.out.join("plot.svg"), svg.as_bytes())?;
     Ok(())
-}
-
-pub fn window_json(w: &Window) -> serde_json::Value {
-    serde_json::json!({ "t_end_s": w.t_end_s, "window_s": w.window_s, "zeta": w.zeta, "delta_max_m": w.delta_max_m })
-}
-
-fn rt_flags_json(f: u32) -> serde_json::Value {
-    ahc_rt::RtFlags::named(f)
-        .into_iter()
-        .map(|(name, on)| (name.to_string(), on.into()))
-        .collect::<serde_json::Map<_, _>>()
-        .into()
 }

@@ -205,24 +205,25 @@ impl Streams {
             .max()
     }
 
-    /// The newest tick of each topic, and how many samples each has delivered.
-    pub fn last_seq_json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "heave": self.heave.newest,
-            "truth": self.truth.as_ref().and_then(|r| r.newest),
-            "plant": self.plant.newest,
-            "command": self.command.newest,
-            "telemetry": self.telemetry.newest,
-        })
+    /// The newest tick of each topic.
+    pub fn last_seq(&self) -> ahc_report::record::PerTopic {
+        ahc_report::record::PerTopic {
+            heave: self.heave.newest,
+            truth: self.truth.as_ref().and_then(|r| r.newest),
+            plant: self.plant.newest,
+            command: self.command.newest,
+            telemetry: self.telemetry.newest,
+        }
     }
 
-    pub fn received_json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "heave": self.heave.received,
-            "truth": self.truth.as_ref().map(|r| r.received),
-            "plant": self.plant.received,
-            "command": self.command.received,
-            "telemetry": self.telemetry.received,
-        })
+    /// How many samples each topic has delivered.
+    pub fn received(&self) -> ahc_report::record::PerTopic {
+        ahc_report::record::PerTopic {
+            heave: Some(self.heave.received),
+            truth: self.truth.as_ref().map(|r| r.received),
+            plant: Some(self.plant.received),
+            command: Some(self.command.received),
+            telemetry: Some(self.telemetry.received),
+        }
     }
 }

@@ -65,21 +65,4 @@ impl Metric {
     pub fn hgrm(&self) -> String {
         ahc_report::hdr::hgrm(&self.total)
     }
-
-    /// p50 … max in µs, and the count.
-    pub fn json(&self) -> serde_json::Value {
-        let h = &self.total;
-        let q = |p: f64| {
-            if h.is_empty() {
-                serde_json::Value::Null
-            } else {
-                (h.value_at_quantile(p) as f64 / 1000.0).into()
-            }
-        };
-        serde_json::json!({
-            "p50_us": q(0.5), "p90_us": q(0.9), "p99_us": q(0.99), "p99_9_us": q(0.999), "p99_99_us": q(0.9999),
-            "max_us": if h.is_empty() { serde_json::Value::Null } else { (h.max() as f64 / 1000.0).into() },
-            "count": h.len(),
-        })
-    }
 }

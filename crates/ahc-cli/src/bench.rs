@@ -5,7 +5,7 @@ use crate::bench_transport::Transport;
 use crate::dist::{Dist, hist};
 use ahc_config::load_run;
 use ahc_rt::{Periodic, RtConfig, now_ns};
-use anyhow::{Result, bail};
+use anyhow::{Context as _, Result, bail};
 use hdrhistogram::Histogram;
 use serde_json::{Value, json};
 use std::io::Write;
@@ -441,10 +441,11 @@ fn system(base: &Path, out: &Path, seconds: f64, slice: u32) -> Result<(Vec<Dist
         ));
         std::thread::sleep(Duration::from_millis(250));
     }
-    let summary: ahc_report::SummaryView =
-        serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json"))?)?;
-    let timing = summary.timing.unwrap_or_default();
-    let overruns = timing.overruns;
+    let summary = ahc_report::record::RunRecord::read(&folder)?;
+    let timing = summary
+        .timing
+        .context("the bench's realtime group wrote no timing")?;
+    let overruns = Some(timing.overruns);
     let mut d = Vec::new();
     for m in SysMetric::ALL {
         d.push(Dist {
@@ -457,7 +458,7 @@ fn system(base: &Path, out: &Path, seconds: f64, slice: u32) -> Result<(Vec<Dist
             },
         });
     }
-    Ok((d, json!(rss), timing.rt_flags))
+    Ok((d, json!(rss), json!(timing.rt_flags)))
 }
 
 /// The controller task's tick with the ADRC (admission of the two samples, staleness, envelope),

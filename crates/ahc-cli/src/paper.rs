@@ -2,7 +2,7 @@
 
 use crate::sim::{Case, SimArgs};
 use ahc_config::ConfigDir;
-use anyhow::Result;
+use anyhow::{Context as _, Result};
 use std::path::Path;
 
 /// The paper's figures for a case and controller (Section 4: Table 4, the sine and measured-sea text).
@@ -84,8 +84,12 @@ fn run(cfg: &ConfigDir, args: &SimArgs, out: &Path) -> Result<()> {
     let mut total_wall = 0.0;
     for (sc, c, case) in &cases {
         let dir = out.join(format!("{sc}-{c}"));
-        let (s, _) = case.run(&dir, args.integrator(None))?;
-        total_sim += s.duration_s;
+        let (r, _) = case.run(&dir, args.integrator(None))?;
+        let s = r
+            .scores
+            .as_ref()
+            .context("a simulation's record has its scores")?;
+        total_sim += r.duration_s;
         total_wall += s.wall_time_s;
         let p = paper(sc, c);
         let f = |v: Option<f64>, scale: f64, d: usize| {

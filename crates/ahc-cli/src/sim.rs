@@ -6,7 +6,8 @@ use ahc_config::{
 use ahc_control::StabilityPolicy;
 use ahc_mru::chain::LineReport;
 use ahc_plant::Plant;
-use ahc_report::{SummaryJson, TraceWriter};
+use ahc_report::TraceWriter;
+use ahc_report::record::{RunOf, RunRecord};
 use ahc_sim::{Drive, Run, Sensing, simulate_reporting};
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
@@ -244,7 +245,7 @@ impl Case {
         &self,
         out: &Path,
         integrator: ahc_plant::Integrator,
-    ) -> Result<(SummaryJson, Option<LineReport>)> {
+    ) -> Result<(RunRecord, Option<LineReport>)> {
         let sc = &self.scenario;
         let run = Run {
             plant: self.plant.clone(),
@@ -322,16 +323,15 @@ impl Case {
         Ok((summary, line, plot, wall))
     }
 
-    fn summary_json(&self, summary: &ahc_sim::Summary, wall: f64) -> SummaryJson {
+    fn summary_json(&self, summary: &ahc_sim::Summary, wall: f64) -> RunRecord {
         let sc = &self.scenario;
-        let mut json = SummaryJson::new(
-            &sc.name,
-            self.controller_label(),
-            sc.duration_s,
-            sc.eval_start_s,
-            summary,
-            wall,
-        );
+        let of = RunOf {
+            scenario: &sc.name,
+            controller: self.controller_label(),
+            duration_s: sc.duration_s,
+            eval_start_s: sc.eval_start_s,
+        };
+        let mut json = RunRecord::new(&of, summary, wall);
         if !self.sensing.truth_known() {
             json = json.without_truth();
         }
@@ -341,7 +341,7 @@ impl Case {
                 .controller
                 .as_ref()
                 .map_or(0.0, |c| c.controller.predict_s());
-            json.heave_estimate = Some(ahc_report::EstimateJson::new(
+            json.heave_estimate = Some(ahc_report::record::Estimate::new(
                 estimator,
                 e,
                 predict_s,
@@ -353,24 +353,29 @@ impl Case {
 }
 
 /// ζ and Δmax against the true heave, and, where the controller saw a measured one, against that.
-pub fn print_scores(s: &SummaryJson) {
+pub fn print_scores(r: &RunRecord) {
+    let Some(s) = &r.scores else { return };
+    let pct = |v: Option<f64>| v.map_or("—".into(), |z| format!("{:.2} %", 100.0 * z));
+    let m = |v: Option<f64>| v.map_or("—".into(), |d| format!("{d:.4} m"));
     match (s.zeta, s.delta_max_m) {
         (Some(z), Some(d)) => {
             println!(
                 "  compensation rate zeta   {:.2} %   (against the true heave, from t = {} s)",
                 100.0 * z,
-                s.eval_start_s
+                r.eval_start_s
             );
             println!("  max load error Δmax      {d:.4} m");
         }
         _ => println!("  compensation rate zeta   unknown: no true heave on a live unit"),
     }
-    print_winch(&s.winch, s.valve_peak_a);
-    if let Some(e) = &s.heave_estimate {
+    if let Some(w) = &r.winch {
+        print_winch(w, s.valve_peak_a);
+    }
+    if let Some(e) = &r.heave_estimate {
         println!(
-            "  against the measured heave: zeta {:.2} %, Δmax {:.4} m",
-            100.0 * s.zeta_measured,
-            s.delta_max_measured_m
+            "  against the measured heave: zeta {}, Δmax {}",
+            pct(s.zeta_measured),
+            m(s.delta_max_measured_m)
         );
         println!(
             "  heave estimate ({}): rms error {:.1} mm, lag {:.1} ms{}",
@@ -386,18 +391,18 @@ pub fn print_scores(s: &SummaryJson) {
                 None => String::new(),
             }
         );
-    } else if !s.truth_known {
+    } else if !r.truth_known {
         println!(
-            "  against the measured heave: zeta {:.2} %, Δmax {:.4} m",
-            100.0 * s.zeta_measured,
-            s.delta_max_measured_m
+            "  against the measured heave: zeta {}, Δmax {}",
+            pct(s.zeta_measured),
+            m(s.delta_max_measured_m)
         );
     }
 }
 
 /// The whole run against the winch's limits, start-up included: a runaway or a slack rope
 /// before the scored window shows here whatever ζ says.
-pub fn print_winch(w: &ahc_report::WinchJson, valve_peak_a: f64) {
+pub fn print_winch(w: &ahc_report::record::Winch, valve_peak_a: f64) {
     let trips: Vec<String> = w
         .safe_episodes
         .iter()
@@ -436,12 +441,13 @@ pub fn print_winch(w: &ahc_report::WinchJson, valve_peak_a: f64) {
     );
 }
 
-pub fn print_summary(s: &SummaryJson, line: Option<&LineReport>, out: &Path) {
+pub fn print_summary(r: &RunRecord, line: Option<&LineReport>, out: &Path) {
+    print_scores(r);
+    let Some(s) = &r.scores else { return };
     println!(
         "{} with {}: {:.0} s simulated in {:.2} s ({:.0}x real time)",
-        s.scenario, s.controller, s.duration_s, s.wall_time_s, s.realtime_factor
+        r.scenario, r.controller, r.duration_s, s.wall_time_s, s.realtime_factor
     );
-    print_scores(s);
     if let Some(l) = line {
         println!("  telegrams: {l}");
     }

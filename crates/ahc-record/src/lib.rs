@@ -56,7 +56,7 @@ pub struct Energy {
 }
 
 /// What a run measured.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Summary {
     /// Against the true heave.
     pub compensation: Compensation,

@@ -10,6 +10,7 @@
 //!   min/max, so a peak survives);
 //! - `<metric>.hdr` (realtime runs): the timing percentile plot and a histogram per metric.
 
+use crate::record::{RecordError, RunRecord};
 use crate::svg::{Chart, Series, decimate};
 use crate::{ReportError, hdr};
 use serde_json::Value;
@@ -73,11 +74,12 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, ReportError> {
 
 /// The page of the run folder `dir`.
 pub fn report_html(dir: &Path) -> Result<String, ReportError> {
-    let sp = dir.join("summary.json");
-    let text = std::fs::read_to_string(&sp).map_err(crate::io(&sp))?;
-    let summary: Value = serde_json::from_str(&text).map_err(|e| ReportError::Decode {
-        path: sp.clone(),
-        why: e.to_string(),
+    let summary = RunRecord::read(dir).map_err(|e| match e {
+        RecordError::Io { path, source } => ReportError::Io { path, source },
+        e @ (RecordError::Decode { .. } | RecordError::Version { .. }) => ReportError::Decode {
+            path: dir.join("summary.json"),
+            why: e.to_string(),
+        },
     })?;
     let trace = Trace::read(&dir.join("trace.csv"))?;
     let markers = markers(&summary);
@@ -91,11 +93,7 @@ pub fn report_html(dir: &Path) -> Result<String, ReportError> {
     body += &ride_through_table(&summary);
     body += &timing_section(dir)?;
     body += &scalars_table(&summary);
-    let title = format!(
-        "{} — {}",
-        summary["scenario"].as_str().unwrap_or("run"),
-        summary["controller"].as_str().unwrap_or("?")
-    );
+    let title = format!("{} — {}", summary.scenario, summary.controller);
     Ok(format!(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n<style>{CSS}</style>\n</head>\n<body>\n<h1>{}</h1>\n<p class=\"folder\">{}</p>\n{body}</body>\n</html>\n",
         esc(&title),
@@ -117,62 +115,62 @@ fn esc(s: &str) -> String {
 }
 
 /// The controller changes and the first safe state and brake, as chart markers (t, label).
-fn markers(s: &Value) -> Vec<(f64, String)> {
+fn markers(s: &RunRecord) -> Vec<(f64, String)> {
     let tick_s = 1e-3;
-    let mut m: Vec<(f64, String)> = s["group"]["events"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .filter_map(|e| {
-            Some((
-                e["t_s"].as_f64()?,
-                format!("{} → {}", e["kind"].as_str()?, e["to"].as_str()?),
-            ))
-        })
+    let Some(g) = s.recorded() else {
+        return Vec::new();
+    };
+    let mut m: Vec<(f64, String)> = g
+        .events
+        .iter()
+        .map(|e| (e.t_s, format!("{} → {}", e.kind, e.to)))
         .collect();
-    for (key, label) in [
-        ("controller_safe_state_tick", "safe state"),
-        ("plant_brake_tick", "brake"),
+    for (k, label) in [
+        (g.controller_safe_state_tick, "safe state"),
+        (g.plant_brake_tick, "brake"),
     ] {
-        if let Some(k) = s["group"][key].as_f64() {
-            m.push((k * tick_s, label.into()));
+        if let Some(k) = k {
+            m.push((k as f64 * tick_s, label.into()));
         }
     }
     m
 }
 
-fn headline(s: &Value) -> String {
-    let pct = |v: &Value| {
-        v.as_f64()
-            .map_or("—".into(), |z| format!("{:.2} %", 100.0 * z))
-    };
-    let mm = |v: &Value| {
-        v.as_f64()
-            .map_or("—".into(), |d| format!("{:.1} mm", 1e3 * d))
-    };
+fn headline(s: &RunRecord) -> String {
+    let pct = |v: Option<f64>| v.map_or("—".into(), |z| format!("{:.2} %", 100.0 * z));
+    let mm = |v: Option<f64>| v.map_or("—".into(), |d| format!("{:.1} mm", 1e3 * d));
+    let sc = s.scores.as_ref();
     let mut out = format!(
         "<p class=\"big\">ζ = {} &nbsp; Δmax = {} &nbsp; (against the measured heave: ζ = {}, Δmax = {})</p>\n",
-        pct(&s["zeta"]),
-        mm(&s["delta_max_m"]),
-        pct(&s["zeta_measured"]),
-        mm(&s["delta_max_measured_m"])
+        pct(sc.and_then(|c| c.zeta)),
+        mm(sc.and_then(|c| c.delta_max_m)),
+        pct(sc.and_then(|c| c.zeta_measured)),
+        mm(sc.and_then(|c| c.delta_max_measured_m))
     );
+    let how = match (&s.group, s.recorded()) {
+        (_, Some(g)) => format!(", ahc run ({})", g.mode),
+        (Some(g), None) => format!(
+            ", ahc run, salvaged: {}",
+            g.ended
+                .as_deref()
+                .unwrap_or("the monitor's record is missing")
+        ),
+        (None, None) => ", ahc sim".into(),
+    };
     let _ = writeln!(
         out,
         "<p>{} s of <b>{}</b> under <b>{}</b>, scored from {} s{}.</p>",
-        s["duration_s"],
-        esc(s["scenario"].as_str().unwrap_or("?")),
-        esc(s["controller"].as_str().unwrap_or("?")),
-        s["eval_start_s"],
-        s["group"]["mode"]
-            .as_str()
-            .map_or(String::from(", ahc sim"), |m| format!(", ahc run ({m})"))
+        s.duration_s,
+        esc(&s.scenario),
+        esc(&s.controller),
+        s.eval_start_s,
+        esc(&how)
     );
     out
 }
 
 /// The trace's charts: positions, the load's error, valve current, pressure, winch speed.
-fn trace_charts(t: &Trace, s: &Value, markers: &[(f64, String)]) -> Vec<String> {
+fn trace_charts(t: &Trace, s: &RunRecord, markers: &[(f64, String)]) -> Vec<String> {
     let series =
         |label: &'static str, color: &'static str, dashed, pts: Option<Vec<(f64, f64)>>| {
             pts.map(|p| Series {
@@ -195,7 +193,7 @@ fn trace_charts(t: &Trace, s: &Value, markers: &[(f64, String)]) -> Vec<String> 
             Some(h.iter().zip(&p).map(|(a, b)| (a.0, a.1 - b.1)).collect())
         })
         .flatten();
-    let truth = s["truth_known"].as_bool().unwrap_or(true);
+    let truth = s.truth_known;
     let charts: Vec<(&str, &str, Vec<Option<Series>>)> = vec![
         (
             "heave, payout and load against time",
@@ -320,24 +318,24 @@ fn table(caption: &str, headers: &[&str], rows: &[Vec<String>]) -> String {
     out + "</table>\n"
 }
 
-fn num(v: &Value, scale: f64, decimals: usize) -> String {
-    v.as_f64()
-        .map_or("—".into(), |x| format!("{:.*}", decimals, scale * x))
+fn num(v: Option<f64>, scale: f64, decimals: usize) -> String {
+    v.map_or("—".into(), |x| format!("{:.*}", decimals, scale * x))
 }
 
-fn segments_table(s: &Value) -> String {
-    let Some(segs) = s["group"]["segments"].as_array() else {
+fn segments_table(s: &RunRecord) -> String {
+    let Some(g) = s.recorded() else {
         return String::new();
     };
-    let rows: Vec<Vec<String>> = segs
+    let rows: Vec<Vec<String>> = g
+        .segments
         .iter()
         .map(|g| {
             vec![
-                esc(g["controller"].as_str().unwrap_or("?")),
-                num(&g["from_s"], 1.0, 3),
-                num(&g["to_s"], 1.0, 3),
-                num(&g["zeta"], 100.0, 2),
-                num(&g["delta_max_m"], 1e3, 1),
+                esc(&g.controller),
+                num(Some(g.from_s), 1.0, 3),
+                num(Some(g.to_s), 1.0, 3),
+                num(g.zeta, 100.0, 2),
+                num(g.delta_max_m, 1e3, 1),
             ]
         })
         .collect();
@@ -348,23 +346,20 @@ fn segments_table(s: &Value) -> String {
     )
 }
 
-fn events_table(s: &Value) -> String {
-    let Some(ev) = s["group"]["events"].as_array().filter(|e| !e.is_empty()) else {
+fn events_table(s: &RunRecord) -> String {
+    let Some(ev) = s.recorded().map(|g| &g.events).filter(|e| !e.is_empty()) else {
         return String::new();
     };
     let rows: Vec<Vec<String>> = ev
         .iter()
         .map(|e| {
-            let text = |k: &str| esc(e[k].as_str().unwrap_or("?"));
             vec![
-                num(&e["t_s"], 1.0, 3),
-                text("kind"),
-                text("from"),
-                text("to"),
-                text("requester"),
-                e["valve_bump_a"]
-                    .as_f64()
-                    .map_or("—".into(), |b| format!("{b:.2e}")),
+                num(Some(e.t_s), 1.0, 3),
+                esc(&e.kind),
+                esc(&e.from),
+                esc(&e.to),
+                esc(&e.requester),
+                format!("{:.2e}", e.valve_bump_a),
             ]
         })
         .collect();
@@ -375,36 +370,39 @@ fn events_table(s: &Value) -> String {
     )
 }
 
-fn ride_through_table(s: &Value) -> String {
-    let r = &s["group"]["ride_through"];
-    if r.is_null() {
+fn ride_through_table(s: &RunRecord) -> String {
+    let Some(r) = s.recorded().map(|g| &g.ride_through) else {
         return String::new();
-    }
-    let mut rows = Vec::new();
-    for (who, v) in r["bridged_ticks"].as_object().into_iter().flatten() {
+    };
+    let b = &r.bridged_ticks;
+    let mut rows = vec![
+        vec![
+            "ticks bridged by rt-controller".into(),
+            b.rt_controller.to_string(),
+        ],
+        vec![
+            "ticks bridged by plant-process".into(),
+            b.plant_process.to_string(),
+        ],
+    ];
+    for (cause, n) in &r.controller_safe_state_episodes_by_cause {
         rows.push(vec![
-            format!("ticks bridged by {}", esc(who)),
-            v.to_string(),
+            format!("controller safe-state episodes: {}", esc(cause)),
+            n.to_string(),
         ]);
     }
-    for (key, what) in [
-        (
-            "controller_safe_state_episodes_by_cause",
-            "controller safe-state episodes",
-        ),
-        ("plant_brake_episodes_by_cause", "brake episodes"),
+    let brake = &r.plant_brake_episodes_by_cause;
+    for (cause, n) in [
+        ("no_command", brake.no_command),
+        ("requested", brake.requested),
     ] {
-        for (cause, v) in r[key].as_object().into_iter().flatten() {
-            rows.push(vec![format!("{what}: {}", esc(cause)), v.to_string()]);
-        }
+        rows.push(vec![format!("brake episodes: {cause}"), n.to_string()]);
     }
-    for b in r["stall_lengths"].as_array().into_iter().flatten() {
-        let to = b["to_ticks"]
-            .as_u64()
-            .map_or("…".into(), |t| (t - 1).to_string());
+    for b in &r.stall_lengths {
+        let to = b.to_ticks.map_or("…".into(), |t| (t - 1).to_string());
         rows.push(vec![
-            format!("gaps of {}-{to} ticks", b["from_ticks"]),
-            b["count"].to_string(),
+            format!("gaps of {}-{to} ticks", b.from_ticks),
+            b.count.to_string(),
         ]);
     }
     table("ride-through and safety", &["what", "count"], &rows)
@@ -474,9 +472,10 @@ fn timing_section(dir: &Path) -> Result<String, ReportError> {
 
 /// Every scalar of `summary.json` (nested ones by their path), for what the sections above do
 /// not show.
-fn scalars_table(s: &Value) -> String {
+fn scalars_table(s: &RunRecord) -> String {
     let mut rows = Vec::new();
-    flatten("", s, &mut rows);
+    let v = serde_json::to_value(s).unwrap_or_default();
+    flatten("", &v, &mut rows);
     table("summary.json", &["key", "value"], &rows)
 }
 

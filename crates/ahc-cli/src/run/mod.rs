@@ -130,21 +130,26 @@ fn finish(l: &Launch, g: &Group, o: Outcome) -> Result<()> {
         // second old), marked incomplete. (A monitor stopped by a signal writes its record
         // first, then exits with an error status so that the launcher stops the group.)
         let why = o.failure.as_deref().unwrap_or("the monitor failed");
-        match record::salvage_record(out, why) {
+        let of = ahc_report::record::RunOf {
+            scenario: &l.run.scenario.name,
+            controller: &l.run.controller.name,
+            duration_s: 0.0,
+            eval_start_s: l.run.scenario.eval_start_s,
+        };
+        match record::salvage_record(out, &of, why) {
             Ok(msg) => ahc_log::info!("{msg}"),
             Err(e) => ahc_log::warn!("the record could not be salvaged: {e:#}"),
         }
     }
     let summary_path = out.join("summary.json");
-    match std::fs::read_to_string(&summary_path) {
-        Ok(text) => {
-            record::print_headline(&text, out);
-            crate::report::write_and_say(out);
-        }
-        Err(_) => ahc_log::warn!(
+    if summary_path.exists() {
+        record::print_headline(out);
+        crate::report::write_and_say(out);
+    } else {
+        ahc_log::warn!(
             "no summary was written ({} missing)",
             summary_path.display()
-        ),
+        );
     }
     match o.failure {
         Some(f) => bail!("{f}"),

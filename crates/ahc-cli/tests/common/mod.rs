@@ -99,11 +99,23 @@ pub fn ahc() -> Command {
     Command::new(env!("CARGO_BIN_EXE_ahc"))
 }
 
+/// A JSON file of a run folder. A `summary.json` must also be a whole typed record (issue 26
+/// item 4): read as `ahc_report::record::RunRecord` and written again, it gives the same JSON,
+/// so every key the programs write is in the type (and in its schema).
 pub fn json(p: &Path) -> serde_json::Value {
-    serde_json::from_str(
-        &std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())),
-    )
-    .unwrap()
+    let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    if p.file_name().is_some_and(|n| n == "summary.json") {
+        let typed = ahc_report::record::RunRecord::parse(&text)
+            .unwrap_or_else(|e| panic!("{}: not a run record: {e}", p.display()));
+        assert_eq!(
+            serde_json::to_value(&typed).unwrap(),
+            v,
+            "{}: keys the run record's type does not hold",
+            p.display()
+        );
+    }
+    v
 }
 
 /// `ahc run RUN --out OUT`, which must succeed (its output shown if it does not).
