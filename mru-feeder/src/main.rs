@@ -1,18 +1,19 @@
 //! mru-feeder: publishes `heave(k)` at phase 0 of every tick (realtime), or as fast as the monitor
 //! lets it (lockstep: at most `LOCKSTEP_WINDOW` ticks ahead of what the monitor has recorded).
 //!
-//! The heave the controller gets (topic `heave`) comes from the scenario's generator (ideal
-//! sensing), from the scenario's modelled unit (`[mru_model]`), or, with an `[mru]` section in the
-//! run file, from a motion reference unit (UDP, stdin, a recording) through the signal path of
-//! [`mru`]. Beside it, for a simulated plant, the ship's true heave (topic `truth`): the scenario's
-//! heave, or the replayed record; a live unit has none.
+//! A transport shell around the heave source task (`ahc_heave::source::HeaveSource`, the code
+//! `ahc sim` runs): the heave the controller gets (topic `heave`) is the scenario's heave (ideal
+//! sensing), the scenario's modelled unit's estimate (`[mru_model]`), or, with an `[mru]` section
+//! in the run file, a motion reference unit's (UDP or stdin through the receiver thread of
+//! [`mru`], or a recording). Beside it, for a simulated plant, the ship's true heave (topic
+//! `truth`): the scenario's heave, or the replayed record; a live unit has none.
 
 mod mru;
 
 use ahc_config::{Mode, MruConfig, RunConfig};
 use ahc_heave::HeaveGenerator;
+use ahc_heave::source::{HeaveSource, Sensor};
 use ahc_ipc::{Group, LOCKSTEP_WINDOW, Pub, Sub, connected, describe, latest, send};
-use ahc_mru::chain::ModelledUnit;
 use ahc_mru::signal::{Resampled, SignalQuality};
 use ahc_msg::{HeaveSample, Progress, Quality, TruthSample};
 use ahc_node::{Context, ProcessArgs, TICK_NS, TICK_S};
@@ -29,23 +30,12 @@ struct Args {
     p: ProcessArgs,
 }
 
-/// Where heave(k) comes from, and the truth beside it. (One value for the whole run: the size
-/// difference does not matter.)
-#[allow(clippy::large_enum_variant)]
-enum Source {
-    /// Ideal sensing: the controller gets the scenario's true heave.
-    Ideal(HeaveGenerator),
-    /// The scenario's `[mru_model]` measures the scenario's heave: its telegram bytes go through
-    /// the same signal path as a real unit's (`ahc_mru::chain::ModelledUnit`).
-    Modelled {
-        truth: HeaveGenerator,
-        unit: Box<ModelledUnit>,
-    },
-    /// A real unit (`[mru]`), live or replayed; the truth is the replayed record, or unknown.
-    Unit {
-        truth: Option<HeaveGenerator>,
-        unit: Box<mru::MruHeave>,
-    },
+/// The heave source task (`ahc_heave::source`, the code `ahc sim` runs) and what the feeder
+/// publishes with its samples.
+struct Feeder {
+    source: HeaveSource<mru::Ring>,
+    /// A real unit's stated delay, published with every sample, s.
+    delay_s: f64,
 }
 
 /// What the feeder publishes for one tick.
@@ -54,76 +44,19 @@ struct Published {
     truth: Option<TruthSample>,
 }
 
-impl Source {
-    /// `truth`: the run's truth generator, built before the group starts (`HeaveGenerator::new`
-    /// scans the whole duration for a `target_max_m` scale: 0.35 s for an hour, which, done after
-    /// START at FIFO priority, starved plant-process and the monitor on the same core: the soaks'
-    /// first 115 rows were lost to it).
-    fn new(
-        run: &RunConfig,
-        truth: Option<HeaveGenerator>,
-        unit: Option<mru::MruHeave>,
-    ) -> Result<Self> {
-        Ok(match (unit, truth, &run.scenario.measurement) {
-            (Some(u), truth, _) => Source::Unit {
-                truth,
-                unit: Box::new(u),
-            },
-            (None, Some(truth), Some(m)) => Source::Modelled {
-                truth,
-                unit: Box::new(ModelledUnit::new(m.model, &m.receiver, TICK_S)),
-            },
-            (None, Some(g), None) => Source::Ideal(g),
-            (None, None, _) => anyhow::bail!("no heave source: no [mru] and no scenario heave"),
-        })
-    }
-
-    /// The rejection counters of a unit's signal path (real or modelled).
-    fn counters(&self) -> Option<&Arc<mru::Counters>> {
-        match self {
-            Source::Ideal(_) => None,
-            Source::Modelled { unit, .. } => Some(unit.counters()),
-            Source::Unit { unit, .. } => Some(&unit.counters),
-        }
-    }
-
-    /// heave(k) and truth(k). Called once for every tick, skipped ones included (the generator's
-    /// and the estimator's state advance by one tick per call).
+impl Feeder {
+    /// heave(k) and truth(k). Called once for every tick in order, skipped ones included (the
+    /// source's state advances by one tick a call).
     #[inline]
     fn sample(&mut self, k: u64) -> Published {
-        let t_s = k as f64 * TICK_S;
-        match self {
-            Source::Ideal(g) => {
-                let tick = g.next_tick();
-                let truth = truth_sample(k, &tick);
-                let heave = HeaveSample {
-                    seq: k,
-                    heave_m: truth.heave_m,
-                    heave_rate_m_s: truth.heave_rate_m_s,
-                    heave_acc_m_s2: truth.heave_acc_m_s2,
-                    quality: Quality::Good as u32,
-                    ..Default::default()
-                };
-                Published {
-                    heave,
-                    truth: Some(truth),
-                }
-            }
-            Source::Modelled { truth, unit } => {
-                let tick = truth.next_tick();
-                let s = unit.tick(tick.t_s, tick.measured.pos_m, tick.measured.acc_m_s2);
-                Published {
-                    heave: measured_sample(k, &s, 0.0, unit.counters()),
-                    truth: Some(truth_sample(k, &tick)),
-                }
-            }
-            Source::Unit { truth, unit } => {
-                let s = unit.tick(t_s);
-                Published {
-                    heave: measured_sample(k, &s, unit.delay_s, &unit.counters),
-                    truth: truth.as_mut().map(|g| truth_sample(k, &g.next_tick())),
-                }
-            }
+        let o = self.source.tick();
+        let counters = self.source.counters();
+        if let Some(c) = counters {
+            mru::store_quality(c, o.measured.quality);
+        }
+        Published {
+            heave: measured_sample(k, &o.measured, self.delay_s, counters.map(|c| &**c)),
+            truth: o.truth.map(|t| truth_sample(k, &t)),
         }
     }
 }
@@ -139,8 +72,13 @@ fn truth_sample(k: u64, tick: &ahc_heave::HeaveTick) -> TruthSample {
     }
 }
 
-fn measured_sample(k: u64, s: &Resampled, delay_s: f64, counters: &mru::Counters) -> HeaveSample {
-    let by_kind = counters.snapshot();
+fn measured_sample(
+    k: u64,
+    s: &Resampled,
+    delay_s: f64,
+    counters: Option<&mru::Counters>,
+) -> HeaveSample {
+    let by_kind = counters.map_or([0; ahc_msg::MRU_REJECT_KINDS], |c| c.snapshot());
     HeaveSample {
         seq: k,
         heave_m: s.heave_m,
@@ -187,7 +125,10 @@ fn main() -> Result<()> {
     let args = Args::parse();
     let ctx = Context::new("mru-feeder", &args.p)?;
     ctx.run.check_mode(ctx.mode)?;
-    // What takes time is done before READY (see `Source::new`).
+    // The truth's generator is built before READY: `HeaveGenerator::new` scans the whole
+    // duration for a `target_max_m` scale (0.35 s for an hour), which, done after START at FIFO
+    // priority, starved plant-process and the monitor on the same core (the soaks' first 115
+    // rows were lost to it).
     let truth = ctx
         .run
         .truth
@@ -219,29 +160,33 @@ fn main() -> Result<()> {
     )?;
 
     let launcher_stop = Arc::new(AtomicBool::new(false));
-    let unit = match &ctx.run.mru {
-        None => None,
-        Some(cfg) => Some(start_unit(&ctx, cfg, t0, &launcher_stop)?),
+    let (sensor, mut receiver) = match &ctx.run.mru {
+        Some(cfg) => start_unit(&ctx, cfg, t0, &launcher_stop)?,
+        None => (
+            Sensor::modelled_or_ideal(ctx.run.scenario.measurement.as_ref(), TICK_S),
+            mru::ReceiverThread::none(),
+        ),
     };
-    let mut source = Source::new(&ctx.run, truth, unit)?;
+    let mut feeder = Feeder {
+        source: HeaveSource::new(truth, sensor, TICK_S)?,
+        delay_s: ctx.run.mru.as_ref().map_or(0.0, |m| m.estimator.delay_s()),
+    };
     let done = Arc::new(AtomicBool::new(false));
-    let reporter = source.counters().map(|c| {
+    let reporter = feeder.source.counters().map(|c| {
         let (interval, timeout) = report_intervals(&ctx.run);
         mru::report(c.clone(), interval, timeout, done.clone())
     });
     match ctx.mode {
-        Mode::Realtime => run_realtime(&ctx, t0, &mut source, &ports),
-        Mode::Lockstep => run_lockstep(&ctx, &mut source, &ports),
+        Mode::Realtime => run_realtime(&ctx, t0, &mut feeder, &ports),
+        Mode::Lockstep => run_lockstep(&ctx, &mut feeder, &ports),
     }
     drop(rt);
-    if let Source::Unit { unit, .. } = &mut source {
-        unit.finish();
-    }
+    receiver.finish();
     done.store(true, Relaxed);
     if let Some(r) = reporter {
         let _ = r.join();
     }
-    write_totals(&ctx, &source);
+    write_totals(&ctx, &feeder);
     if matches!(
         ctx.run.mru.as_ref().map(|m| &m.source),
         Some(ahc_config::MruSource::Stdin)
@@ -263,13 +208,13 @@ fn start_unit(
     cfg: &MruConfig,
     t0: u64,
     launcher_stop: &Arc<AtomicBool>,
-) -> Result<mru::MruHeave> {
+) -> Result<(Sensor<mru::Ring>, mru::ReceiverThread)> {
     let log = match cfg.source {
         ahc_config::MruSource::File { .. } => None,
         _ => open_log(ctx, t0, &describe_source(&cfg.source)),
     };
     let rt_core = ctx.run.peers_rt.core;
-    let m = mru::MruHeave::start(
+    let m = mru::start(
         cfg,
         t0,
         ctx.stop.clone(),
@@ -329,7 +274,7 @@ fn report_intervals(run: &RunConfig) -> (f64, f64) {
 }
 
 /// Realtime: heave(k) at phase 0 of tick k. Deadline: the feeder's phase of each 1 ms tick.
-fn run_realtime(ctx: &Context, t0: u64, source: &mut Source, ports: &Ports) {
+fn run_realtime(ctx: &Context, t0: u64, feeder: &mut Feeder, ports: &Ports) {
     let mut clock = Periodic::new(t0, TICK_NS, u64::from(ctx.run.phases_us[0]) * 1000);
     let mut produced = 0u64;
     while !ctx.stop.is_set() {
@@ -340,14 +285,14 @@ fn run_realtime(ctx: &Context, t0: u64, source: &mut Source, ports: &Ports) {
         // Ticks a late wake-up skipped are computed and published too, in order: the heave stays
         // on time and every tick's sample reaches the record (readers take the newest).
         while produced <= wake.k {
-            publish(&source.sample(produced), &ports.heave, ports.truth.as_ref());
+            publish(&feeder.sample(produced), &ports.heave, ports.truth.as_ref());
             produced += 1;
         }
     }
 }
 
 /// Lockstep: as fast as the monitor records, at most `LOCKSTEP_WINDOW` ticks ahead of it.
-fn run_lockstep(ctx: &Context, source: &mut Source, ports: &Ports) {
+fn run_lockstep(ctx: &Context, feeder: &mut Feeder, ports: &Ports) {
     let mut recorded: i64 = -1;
     for k in 0..ctx.ticks {
         while k as i64 > recorded + LOCKSTEP_WINDOW as i64 {
@@ -360,19 +305,16 @@ fn run_lockstep(ctx: &Context, source: &mut Source, ports: &Ports) {
                 return;
             }
         }
-        publish(&source.sample(k), &ports.heave, ports.truth.as_ref());
+        publish(&feeder.sample(k), &ports.heave, ports.truth.as_ref());
     }
 }
 
 /// `mru.json`: the signal path's counts by kind (a real or a modelled unit), written then renamed.
-fn write_totals(ctx: &Context, source: &Source) {
-    let Some(c) = source.counters() else {
+fn write_totals(ctx: &Context, feeder: &Feeder) {
+    let Some(c) = feeder.source.counters() else {
         return;
     };
-    let delay_s = match source {
-        Source::Unit { unit, .. } => unit.delay_s,
-        _ => 0.0,
-    };
+    let delay_s = feeder.delay_s;
     ahc_log::info!("{}", mru::totals(c));
     let (tmp, dst) = (ctx.out.join("mru.json.tmp"), ctx.out.join("mru.json"));
     if let Err(e) = std::fs::create_dir_all(&ctx.out)

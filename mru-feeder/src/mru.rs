@@ -5,17 +5,18 @@
 //! into lines → [`Decoder`] (format, checksum, ranges, unit status) → time-stamped (the last line
 //! of a datagram at `t_rx`, earlier ones one estimated telegram interval apart before it) →
 //! [`Validator`] (time order, duplicates, bursts, physical jumps) → [`Conditioning`] → a [`Fix`]
-//! in a wait-free ring (rtrb) → the 1 kHz loop's [`Resampler`] (holdback interpolation,
-//! Butterworth low-pass, quality) → `HeaveSample`. A dropped telegram is counted by kind in
+//! in a wait-free ring (rtrb, [`Ring`]) → the heave source task's estimator at 1 kHz
+//! (`ahc_heave::source`, the code `ahc sim` runs) → `HeaveSample`. A dropped telegram is counted by kind in
 //! [`Counters`] (atomics); [`report`] logs the counts once per kind per interval.
 
 use ahc_config::{MruConfig, MruSource};
+use ahc_heave::source::{Arrivals, LiveUnit, Sensor};
 use ahc_mru::Reject;
-use ahc_mru::chain::{Estimator, ReplayedUnit, due};
+use ahc_mru::chain::ReplayedUnit;
 pub use ahc_mru::intake::Counters;
 use ahc_mru::intake::{Intake, MAX_LINE};
 use ahc_mru::log::TelegramLog;
-use ahc_mru::signal::{Fix, Resampled, SignalQuality};
+use ahc_mru::signal::{Fix, SignalQuality};
 use std::io::BufRead;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
@@ -33,125 +34,109 @@ fn telegrams(buf: &[u8]) -> impl Iterator<Item = &[u8]> {
         .filter(|l| !l.iter().all(|b| b.is_ascii_whitespace()))
 }
 
-/// Where the 1 kHz loop gets its heave. (One value per run: the size difference does not matter.)
-#[allow(clippy::large_enum_variant)]
-enum Feed {
-    /// Fixes from a receiver thread, into the estimator.
-    Live {
-        rx: rtrb::Consumer<Fix>,
-        estimator: Estimator,
-    },
-    /// A recording, through the chain `ahc sim` replays it with.
-    Replay(Box<ReplayedUnit>),
-}
+/// A live unit's fixes from its receiver thread: the consumer of the wait-free ring, read by the
+/// heave source task at the tick each is due (`ahc_heave::source::Arrivals`).
+pub struct Ring(rtrb::Consumer<Fix>);
 
-/// The 1 kHz side of the MRU source.
-pub struct MruHeave {
-    feed: Feed,
-    /// The UDP receiver thread, and the flag that ends it (its log is then flushed).
-    receiver: Option<(std::thread::JoinHandle<()>, Arc<AtomicBool>)>,
-    pub counters: Arc<Counters>,
-    /// Published with every sample, s.
-    pub delay_s: f64,
-}
-
-impl MruHeave {
-    /// Sets up the source; a live one starts its receiver thread (stamping relative to `t0_ns`).
-    /// Every allocation happens here, none in [`MruHeave::tick`].
-    /// A live unit's telegrams are logged to `log` (`mru.log`), when given.
-    pub fn start(
-        cfg: &MruConfig,
-        t0_ns: u64,
-        stop: ahc_rt::StopFlag,
-        launcher_stop: Arc<AtomicBool>,
-        log: Option<TelegramLog<std::fs::File>>,
-        rt_core: Option<usize>,
-    ) -> std::io::Result<Self> {
-        let counters = Arc::new(Counters::new());
-        let estimator = Estimator::new(&cfg.estimator);
-        let receiver = Receiver {
-            intake: intake(cfg, counters.clone()),
-            log,
-            next_flush: std::time::Instant::now(),
-        };
-        let mut thread = None;
-        let feed = match &cfg.source {
-            MruSource::File { replay, .. } => Feed::Replay(Box::new(ReplayedUnit::new(
-                replay.clone(),
-                &cfg.receiver(),
-                counters.clone(),
-            ))),
-            MruSource::Udp(addr) => {
-                let sock = std::net::UdpSocket::bind(addr)?;
-                sock.set_read_timeout(Some(std::time::Duration::from_millis(100)))?;
-                let (tx, rx) = rtrb::RingBuffer::new(QUEUE);
-                let quit = Arc::new(AtomicBool::new(false));
-                let q = quit.clone();
-                let h = std::thread::Builder::new()
-                    .name("mru-udp".into())
-                    .spawn(move || {
-                        demote("mru-udp", rt_core);
-                        receive_udp(sock, t0_ns, receiver, tx, stop, q)
-                    })?;
-                thread = Some((h, quit));
-                Feed::Live { rx, estimator }
-            }
-            MruSource::Stdin => {
-                let (tx, rx) = rtrb::RingBuffer::new(QUEUE);
-                std::thread::Builder::new()
-                    .name("mru-stdin".into())
-                    .spawn(move || {
-                        demote("mru-stdin", rt_core);
-                        receive_stdin(t0_ns, receiver, tx, launcher_stop)
-                    })?;
-                Feed::Live { rx, estimator }
-            }
-        };
-        Ok(Self {
-            feed,
-            receiver: thread,
-            counters,
-            delay_s: cfg.estimator.delay_s(),
-        })
+impl Arrivals for Ring {
+    fn oldest_s(&self) -> Option<f64> {
+        self.0.peek().ok().map(|f| f.t_s)
     }
 
-    /// Tick at `t_s` after t_0: takes in what has arrived, returns the sample. No allocation, no
-    /// lock, no system call: the deadline of the feeder's 1 kHz phase holds.
-    #[inline]
-    pub fn tick(&mut self, t_s: f64) -> Resampled {
-        let s = match &mut self.feed {
-            Feed::Live { rx, estimator } => {
-                while let Ok(f) = rx.peek()
-                    && due(f.t_s, t_s)
-                    && let Ok(f) = rx.pop()
-                {
-                    estimator.push(f);
-                }
-                estimator.sample(t_s)
-            }
-            Feed::Replay(unit) => unit.tick(t_s),
-        };
-        self.counters.quality.store(
-            match s.quality {
-                SignalQuality::Good => 0,
-                SignalQuality::Degraded => 1,
-                SignalQuality::Invalid => 2,
-            },
-            Relaxed,
-        );
-        s
+    fn take(&mut self) -> Option<Fix> {
+        self.0.pop().ok()
     }
 }
 
-impl MruHeave {
-    /// Ends the UDP receiver (within its 100 ms read timeout), which flushes `mru.log`. (A stdin
-    /// receiver flushes every line and ends at the launcher's `STOP`.)
+/// A real unit's receiver thread (UDP), and the flag that ends it (its log is then flushed).
+/// A stdin receiver flushes every line and ends at the launcher's `STOP`: nothing to end here.
+pub struct ReceiverThread(Option<(std::thread::JoinHandle<()>, Arc<AtomicBool>)>);
+
+impl ReceiverThread {
+    /// No thread to end (a recording, a stdin receiver, no unit).
+    pub fn none() -> Self {
+        Self(None)
+    }
+
+    /// Ends the UDP receiver (within its 100 ms read timeout), which flushes `mru.log`.
     pub fn finish(&mut self) {
-        if let Some((h, quit)) = self.receiver.take() {
+        if let Some((h, quit)) = self.0.take() {
             quit.store(true, Relaxed);
             let _ = h.join();
         }
     }
+}
+
+/// Sets up a real unit (`[mru]`): the sensor of the heave source task and, live, its receiver
+/// thread (stamping relative to `t0_ns`). A recording is replayed by the task itself, through
+/// the chain `ahc sim` replays it with. Every allocation happens here, none at 1 kHz. A live
+/// unit's telegrams are logged to `log` (`mru.log`), when given.
+pub fn start(
+    cfg: &MruConfig,
+    t0_ns: u64,
+    stop: ahc_rt::StopFlag,
+    launcher_stop: Arc<AtomicBool>,
+    log: Option<TelegramLog<std::fs::File>>,
+    rt_core: Option<usize>,
+) -> std::io::Result<(Sensor<Ring>, ReceiverThread)> {
+    let counters = Arc::new(Counters::new());
+    let receiver = Receiver {
+        intake: intake(cfg, counters.clone()),
+        log,
+        next_flush: std::time::Instant::now(),
+    };
+    let live = |rx| {
+        Sensor::Live(Box::new(LiveUnit::new(
+            Ring(rx),
+            &cfg.estimator,
+            counters.clone(),
+        )))
+    };
+    Ok(match &cfg.source {
+        MruSource::File { replay, .. } => (
+            Sensor::Replayed(Box::new(ReplayedUnit::new(
+                replay.clone(),
+                &cfg.receiver(),
+                counters.clone(),
+            ))),
+            ReceiverThread::none(),
+        ),
+        MruSource::Udp(addr) => {
+            let sock = std::net::UdpSocket::bind(addr)?;
+            sock.set_read_timeout(Some(std::time::Duration::from_millis(100)))?;
+            let (tx, rx) = rtrb::RingBuffer::new(QUEUE);
+            let quit = Arc::new(AtomicBool::new(false));
+            let q = quit.clone();
+            let h = std::thread::Builder::new()
+                .name("mru-udp".into())
+                .spawn(move || {
+                    demote("mru-udp", rt_core);
+                    receive_udp(sock, t0_ns, receiver, tx, stop, q)
+                })?;
+            (live(rx), ReceiverThread(Some((h, quit))))
+        }
+        MruSource::Stdin => {
+            let (tx, rx) = rtrb::RingBuffer::new(QUEUE);
+            std::thread::Builder::new()
+                .name("mru-stdin".into())
+                .spawn(move || {
+                    demote("mru-stdin", rt_core);
+                    receive_stdin(t0_ns, receiver, tx, launcher_stop)
+                })?;
+            (live(rx), ReceiverThread::none())
+        }
+    })
+}
+
+/// The signal's quality for the reporter thread ([`report`]), as the 1 kHz loop saw it last.
+#[inline]
+pub fn store_quality(c: &Counters, q: SignalQuality) {
+    let q = match q {
+        SignalQuality::Good => 0,
+        SignalQuality::Degraded => 1,
+        SignalQuality::Invalid => 2,
+    };
+    c.quality.store(q, Relaxed);
 }
 
 /// A receiver runs at SCHED_OTHER off the feeder's core: a flood of datagrams must not delay

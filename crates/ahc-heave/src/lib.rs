@@ -6,6 +6,7 @@
 
 mod jonswap;
 mod recorded;
+pub mod source;
 mod spline;
 
 pub use jonswap::JonswapSpec;

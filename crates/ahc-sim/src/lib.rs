@@ -2,10 +2,11 @@
 //! a time.
 //!
 //! One tick k (t = k h, h = 1 ms), in the order the real-time processes follow:
-//! 1. the heave source gives the ship's *true* heave at t and its acceleration at t + h/2;
-//! 2. the heave the controller gets: the truth itself (ideal sensing), or, with a modelled MRU
-//!    ([`Measurement`]), the estimate of the same `ahc-mru` chain a live unit's telegrams go
-//!    through (model → telegram bytes → decode → validate → estimator);
+//! 1-2. the heave source task (`ahc_heave::source::HeaveSource`, the code mru-feeder runs) gives
+//!    the ship's *true* heave at t and its acceleration at t + h/2, and the heave the controller
+//!    gets: the truth itself (ideal sensing), or, with a modelled MRU ([`Measurement`]) or a
+//!    recording, the estimate of the same `ahc-mru` chain a live unit's telegrams go through
+//!    (model → telegram bytes → decode → validate → estimator);
 //! 3. the plant's sensors are read at t;
 //! 4. the controller task (`ahc_task`, the code rt-controller runs: bank, safe state, schedule)
 //!    turns the measured heave and the sensors into a command (or, in a bump test, the
@@ -26,9 +27,9 @@
 
 pub mod envelope;
 use ahc_control::{ControlOutputs, Controller, Law};
+use ahc_heave::source::{HeaveSource, NoTruth, Sensor};
 use ahc_heave::{HeaveConfig, HeaveError, HeaveGenerator, HeaveSample};
-use ahc_mru::chain::{LineReport, ModelledUnit};
-use ahc_mru::signal::SignalQuality;
+use ahc_mru::chain::LineReport;
 use ahc_plant::{Plant, PlantInput, PlantState};
 use ahc_record::{Energy, MeasuredHeave, Recorder, RecorderConfig};
 use ahc_task::fault::Fault;
@@ -72,6 +73,24 @@ impl Sensing {
     }
 }
 
+impl Sensing {
+    /// The sensor the run's heave source measures with (`ahc_heave::source`, the task the
+    /// group's mru-feeder runs).
+    fn sensor(&self, tick_s: f64) -> Sensor {
+        match self {
+            Self::Ideal => Sensor::Ideal,
+            Self::Modelled(m) => Sensor::modelled_or_ideal(Some(m), tick_s),
+            Self::Replayed {
+                replay, receiver, ..
+            } => Sensor::Replayed(Box::new(ReplayedUnit::new(
+                replay.clone(),
+                receiver,
+                Arc::new(ahc_mru::intake::Counters::new()),
+            ))),
+        }
+    }
+}
+
 impl From<Option<Measurement>> for Sensing {
     /// A scenario's `[mru_model]`, or ideal sensing without one.
     fn from(m: Option<Measurement>) -> Self {
@@ -79,54 +98,6 @@ impl From<Option<Measurement>> for Sensing {
     }
 }
 
-/// The sensing chain of a run, built.
-enum Chain {
-    Ideal,
-    Modelled(Box<ModelledUnit>),
-    Replayed(Box<ReplayedUnit>),
-}
-
-impl Chain {
-    fn new(s: &Sensing, tick_s: f64) -> Self {
-        match s {
-            Sensing::Ideal => Self::Ideal,
-            Sensing::Modelled(m) => {
-                Self::Modelled(Box::new(ModelledUnit::new(m.model, &m.receiver, tick_s)))
-            }
-            Sensing::Replayed {
-                replay, receiver, ..
-            } => Self::Replayed(Box::new(ReplayedUnit::new(
-                replay.clone(),
-                receiver,
-                Arc::new(ahc_mru::intake::Counters::new()),
-            ))),
-        }
-    }
-
-    fn report(&self) -> Option<LineReport> {
-        match self {
-            Self::Ideal => None,
-            Self::Modelled(u) => Some(u.report()),
-            Self::Replayed(u) => Some(u.report()),
-        }
-    }
-
-    /// What the controller gets at tick time `t_s`, and whether it is usable (not invalid).
-    #[inline]
-    fn measure(&mut self, t_s: f64, truth: &HeaveSample) -> (HeaveSample, bool) {
-        let s = match self {
-            Self::Ideal => return (*truth, true),
-            Self::Modelled(u) => u.tick(t_s, truth.pos_m, truth.acc_m_s2),
-            Self::Replayed(u) => u.tick(t_s),
-        };
-        let m = HeaveSample {
-            pos_m: s.heave_m,
-            vel_m_s: s.rate_m_s,
-            acc_m_s2: s.acc_m_s2,
-        };
-        (m, s.quality != SignalQuality::Invalid)
-    }
-}
 pub use ahc_record::{Summary, TraceRow};
 pub use ahc_task::equilibrium_operating_point;
 
@@ -172,6 +143,8 @@ pub struct Run<C = Controller> {
 pub enum SimError {
     #[error("heave: {0}")]
     Heave(#[from] HeaveError),
+    #[error(transparent)]
+    NoTruth(#[from] NoTruth),
     #[error("the run diverged at t = {t_s:.3} s: {what}{hint}. Stopped rather than write garbage.")]
     Diverged {
         t_s: f64,
@@ -204,13 +177,15 @@ pub fn simulate_reporting<C: Law>(
         duration_s,
         ..run.heave.clone()
     };
-    let mut heave = HeaveGenerator::new(&heave_cfg)?;
     let plant = &run.plant;
     let h = heave_cfg.tick_s;
     let n = (duration_s / h).round() as u64;
     let omega_limit = MAX_SPEED_FACTOR * plant.params().omega_max_rad_s();
-    let mut sensing = Chain::new(&run.sensing, h);
-    let truth_known = run.sensing.truth_known();
+    let truth = match run.sensing.truth_known() {
+        true => Some(HeaveGenerator::new(&heave_cfg)?),
+        false => None,
+    };
+    let mut source = HeaveSource::new(truth, run.sensing.sensor(h), h)?;
     let mut driver = Driver::new(run);
     let mut rec = Recorder::new(&RecorderConfig {
         eval_start_s: run.eval_start_s,
@@ -227,17 +202,17 @@ pub fn simulate_reporting<C: Law>(
     let mut stepper = ahc_plant::Stepper::new(plant, run.integrator, h);
 
     for k in 0..n {
-        let tick = heave.next_tick();
-        // What the controller gets: the truth, or the estimate of a unit's telegrams.
-        let (measured, usable) = sensing.measure(tick.t_s, &tick.measured);
-        let (truth, load_acc) = if truth_known {
-            (tick.measured, tick.load_acc_mid_m_s2)
-        } else {
-            (measured, measured.acc_m_s2)
+        // The ship's true heave, and what the controller gets: the truth, or the estimate of a
+        // unit's telegrams. Without a truth the plant moves with the measured heave.
+        let o = source.tick();
+        let measured = o.measured_sample();
+        let (truth, load_acc) = match &o.truth {
+            Some(t) => (t.measured, t.load_acc_mid_m_s2),
+            None => (measured, measured.acc_m_s2),
         };
         let y = plant.outputs(&x);
-        let (out, brake, safe) = driver.command(k, tick.t_s, usable.then_some(&measured), &y);
-        let row = trace_row(tick.t_s, &truth, &measured, &y, &out);
+        let (out, brake, safe) = driver.command(k, o.t_s, o.usable().then_some(&measured), &y);
+        let row = trace_row(o.t_s, &truth, &measured, &y, &out);
         sink(&row);
         let m = MeasuredHeave {
             heave_m: measured.pos_m,
@@ -256,7 +231,7 @@ pub fn simulate_reporting<C: Law>(
 
         if let Some(what) = diverged(&x, &out, y.payout_m, omega_limit) {
             return Err(SimError::Diverged {
-                t_s: tick.t_s + h,
+                t_s: o.t_s + h,
                 what,
                 hint: driver.divergence_hint(),
             });
@@ -277,7 +252,7 @@ pub fn simulate_reporting<C: Law>(
             summary.window_alarms,
         ) = (c.winch_cuts, c.window_ticks, c.window_alarms);
     }
-    Ok((summary, sensing.report()))
+    Ok((summary, source.report()))
 }
 
 /// The row of a tick: the true and the measured heave, the plant's outputs at the tick and the

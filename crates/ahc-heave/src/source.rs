@@ -1,0 +1,299 @@
+//! The heave source task (issue 26 item 1): the ship's true heave and what the controller gets of
+//! it, one tick at a time, with no IPC and no clock. `ahc sim` steps it in its loop; mru-feeder
+//! is a transport shell around the same code (it publishes [`HeaveOut::truth`] on
+//! `<prefix>/truth` and [`HeaveOut::measured`] on `<prefix>/heave`), so the two give the same
+//! samples tick for tick.
+//!
+//! Deadline: [`HeaveSource::tick`] runs in the feeder's 1 kHz phase (t_k + 0) and must not
+//! allocate, lock or make a system call: everything is built in [`HeaveSource::new`].
+
+use crate::{HeaveGenerator, HeaveSample, HeaveTick};
+use ahc_mru::chain::{
+    Estimator, EstimatorConfig, LineReport, Measurement, ModelledUnit, ReplayedUnit, due,
+};
+use ahc_mru::intake::Counters;
+use ahc_mru::signal::{Fix, Resampled, SignalQuality};
+use std::sync::Arc;
+
+/// A live unit's fixes as its receiver thread hands them over (decoded, validated, stamped with
+/// their arrival, s from t_0), oldest first. The task takes in each at the tick [`due`] gives.
+pub trait Arrivals {
+    /// The arrival of the oldest fix not yet taken, s.
+    fn oldest_s(&self) -> Option<f64>;
+    /// Takes the oldest fix.
+    fn take(&mut self) -> Option<Fix>;
+}
+
+/// No live unit: the sources of a simulation.
+#[derive(Debug)]
+pub enum NoArrivals {}
+
+impl Arrivals for NoArrivals {
+    fn oldest_s(&self) -> Option<f64> {
+        match *self {}
+    }
+
+    fn take(&mut self) -> Option<Fix> {
+        match *self {}
+    }
+}
+
+/// What measures the heave for the controller.
+#[derive(Debug)]
+pub enum Sensor<A = NoArrivals> {
+    /// The truth itself.
+    Ideal,
+    /// A modelled unit measures the truth: its telegram bytes go through the same intake and
+    /// estimator as a real unit's (a scenario's `[mru_model]`).
+    Modelled(Box<ModelledUnit>),
+    /// A recording's telegrams at their time stamps (a run file's `[mru]` file source).
+    Replayed(Box<ReplayedUnit>),
+    /// A live unit (a run file's `[mru]` over UDP or stdin): fixes from its receiver thread.
+    Live(Box<LiveUnit<A>>),
+}
+
+impl<A> Sensor<A> {
+    /// A scenario's `[mru_model]`, or ideal sensing without one.
+    pub fn modelled_or_ideal(m: Option<&Measurement>, tick_s: f64) -> Self {
+        match m {
+            Some(m) => Self::Modelled(Box::new(ModelledUnit::new(m.model, &m.receiver, tick_s))),
+            None => Self::Ideal,
+        }
+    }
+}
+
+/// A live unit's 1 kHz side: its fixes into the estimator.
+#[derive(Debug)]
+pub struct LiveUnit<A> {
+    arrivals: A,
+    estimator: Estimator,
+    counters: Arc<Counters>,
+}
+
+impl<A: Arrivals> LiveUnit<A> {
+    /// `counters`: the receiver thread's (its intake counts what it refuses).
+    pub fn new(arrivals: A, estimator: &EstimatorConfig, counters: Arc<Counters>) -> Self {
+        Self {
+            arrivals,
+            estimator: Estimator::new(estimator),
+            counters,
+        }
+    }
+
+    /// The tick at `t_s`: the fixes due by then, then the estimate.
+    #[inline]
+    fn tick(&mut self, t_s: f64) -> Resampled {
+        while self.arrivals.oldest_s().is_some_and(|a| due(a, t_s))
+            && let Some(f) = self.arrivals.take()
+        {
+            self.estimator.push(f);
+        }
+        self.estimator.sample(t_s)
+    }
+}
+
+/// One tick of the heave source.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeaveOut {
+    /// Tick time, s from t_0.
+    pub t_s: f64,
+    /// The ship's true heave at the tick and the mid-tick acceleration the load feels; `None`
+    /// where there is no truth (a live unit on a vessel, a record that does not cover the run).
+    pub truth: Option<HeaveTick>,
+    /// What the controller gets: heave m up, rate m/s, acceleration m/s², its quality and age.
+    pub measured: Resampled,
+}
+
+impl HeaveOut {
+    /// The measured heave as position, rate and acceleration.
+    pub fn measured_sample(&self) -> HeaveSample {
+        HeaveSample {
+            pos_m: self.measured.heave_m,
+            vel_m_s: self.measured.rate_m_s,
+            acc_m_s2: self.measured.acc_m_s2,
+        }
+    }
+
+    /// Whether the controller may use the measured heave (an invalid one is no heave).
+    pub fn usable(&self) -> bool {
+        self.measured.quality != SignalQuality::Invalid
+    }
+}
+
+/// Ideal sensing and a modelled unit measure a truth: built without one, the source is refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "no heave: ideal sensing and a modelled unit measure the scenario's heave, and there is none"
+)]
+pub struct NoTruth;
+
+/// The heave source task: the truth (a generator: a scenario's sea, a record's smoothed fixes)
+/// and the sensor between it and the controller.
+#[derive(Debug)]
+pub struct HeaveSource<A = NoArrivals> {
+    truth: Option<HeaveGenerator>,
+    sensor: Sensor<A>,
+    tick_s: f64,
+    k: u64,
+}
+
+impl<A: Arrivals> HeaveSource<A> {
+    /// `tick_s`: the tick, s (the generator's own).
+    pub fn new(
+        truth: Option<HeaveGenerator>,
+        sensor: Sensor<A>,
+        tick_s: f64,
+    ) -> Result<Self, NoTruth> {
+        if truth.is_none() && matches!(sensor, Sensor::Ideal | Sensor::Modelled(_)) {
+            return Err(NoTruth);
+        }
+        Ok(Self {
+            truth,
+            sensor,
+            tick_s,
+            k: 0,
+        })
+    }
+
+    /// Whether the source has the ship's true heave.
+    pub fn truth_known(&self) -> bool {
+        self.truth.is_some()
+    }
+
+    /// The next tick (k = 0, 1, …). Called once for every tick, skipped ones included: the
+    /// generator's and the estimator's state advance by one tick a call.
+    #[inline]
+    pub fn tick(&mut self) -> HeaveOut {
+        let t_s = self.k as f64 * self.tick_s;
+        self.k += 1;
+        let truth = self.truth.as_mut().map(HeaveGenerator::next_tick);
+        let h = truth.map_or(HeaveSample::default(), |t| t.measured);
+        let measured = match &mut self.sensor {
+            Sensor::Ideal => Resampled {
+                heave_m: h.pos_m,
+                rate_m_s: h.vel_m_s,
+                acc_m_s2: h.acc_m_s2,
+                quality: SignalQuality::Good,
+                age_s: 0.0,
+            },
+            Sensor::Modelled(u) => u.tick(t_s, h.pos_m, h.acc_m_s2),
+            Sensor::Replayed(u) => u.tick(t_s),
+            Sensor::Live(u) => u.tick(t_s),
+        };
+        HeaveOut {
+            t_s,
+            truth,
+            measured,
+        }
+    }
+
+    /// The counters of the unit's intake (none under ideal sensing).
+    pub fn counters(&self) -> Option<&Arc<Counters>> {
+        match &self.sensor {
+            Sensor::Ideal => None,
+            Sensor::Modelled(u) => Some(u.counters()),
+            Sensor::Replayed(u) => Some(u.counters()),
+            Sensor::Live(u) => Some(&u.counters),
+        }
+    }
+
+    /// What the receiving chain made of the telegrams so far (a modelled or replayed unit).
+    pub fn report(&self) -> Option<LineReport> {
+        match &self.sensor {
+            Sensor::Ideal | Sensor::Live(_) => None,
+            Sensor::Modelled(u) => Some(u.report()),
+            Sensor::Replayed(u) => Some(u.report()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{HeaveConfig, HeaveSpec};
+
+    fn sine() -> HeaveGenerator {
+        HeaveGenerator::new(&HeaveConfig {
+            spec: HeaveSpec::Sine {
+                amplitude_m: 1.0,
+                period_s: 8.0,
+            },
+            scale: crate::Scale::Factor(1.0),
+            fade_in_s: 0.0,
+            duration_s: 1.0,
+            tick_s: 1e-3,
+        })
+        .unwrap()
+    }
+
+    /// Ideal sensing hands the controller the truth, tick for tick, good and fresh.
+    #[test]
+    fn ideal_sensing_is_the_truth() {
+        let mut s = HeaveSource::<NoArrivals>::new(Some(sine()), Sensor::Ideal, 1e-3).unwrap();
+        let mut g = sine();
+        for k in 0..500 {
+            let o = s.tick();
+            let t = g.next_tick();
+            assert_eq!(o.t_s, k as f64 * 1e-3);
+            assert_eq!(o.truth, Some(t));
+            assert_eq!(o.measured_sample(), t.measured);
+            assert!(o.usable() && o.measured.age_s == 0.0);
+        }
+    }
+
+    /// A live unit's fixes are taken in at the tick `due` gives for their arrival, not before;
+    /// without fixes its heave is invalid. No truth, and the source says so.
+    #[test]
+    fn a_live_unit_takes_in_its_fixes_when_due() {
+        struct Queue(std::collections::VecDeque<Fix>);
+        impl Arrivals for Queue {
+            fn oldest_s(&self) -> Option<f64> {
+                self.0.front().map(|f| f.t_s)
+            }
+            fn take(&mut self) -> Option<Fix> {
+                self.0.pop_front()
+            }
+        }
+        let fixes = (0..50).map(|i| Fix {
+            t_s: 0.0105 + 0.05 * i as f64,
+            heave_m: 0.5,
+            acc_m_s2: Some(0.0),
+            degraded: false,
+        });
+        let unit = LiveUnit::new(
+            Queue(fixes.collect()),
+            &EstimatorConfig::Kalman(ahc_mru::estimate::KalmanConfig::DEFAULT),
+            Arc::new(Counters::new()),
+        );
+        let mut s = HeaveSource::new(None, Sensor::Live(Box::new(unit)), 1e-3).unwrap();
+        assert!(!s.truth_known());
+        let first = s.tick();
+        assert!(first.truth.is_none() && !first.usable(), "{first:?}");
+        let mut taken_at = None;
+        for _ in 1..2000 {
+            let o = s.tick();
+            let Sensor::Live(u) = &s.sensor else {
+                unreachable!()
+            };
+            if taken_at.is_none() && u.arrivals.0.len() < 50 {
+                taken_at = Some(o.t_s);
+            }
+        }
+        // Arrived at 10.5 ms: taken in at the first tick at least `TAKE_IN_S` later, 12 ms.
+        assert_eq!(taken_at, Some(0.012));
+        let o = s.tick();
+        assert!(
+            o.usable() && (o.measured.heave_m - 0.5).abs() < 1e-3,
+            "{o:?}"
+        );
+    }
+
+    /// Ideal sensing or a modelled unit without a truth to measure is refused.
+    #[test]
+    fn a_sensor_that_measures_the_truth_needs_one() {
+        assert_eq!(
+            HeaveSource::<NoArrivals>::new(None, Sensor::Ideal, 1e-3).unwrap_err(),
+            NoTruth
+        );
+    }
+}
