@@ -12,7 +12,7 @@ use ahc_msg::{
 };
 use ahc_node::{Context, TICK_S};
 use ahc_record::{
-    Energy, MeasuredHeave, Plot, Recorder, RecorderConfig, Segments, TraceRow, Window, Windows,
+    Energy, Motion, Plot, Recorder, RecorderConfig, Segments, TraceRow, Window, Windows,
 };
 use ahc_report::record::{
     self, BrakeCauses, Bridged, Estimate, Event, Group, Percentiles, Recorded, RideThrough, RunOf,
@@ -248,9 +248,9 @@ impl GroupRecord {
             hydraulic_power_w: p.hydraulic_power_w,
         };
         self.trace.row(&row);
-        let measured = MeasuredHeave {
-            heave_m: h.heave_m,
-            rate_m_s: h.heave_rate_m_s,
+        let measured = Motion {
+            pos_m: h.heave_m,
+            vel_m_s: h.heave_rate_m_s,
             acc_m_s2: h.heave_acc_m_s2,
         };
         self.scores.push(&row, &measured, t.safe_state != 0);

@@ -18,7 +18,7 @@ use ahc_msg::{BrakeCause, HeaveSample, PlantSample, TruthSample, ValveCommand};
 use ahc_node::{Context, LOCKSTEP_TIMEOUT_NS, ProcessArgs, TICK_NS, TICK_S, WaitEnd, wait_seq};
 use ahc_plant::{Plant, PlantInput, PlantState, Stepper};
 use ahc_rt::{Periodic, StopFlag, now_ns};
-use ahc_task::{Applied, Drive};
+use ahc_task::{Applied, Drive, SetPoint};
 use anyhow::Result;
 use clap::Parser;
 use std::sync::Arc;
@@ -126,6 +126,16 @@ impl Winch<'_> {
         let applied = (input.valve_a, s2a_ns);
         let y = sample(&self.plant, &self.x, k + 1, applied, brake, counts);
         send(&self.publ, y);
+    }
+}
+
+/// The command on the wire as the drive keeps it (`ahc_task::drive`).
+fn set_point(c: ValveCommand) -> SetPoint {
+    SetPoint {
+        seq: c.seq,
+        valve_a: c.valve_a,
+        plan_valve_a: c.plan_valve_a,
+        brake_request: c.brake_request != 0,
     }
 }
 
@@ -312,7 +322,7 @@ fn run_realtime(w: &mut Winch, t0: u64) {
         for j in next_k.unwrap_or(k)..k {
             let at = t0 + j * TICK_NS + phase_ns;
             let c = w.received.for_tick(j, at, max_age, &mut w.rejected);
-            let a = drive.tick(&mut ds, j, c.map(|c| c.set_point()), Some(&w.sensed()));
+            let a = drive.tick(&mut ds, j, c.map(set_point), Some(&w.sensed()));
             w.stale += u32::from(!Drive::fresh_at(&ds, j));
             w.step(j, &input(a, last_acc), 0, a.brake);
         }
@@ -320,7 +330,7 @@ fn run_realtime(w: &mut Winch, t0: u64) {
         let fresh = w
             .received
             .for_tick(k, wake.now_ns, max_age, &mut w.rejected);
-        let a = drive.tick(&mut ds, k, fresh.map(|c| c.set_point()), Some(&w.sensed()));
+        let a = drive.tick(&mut ds, k, fresh.map(set_point), Some(&w.sensed()));
         w.stale += u32::from(!Drive::fresh_at(&ds, k));
         episode.set(a.brake.is_some(), k, a.brake.map_or(0, |c| c as u32));
         let s2a = match (a.brake, fresh) {
@@ -373,9 +383,7 @@ fn run_lockstep(w: &mut Winch) {
         };
         let refused = c.is_some_and(|c| c.check(&w.plausible).is_err());
         w.rejected += u32::from(refused);
-        let fresh = c
-            .filter(|_| !(refused || f.command_dropped))
-            .map(|c| c.set_point());
+        let fresh = c.filter(|_| !(refused || f.command_dropped)).map(set_point);
         let sensed = w.sensed();
         let a = match acc {
             Some(_) => drive.tick(&mut ds, k, fresh, Some(&sensed)),

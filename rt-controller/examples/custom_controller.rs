@@ -112,11 +112,11 @@ impl Law for FeedForwardP {
         let m = prime(
             o.winch_speed_ref_rad_s,
             i.winch_speed_rad_s,
-            r.winch_speed_rad_s,
+            r.winch_rad_s2,
             o.piston_ref_m,
         );
         self.middle.prime(&mut st.middle, &m);
-        let n = prime(o.piston_ref_m, i.piston_m, r.piston_m, o.valve_a);
+        let n = prime(o.piston_ref_m, i.piston_m, r.piston_m_s, o.valve_a);
         self.inner.prime(&mut st.inner, &n);
     }
 

@@ -203,9 +203,11 @@ impl<C: Law> ControllerNode<C> {
             Input::Admitted(HeaveIn {
                 seq: h.seq,
                 t_ns: h.t_ns,
-                heave_m: h.heave_m,
-                rate_m_s: h.heave_rate_m_s,
-                acc_m_s2: h.heave_acc_m_s2,
+                heave: ahc_task::Motion {
+                    pos_m: h.heave_m,
+                    vel_m_s: h.heave_rate_m_s,
+                    acc_m_s2: h.heave_acc_m_s2,
+                },
                 origin: h.origin,
             })
         }

@@ -487,7 +487,10 @@ fn task_tick(
             let x = (k as f64 * 1e-3).sin() * 1e-3;
             let heave = ahc_task::HeaveIn {
                 seq: k,
-                heave_m: x,
+                heave: ahc_task::Motion {
+                    pos_m: x,
+                    ..Default::default()
+                },
                 ..Default::default()
             };
             let p = ahc_task::PlantIn {

@@ -364,8 +364,11 @@ fn a_drifting_heave_is_held_at_the_compensation_window() {
         let y = plant.outputs(&x);
         let heave = HeaveIn {
             seq: k,
-            heave_m: h,
-            rate_m_s: v,
+            heave: ahc_task::Motion {
+                pos_m: h,
+                vel_m_s: v,
+                acc_m_s2: 0.0,
+            },
             ..Default::default()
         };
         let p = PlantIn::sensed(k, &y);

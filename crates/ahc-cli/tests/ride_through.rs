@@ -46,12 +46,14 @@ fn task_config(plant: &Plant) -> TaskConfig {
         .with_ride_through(ahc_task::DEFAULT_RIDE_THROUGH_TICKS)
 }
 
-fn heave_in(k: u64, h: &ahc_heave::HeaveSample) -> Input<HeaveIn> {
+fn heave_in(k: u64, h: &ahc_heave::Motion) -> Input<HeaveIn> {
     Input::Admitted(HeaveIn {
         seq: k,
-        heave_m: h.pos_m,
-        rate_m_s: h.vel_m_s,
-        acc_m_s2: h.acc_m_s2,
+        heave: ahc_task::Motion {
+            pos_m: h.pos_m,
+            vel_m_s: h.vel_m_s,
+            acc_m_s2: h.acc_m_s2,
+        },
         ..Default::default()
     })
 }

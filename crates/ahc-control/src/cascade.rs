@@ -73,13 +73,27 @@ pub struct ControlOutputs {
     pub piston_ref_m: f64,
 }
 
+/// The rates of [`ControlInputs`] at an operating point: what each loop's TD and ESO are primed
+/// with.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct InputRates {
+    /// The heave reference's rate, m/s, and acceleration, m/s².
+    pub heave_m_s: f64,
+    pub heave_m_s2: f64,
+    /// Payout rate, m/s, positive paying out.
+    pub payout_m_s: f64,
+    /// Winch acceleration, rad/s², positive hauling in.
+    pub winch_rad_s2: f64,
+    /// Control piston velocity, m/s.
+    pub piston_m_s: f64,
+}
+
 /// The operating point a controller is started (or restarted) at: the inputs, their rates, and the
 /// outputs of each loop to continue from.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct OperatingPoint {
     pub inputs: ControlInputs,
-    /// Rates of the inputs (heave rate m/s, payout rate m/s, winch acceleration rad/s², piston m/s).
-    pub rates: ControlInputs,
+    pub rates: InputRates,
     pub outputs: ControlOutputs,
 }
 
@@ -116,10 +130,10 @@ impl<L: Loop> Cascade<L> {
             &mut st.outer,
             &Prime {
                 r: i.heave_m,
-                r_dot: r.heave_m,
-                r_ddot: r.heave_rate_m_s,
+                r_dot: r.heave_m_s,
+                r_ddot: r.heave_m_s2,
                 y: i.payout_m,
-                y_dot: r.payout_m,
+                y_dot: r.payout_m_s,
                 u: -o.winch_speed_ref_rad_s,
             },
         );
@@ -129,10 +143,10 @@ impl<L: Loop> Cascade<L> {
             &mut st.middle,
             &Prime {
                 r: o.winch_speed_ref_rad_s,
-                r_dot: r.winch_speed_rad_s,
+                r_dot: r.winch_rad_s2,
                 r_ddot: 0.0,
                 y: i.winch_speed_rad_s,
-                y_dot: r.winch_speed_rad_s,
+                y_dot: r.winch_rad_s2,
                 u: o.piston_ref_m,
             },
         );
@@ -140,10 +154,10 @@ impl<L: Loop> Cascade<L> {
             &mut st.inner,
             &Prime {
                 r: o.piston_ref_m,
-                r_dot: r.piston_m,
+                r_dot: r.piston_m_s,
                 r_ddot: 0.0,
                 y: i.piston_m,
-                y_dot: r.piston_m,
+                y_dot: r.piston_m_s,
                 u: o.valve_a,
             },
         );

@@ -27,7 +27,7 @@ mod pid;
 mod reference;
 
 pub use adrc::{Adrc, AdrcConfig, AdrcState, Compensation, Prime, bandwidth_gains};
-pub use cascade::{Cascade, ControlInputs, ControlOutputs, OperatingPoint};
+pub use cascade::{Cascade, ControlInputs, ControlOutputs, InputRates, OperatingPoint};
 pub use params::{
     ADRC, PID, Param, ParamError, RetuneError, Sign, check_params, markdown_table, retune_keys,
 };

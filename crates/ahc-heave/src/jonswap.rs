@@ -1,6 +1,6 @@
 //! Irregular sea from a JONSWAP spectrum as a sum of random-phase harmonics.
 
-use crate::{HeaveError, HeaveSample};
+use crate::{HeaveError, Motion};
 use rand::{Rng, SeedableRng};
 
 /// JONSWAP heave spectrum `S(ω) = α g² ω⁻⁵ exp(-5/4 (ω_p/ω)⁴) γ^exp(-(ω-ω_p)²/(2σ²ω_p²))`,
@@ -173,7 +173,7 @@ impl JonswapSea {
     /// The sea now, and the acceleration half a tick on, in four interleaved partial sums: a
     /// single running sum is a chain of dependent additions (≈ 4 cycles each) that would dominate
     /// the tick.
-    fn sample(&self) -> (HeaveSample, f64) {
+    fn sample(&self) -> (Motion, f64) {
         let (mut p, mut v, mut a, mut m) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
         // Every array cut to one length: the indexing below needs no bounds checks.
         let n = self.c.len();
@@ -196,7 +196,7 @@ impl JonswapSea {
             }
         }
         let sum = |x: [f64; 4]| (x[0] + x[1]) + (x[2] + x[3]);
-        let mut now = HeaveSample {
+        let mut now = Motion {
             pos_m: sum(p),
             vel_m_s: sum(v),
             acc_m_s2: sum(a),
@@ -213,8 +213,8 @@ impl JonswapSea {
     }
 
     /// The whole sea half a tick on (the fade-in needs its position and rate too).
-    fn sample_mid(&self) -> HeaveSample {
-        let mut out = HeaveSample::default();
+    fn sample_mid(&self) -> Motion {
+        let mut out = Motion::default();
         for i in 0..self.c.len() {
             let (hc, hs) = (self.rc_half[i], self.rs_half[i]);
             let (c, s) = (
@@ -230,12 +230,12 @@ impl JonswapSea {
 
     /// The sea at this tick, and at its middle: the whole sample when `whole_mid` (the fade-in),
     /// else only its acceleration; then advances to the next tick.
-    pub(crate) fn next_pair(&mut self, whole_mid: bool) -> (HeaveSample, HeaveSample) {
+    pub(crate) fn next_pair(&mut self, whole_mid: bool) -> (Motion, Motion) {
         let (now, acc_mid) = self.sample();
         let mid = if whole_mid {
             self.sample_mid()
         } else {
-            HeaveSample {
+            Motion {
                 acc_m_s2: acc_mid,
                 ..Default::default()
             }
@@ -305,7 +305,7 @@ mod tests {
         let mut sea = JonswapSea::new(&spec, h).unwrap();
         let (w, ph, a) = harmonics(&spec);
         let direct = |t: f64| {
-            let mut out = HeaveSample::default();
+            let mut out = Motion::default();
             for i in 0..w.len() {
                 let (s, c) = (w[i] * t + ph[i]).sin_cos();
                 out.pos_m += a[i] * c;

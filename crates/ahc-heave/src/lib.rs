@@ -13,13 +13,8 @@ pub use jonswap::JonswapSpec;
 pub use recorded::{Recording, RecordingError, RecordingFormat};
 pub use spline::CubicSpline;
 
-/// Heave kinematics at one instant. m, m/s, m/s², positive up.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct HeaveSample {
-    pub pos_m: f64,
-    pub vel_m_s: f64,
-    pub acc_m_s2: f64,
-}
+/// Heave kinematics at one instant: m, m/s, m/s², positive up (the project's one motion type).
+pub use ahc_types::Motion;
 
 /// What one control tick gets from the heave source.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -27,7 +22,7 @@ pub struct HeaveTick {
     /// Tick time, s.
     pub t_s: f64,
     /// Heave as the motion reference unit reports it at the tick, m.
-    pub measured: HeaveSample,
+    pub measured: Motion,
     /// Heave acceleration at mid-tick, applied to the load over the tick, m/s² (0 for a step).
     pub load_acc_mid_m_s2: f64,
 }
@@ -231,10 +226,10 @@ impl HeaveGenerator {
         let t = k as f64 * self.tick_s;
         let t_mid = t + 0.5 * self.tick_s;
         let (now, acc_mid, applies) = match &mut self.source {
-            Source::Still => (HeaveSample::default(), 0.0, true),
+            Source::Still => (Motion::default(), 0.0, true),
             Source::Step { amplitude_m, at_s } => {
                 let pos_m = if t >= *at_s { *amplitude_m } else { 0.0 };
-                let s = HeaveSample {
+                let s = Motion {
                     pos_m,
                     ..Default::default()
                 };
@@ -271,7 +266,7 @@ impl HeaveGenerator {
         let k = self.scale;
         HeaveTick {
             t_s: t,
-            measured: HeaveSample {
+            measured: Motion {
                 pos_m: k * now.pos_m,
                 vel_m_s: k * now.vel_m_s,
                 acc_m_s2: k * now.acc_m_s2,
@@ -287,7 +282,7 @@ impl HeaveGenerator {
                 let mut peak = 0.0f64;
                 sea.positions(n, |k, pos| {
                     let t = k as f64 * self.tick_s;
-                    let unit = HeaveSample {
+                    let unit = Motion {
                         pos_m: 1.0,
                         ..Default::default()
                     };
@@ -387,9 +382,9 @@ fn finite(name: &'static str, v: f64) -> Result<(), HeaveError> {
 }
 
 #[inline]
-fn sine(a: f64, w: f64, t: f64) -> HeaveSample {
+fn sine(a: f64, w: f64, t: f64) -> Motion {
     let (s, c) = (w * t).sin_cos();
-    HeaveSample {
+    Motion {
         pos_m: a * s,
         vel_m_s: a * w * c,
         acc_m_s2: -a * w * w * s,
@@ -401,7 +396,7 @@ fn sine(a: f64, w: f64, t: f64) -> HeaveSample {
 /// vanish at both ends, so heave, rate and acceleration all start from zero and join the signal
 /// without a jump (a raised cosine would jump in acceleration at t = 0).
 #[inline]
-fn fade(s: HeaveSample, t: f64, fade_s: f64) -> HeaveSample {
+fn fade(s: Motion, t: f64, fade_s: f64) -> Motion {
     if fade_s <= 0.0 || t >= fade_s {
         return s;
     }
@@ -409,7 +404,7 @@ fn fade(s: HeaveSample, t: f64, fade_s: f64) -> HeaveSample {
     let w = x * x * x * (10.0 - 15.0 * x + 6.0 * x * x);
     let w1 = 30.0 * x * x * (1.0 - x) * (1.0 - x) / fade_s;
     let w2 = 60.0 * x * (1.0 - x) * (1.0 - 2.0 * x) / (fade_s * fade_s);
-    HeaveSample {
+    Motion {
         pos_m: w * s.pos_m,
         vel_m_s: w1 * s.pos_m + w * s.vel_m_s,
         acc_m_s2: w2 * s.pos_m + 2.0 * w1 * s.vel_m_s + w * s.acc_m_s2,

@@ -7,7 +7,7 @@
 //! Deadline: [`HeaveSource::tick`] runs in the feeder's 1 kHz phase (t_k + 0) and must not
 //! allocate, lock or make a system call: everything is built in [`HeaveSource::new`].
 
-use crate::{HeaveGenerator, HeaveSample, HeaveTick};
+use crate::{HeaveGenerator, HeaveTick, Motion};
 use ahc_mru::chain::{
     Estimator, EstimatorConfig, LineReport, Measurement, ModelledUnit, ReplayedUnit, due,
 };
@@ -106,8 +106,8 @@ pub struct HeaveOut {
 
 impl HeaveOut {
     /// The measured heave as position, rate and acceleration.
-    pub fn measured_sample(&self) -> HeaveSample {
-        HeaveSample {
+    pub fn measured_sample(&self) -> Motion {
+        Motion {
             pos_m: self.measured.heave_m,
             vel_m_s: self.measured.rate_m_s,
             acc_m_s2: self.measured.acc_m_s2,
@@ -167,7 +167,7 @@ impl<A: Arrivals> HeaveSource<A> {
         let t_s = self.k as f64 * self.tick_s;
         self.k += 1;
         let truth = self.truth.as_mut().map(HeaveGenerator::next_tick);
-        let h = truth.map_or(HeaveSample::default(), |t| t.measured);
+        let h = truth.map_or(Motion::default(), |t| t.measured);
         let measured = match &mut self.sensor {
             Sensor::Ideal => Resampled {
                 heave_m: h.pos_m,

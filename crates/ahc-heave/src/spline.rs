@@ -1,7 +1,7 @@
 //! Natural cubic spline through (t, y) samples, with first and second derivatives: C² continuous,
 //! so the heave acceleration derived from a 1 Hz recording is continuous too.
 
-use crate::HeaveSample;
+use crate::Motion;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct CubicSpline {
@@ -49,7 +49,7 @@ impl CubicSpline {
     /// Value and derivatives at `t` (clamped to the knot range). `cursor` is the segment index of the
     /// previous call; for increasing `t` the search is O(1).
     #[inline]
-    pub fn eval(&self, t: f64, cursor: &mut usize) -> HeaveSample {
+    pub fn eval(&self, t: f64, cursor: &mut usize) -> Motion {
         let n = self.t.len();
         let t = t.clamp(self.t[0], self.t[n - 1]);
         let mut i = (*cursor).min(n - 2);
@@ -68,7 +68,7 @@ impl CubicSpline {
         let a = (self.t[i + 1] - t) / h;
         let b = (t - self.t[i]) / h;
         let (m0, m1, y0, y1) = (self.m[i], self.m[i + 1], self.y[i], self.y[i + 1]);
-        HeaveSample {
+        Motion {
             pos_m: a * y0 + b * y1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0,
             vel_m_s: (y1 - y0) / h - (3.0 * a * a - 1.0) / 6.0 * h * m0
                 + (3.0 * b * b - 1.0) / 6.0 * h * m1,

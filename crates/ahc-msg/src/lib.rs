@@ -97,7 +97,7 @@ pub struct PlantSample {
 }
 
 /// Why the drive applies the brake ([`PlantSample::brake`]): the drive's rule, `ahc_task::drive`.
-pub use ahc_task::BrakeCause;
+pub use ahc_types::BrakeCause;
 
 /// Topic `command`, from rt-controller: the valve command for tick `seq`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
@@ -118,7 +118,7 @@ pub struct ValveCommand {
     pub _pad: u32,
     /// The set-point buffer: the valve currents, A, the controller would publish at ticks
     /// `seq + 1 ..= seq + PLAN_TICKS` if its inputs stopped now (`ahc_task::plan`).
-    pub plan_valve_a: [f64; ahc_task::PLAN_TICKS],
+    pub plan_valve_a: [f64; ahc_types::PLAN_TICKS],
 }
 
 /// Topic `telemetry`, from rt-controller, one per tick.
@@ -169,7 +169,7 @@ pub struct Telemetry {
     /// `ahc_rt::RtFlags` bits: which real-time settings took effect.
     pub rt_flags: u32,
     /// Safe-state episodes by cause (`ahc_task::SafeCause` as index), cumulative.
-    pub safe_episodes: [u32; ahc_task::SafeCause::COUNT],
+    pub safe_episodes: [u32; ahc_types::SafeCause::COUNT],
     /// Gaps in the controller's inputs by length (`ahc_task::STALL_BINS_TICKS`), cumulative.
     pub stall_lengths: [u32; 9],
     /// Ticks the outer reference was held at the compensation window's edge, and the alarms
@@ -258,7 +258,7 @@ pub struct WindowSummary {
     pub bridged_ticks: u64,
     pub drive_bridged_ticks: u64,
     /// Controller safe-state episodes by cause (`ahc_task::SafeCause`), brake episodes.
-    pub safe_episodes: [u32; ahc_task::SafeCause::COUNT],
+    pub safe_episodes: [u32; ahc_types::SafeCause::COUNT],
     pub brake_episodes: u32,
     pub active_controller: u32,
     pub safe_state: u32,
@@ -485,16 +485,6 @@ impl ValveCommand {
         self.valve_a.is_finite() && self.plan_valve_a.iter().all(|v| v.is_finite())
     }
 
-    /// The command as the drive keeps it (`ahc_task::drive`).
-    pub fn set_point(&self) -> ahc_task::SetPoint {
-        ahc_task::SetPoint {
-            seq: self.seq,
-            valve_a: self.valve_a,
-            plan_valve_a: self.plan_valve_a,
-            brake_request: self.brake_request != 0,
-        }
-    }
-
     #[inline]
     pub fn check(&self, p: &Plausible) -> Result<(), Refusal> {
         if !self.is_finite() {
@@ -510,7 +500,7 @@ impl ValveCommand {
 }
 
 /// What a controller change was, and who asked for it (the controller task's own types).
-pub use ahc_task::{ChangeKind, Requester};
+pub use ahc_types::{ChangeKind, Requester};
 
 /// Bytes of text in a control request or response.
 pub const CTL_TEXT: usize = 128;
@@ -671,8 +661,8 @@ mod tests {
     }
 
     #[test]
-    fn the_drive_plays_the_buffer_then_holds_its_last_entry() {
-        let mut plan = [0.0; ahc_task::PLAN_TICKS];
+    fn an_absurd_buffer_entry_makes_the_command_absurd() {
+        let mut plan = [0.0; ahc_types::PLAN_TICKS];
         for (j, v) in plan.iter_mut().enumerate() {
             *v = 1e-4 * (j + 1) as f64;
         }
@@ -682,10 +672,7 @@ mod tests {
             plan_valve_a: plan,
             ..Default::default()
         };
-        assert_eq!(c.set_point().valve_at(100), 5e-5);
-        assert_eq!(c.set_point().valve_at(101), 1e-4);
-        assert_eq!(c.set_point().valve_at(116), plan[15]);
-        assert_eq!(c.set_point().valve_at(500), plan[15]);
+        assert_eq!(c.check(&P), Ok(()));
         // A buffer entry beyond what a valve can take makes the whole command absurd.
         let mut bad = c;
         bad.plan_valve_a[7] = 1.0;

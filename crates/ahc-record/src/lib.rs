@@ -10,6 +10,7 @@
 use ahc_metrics::{
     Compensation, CompensationAccumulator, EstimateAccumulator, EstimateStats, StepInfo, step_info,
 };
+pub use ahc_types::Motion;
 use std::collections::VecDeque;
 
 /// One row of the trace, SI units.
@@ -36,15 +37,6 @@ pub struct TraceRow {
 
 impl TraceRow {
     pub const CSV_HEADER: &'static str = "t_s,heave_m,load_m,piston_m,winch_speed_rad_s,pressure_pa,tension_n,valve_a,payout_m,winch_speed_ref_rad_s,piston_ref_m,hydraulic_power_w,heave_measured_m";
-}
-
-/// The heave the controller got at a tick, with its rate and acceleration (m, m/s, m/s²): what the
-/// outer loop's prediction extrapolates.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct MeasuredHeave {
-    pub heave_m: f64,
-    pub rate_m_s: f64,
-    pub acc_m_s2: f64,
 }
 
 /// Energy integrals of the plant at the end of the run, J.
@@ -209,10 +201,10 @@ struct Predicted {
 }
 
 impl Predicted {
-    fn push(&mut self, t_s: f64, truth_m: f64, measured: &MeasuredHeave) {
+    fn push(&mut self, t_s: f64, truth_m: f64, measured: &Motion) {
         let r = ahc_control::Reference {
-            r: measured.heave_m,
-            r_dot: measured.rate_m_s,
+            r: measured.pos_m,
+            r_dot: measured.vel_m_s,
             r_ddot: measured.acc_m_s2,
         };
         self.pending.push_back(r.predicted(self.predict_s).r);
@@ -277,7 +269,7 @@ impl Recorder {
 
     /// One tick's row, the heave the controller got (for the prediction's score) and whether
     /// the controller was in its safe state.
-    pub fn push(&mut self, row: &TraceRow, measured: &MeasuredHeave, safe: bool) {
+    pub fn push(&mut self, row: &TraceRow, measured: &Motion, safe: bool) {
         self.truth.push(row.t_s, row.heave_m, row.load_m);
         self.winch.push(row);
         if let Some(m) = &mut self.measured {

@@ -28,10 +28,10 @@
 pub mod envelope;
 use ahc_control::{ControlOutputs, Controller, Law};
 use ahc_heave::source::{HeaveSource, NoTruth, Sensor};
-use ahc_heave::{HeaveConfig, HeaveError, HeaveGenerator, HeaveSample};
+use ahc_heave::{HeaveConfig, HeaveError, HeaveGenerator, Motion};
 use ahc_mru::chain::LineReport;
 use ahc_plant::{Plant, PlantInput, PlantState};
-use ahc_record::{Energy, MeasuredHeave, Recorder, RecorderConfig};
+use ahc_record::{Energy, Recorder, RecorderConfig};
 use ahc_task::fault::Fault;
 use ahc_task::{ControllerTask, HeaveIn, Input, PlantIn, Scheduled, TaskConfig};
 
@@ -214,12 +214,7 @@ pub fn simulate_reporting<C: Law>(
         let (out, brake, safe) = driver.command(k, o.t_s, o.usable().then_some(&measured), &y);
         let row = trace_row(o.t_s, &truth, &measured, &y, &out);
         sink(&row);
-        let m = MeasuredHeave {
-            heave_m: measured.pos_m,
-            rate_m_s: measured.vel_m_s,
-            acc_m_s2: measured.acc_m_s2,
-        };
-        rec.push(&row, &m, safe);
+        rec.push(&row, &measured, safe);
 
         // As plant-process applies a command: the drive's current and brake.
         let input = PlantInput {
@@ -259,8 +254,8 @@ pub fn simulate_reporting<C: Law>(
 /// commands for it (as the monitor assembles it from the group's topics).
 fn trace_row(
     t_s: f64,
-    truth: &HeaveSample,
-    measured: &HeaveSample,
+    truth: &Motion,
+    measured: &Motion,
     y: &ahc_plant::PlantOutputs,
     out: &ControlOutputs,
 ) -> TraceRow {
@@ -311,7 +306,7 @@ impl<C: Law> Closed<C> {
     fn tick(
         &mut self,
         k: u64,
-        heave: Option<&HeaveSample>,
+        heave: Option<&Motion>,
         y: &ahc_plant::PlantOutputs,
     ) -> (ControlOutputs, Option<ahc_task::BrakeCause>, bool) {
         let f = ahc_task::fault::at(&self.faults, k);
@@ -367,7 +362,7 @@ impl<C: Law> Closed<C> {
 fn task_inputs(
     k: u64,
     f: &ahc_task::fault::Faulted,
-    heave: Option<&HeaveSample>,
+    heave: Option<&Motion>,
     sensed: PlantIn,
 ) -> (Input<HeaveIn>, Input<PlantIn>) {
     let h = match heave {
@@ -376,9 +371,11 @@ fn task_inputs(
         Some(m) => Input::Admitted(HeaveIn {
             seq: k,
             t_ns: 0,
-            heave_m: m.pos_m,
-            rate_m_s: m.vel_m_s,
-            acc_m_s2: m.acc_m_s2,
+            heave: ahc_task::Motion {
+                pos_m: m.pos_m,
+                vel_m_s: m.vel_m_s,
+                acc_m_s2: m.acc_m_s2,
+            },
             origin: 0,
         }),
     };
@@ -437,7 +434,7 @@ impl<C: Law> Driver<C> {
         &mut self,
         k: u64,
         t_s: f64,
-        heave: Option<&HeaveSample>,
+        heave: Option<&Motion>,
         y: &ahc_plant::PlantOutputs,
     ) -> (ControlOutputs, bool, bool) {
         match self {

@@ -2,6 +2,8 @@
 //! gap in its inputs by length, and each safe-state episode by its cause. Fixed arrays: nothing
 //! here allocates.
 
+use crate::{STALL_BINS_TICKS, SafeCause};
+
 /// What the caller had for one input at a tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Input<T> {
@@ -39,83 +41,6 @@ impl<T: Copy> Input<T> {
         }
     }
 }
-
-/// Why the task took its safe state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum SafeCause {
-    /// An input stopped for the ride-through and came back from the same process (or has not
-    /// come back yet): a stall longer than `ride_through_s`.
-    Stall = 0,
-    /// An input stopped and came back from another process (the peer died and the launcher
-    /// restarted it), or, in lockstep, a peer is gone.
-    DeadPeer = 1,
-    /// Samples kept coming for the ride-through but were refused.
-    RefusedInput = 2,
-    /// Heave samples kept coming for the ride-through but the feeder marked them invalid.
-    MruInvalid = 3,
-    /// The controller's output was not finite.
-    NonFiniteOutput = 4,
-    /// The winch's envelope tripped ([`crate::winch::Trip`]): the drum past n_max by
-    /// [`crate::winch::OVERSPEED_MARGIN`], the rope slack (tension below `t_min`), overloaded
-    /// (above `t_max`), or the piston at its stop while driven further.
-    Overspeed = 5,
-    SlackRope = 6,
-    Overload = 7,
-    PistonAtStop = 8,
-    /// The drive applied its brake on its own watchdog while this task ran (its plant samples
-    /// say so): its commands did not reach the drive for the ride-through.
-    DriveWatchdog = 9,
-}
-
-impl SafeCause {
-    /// How many causes there are (the length of every by-cause array).
-    pub const COUNT: usize = 10;
-    pub const ALL: [SafeCause; Self::COUNT] = [
-        Self::Stall,
-        Self::DeadPeer,
-        Self::RefusedInput,
-        Self::MruInvalid,
-        Self::NonFiniteOutput,
-        Self::Overspeed,
-        Self::SlackRope,
-        Self::Overload,
-        Self::PistonAtStop,
-        Self::DriveWatchdog,
-    ];
-
-    /// The cause of a trip of the winch's envelope.
-    pub fn of_trip(t: crate::winch::Trip) -> Self {
-        use crate::winch::Trip;
-        match t {
-            Trip::Overspeed => Self::Overspeed,
-            Trip::SlackRope => Self::SlackRope,
-            Trip::Overload => Self::Overload,
-            Trip::PistonAtStop => Self::PistonAtStop,
-        }
-    }
-
-    /// The name `summary.json` uses.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Stall => "stall",
-            Self::DeadPeer => "dead_peer",
-            Self::RefusedInput => "refused_input",
-            Self::MruInvalid => "mru_invalid",
-            Self::NonFiniteOutput => "nonfinite_output",
-            Self::Overspeed => "overspeed",
-            Self::SlackRope => "slack_rope",
-            Self::Overload => "overload",
-            Self::PistonAtStop => "piston_at_stop",
-            Self::DriveWatchdog => "drive_watchdog",
-        }
-    }
-}
-
-/// Lower edges of the stall-length histogram's bins, ticks: bin `i` counts gaps of
-/// `STALL_BINS_TICKS[i] ..< STALL_BINS_TICKS[i + 1]` ticks, the last one everything longer. The
-/// default ride-through (20 ticks) is an edge, so the bins below it are the gaps bridged.
-pub const STALL_BINS_TICKS: [u64; 9] = [1, 2, 3, 5, 10, 20, 50, 100, 1000];
 
 /// The counts (telemetry carries them; `summary.json` reports them).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

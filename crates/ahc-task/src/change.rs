@@ -2,7 +2,7 @@
 //! handed over through wait-free queues or the prepared schedule, applied at a tick boundary
 //! bumplessly, and handed back so that nothing is freed on the real-time thread.
 
-use crate::{ControllerTask, HeaveIn, PlantIn};
+use crate::{ChangeKind, ControllerTask, HeaveIn, PlantIn, Requester};
 use ahc_control::{ControlInputs, ControlOutputs, Controller, Law};
 
 /// A change, built off the real-time thread.
@@ -15,25 +15,6 @@ pub struct Change<C = Controller> {
     pub target: usize,
     /// `Some`: replaces `bank[target]` (a retune); afterwards it holds the replaced controller.
     pub replacement: Option<C>,
-}
-
-/// Who asked for a change.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[repr(u32)]
-pub enum Requester {
-    #[default]
-    Schedule = 1,
-    Operator = 2,
-}
-
-/// What a change was.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[repr(u32)]
-pub enum ChangeKind {
-    #[default]
-    None = 0,
-    Switch = 1,
-    Retune = 2,
 }
 
 /// The answer to a [`Change`].

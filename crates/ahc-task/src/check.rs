@@ -164,9 +164,11 @@ pub fn closed_loop_from<C: Law>(
         let y = plant.outputs(&x);
         let heave = HeaveIn {
             seq: k,
-            heave_m: AMPLITUDE_M * s,
-            rate_m_s: AMPLITUDE_M * w * co,
-            acc_m_s2: -AMPLITUDE_M * w * w * s,
+            heave: crate::Motion {
+                pos_m: AMPLITUDE_M * s,
+                vel_m_s: AMPLITUDE_M * w * co,
+                acc_m_s2: -AMPLITUDE_M * w * w * s,
+            },
             ..Default::default()
         };
         let p = PlantIn::sensed(k, &y);
@@ -185,9 +187,9 @@ pub fn closed_loop_from<C: Law>(
             return Err(UnstableLoop::Tripped { t_s: t, cause });
         }
         if k >= n / 2 {
-            let load = heave.heave_m - y.payout_m;
+            let load = heave.heave.pos_m - y.payout_m;
             load2 += load * load;
-            heave2 += heave.heave_m * heave.heave_m;
+            heave2 += heave.heave.pos_m * heave.heave.pos_m;
             halves[usize::from(k >= n / 2 + half)] += load * load;
         }
         let tm = t + 0.5 * TICK_S;

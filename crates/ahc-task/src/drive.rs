@@ -27,17 +27,7 @@
 //! no allocation.
 
 use crate::winch::WinchEnvelope;
-use crate::{PLAN_TICKS, PlantIn, TaskConfig, ramp_to_neutral};
-
-/// Why the drive applies the brake (`PlantSample::brake` carries it as its `u32`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum BrakeCause {
-    /// No fresh command for the ride-through: the drive's own watchdog.
-    NoCommand = 1,
-    /// The controller asks for it (its safe state).
-    Requested = 2,
-}
+use crate::{BrakeCause, PLAN_TICKS, PlantIn, TaskConfig, ramp_to_neutral};
 
 /// A command as the drive keeps it: the valve current for tick `seq` and the buffer after it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -275,5 +265,23 @@ mod tests {
             d.tick(&mut s, 19, None, None).brake,
             Some(BrakeCause::NoCommand)
         );
+    }
+
+    #[test]
+    fn a_set_point_plays_its_buffer_then_holds_its_last_entry() {
+        let mut plan = [0.0; PLAN_TICKS];
+        for (j, v) in plan.iter_mut().enumerate() {
+            *v = 1e-4 * (j + 1) as f64;
+        }
+        let c = SetPoint {
+            seq: 100,
+            valve_a: 5e-5,
+            plan_valve_a: plan,
+            brake_request: false,
+        };
+        assert_eq!(c.valve_at(100), 5e-5);
+        assert_eq!(c.valve_at(101), 1e-4);
+        assert_eq!(c.valve_at(116), plan[15]);
+        assert_eq!(c.valve_at(500), plan[15]);
     }
 }

@@ -1,8 +1,8 @@
 //! What the task reads: the heave and plant samples, the controller's inputs made from them
 //! (the compensation window, an engagement's blend), and a sample carried over a gap.
 
-use crate::{ControllerTask, TICK_S};
-use ahc_control::{ControlInputs, ControlOutputs, Law, OperatingPoint};
+use crate::{ControllerTask, Motion, TICK_S};
+use ahc_control::{ControlInputs, ControlOutputs, InputRates, Law, OperatingPoint};
 
 /// A heave sample fit to control from: m positive up, m/s, m/s².
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -11,9 +11,8 @@ pub struct HeaveIn {
     pub seq: u64,
     /// When it was published, ns on the caller's clock (0 in simulation); carried, not used.
     pub t_ns: u64,
-    pub heave_m: f64,
-    pub rate_m_s: f64,
-    pub acc_m_s2: f64,
+    /// The heave: m up, m/s, m/s².
+    pub heave: Motion,
     /// The process it came from (its pid; 0 in simulation): a gap after which the samples come
     /// from another process was a dead peer, restarted.
     pub origin: u32,
@@ -59,9 +58,9 @@ impl PlantIn {
 #[inline]
 pub fn control_inputs(h: &HeaveIn, p: &PlantIn) -> ControlInputs {
     ControlInputs {
-        heave_m: h.heave_m,
-        heave_rate_m_s: h.rate_m_s,
-        heave_acc_m_s2: h.acc_m_s2,
+        heave_m: h.heave.pos_m,
+        heave_rate_m_s: h.heave.vel_m_s,
+        heave_acc_m_s2: h.heave.acc_m_s2,
         payout_m: p.payout_m,
         winch_speed_rad_s: p.winch_speed_rad_s,
         piston_m: p.piston_m,
@@ -91,9 +90,13 @@ pub(crate) fn bridged(h: &HeaveIn, k: u64) -> HeaveIn {
         return *h;
     }
     let dt = (k - h.seq) as f64 * TICK_S;
+    let m = &h.heave;
     HeaveIn {
-        heave_m: h.heave_m + dt * (h.rate_m_s + 0.5 * dt * h.acc_m_s2),
-        rate_m_s: h.rate_m_s + dt * h.acc_m_s2,
+        heave: Motion {
+            pos_m: m.pos_m + dt * (m.vel_m_s + 0.5 * dt * m.acc_m_s2),
+            vel_m_s: m.vel_m_s + dt * m.acc_m_s2,
+            acc_m_s2: m.acc_m_s2,
+        },
         ..*h
     }
 }
@@ -122,9 +125,9 @@ pub fn operating_point_at(
             winch_speed_rad_s: y.winch_speed_rad_s,
             piston_m: y.piston_m,
         },
-        rates: ControlInputs {
-            payout_m: -plant.rope_ratio() * y.winch_speed_rad_s,
-            ..ControlInputs::default()
+        rates: InputRates {
+            payout_m_s: -plant.rope_ratio() * y.winch_speed_rad_s,
+            ..InputRates::default()
         },
         outputs: ControlOutputs {
             valve_a,
@@ -172,8 +175,8 @@ impl<C: Law> ControllerTask<C> {
         let (inputs, _) = self.inputs_at(k, h, p);
         let mut rates = self.rates(h, p);
         // The blend's own rate and acceleration are part of the reference's.
-        rates.heave_m = inputs.heave_rate_m_s;
-        rates.heave_rate_m_s = inputs.heave_acc_m_s2;
+        rates.heave_m_s = inputs.heave_rate_m_s;
+        rates.heave_m_s2 = inputs.heave_acc_m_s2;
         OperatingPoint {
             inputs,
             rates,
@@ -184,7 +187,7 @@ impl<C: Law> ControllerTask<C> {
     /// Rates of the inputs at a swap: heave rate and acceleration from the heave sample, payout
     /// rate from the drum speed, winch acceleration and piston velocity from the last two plant
     /// samples (if consecutive).
-    pub(crate) fn rates(&self, h: &HeaveIn, p: &PlantIn) -> ControlInputs {
+    pub(crate) fn rates(&self, h: &HeaveIn, p: &PlantIn) -> InputRates {
         let (dw, dx) = match self.prev_plant {
             Some(q) if q.seq + 1 == p.seq => (
                 p.winch_speed_rad_s - q.winch_speed_rad_s,
@@ -192,13 +195,12 @@ impl<C: Law> ControllerTask<C> {
             ),
             _ => (0.0, 0.0),
         };
-        ControlInputs {
-            heave_m: h.rate_m_s,
-            heave_rate_m_s: h.acc_m_s2,
-            heave_acc_m_s2: 0.0,
-            payout_m: -self.cfg.rope_ratio * p.winch_speed_rad_s,
-            winch_speed_rad_s: dw / TICK_S,
-            piston_m: dx / TICK_S,
+        InputRates {
+            heave_m_s: h.heave.vel_m_s,
+            heave_m_s2: h.heave.acc_m_s2,
+            payout_m_s: -self.cfg.rope_ratio * p.winch_speed_rad_s,
+            winch_rad_s2: dw / TICK_S,
+            piston_m_s: dx / TICK_S,
         }
     }
 

@@ -43,18 +43,17 @@ mod inputs;
 pub mod plan;
 mod safe;
 pub mod winch;
-pub use account::{Accounts, Input, STALL_BINS_TICKS, SafeCause};
+pub use account::{Accounts, Input};
 use account::{Bookkeeper, InputSeen};
-pub use change::{
-    Ack, Change, ChangeKind, ControlEnd, LastChange, MAILBOX, Mailbox, Requester, Scheduled,
-    mailbox,
+pub use ahc_types::{
+    BrakeCause, ChangeKind, Motion, PLAN_TICKS, Requester, STALL_BINS_TICKS, SafeCause,
 };
-pub use drive::{Applied, BrakeCause, Drive, DriveState, SetPoint};
+pub use change::{Ack, Change, ControlEnd, LastChange, MAILBOX, Mailbox, Scheduled, mailbox};
+pub use drive::{Applied, Drive, DriveState, SetPoint};
 pub use envelope::{Envelope, EnvelopeError, halt_valve, held_valve, ramp_to_neutral};
 pub use inputs::{
     HeaveIn, PlantIn, control_inputs, equilibrium_operating_point, operating_point_at,
 };
-pub use plan::PLAN_TICKS;
 pub use safe::ENGAGE_S;
 use safe::{Engage, Safety};
 

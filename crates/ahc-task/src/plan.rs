@@ -11,13 +11,12 @@
 //! plant's. In real time only: `ahc sim` and lockstep never miss a command and do not plan.
 
 use crate::inputs::{bridged, windowed};
-use crate::{ControllerTask, control_inputs, ramp_to_neutral};
+use crate::{ControllerTask, PLAN_TICKS, control_inputs, ramp_to_neutral};
 use ahc_control::ControlOutputs;
 
-/// Length of the set-point buffer, ticks. Measured on this VM, the controller's stalls are
-/// mostly under 10 ms (`summary.json`'s `stall_lengths`); 16 covers them and stays under the
-/// default ride-through (20), after which the drive ramps to neutral on its own anyway.
-pub const PLAN_TICKS: usize = 16;
+// The buffer's length, `ahc_types::PLAN_TICKS` (16): measured on this VM, the controller's
+// stalls are mostly under 10 ms (`summary.json`'s `stall_lengths`); 16 covers them and stays
+// under the default ride-through (20), after which the drive ramps to neutral on its own anyway.
 
 impl<C: ahc_control::Law> ControllerTask<C> {
     /// One tick `k` of `controller` (state `state`) with no sample this tick: the last heave

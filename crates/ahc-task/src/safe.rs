@@ -189,7 +189,7 @@ impl<C: Law> ControllerTask<C> {
             return None;
         }
         self.latch_trip(k);
-        Some(SafeCause::of_trip(trip))
+        Some(SafeCause::from(trip))
     }
 
     /// A trip at tick `k` (the winch's envelope, or a law whose output is not finite): the safe
@@ -312,13 +312,13 @@ impl<C: Law> ControllerTask<C> {
         if braked {
             self.engage = Some(Engage {
                 from_k: k,
-                offset_m: h.heave_m - p.payout_m,
+                offset_m: h.heave.pos_m - p.payout_m,
             });
         }
         let mut op = self.operating_point(k, h, p, outputs);
         if braked {
-            op.rates.winch_speed_rad_s = 0.0;
-            op.rates.piston_m = 0.0;
+            op.rates.winch_rad_s2 = 0.0;
+            op.rates.piston_m_s = 0.0;
         }
         self.bank[self.active].prime(&mut self.state, &op);
         self.safety = Safety::Compensating;

@@ -79,6 +79,18 @@ pub enum Trip {
     PistonAtStop,
 }
 
+impl From<Trip> for crate::SafeCause {
+    /// The safe-state cause of a trip of the winch's envelope.
+    fn from(t: Trip) -> Self {
+        match t {
+            Trip::Overspeed => Self::Overspeed,
+            Trip::SlackRope => Self::SlackRope,
+            Trip::Overload => Self::Overload,
+            Trip::PistonAtStop => Self::PistonAtStop,
+        }
+    }
+}
+
 /// The winch's limits and the fixed loops' gains, from the plant (immutable for a run).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WinchEnvelope {
