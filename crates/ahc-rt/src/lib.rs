@@ -3,6 +3,8 @@
 //! [`apply`] makes each setting and says which failed (no privilege, no such core, not a Linux-RT
 //! kernel…) once, in words; the loop runs regardless and the flags go into telemetry.
 
+pub mod doctor;
+
 /// Which real-time settings took effect in a process ([`RtState::flags`], carried in telemetry).
 pub struct RtFlags;
 

@@ -6,17 +6,15 @@
 //!
 //! Refresh: every [`FRAME`] (12.5 Hz), or at once on a key.
 
-mod model;
-mod view;
-
-pub use model::bank_names;
+pub use ahc_top::bank_names;
+use ahc_top::{model, view};
 
 use crate::ctl::{Link, RemoteArgs};
 use ahc_ipc::{Group, Sub, next};
 use ahc_msg::{CtlOp, LiveRow, WindowSummary};
 use ahc_remote::{CtlQuery, Feed};
+use ahc_top::model::{Action, Key, Model};
 use anyhow::{Context, Result};
-use model::{Action, Key, Model};
 use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind, KeyModifiers};
 use std::time::{Duration, Instant};
 

@@ -2,7 +2,7 @@
 //! position, mm) on the left, the figures on the right (scores, timing with its histogram, ride
 //! through and safety, the MRU, the bank), the changes and the prompt at the bottom.
 
-use super::model::{Model, Prompt, SPAN_S};
+use crate::model::{Model, Prompt, SPAN_S};
 use ahc_msg::{LATENESS_BINS_US, WindowSummary};
 use ahc_task::{SafeCause, TICK_S};
 use ratatui::Frame;
