@@ -160,17 +160,7 @@ fn main() -> Result<()> {
     )?;
 
     let launcher_stop = Arc::new(AtomicBool::new(false));
-    let (sensor, mut receiver) = match &ctx.run.mru {
-        Some(cfg) => start_unit(&ctx, cfg, t0, &launcher_stop)?,
-        None => (
-            Sensor::modelled_or_ideal(ctx.run.scenario.measurement.as_ref(), TICK_S),
-            mru::ReceiverThread::none(),
-        ),
-    };
-    let mut feeder = Feeder {
-        source: HeaveSource::new(truth, sensor, TICK_S)?,
-        delay_s: ctx.run.mru.as_ref().map_or(0.0, |m| m.estimator.delay_s()),
-    };
+    let (mut feeder, mut receiver) = start_feeder(&ctx, truth, t0, &launcher_stop)?;
     let done = Arc::new(AtomicBool::new(false));
     let reporter = feeder.source.counters().map(|c| {
         let (interval, timeout) = report_intervals(&ctx.run);
@@ -187,11 +177,37 @@ fn main() -> Result<()> {
         let _ = r.join();
     }
     write_totals(&ctx, &feeder);
+    end(&ctx, &launcher_stop)
+}
+
+/// The heave source task of the run, and a real unit's receiver thread (none without one).
+fn start_feeder(
+    ctx: &Context,
+    truth: Option<HeaveGenerator>,
+    t0: u64,
+    launcher_stop: &Arc<AtomicBool>,
+) -> Result<(Feeder, mru::ReceiverThread)> {
+    let (sensor, receiver) = match &ctx.run.mru {
+        Some(cfg) => start_unit(ctx, cfg, t0, launcher_stop)?,
+        None => (
+            Sensor::modelled_or_ideal(ctx.run.scenario.measurement.as_ref(), TICK_S),
+            mru::ReceiverThread::none(),
+        ),
+    };
+    let feeder = Feeder {
+        source: HeaveSource::new(truth, sensor, TICK_S)?,
+        delay_s: ctx.run.mru.as_ref().map_or(0.0, |m| m.estimator.delay_s()),
+    };
+    Ok((feeder, receiver))
+}
+
+/// After the run: with telegrams on stdin, until its reader sees the launcher's STOP (it raises
+/// `launcher_stop`); else the usual linger.
+fn end(ctx: &Context, launcher_stop: &AtomicBool) -> Result<()> {
     if matches!(
         ctx.run.mru.as_ref().map(|m| &m.source),
         Some(ahc_config::MruSource::Stdin)
     ) {
-        // stdin carries the telegrams; its reader sees STOP and raises this flag.
         while !launcher_stop.load(Relaxed) && !ctx.stop.is_set() {
             std::thread::sleep(std::time::Duration::from_millis(10));
         }
