@@ -32,6 +32,7 @@ fn check_page(html: &str) {
         "servo-valve current",
         "control-cylinder pressure difference",
         "winch speed",
+        "winch-speed set-point: change from one tick to the next",
         "<h2>summary.json</h2>",
         "ζ = ",
     ] {

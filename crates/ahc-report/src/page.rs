@@ -6,8 +6,8 @@
 //! - `summary.json`: the headline figures, the controller segments and changes, the
 //!   ride-through accounts, the rest of its scalars in one table;
 //! - `trace.csv`: heave (true and measured), payout and load against time; the load's error;
-//!   valve current; pressure; winch speed with its set-point (each decimated to 2 000 bins by
-//!   min/max, so a peak survives);
+//!   valve current; pressure; winch speed with its set-point, and the set-point's change from
+//!   one tick to the next (each decimated to 2 000 bins by min/max, so a peak survives);
 //! - `<metric>.hdr` (realtime runs): the timing percentile plot and a histogram per metric.
 
 use crate::record::{RecordError, RunRecord};
@@ -169,7 +169,8 @@ fn headline(s: &RunRecord) -> String {
     out
 }
 
-/// The trace's charts: positions, the load's error, valve current, pressure, winch speed.
+/// The trace's charts: positions, the load's error, valve current, pressure, winch speed, the
+/// set-point's per-tick change.
 fn trace_charts(t: &Trace, s: &RunRecord, markers: &[(f64, String)]) -> Vec<String> {
     let series =
         |label: &'static str, color: &'static str, dashed, pts: Option<Vec<(f64, f64)>>| {
@@ -194,6 +195,13 @@ fn trace_charts(t: &Trace, s: &RunRecord, markers: &[(f64, String)]) -> Vec<Stri
         })
         .flatten();
     let truth = s.truth_known;
+    // |Δ set-point| from one row to the next: a bridged tick that makes the actuator jump shows
+    // as a spike here (issue 27), where the set-point's own chart hides it in its swing.
+    let set_point_steps = t.points("winch_speed_ref_rad_s", 1.0).map(|p| {
+        p.windows(2)
+            .map(|w| (w[1].0, (w[1].1 - w[0].1).abs()))
+            .collect::<Vec<_>>()
+    });
     let charts: Vec<(&str, &str, Vec<Option<Series>>)> = vec![
         (
             "heave, payout and load against time",
@@ -276,6 +284,16 @@ fn trace_charts(t: &Trace, s: &RunRecord, markers: &[(f64, String)]) -> Vec<Stri
                     t.points("winch_speed_ref_rad_s", 1.0),
                 ),
             ],
+        ),
+        (
+            "winch-speed set-point: change from one tick to the next",
+            "rad/s",
+            vec![series(
+                "|Δ set-point| per tick",
+                "#ff7f0e",
+                false,
+                set_point_steps,
+            )],
         ),
     ];
     charts
