@@ -3,7 +3,8 @@
 
 use crate::sim::{IntegratorArg, TICK_S, config_dir};
 use ahc_config::{load_controller, load_plant, load_scenario};
-use ahc_sim::envelope::{Grid, GridRun, Limits, run_grid};
+use ahc_report::heatmap::{EnvelopeOf, SeaState};
+use ahc_sim::envelope::{Cell, Grid, GridRun, Limits, cells, run_grid};
 use ahc_sim::{Drive, Run};
 use anyhow::{Context, Result, bail};
 use serde::Deserialize;
@@ -200,50 +201,6 @@ fn progress_bar(n: u64) -> indicatif::ProgressBar {
     bar
 }
 
-/// One sea state over its seeds.
-struct Cell {
-    hs_m: f64,
-    tp_s: f64,
-    /// ζ: mean and smallest over the seeds; Δmax: largest; `None` if any run diverged.
-    zeta_mean: Option<f64>,
-    zeta_min: Option<f64>,
-    delta_max_m: Option<f64>,
-    /// Seeds in which each limit was reached: rope speed, piston stroke, valve.
-    reached: [usize; 3],
-    diverged: usize,
-}
-
-fn cells(grid: &Grid, runs: &[GridRun]) -> Vec<Cell> {
-    runs.chunks(grid.seeds.len())
-        .map(|seeds| {
-            let ok: Vec<_> = seeds
-                .iter()
-                .filter_map(|r| r.summary.as_ref().ok())
-                .collect();
-            let all = ok.len() == seeds.len();
-            let zetas: Vec<f64> = ok.iter().map(|s| s.compensation.zeta).collect();
-            let count = |f: fn(&GridRun) -> bool| seeds.iter().filter(|r| f(r)).count();
-            Cell {
-                hs_m: seeds[0].hs_m,
-                tp_s: seeds[0].tp_s,
-                zeta_mean: all.then(|| zetas.iter().sum::<f64>() / zetas.len() as f64),
-                zeta_min: all.then(|| zetas.iter().copied().fold(f64::INFINITY, f64::min)),
-                delta_max_m: all.then(|| {
-                    ok.iter()
-                        .map(|s| s.compensation.delta_max_m)
-                        .fold(0.0, f64::max)
-                }),
-                reached: [
-                    count(|r| r.reached.rope_speed),
-                    count(|r| r.reached.piston_stroke),
-                    count(|r| r.reached.valve),
-                ],
-                diverged: seeds.len() - ok.len(),
-            }
-        })
-        .collect()
-}
-
 #[allow(clippy::too_many_arguments)]
 fn write_json(
     out: &Path,
@@ -301,81 +258,26 @@ fn write_json(
     Ok(())
 }
 
-/// The letters of the limits reached in a cell: S rope speed, X piston stroke, V valve.
-fn flags(c: &Cell) -> String {
-    let mut f = String::new();
-    for (n, letter) in c.reached.iter().zip(["S", "X", "V"]) {
-        if *n > 0 {
-            f.push_str(letter);
-        }
-    }
-    if c.diverged > 0 {
-        f.push('!');
-    }
-    f
-}
-
-/// Two panels, ζ (mean over the seeds) and Δmax (largest over the seeds); heights upwards.
+/// The heat map of the cells (`ahc_report::heatmap::envelope`).
 fn heat_map(plan: &Plan, cells: &[Cell]) -> String {
     let g = &plan.grid;
-    let (nr, nc) = (g.heights_m.len(), g.periods_s.len());
-    // cells are heights outermost; row 0 of the map is the largest height.
-    let at = |i: usize, j: usize| &cells[(nr - 1 - i) * nc + j];
-    let panel = |title: &str,
-                 value: &dyn Fn(&Cell) -> Option<f64>,
-                 text: &dyn Fn(f64) -> String,
-                 good: f64,
-                 bad: f64| {
-        ahc_report::heatmap::HeatMap {
-            title: title.into(),
-            rows: (0..nr)
-                .map(|i| format!("{} m", g.heights_m[nr - 1 - i]))
-                .collect(),
-            row_axis: "significant height Hs".into(),
-            cols: g.periods_s.iter().map(|t| format!("{t} s")).collect(),
-            col_axis: "peak period Tp".into(),
-            values: (0..nr)
-                .map(|i| (0..nc).map(|j| value(at(i, j))).collect())
-                .collect(),
-            text: (0..nr)
-                .map(|i| {
-                    (0..nc)
-                        .map(|j| value(at(i, j)).map_or("—".into(), text))
-                        .collect()
-                })
-                .collect(),
-            flags: (0..nr)
-                .map(|i| (0..nc).map(|j| flags(at(i, j))).collect())
-                .collect(),
-            good,
-            bad,
-        }
+    let seas: Vec<SeaState> = cells
+        .iter()
+        .map(|c| SeaState {
+            zeta_mean: c.zeta_mean,
+            delta_max_m: c.delta_max_m,
+            flags: c.flags(),
+        })
+        .collect();
+    let of = EnvelopeOf {
+        heights_m: &g.heights_m,
+        periods_s: &g.periods_s,
+        seeds: g.seeds.len(),
+        duration_s: g.duration_s,
+        controller: &plan.controller,
+        scenario: &plan.scenario,
     };
-    let zeta = panel(
-        &format!(
-            "ζ against the true heave, mean of {} seeds ({})",
-            g.seeds.len(),
-            plan.controller
-        ),
-        &|c| c.zeta_mean,
-        &|v| format!("{:.1} %", 100.0 * v),
-        1.0,
-        0.8,
-    );
-    let delta = panel(
-        &format!("Δmax, largest of {} seeds", g.seeds.len()),
-        &|c| c.delta_max_m,
-        &|v| format!("{:.0} mm", 1e3 * v),
-        0.0,
-        0.2,
-    );
-    ahc_report::heatmap::render(
-        &[zeta, delta],
-        &format!(
-            "{} s per run, the heave measured by the unit of scenario '{}', scored against the true heave.\nLimits reached in at least one seed: S rope speed (n_max), X piston stroke (x_gmax), V valve current (I_max); ! a run diverged.",
-            g.duration_s, plan.scenario
-        ),
-    )
+    ahc_report::heatmap::envelope(&of, &seas)
 }
 
 fn print_table(plan: &Plan, cells: &[Cell]) {
@@ -392,8 +294,8 @@ fn print_table(plan: &Plan, cells: &[Cell]) {
         for j in 0..plan.grid.periods_s.len() {
             let c = &cells[i * plan.grid.periods_s.len() + j];
             let v = match (c.zeta_mean, c.delta_max_m) {
-                (Some(z), Some(d)) => format!("{:.1}% {:.0}mm {}", 100.0 * z, 1e3 * d, flags(c)),
-                _ => format!("diverged {}", flags(c)),
+                (Some(z), Some(d)) => format!("{:.1}% {:.0}mm {}", 100.0 * z, 1e3 * d, c.flags()),
+                _ => format!("diverged {}", c.flags()),
             };
             print!(" {v:>16}");
         }

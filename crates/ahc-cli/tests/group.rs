@@ -1094,7 +1094,16 @@ fn a_second_sender_on_the_units_port_is_refused_and_counted() {
 
     let m = json(&out.join("mru.json"));
     assert_eq!(m["dropped_by_kind"]["foreign-sender"], sent, "{m}");
-    assert_eq!(m["dropped_by_kind"]["burst"], 0, "{m}");
+    // None of the intruder's datagrams reached the validator: there, each would have been a
+    // burst against the unit's stream (the fault this test was written for: the genuine
+    // telegrams dropped as bursts, tens of them). The unit's own sender, delayed by a busy host,
+    // can put two telegrams back to back (2 bursts in one run of the whole suite, 2026-12-21,
+    // with the group stalled 28 ticks at the time): a few are the host's, not the intruder's.
+    let bursts = m["dropped_by_kind"]["burst"].as_u64().unwrap();
+    assert!(
+        bursts < 10,
+        "{bursts} bursts: the intruder's datagrams reached the validator: {m}"
+    );
     let log = std::fs::read_to_string(&log).unwrap();
     assert!(
         log.contains(&format!("{sent} datagram(s) from {from} refused")),

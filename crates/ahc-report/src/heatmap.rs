@@ -167,3 +167,81 @@ fn esc(s: &str) -> String {
         .replace('<', "&lt;")
         .replace('>', "&gt;")
 }
+/// What an operability envelope's map is of (`ahc envelope`): its grid of heights H_s, m, and
+/// peak periods T_p, s, the seeds per sea state, each run's length, s, the controller and the
+/// scenario whose unit measured the heave.
+#[derive(Debug, Clone)]
+pub struct EnvelopeOf<'a> {
+    pub heights_m: &'a [f64],
+    pub periods_s: &'a [f64],
+    pub seeds: usize,
+    pub duration_s: f64,
+    pub controller: &'a str,
+    pub scenario: &'a str,
+}
+
+/// One sea state of the envelope over its seeds: ζ's mean, Δmax's largest, m (`None`: a run
+/// diverged), and the letters of the limits reached.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeaState {
+    pub zeta_mean: Option<f64>,
+    pub delta_max_m: Option<f64>,
+    pub flags: String,
+}
+
+/// The envelope's two panels, ζ (mean over the seeds) and Δmax (largest over the seeds), heights
+/// upwards; `cells` in the grid's order, heights outermost.
+pub fn envelope(of: &EnvelopeOf, cells: &[SeaState]) -> String {
+    let (nr, nc) = (of.heights_m.len(), of.periods_s.len());
+    // Row 0 of the map is the largest height.
+    let at = |i: usize, j: usize| &cells[(nr - 1 - i) * nc + j];
+    let grid = |f: &dyn Fn(&SeaState) -> String| -> Vec<Vec<String>> {
+        (0..nr)
+            .map(|i| (0..nc).map(|j| f(at(i, j))).collect())
+            .collect()
+    };
+    let panel = |title: String,
+                 value: &dyn Fn(&SeaState) -> Option<f64>,
+                 text: &dyn Fn(f64) -> String,
+                 good: f64,
+                 bad: f64| HeatMap {
+        title,
+        rows: (0..nr)
+            .map(|i| format!("{} m", of.heights_m[nr - 1 - i]))
+            .collect(),
+        row_axis: "significant height Hs".into(),
+        cols: of.periods_s.iter().map(|t| format!("{t} s")).collect(),
+        col_axis: "peak period Tp".into(),
+        values: (0..nr)
+            .map(|i| (0..nc).map(|j| value(at(i, j))).collect())
+            .collect(),
+        text: grid(&|c| value(c).map_or("—".into(), text)),
+        flags: grid(&|c| c.flags.clone()),
+        good,
+        bad,
+    };
+    let zeta = panel(
+        format!(
+            "ζ against the true heave, mean of {} seeds ({})",
+            of.seeds, of.controller
+        ),
+        &|c| c.zeta_mean,
+        &|v| format!("{:.1} %", 100.0 * v),
+        1.0,
+        0.8,
+    );
+    let delta = panel(
+        format!("Δmax, largest of {} seeds", of.seeds),
+        &|c| c.delta_max_m,
+        &|v| format!("{:.0} mm", 1e3 * v),
+        0.0,
+        0.2,
+    );
+    render(
+        &[zeta, delta],
+        &format!(
+            "{} s per run, the heave measured by the unit of scenario '{}', scored against the true heave.\nLimits reached in at least one seed: S rope speed (n_max), X piston stroke (x_gmax), V valve current (I_max); ! a run diverged.",
+            of.duration_s, of.scenario
+        ),
+    )
+}

@@ -97,6 +97,72 @@ pub struct GridRun {
     pub reached: Reached,
 }
 
+/// One sea state over its seeds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cell {
+    /// Significant height, m, and peak period, s.
+    pub hs_m: f64,
+    pub tp_s: f64,
+    /// ζ: mean and smallest over the seeds; Δmax: largest; `None` if any run diverged.
+    pub zeta_mean: Option<f64>,
+    pub zeta_min: Option<f64>,
+    pub delta_max_m: Option<f64>,
+    /// Seeds in which each limit was reached: rope speed, piston stroke, valve.
+    pub reached: [usize; 3],
+    /// Seeds whose run diverged.
+    pub diverged: usize,
+}
+
+/// The runs of `grid` (in its order, as [`run_grid`] gives them) by sea state, over their seeds.
+pub fn cells(grid: &Grid, runs: &[GridRun]) -> Vec<Cell> {
+    runs.chunks(grid.seeds.len())
+        .map(|seeds| {
+            let ok: Vec<_> = seeds
+                .iter()
+                .filter_map(|r| r.summary.as_ref().ok())
+                .collect();
+            let all = ok.len() == seeds.len();
+            let zetas: Vec<f64> = ok.iter().map(|s| s.compensation.zeta).collect();
+            let count = |f: fn(&GridRun) -> bool| seeds.iter().filter(|r| f(r)).count();
+            Cell {
+                hs_m: seeds[0].hs_m,
+                tp_s: seeds[0].tp_s,
+                zeta_mean: all.then(|| zetas.iter().sum::<f64>() / zetas.len() as f64),
+                zeta_min: all.then(|| zetas.iter().copied().fold(f64::INFINITY, f64::min)),
+                delta_max_m: all.then(|| {
+                    ok.iter()
+                        .map(|s| s.compensation.delta_max_m)
+                        .fold(0.0, f64::max)
+                }),
+                reached: [
+                    count(|r| r.reached.rope_speed),
+                    count(|r| r.reached.piston_stroke),
+                    count(|r| r.reached.valve),
+                ],
+                diverged: seeds.len() - ok.len(),
+            }
+        })
+        .collect()
+}
+
+impl Cell {
+    /// The letters of the limits reached in a cell: S rope speed, X piston stroke, V valve; `!`
+    /// if a run diverged.
+    pub fn flags(&self) -> String {
+        let c = self;
+        let mut f = String::new();
+        for (n, letter) in c.reached.iter().zip(["S", "X", "V"]) {
+            if *n > 0 {
+                f.push_str(letter);
+            }
+        }
+        if c.diverged > 0 {
+            f.push('!');
+        }
+        f
+    }
+}
+
 /// Runs `template` on every sea of `grid`, on rayon's threads; `done` is called after each run
 /// (from the thread that ran it). The result is in the order of the grid, whatever the threads.
 pub fn run_grid(template: &Run, grid: &Grid, done: impl Fn() + Sync) -> Vec<GridRun> {
@@ -139,4 +205,61 @@ pub fn run_grid(template: &Run, grid: &Grid, done: impl Fn() + Sync) -> Vec<Grid
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(hs_m: f64, seed: u64, zeta: Option<f64>, reached: Reached) -> GridRun {
+        let summary = zeta
+            .map(|z| {
+                let mut s = Summary::default();
+                s.compensation.zeta = z;
+                s.compensation.delta_max_m = 0.1 * seed as f64;
+                s
+            })
+            .ok_or_else(|| "diverged".to_string());
+        GridRun {
+            hs_m,
+            tp_s: 8.0,
+            seed,
+            summary,
+            peak_rope_speed_m_s: 0.0,
+            peak_piston_m: 0.0,
+            reached,
+        }
+    }
+
+    /// A cell is its seeds: ζ's mean and least, Δmax's largest, the limits counted by seed; one
+    /// diverged seed leaves the figures unknown, not those of the others.
+    #[test]
+    fn a_cell_summarises_its_seeds_and_a_diverged_one_leaves_it_unknown() {
+        let grid = Grid {
+            heights_m: vec![1.0, 2.0],
+            periods_s: vec![8.0],
+            seeds: vec![1, 2],
+            duration_s: 60.0,
+        };
+        let speed = Reached {
+            rope_speed: true,
+            ..Reached::default()
+        };
+        let runs = [
+            run(1.0, 1, Some(0.9), Reached::default()),
+            run(1.0, 2, Some(0.8), speed),
+            run(2.0, 1, Some(0.7), speed),
+            run(2.0, 2, None, Reached::default()),
+        ];
+        let c = cells(&grid, &runs);
+        assert_eq!(c.len(), 2);
+        assert!((c[0].zeta_mean.unwrap() - 0.85).abs() < 1e-12);
+        assert_eq!((c[0].zeta_min, c[0].delta_max_m), (Some(0.8), Some(0.2)));
+        assert_eq!((c[0].reached, c[0].flags().as_str()), ([1, 0, 0], "S"));
+        assert_eq!(
+            (c[1].zeta_mean, c[1].delta_max_m, c[1].diverged),
+            (None, None, 1)
+        );
+        assert_eq!(c[1].flags(), "S!");
+    }
 }
