@@ -56,6 +56,18 @@ impl Trace {
         Ok(Self { names, cols })
     }
 
+    /// (t, |Δ column|) from one row to the next, if the trace has the column: a tick that makes
+    /// the actuator jump shows as a spike (issue 27), where the column's own chart hides it in
+    /// its swing.
+    fn steps(&self, name: &str) -> Option<Vec<(f64, f64)>> {
+        let p = self.points(name, 1.0)?;
+        Some(
+            p.windows(2)
+                .map(|w| (w[1].0, (w[1].1 - w[0].1).abs()))
+                .collect(),
+        )
+    }
+
     /// (t, scale · column) of a column, if the trace has it.
     fn points(&self, name: &str, scale: f64) -> Option<Vec<(f64, f64)>> {
         let t = &self.cols[self.names.iter().position(|n| n == "t_s")?];
@@ -195,13 +207,6 @@ fn trace_charts(t: &Trace, s: &RunRecord, markers: &[(f64, String)]) -> Vec<Stri
         })
         .flatten();
     let truth = s.truth_known;
-    // |Δ set-point| from one row to the next: a bridged tick that makes the actuator jump shows
-    // as a spike here (issue 27), where the set-point's own chart hides it in its swing.
-    let set_point_steps = t.points("winch_speed_ref_rad_s", 1.0).map(|p| {
-        p.windows(2)
-            .map(|w| (w[1].0, (w[1].1 - w[0].1).abs()))
-            .collect::<Vec<_>>()
-    });
     let charts: Vec<(&str, &str, Vec<Option<Series>>)> = vec![
         (
             "heave, payout and load against time",
@@ -292,10 +297,18 @@ fn trace_charts(t: &Trace, s: &RunRecord, markers: &[(f64, String)]) -> Vec<Stri
                 "|Δ set-point| per tick",
                 "#ff7f0e",
                 false,
-                set_point_steps,
+                t.steps("winch_speed_ref_rad_s"),
             )],
         ),
     ];
+    render_charts(charts, markers)
+}
+
+/// Each (title, y label, its series that the trace has) drawn against time, the markers on each.
+fn render_charts(
+    charts: Vec<(&str, &str, Vec<Option<Series>>)>,
+    markers: &[(f64, String)],
+) -> Vec<String> {
     charts
         .into_iter()
         .map(|(title, y_label, series)| {
