@@ -15,6 +15,7 @@
 mod live;
 mod record;
 mod rows;
+mod ticklog;
 mod timing;
 
 use ahc_config::Mode;

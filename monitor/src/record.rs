@@ -176,6 +176,8 @@ pub struct GroupRecord {
     realtime: bool,
     /// `WindowSummary::controller_core`.
     controller_core: i32,
+    /// `ticks.csv` (realtime).
+    ticks: Option<crate::ticklog::TickLog>,
 }
 
 impl GroupRecord {
@@ -215,6 +217,10 @@ impl GroupRecord {
                 .core
                 .and_then(|c| i32::try_from(c).ok())
                 .unwrap_or(-1),
+            ticks: match ctx.mode {
+                Mode::Realtime => Some(crate::ticklog::TickLog::create(&ctx.out)?),
+                Mode::Lockstep => None,
+            },
         })
     }
 
@@ -248,6 +254,9 @@ impl GroupRecord {
             hydraulic_power_w: p.hydraulic_power_w,
         };
         self.trace.row(&row);
+        if let Some(log) = &mut self.ticks {
+            log.row(s);
+        }
         let measured = Motion {
             pos_m: h.heave_m,
             vel_m_s: h.heave_rate_m_s,
@@ -400,6 +409,9 @@ impl GroupRecord {
     ) -> Result<RunRecord> {
         let (run, k) = (&ctx.run, end.k);
         self.flush();
+        if let Some(log) = &mut self.ticks {
+            log.finish();
+        }
         let record_error = self.trace.failure().map(str::to_string);
         let rows_lost = self.trace.rows_lost;
         // The energy integrals at the end of the last recorded tick.

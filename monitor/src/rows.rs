@@ -108,6 +108,8 @@ pub struct TickSamples {
     pub command_held: bool,
     /// The current the drive applied over tick k (plant(k+1) says; `None` before it came).
     pub applied_a: Option<f64>,
+    /// plant(k + 1): what the drive did over tick k (`None` before it came).
+    pub drive: Option<PlantSample>,
 }
 
 /// The rings of every topic, and the episodes seen on them.
@@ -177,23 +179,32 @@ impl Streams {
             s2a_ns: self.plant.get(k + 1).map_or(0, |p| p.s2a_ns),
             command_held: false,
             applied_a: self.plant.get(k + 1).map(|p| p.valve_applied_a),
+            drive: self.plant.get(k + 1),
         })
     }
 
     /// Tick k as the drive ran it when the controller skipped it: the heave, truth and plant of
-    /// k, the command and telemetry of `prev` (the last row), held.
+    /// k, the command and telemetry of `prev` (the last row), held, its set-points those its
+    /// buffer has for k (what the controller's law computed for the tick, as it catches up on it;
+    /// `ahc_sim` records the same).
     pub fn row_held(&self, k: u64, prev: &TickSamples) -> Option<TickSamples> {
         let truth = self.truth_at(k)?;
+        let (speed, piston) = prev.command.set_points_at(k);
         Some(TickSamples {
             k,
             heave: self.heave.get(k)?,
             truth,
             plant: self.plant.get(k)?,
-            command: prev.command,
+            command: ValveCommand {
+                winch_speed_ref_rad_s: speed,
+                piston_ref_m: piston,
+                ..prev.command
+            },
             telemetry: prev.telemetry,
             s2a_ns: 0,
             command_held: true,
             applied_a: self.plant.get(k + 1).map(|p| p.valve_applied_a),
+            drive: self.plant.get(k + 1),
         })
     }
 

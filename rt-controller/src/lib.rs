@@ -17,7 +17,7 @@ use ahc_msg::{HeaveSample, PlantSample, Plausible, Refusal, Telemetry, ValveComm
 use ahc_node::{LOCKSTEP_TIMEOUT_NS, WaitEnd, latest_upto, wait_seq};
 use ahc_rt::{StopFlag, now_ns};
 pub use ahc_task::{
-    Ack, Change, ControlEnd, ControllerTask, HeaveIn, Input, MAILBOX, Mailbox, PLAN_TICKS, PlantIn,
+    Ack, Change, ControlEnd, ControllerTask, HeaveIn, Input, MAILBOX, Mailbox, Plan, PlantIn,
     Scheduled, TaskConfig, mailbox,
 };
 use std::sync::Arc;
@@ -242,7 +242,7 @@ impl<C: Law> ControllerNode<C> {
         let cmd = self.task.tick(k, h, p);
         self.share_winch(&p, &cmd);
         // The drive plays the buffer if the next commands are late (never in lockstep).
-        let plan = self.task.plan(k);
+        let plan = self.task.plan(&cmd);
         self.publish(k, &cmd, plan, t);
         self.shared.overruns.store(t.overruns, Ordering::Relaxed);
     }
@@ -265,7 +265,7 @@ impl<C: Law> ControllerNode<C> {
             (Ok(h), Ok(p)) => (h, p),
             (Err(e), _) | (_, Err(e)) => {
                 let cmd = self.task.fail_safe(k);
-                self.publish(k, &cmd, [0.0; PLAN_TICKS], TickTiming::default());
+                self.publish(k, &cmd, Plan::held(&cmd), TickTiming::default());
                 return Err(e);
             }
         };
@@ -280,17 +280,16 @@ impl<C: Law> ControllerNode<C> {
         };
         let cmd = self.task.tick(k, h, p);
         self.share_winch(&p, &cmd);
-        let plan = if plan {
-            self.task.plan(k)
-        } else {
-            [0.0; PLAN_TICKS]
+        let plan = match plan {
+            true => self.task.plan(&cmd),
+            false => Plan::held(&cmd),
         };
         self.publish(k, &cmd, plan, TickTiming::default());
         Ok(())
     }
 
     #[inline]
-    fn publish(&mut self, k: u64, cmd: &ahc_task::Command, plan: [f64; PLAN_TICKS], t: TickTiming) {
+    fn publish(&mut self, k: u64, cmd: &ahc_task::Command, plan: Plan, t: TickTiming) {
         let woke = if t.wake_ns == 0 { now_ns() } else { t.wake_ns };
         let sent = now_ns();
         let msg = ValveCommand {
@@ -302,7 +301,9 @@ impl<C: Law> ControllerNode<C> {
             input_t_ns: cmd.from.map_or(0, |(h, p)| h.t_ns.max(p.t_ns)),
             brake_request: u32::from(cmd.brake_request),
             _pad: 0,
-            plan_valve_a: plan,
+            plan_valve_a: plan.valve_a,
+            plan_winch_speed_ref_rad_s: plan.winch_speed_ref_rad_s,
+            plan_piston_ref_m: plan.piston_ref_m,
         };
         send(&self.ports.cmd, msg);
         self.telemetry(k, woke, t, &msg, cmd.from);

@@ -506,10 +506,10 @@ fn task_tick(
                 ahc_task::Input::Admitted(heave),
                 ahc_task::Input::Admitted(p),
             );
-            std::hint::black_box(cmd);
             if plan {
-                std::hint::black_box(task.plan(k));
+                std::hint::black_box(task.plan(&cmd));
             }
+            std::hint::black_box(cmd);
             k += 1;
         }
         h.saturating_record(((now_ns() - a) / 100).max(1));

@@ -143,6 +143,24 @@ fn realtime_run_records_every_topic_and_a_complete_folder() {
     let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
     assert!(trace.lines().count() > 2000);
     assert!(out.join("plot.svg").exists());
+    // ticks.csv: a row per row of the trace, tick by tick, the controller's own ticks marked.
+    let ticks = std::fs::read_to_string(out.join("ticks.csv")).unwrap();
+    let mut lines = ticks.lines();
+    assert!(
+        lines
+            .next()
+            .unwrap()
+            .starts_with("k,ran,wake_late_us,heave_age_us,plant_age_us")
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), trace.lines().count() - 1);
+    assert!(
+        rows.iter()
+            .enumerate()
+            .all(|(i, r)| r[0] == i.to_string() && r.len() == 13)
+    );
+    let ran = rows.iter().filter(|r| r[1] == "1").count();
+    assert!(ran > rows.len() / 2, "{ran} of {} ticks run", rows.len());
 }
 
 /// Starts `ahc run`, kills `victim` with SIGKILL 1.5 s into the run, and returns (exit success,

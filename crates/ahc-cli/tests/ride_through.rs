@@ -83,6 +83,7 @@ fn plan_against_twin(fresh_until: u64, heave_stops: u64) {
     let mut b = task(&plant);
     let mut x = plant.equilibrium();
     let last = fresh_until + heave_stops - 1;
+    let mut published = None;
     for k in 0..=last {
         let t = heave.next_tick();
         let h = if k < fresh_until {
@@ -94,15 +95,36 @@ fn plan_against_twin(fresh_until: u64, heave_stops: u64) {
         let ca = a.tick(k, h, p);
         assert_eq!(ca.valve_a.to_bits(), b.tick(k, h, p).valve_a.to_bits());
         step(&plant, &mut x, ca.valve_a, t.load_acc_mid_m_s2);
+        published = Some(ca);
     }
-    let plan = a.plan(last);
-    for (j, planned) in plan.iter().enumerate() {
+    let c = published.expect("ticks ran");
+    let plan = a.plan(&c);
+    for j in 0..PLAN_TICKS {
         let k = last + 1 + j as u64;
-        let published = b.tick(k, Input::Missing, Input::Missing).valve_a;
-        assert_eq!(published.to_bits(), planned.to_bits(), "tick {k}");
+        let twin = b.tick(k, Input::Missing, Input::Missing);
+        // The current the drive plays, and the set-points the record shows, are the twin's.
+        let planned = plan.outputs_at(&c, k);
+        assert_eq!(
+            twin.valve_a.to_bits(),
+            planned.valve_a.to_bits(),
+            "tick {k}"
+        );
+        assert_eq!(
+            twin.winch_speed_ref_rad_s.to_bits(),
+            planned.winch_speed_ref_rad_s.to_bits(),
+            "tick {k}"
+        );
+        assert_eq!(
+            twin.piston_ref_m.to_bits(),
+            planned.piston_ref_m.to_bits(),
+            "tick {k}"
+        );
     }
     // (The plan moved: it is not the last command repeated.)
-    assert!(plan.iter().any(|v| (v - plan[0]).abs() > 1e-7), "{plan:?}");
+    let v = plan.valve_a;
+    assert!(v.iter().any(|x| (x - v[0]).abs() > 1e-7), "{v:?}");
+    let w = plan.winch_speed_ref_rad_s;
+    assert!(w.iter().any(|x| (x - w[0]).abs() > 1e-9), "{w:?}");
 }
 
 #[test]
@@ -135,7 +157,7 @@ fn stalled_sea(stall: u64, drive: Drive) -> (f64, f64) {
         let stalled = stall > 0 && k % 500 >= 500 - stall;
         let fresh = (!stalled).then(|| {
             let c = a.tick(k, heave_in(k, &t.measured), plant_in(k, &plant, &x));
-            set_point(&c, a.plan(k))
+            set_point(&c, a.plan(&c))
         });
         // The drive's own sensors, as plant-process has them.
         let sensed = plant_in(k, &plant, &x).admitted();
@@ -157,11 +179,11 @@ fn stalled_sea(stall: u64, drive: Drive) -> (f64, f64) {
 }
 
 /// The command as the drive keeps it, with the task's plan.
-fn set_point(c: &Command, plan: [f64; PLAN_TICKS]) -> SetPoint {
+fn set_point(c: &Command, plan: ahc_task::Plan) -> SetPoint {
     SetPoint {
         seq: c.seq,
         valve_a: c.valve_a,
-        plan_valve_a: plan,
+        plan_valve_a: plan.valve_a,
         brake_request: c.brake_request,
     }
 }
@@ -340,7 +362,7 @@ fn frozen_group(freeze: u64, order: WakeOrder) -> (f64, f64, ahc_task::Accounts)
                 _ => plant_in(k, &plant, &x),
             };
             let c = a.tick(k, heave_in(k, &t.measured), p);
-            set_point(&c, a.plan(k))
+            set_point(&c, a.plan(&c))
         });
         let sensed = plant_in(k, &plant, &x).admitted();
         let d = rule.tick(&mut ds, k, fresh, sensed.as_ref());
@@ -450,7 +472,7 @@ fn gaps_on_the_sea(kinds: &[Gap]) -> Actuator {
             let ticks = (k - last_sp.1) as f64;
             sp_step = sp_step.max((c.winch_speed_ref_rad_s - last_sp.0).abs() / ticks);
             last_sp = (c.winch_speed_ref_rad_s, k);
-            set_point(&c, a.plan(k))
+            set_point(&c, a.plan(&c))
         });
         let sensed = plant_in(k, &plant, &x).admitted();
         let applied = rule.tick(&mut ds, k, fresh, sensed.as_ref());
@@ -618,5 +640,46 @@ fn back_to_back_stalls_leave_the_set_point_smooth() {
             "{stall}/{every}: {step} {}",
             s.valve_peak_a
         );
+    }
+}
+
+/// Issue 27: a resume primes the loops on the measured motion, so it waits for fresh samples. In
+/// the realtime default run plant-process stalled; the controller, in its safe state, got a
+/// plant sample 17 ticks old (published late, its time stamp fresh) and resumed on it: the
+/// sample extrapolated over 17 ticks stepped the speed set-point by 75 rad/s to n_max. Here: the
+/// plant lost for 25 ticks on the sea (the safe state at 20), then its sample of 17 ticks ago
+/// comes: the task stays safe; the next, fresh, resumes it without a step of the set-point.
+#[test]
+fn a_resume_waits_for_fresh_samples() {
+    let (plant, mut heave, mut a) = setup();
+    let mut x = plant.equilibrium();
+    let (lost, back) = (10_000u64, 10_025u64);
+    let mut old = None;
+    let mut last = None;
+    for k in 0..back + 2 {
+        let t = heave.next_tick();
+        let p = match k {
+            _ if k == lost + 8 => {
+                old = plant_in(k, &plant, &x).admitted();
+                Input::Missing
+            }
+            _ if (lost..back).contains(&k) => Input::Missing,
+            _ if k == back => Input::Admitted(old.expect("kept")),
+            _ => plant_in(k, &plant, &x),
+        };
+        let c = a.tick(k, heave_in(k, &t.measured), p);
+        match k {
+            _ if k == lost + 20 => assert!(c.brake_request, "safe after the ride-through"),
+            _ if k == back => assert!(c.brake_request, "resumed on a sample 17 ticks old"),
+            _ if k == back + 1 => {
+                assert!(!c.brake_request, "fresh samples: resumed");
+                let held: &Command = last.as_ref().expect("the tick before");
+                let step = (c.winch_speed_ref_rad_s - held.winch_speed_ref_rad_s).abs();
+                assert!(step < 0.5, "set-point step at the resume: {step} rad/s");
+            }
+            _ => {}
+        }
+        last = Some(c);
+        step(&plant, &mut x, c.valve_a, t.load_acc_mid_m_s2);
     }
 }

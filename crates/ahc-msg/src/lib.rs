@@ -101,7 +101,7 @@ pub use ahc_types::BrakeCause;
 
 /// Topic `command`, from rt-controller: the valve command for tick `seq`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::ValveCommand.v2")]
+#[type_name("ahc::ValveCommand.v3")]
 #[repr(C)]
 pub struct ValveCommand {
     pub seq: u64,
@@ -119,6 +119,10 @@ pub struct ValveCommand {
     /// The set-point buffer: the valve currents, A, the controller would publish at ticks
     /// `seq + 1 ..= seq + PLAN_TICKS` if its inputs stopped now (`ahc_task::plan`).
     pub plan_valve_a: [f64; ahc_types::PLAN_TICKS],
+    /// The loops' set-points over the same ticks, rad/s and m (for the record of a tick the
+    /// controller missed: [`ValveCommand::set_points_at`]).
+    pub plan_winch_speed_ref_rad_s: [f64; ahc_types::PLAN_TICKS],
+    pub plan_piston_ref_m: [f64; ahc_types::PLAN_TICKS],
 }
 
 /// Topic `telemetry`, from rt-controller, one per tick.
@@ -480,6 +484,18 @@ impl PlantSample {
 }
 
 impl ValveCommand {
+    /// The set-points (winch speed rad/s, piston m) this command says for tick `k` (≥ `seq`):
+    /// its own, then its buffer's ([`ahc_types::plan_entry`]).
+    pub fn set_points_at(&self, k: u64) -> (f64, f64) {
+        match ahc_types::plan_entry(self.seq, k) {
+            None => (self.winch_speed_ref_rad_s, self.piston_ref_m),
+            Some(j) => (
+                self.plan_winch_speed_ref_rad_s[j],
+                self.plan_piston_ref_m[j],
+            ),
+        }
+    }
+
     /// The current and the whole buffer are finite.
     pub fn is_finite(&self) -> bool {
         self.valve_a.is_finite() && self.plan_valve_a.iter().all(|v| v.is_finite())

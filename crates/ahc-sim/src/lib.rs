@@ -291,8 +291,10 @@ struct Closed<C: Law> {
     drive: ahc_task::Drive,
     drive_state: ahc_task::DriveState,
     faults: Vec<Fault>,
-    /// The last command published: the trace's set-points while the controller does not run.
-    last: ControlOutputs,
+    /// The last command published and its buffer: the trace's set-points while the controller
+    /// does not run are the buffer's (what its law computed for those ticks, as it catches up
+    /// on them when it runs again), as the monitor records them.
+    last: (ahc_task::Command, ahc_task::Plan),
     /// The drive's brake over the last tick was its watchdog's (the plant sample says so).
     watchdog: bool,
     /// The last command asked for the brake (the controller's safe state).
@@ -324,9 +326,10 @@ impl<C: Law> Closed<C> {
             .drive
             .tick(&mut self.drive_state, k, fresh, Some(&sensed));
         self.watchdog = a.brake == Some(ahc_task::BrakeCause::NoCommand);
+        let set_points = self.last.1.outputs_at(&self.last.0, k);
         let out = ControlOutputs {
             valve_a: a.valve_a,
-            ..self.last
+            ..set_points
         };
         (out, a.brake, self.safe)
     }
@@ -336,22 +339,17 @@ impl<C: Law> Closed<C> {
     /// The command of tick `k` as the drive keeps it (and as the trace's set-points).
     fn set_point(&mut self, k: u64, c: &ahc_task::Command) -> ahc_task::SetPoint {
         self.safe = c.brake_request;
-        self.last = ControlOutputs {
-            valve_a: c.valve_a,
-            winch_speed_ref_rad_s: c.winch_speed_ref_rad_s,
-            piston_ref_m: c.piston_ref_m,
-        };
         // Without faults every command reaches the drive and its buffer is never played: not
         // planned (16 more runs of the law a tick), as lockstep does not.
-        let plan_valve_a = if self.faults.is_empty() {
-            [c.valve_a; ahc_task::PLAN_TICKS]
-        } else {
-            self.task.plan(k)
+        let plan = match self.faults.is_empty() {
+            true => ahc_task::Plan::held(c),
+            false => self.task.plan(c),
         };
+        self.last = (*c, plan);
         ahc_task::SetPoint {
             seq: k,
             valve_a: c.valve_a,
-            plan_valve_a,
+            plan_valve_a: plan.valve_a,
             brake_request: c.brake_request,
         }
     }
@@ -386,6 +384,18 @@ fn task_inputs(
     (h, p)
 }
 
+/// The primed outputs as a command of tick 0 with its buffer held: the trace's set-points of a
+/// controller that has published nothing yet.
+fn primed(out: &ControlOutputs) -> (ahc_task::Command, ahc_task::Plan) {
+    let c = ahc_task::Command {
+        valve_a: out.valve_a,
+        winch_speed_ref_rad_s: out.winch_speed_ref_rad_s,
+        piston_ref_m: out.piston_ref_m,
+        ..Default::default()
+    };
+    (c, ahc_task::Plan::held(&c))
+}
+
 impl<C: Law> Driver<C> {
     fn new(run: &Run<C>) -> Self {
         let (bank, schedule) = match &run.drive {
@@ -408,7 +418,8 @@ impl<C: Law> Driver<C> {
             drive_state: drive.state(),
             drive,
             faults: run.faults.clone(),
-            last: start.outputs,
+            // (Before the first command, the primed outputs.)
+            last: primed(&start.outputs),
             watchdog: false,
             safe: false,
         }))

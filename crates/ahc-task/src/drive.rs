@@ -45,9 +45,9 @@ impl SetPoint {
     /// buffer's last entry past its end, A.
     #[inline]
     pub fn valve_at(&self, k: u64) -> f64 {
-        match k.saturating_sub(self.seq) {
-            0 => self.valve_a,
-            j => self.plan_valve_a[(j as usize - 1).min(PLAN_TICKS - 1)],
+        match ahc_types::plan_entry(self.seq, k) {
+            None => self.valve_a,
+            Some(j) => self.plan_valve_a[j],
         }
     }
 }

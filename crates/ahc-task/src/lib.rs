@@ -54,6 +54,7 @@ pub use envelope::{Envelope, EnvelopeError, halt_valve, held_valve, ramp_to_neut
 pub use inputs::{
     HeaveIn, PlantIn, control_inputs, equilibrium_operating_point, operating_point_at,
 };
+pub use plan::Plan;
 pub use safe::ENGAGE_S;
 use safe::{Engage, Safety};
 
@@ -319,9 +320,17 @@ impl<C: Law> ControllerTask<C> {
         // A trip, or the drive's watchdog on the newest plant sample, holds the safe state.
         let held =
             self.trip_holds(k, plant.as_ref()) || self.last_plant.is_some_and(|p| p.drive_watchdog);
+        // A resume primes the loops on the measured motion: on fresh samples only. (Resumed on
+        // a plant sample 17 ticks old, as its process stalled, the realtime default run
+        // extrapolated it and stepped the speed set-point by 75 rad/s to n_max.)
+        let fresh = |s: Option<u64>| s.is_some_and(|seq| self.fresh(k, seq));
+        let resumable = stale.is_none()
+            && !held
+            && fresh(self.last_heave.map(|h| h.seq))
+            && fresh(self.last_plant.map(|p| p.seq));
         match (self.safety.is_safe(), self.last_heave, self.last_plant) {
             (false, Some(h), Some(p)) => self.run(k, h, p, change),
-            (true, Some(h), Some(p)) if stale.is_none() && !held => {
+            (true, Some(h), Some(p)) if resumable => {
                 self.resume(k, &h, &p);
                 self.run(k, h, p, change)
             }
@@ -356,7 +365,7 @@ impl<C: Law> ControllerTask<C> {
                 return;
             }
             match self.bridged_step(&self.bank[self.active], &mut state, j, &h, &p, valve) {
-                Some(v) => valve = v,
+                Some(o) => valve = o.valve_a,
                 // (Left to tick `k`'s own run to find and count.)
                 None => return,
             }
@@ -396,8 +405,15 @@ impl<C: Law> ControllerTask<C> {
     /// staleness rule), for the winch envelope and the halt.
     #[inline]
     fn fresh_plant(&self, k: u64) -> Option<PlantIn> {
-        self.last_plant
-            .filter(|p| k.saturating_sub(p.seq) < self.cfg.stale_ticks.max(1))
+        self.last_plant.filter(|p| self.fresh(k, p.seq))
+    }
+
+    /// Whether a sample of tick `seq` is fresh enough at tick `k` to close a loop on, or to
+    /// resume from: younger than the staleness rule (`stale_ticks`), where the ride-through
+    /// only bridges.
+    #[inline]
+    fn fresh(&self, k: u64, seq: u64) -> bool {
+        k.saturating_sub(seq) < self.cfg.stale_ticks.max(1)
     }
 
     /// The command for tick `k` from the controller's outputs, cut to the envelope.

@@ -261,18 +261,14 @@ impl<C: Law> ControllerTask<C> {
             Safety::Safe { brake_from, .. } => *brake_from.get_or_insert(k),
             Safety::Compensating => k,
         };
-        let gripped = k >= from + self.cfg.winch.brake_delay_ticks;
-        let halting = gripped || self.safety.trip().is_some();
+        let halting = self.halting(k, from);
         let neutral = ramp_to_neutral(self.last_valve_a, self.cfg.envelope.valve_slew_a);
         self.last_valve_a = match self.fresh_plant(k) {
             Some(p) if halting => halt_valve(&self.cfg, &p, self.last_valve_a),
             Some(p) => held_valve(&self.cfg, &p, neutral, self.last_valve_a),
             None => neutral,
         };
-        let (speed, piston) = self.last_plant.map_or((0.0, 0.0), |p| {
-            let speed = if halting { 0.0 } else { p.winch_speed_rad_s };
-            (speed, p.piston_m)
-        });
+        let (speed, piston) = self.safe_set_points(halting);
         Command {
             seq: k,
             valve_a: self.last_valve_a,
@@ -281,6 +277,28 @@ impl<C: Law> ControllerTask<C> {
             brake_request: true,
             from: None,
         }
+    }
+
+    /// Whether the safe state's command at tick `k`, the brake asked for since tick `from`, is
+    /// the halt loop's: once the brake has gripped, or after a trip of the winch's envelope.
+    #[inline]
+    pub(crate) fn halting(&self, k: u64, from: u64) -> bool {
+        k >= from + self.cfg.winch.brake_delay_ticks || self.safety.trip().is_some()
+    }
+
+    /// The safe state's set-points, on the newest plant sample: the drum speed as it runs
+    /// (held) or 0 (`halting`), rad/s; the piston where it is, m.
+    #[inline]
+    pub(crate) fn safe_set_points(&self, halting: bool) -> (f64, f64) {
+        self.last_plant.map_or((0.0, 0.0), |p| {
+            let speed = if halting { 0.0 } else { p.winch_speed_rad_s };
+            (speed, p.piston_m)
+        })
+    }
+
+    /// The tick the brake was first asked for in the safe state, if it has been.
+    pub(crate) fn brake_from(&self) -> Option<u64> {
+        self.safety.brake_from()
     }
 
     /// Leaves the safe state: primes the active controller at the measured operating point,

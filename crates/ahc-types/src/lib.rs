@@ -111,6 +111,17 @@ impl SafeCause {
 /// plays when commands stop: `ahc_task::plan`).
 pub const PLAN_TICKS: usize = 16;
 
+/// Which entry of the buffer of the command of tick `seq` holds what it says for tick `k`
+/// (≥ `seq`): `None` for the command's own tick, then entry 0, 1, …, and past the buffer's end its
+/// last entry, held. The one rule for the drive's current and the trace's set-points alike.
+#[inline]
+pub fn plan_entry(seq: u64, k: u64) -> Option<usize> {
+    match k.saturating_sub(seq) {
+        0 => None,
+        j => Some((j as usize - 1).min(PLAN_TICKS - 1)),
+    }
+}
+
 /// Lower edges of the stall-length histogram's bins, ticks: bin `i` counts gaps of
 /// `STALL_BINS_TICKS[i] ..< STALL_BINS_TICKS[i + 1]` ticks, the last one everything longer. The
 /// default ride-through (20 ticks) is an edge, so the bins below it are the gaps bridged.
