@@ -3,7 +3,7 @@
 //! change of the group's state. They attach to these topics only, which the monitor (not a
 //! real-time process) serves: the real-time processes' publishers never get another subscriber.
 
-use ahc_ipc::{Group, Pub, send};
+use ahc_ipc::{Member, Pub, send};
 use ahc_msg::{ChangeKind, EventKind, GroupEvent, LIVE_STRIDE, LiveRow, WindowSummary};
 use ahc_record::TraceRow;
 use anyhow::Result;
@@ -31,16 +31,11 @@ struct Seen {
 }
 
 impl LivePorts {
-    pub fn new(group: &Group) -> Result<Self> {
-        let (l, w, e) = (
-            group.service::<LiveRow>()?,
-            group.service::<WindowSummary>()?,
-            group.service::<GroupEvent>()?,
-        );
+    pub fn new(m: &mut Member) -> Result<Self> {
         Ok(Self {
-            live: group.publisher(&l)?,
-            window: group.publisher(&w)?,
-            event: group.publisher(&e)?,
+            live: m.publisher::<LiveRow>()?,
+            window: m.publisher::<WindowSummary>()?,
+            event: m.publisher::<GroupEvent>()?,
             seen: Cell::new(None),
         })
     }

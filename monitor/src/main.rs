@@ -18,9 +18,9 @@ mod rows;
 mod ticklog;
 mod timing;
 
-use ahc_config::Mode;
-use ahc_ipc::{Group, Pub, connected, describe, send};
-use ahc_msg::{HeaveSample, PlantSample, Progress, Telemetry, TruthSample, ValveCommand};
+use ahc_config::{Mode, ProcessName};
+use ahc_ipc::{Group, Member, Pub, send};
+use ahc_msg::Progress;
 use ahc_node::{Context, ProcessArgs, TICK_S};
 use ahc_report::record::Status;
 use ahc_rt::now_ns;
@@ -55,13 +55,13 @@ fn main() -> Result<()> {
     ahc_report::reserve(&ctx.out.join("summary.json"), ahc_report::SUMMARY_RESERVE)?;
     ahc_report::reserve(&ctx.out.join("status.json"), ahc_report::STATUS_RESERVE)?;
     let creating = ctx.watchdog("creating the iceoryx2 node and services");
-    let group = Group::join(&ctx.prefix, "monitor")?;
-    let services = Services::open(&group, ctx.run.truth.is_some())?;
-    let subs = services.subscribe(&group)?;
-    let progress = group.publisher(&services.progress)?;
-    let live = live::LivePorts::new(&group)?;
+    let group = Group::join(&ctx.prefix, ProcessName::Monitor.as_str())?;
+    let mut member = Member::new(&group, ProcessName::Monitor);
+    let subs = subscribe(&mut member, ctx.run.truth.is_some())?;
+    let progress = member.publisher::<Progress>()?;
+    let live = live::LivePorts::new(&mut member)?;
     drop(creating);
-    let t0_ns = ctx.handshake(|| services.connected(), || services.describe())?;
+    let t0_ns = ctx.handshake(|| member.connected(), || member.describe())?;
     let wall0 = std::time::Instant::now();
     let epoch0 = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
@@ -91,65 +91,16 @@ fn main() -> Result<()> {
     Ok(())
 }
 
-/// The topics the monitor reads, and the progress it publishes (lockstep back-pressure).
-struct Services {
-    heave: ahc_ipc::Service<HeaveSample>,
-    plant: ahc_ipc::Service<PlantSample>,
-    command: ahc_ipc::Service<ValveCommand>,
-    telemetry: ahc_ipc::Service<Telemetry>,
-    progress: ahc_ipc::Service<Progress>,
-    /// Only where the group knows the true heave (a modelled or replayed unit).
-    truth: Option<ahc_ipc::Service<TruthSample>>,
-}
-
-impl Services {
-    fn open(group: &Group, truth: bool) -> Result<Self, ahc_ipc::IpcError> {
-        Ok(Self {
-            heave: group.service()?,
-            plant: group.service()?,
-            command: group.service()?,
-            telemetry: group.service()?,
-            progress: group.service()?,
-            truth: truth.then(|| group.service()).transpose()?,
-        })
-    }
-
-    fn subscribe(&self, group: &Group) -> Result<Subs, ahc_ipc::IpcError> {
-        Ok(Subs {
-            heave: group.subscriber(&self.heave)?,
-            truth: self
-                .truth
-                .as_ref()
-                .map(|s| group.subscriber(s))
-                .transpose()?,
-            plant: group.subscriber(&self.plant)?,
-            command: group.subscriber(&self.command)?,
-            telemetry: group.subscriber(&self.telemetry)?,
-        })
-    }
-
-    fn connected(&self) -> bool {
-        connected(&self.heave)
-            && connected(&self.plant)
-            && connected(&self.command)
-            && connected(&self.telemetry)
-            && connected(&self.progress)
-            && self.truth.as_ref().is_none_or(connected)
-    }
-
-    fn describe(&self) -> String {
-        [
-            describe(&self.heave),
-            describe(&self.plant),
-            describe(&self.command),
-            describe(&self.telemetry),
-            describe(&self.progress),
-            self.truth
-                .as_ref()
-                .map_or("no truth topic".into(), describe),
-        ]
-        .join("; ")
-    }
+/// The topics the monitor reads (the truth only where the group knows the true heave: a
+/// modelled or replayed unit).
+fn subscribe(m: &mut Member, truth: bool) -> Result<Subs, ahc_ipc::IpcError> {
+    Ok(Subs {
+        heave: m.subscriber()?,
+        truth: truth.then(|| m.subscriber()).transpose()?,
+        plant: m.subscriber()?,
+        command: m.subscriber()?,
+        telemetry: m.subscriber()?,
+    })
 }
 
 /// What the recording loop reads and writes on the group.

@@ -10,10 +10,10 @@
 
 mod mru;
 
-use ahc_config::{Mode, MruConfig, RunConfig};
+use ahc_config::{Mode, MruConfig, ProcessName, RunConfig};
 use ahc_heave::HeaveGenerator;
 use ahc_heave::source::{HeaveSource, Sensor};
-use ahc_ipc::{Group, LOCKSTEP_WINDOW, Pub, Sub, connected, describe, latest, send};
+use ahc_ipc::{Group, LOCKSTEP_WINDOW, Member, Pub, Sub, latest, send};
 use ahc_mru::signal::{Resampled, SignalQuality};
 use ahc_msg::{HeaveSample, Progress, Quality, TruthSample};
 use ahc_node::{Context, ProcessArgs, TICK_NS, TICK_S};
@@ -137,27 +137,21 @@ fn main() -> Result<()> {
         .transpose()?;
 
     let creating = ctx.watchdog("creating the iceoryx2 node and services");
-    let group = Group::join(&ctx.prefix, "mru-feeder")?;
-    let svc = group.service::<HeaveSample>()?;
-    let prog_svc = group.service::<Progress>()?;
-    let truth_svc = match ctx.run.truth {
-        Some(_) => Some(group.service::<TruthSample>()?),
-        None => None,
-    };
+    let group = Group::join(&ctx.prefix, ProcessName::MruFeeder.as_str())?;
+    let mut member = Member::new(&group, ProcessName::MruFeeder);
     let ports = Ports {
-        heave: group.publisher(&svc)?,
-        truth: truth_svc.as_ref().map(|s| group.publisher(s)).transpose()?,
-        progress: group.subscriber(&prog_svc)?,
+        heave: member.publisher()?,
+        truth: ctx
+            .run
+            .truth
+            .as_ref()
+            .map(|_| member.publisher())
+            .transpose()?,
+        progress: member.subscriber()?,
     };
     let rt = ctx.apply_rt(&ctx.run.peers_rt);
     drop(creating);
-    let t0 = ctx.handshake(
-        || connected(&svc) && connected(&prog_svc) && truth_svc.as_ref().is_none_or(connected),
-        || {
-            let truth = truth_svc.as_ref().map_or("no truth topic".into(), describe);
-            format!("{}; {}; {truth}", describe(&svc), describe(&prog_svc))
-        },
-    )?;
+    let t0 = ctx.handshake(|| member.connected(), || member.describe())?;
 
     let launcher_stop = Arc::new(AtomicBool::new(false));
     let (mut feeder, mut receiver) = start_feeder(&ctx, truth, t0, &launcher_stop)?;
@@ -291,7 +285,8 @@ fn report_intervals(run: &RunConfig) -> (f64, f64) {
 
 /// Realtime: heave(k) at phase 0 of tick k. Deadline: the feeder's phase of each 1 ms tick.
 fn run_realtime(ctx: &Context, t0: u64, feeder: &mut Feeder, ports: &Ports) {
-    let mut clock = Periodic::new(t0, TICK_NS, u64::from(ctx.run.phases_us[0]) * 1000);
+    let phase_ns = ctx.run.phase_ns(ProcessName::MruFeeder).unwrap_or(0);
+    let mut clock = Periodic::new(t0, TICK_NS, phase_ns);
     let mut produced = 0u64;
     while !ctx.stop.is_set() {
         let wake = clock.wait();

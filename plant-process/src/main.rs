@@ -12,8 +12,8 @@
 //! sensors (speed governor, tension band). Before the first command the current that holds the
 //! load is applied.
 
-use ahc_config::Mode;
-use ahc_ipc::{Group, Pub, Sub, connected, describe, latest, next, send};
+use ahc_config::{Mode, ProcessName};
+use ahc_ipc::{Group, Member, Pub, Sub, latest, next, send};
 use ahc_msg::{BrakeCause, HeaveSample, PlantSample, TruthSample, ValveCommand};
 use ahc_node::{Context, LOCKSTEP_TIMEOUT_NS, ProcessArgs, TICK_NS, TICK_S, WaitEnd, wait_seq};
 use ahc_plant::{Plant, PlantInput, PlantState, Stepper};
@@ -145,43 +145,21 @@ fn main() -> Result<()> {
     let plant = ctx.run.plant.clone();
 
     let creating = ctx.watchdog("creating the iceoryx2 node and services");
-    let group = Group::join(&ctx.prefix, "plant-process")?;
-    let (plant_svc, cmd_svc, heave_svc) = (
-        group.service::<PlantSample>()?,
-        group.service::<ValveCommand>()?,
-        group.service::<HeaveSample>()?,
-    );
-    let truth_svc = match ctx.run.truth {
-        Some(_) => Some(group.service::<TruthSample>()?),
-        None => None,
-    };
+    let group = Group::join(&ctx.prefix, ProcessName::PlantProcess.as_str())?;
+    let mut member = Member::new(&group, ProcessName::PlantProcess);
     let motion = Motion {
-        truth: truth_svc
+        truth: ctx
+            .run
+            .truth
             .as_ref()
-            .map(|s| group.subscriber(s))
+            .map(|_| member.subscriber())
             .transpose()?,
-        heave: group.subscriber(&heave_svc)?,
+        heave: member.subscriber()?,
     };
-    let (publ, cmd) = (group.publisher(&plant_svc)?, group.subscriber(&cmd_svc)?);
+    let (publ, cmd) = (member.publisher()?, member.subscriber()?);
     let rt = ctx.apply_rt(&ctx.run.peers_rt);
     drop(creating);
-    let t0 = ctx.handshake(
-        || {
-            connected(&plant_svc)
-                && connected(&cmd_svc)
-                && connected(&heave_svc)
-                && truth_svc.as_ref().is_none_or(connected)
-        },
-        || {
-            let truth = truth_svc.as_ref().map_or("no truth topic".into(), describe);
-            let ports = [
-                describe(&plant_svc),
-                describe(&cmd_svc),
-                describe(&heave_svc),
-            ];
-            format!("{}; {truth}", ports.join("; "))
-        },
-    )?;
+    let t0 = ctx.handshake(|| member.connected(), || member.describe())?;
 
     let p = plant.params();
     let plausible = ahc_msg::Plausible::for_plant(p.x_gmax_m, p.omega_max_rad_s(), p.i_max_a);
@@ -283,7 +261,7 @@ impl Received {
 fn run_realtime(w: &mut Winch, t0: u64) {
     let ctx = w.ctx;
     let max_age = u64::from(ctx.run.stale_ticks) * TICK_NS;
-    let phase_ns = u64::from(ctx.run.phases_us[2]) * 1000;
+    let phase_ns = ctx.run.phase_ns(ProcessName::PlantProcess).unwrap_or(0);
     let mut clock = Periodic::new(t0, TICK_NS, phase_ns);
     // Brake transitions are printed by a reporter thread, not from this loop.
     let episode = Arc::new(ahc_node::Episode::default());

@@ -12,10 +12,9 @@
 
 use crate::control::{ControlService, serve_control};
 use crate::{ControllerNode, Ports, Scheduled, TickTiming, mailbox};
-use ahc_config::{Mode, RunConfig};
+use ahc_config::{Mode, ProcessName, RunConfig};
 use ahc_control::{Controller, Law};
-use ahc_ipc::{Group, IpcError, Service, connected, describe};
-use ahc_msg::{HeaveSample, PlantSample, Telemetry, ValveCommand};
+use ahc_ipc::{Group, IpcError, Member};
 use ahc_node::{Context, NodeError, ProcessArgs, TICK_NS};
 use ahc_rt::Periodic;
 use std::sync::Arc;
@@ -74,7 +73,7 @@ pub fn run<C: Law>(
         ahc_log::warn!("controller '{name}' left out of the bank: {why}");
     }
     let creating = ctx.watchdog("creating the iceoryx2 node and services");
-    let group = Group::join(&ctx.prefix, "rt-controller")?;
+    let group = Group::join(&ctx.prefix, ProcessName::RtController.as_str())?;
     let (ports, services) = open_ports(&group)?;
     let rt = ctx.apply_rt(&ctx.run.controller_rt);
     let (mut node, control) = build(&ctx, bank, ports, rt.as_ref().map_or(0, |r| r.flags))?;
@@ -91,48 +90,16 @@ pub fn run<C: Law>(
     Ok(end?)
 }
 
-/// The controller's four services, for the launcher's handshake.
-struct Services {
-    heave: Service<HeaveSample>,
-    plant: Service<PlantSample>,
-    cmd: Service<ValveCommand>,
-    tel: Service<Telemetry>,
-}
-
-impl Services {
-    fn connected(&self) -> bool {
-        connected(&self.heave)
-            && connected(&self.plant)
-            && connected(&self.cmd)
-            && connected(&self.tel)
-    }
-
-    fn describe(&self) -> String {
-        [
-            describe(&self.heave),
-            describe(&self.plant),
-            describe(&self.cmd),
-            describe(&self.tel),
-        ]
-        .join("; ")
-    }
-}
-
 /// The controller's four topics: heave and plant in, the valve command and telemetry out.
-fn open_ports(group: &Group) -> Result<(Ports, Services), IpcError> {
-    let s = Services {
-        heave: group.service()?,
-        plant: group.service()?,
-        cmd: group.service()?,
-        tel: group.service()?,
-    };
+fn open_ports(group: &Group) -> Result<(Ports, Member<'_>), IpcError> {
+    let mut m = Member::new(group, ProcessName::RtController);
     let ports = Ports {
-        heave: group.subscriber(&s.heave)?,
-        plant: group.subscriber(&s.plant)?,
-        cmd: group.publisher(&s.cmd)?,
-        tel: group.publisher(&s.tel)?,
+        heave: m.subscriber()?,
+        plant: m.subscriber()?,
+        cmd: m.publisher()?,
+        tel: m.publisher()?,
     };
-    Ok((ports, s))
+    Ok((ports, m))
 }
 
 /// The control thread, and how to stop it.
@@ -207,7 +174,8 @@ fn build<C: Law>(
 /// The 1 kHz loop on absolute deadlines. Deadline of each tick: the plant's phase, 300 µs after
 /// the controller's. Safe-state transitions are printed by a reporter thread, not from this loop.
 fn run_realtime<C: Law>(ctx: &Context, node: &mut ControllerNode<C>, t0: u64) {
-    let mut clock = Periodic::new(t0, TICK_NS, u64::from(ctx.run.phases_us[1]) * 1000);
+    let phase_ns = ctx.run.phase_ns(ProcessName::RtController).unwrap_or(0);
+    let mut clock = Periodic::new(t0, TICK_NS, phase_ns);
     let episode = Arc::new(ahc_node::Episode::default());
     let reporter_done = Arc::new(AtomicBool::new(false));
     let reporter = ahc_node::report_episodes(

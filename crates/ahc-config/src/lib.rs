@@ -10,17 +10,16 @@ mod defaults;
 mod field;
 mod mru;
 mod plant;
-mod process;
 mod raw;
 mod remote;
 mod scenario;
 
+pub use ahc_types::{ProcessName, UnknownProcess};
 pub use controller::{NamedController, load_controller};
 pub use defaults::{DefaultFile, default_toml};
 pub use field::FieldError;
 pub use mru::{MruConfig, MruSource};
 pub use plant::load_plant;
-pub use process::{ProcessName, UnknownProcess};
 pub use remote::{LIVE_HZ, RemoteConfig, TlsFiles};
 pub use scenario::{Scenario, load_scenario, load_scenario_for};
 

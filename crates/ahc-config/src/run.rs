@@ -67,6 +67,19 @@ pub enum Supervision {
 }
 
 impl RunConfig {
+    /// Process `p`'s phase within the tick, ns (`phases_us`: one heave sample's way through the
+    /// tick, feeder → controller → plant); `None` for the monitor, which drains every 10 ms.
+    pub fn phase_ns(&self, p: crate::ProcessName) -> Option<u64> {
+        use crate::ProcessName::*;
+        let i = match p {
+            MruFeeder => 0,
+            RtController => 1,
+            PlantProcess => 2,
+            Monitor => return None,
+        };
+        Some(u64::from(self.phases_us[i]) * 1000)
+    }
+
     /// The controllers of the bank, the active one first (what the controller task holds).
     pub fn task_bank(&self) -> Vec<ahc_control::Controller> {
         self.bank.iter().map(|c| c.controller.clone()).collect()

@@ -4,11 +4,7 @@
 //!
 //! Service names are `<prefix>/<topic>`; two groups with different prefixes never see each other.
 
-use ahc_msg::{
-    CtlRequest, CtlResponse, GroupEvent, HeaveSample, LiveRow, PlantSample, Progress, Telemetry,
-    TruthSample, ValveCommand, WindowSummary,
-};
-use core::fmt::Debug;
+use ahc_msg::{CtlRequest, CtlResponse};
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
@@ -17,61 +13,8 @@ use iceoryx2::service::port_factory::PortFactory as _;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use std::time::{Duration, Instant};
 
-/// A topic: its message type, its name and who is on it.
-pub trait Topic: Debug + Copy + ZeroCopySend + 'static {
-    const NAME: &'static str;
-    /// Subscribers the running group has on this topic (one publisher each).
-    const SUBSCRIBERS: usize;
-}
-
-impl Topic for HeaveSample {
-    const NAME: &'static str = "heave";
-    /// rt-controller, plant-process (the ship's motion when there is no truth), monitor.
-    const SUBSCRIBERS: usize = 3;
-}
-impl Topic for TruthSample {
-    const NAME: &'static str = "truth";
-    /// plant-process (the load's motion), monitor (the score).
-    const SUBSCRIBERS: usize = 2;
-}
-impl Topic for PlantSample {
-    const NAME: &'static str = "plant";
-    /// rt-controller, monitor.
-    const SUBSCRIBERS: usize = 2;
-}
-impl Topic for ValveCommand {
-    const NAME: &'static str = "command";
-    /// plant-process, monitor.
-    const SUBSCRIBERS: usize = 2;
-}
-impl Topic for Telemetry {
-    const NAME: &'static str = "telemetry";
-    /// monitor.
-    const SUBSCRIBERS: usize = 1;
-}
-impl Topic for LiveRow {
-    const NAME: &'static str = "live";
-    /// None the group waits for: `ahc top` and the remote bridge come and go.
-    const SUBSCRIBERS: usize = 0;
-}
-
-impl Topic for WindowSummary {
-    const NAME: &'static str = "window";
-    /// As [`LiveRow`].
-    const SUBSCRIBERS: usize = 0;
-}
-
-impl Topic for GroupEvent {
-    const NAME: &'static str = "event";
-    /// As [`LiveRow`].
-    const SUBSCRIBERS: usize = 0;
-}
-
-impl Topic for Progress {
-    const NAME: &'static str = "progress";
-    /// mru-feeder (lockstep back-pressure).
-    const SUBSCRIBERS: usize = 1;
-}
+mod topology;
+pub use topology::{Member, TOPICS, Topic, TopicInfo};
 
 /// The settings of every service; fixed at creation. The buffer holds 256 samples per subscriber:
 /// the monitor drains every 10 ms in realtime mode, and in lockstep the feeder runs at most
@@ -93,6 +36,14 @@ pub enum IpcError {
     Service(String, String),
     #[error("creating a port on '{0}': {1}")]
     Port(String, String),
+    #[error(
+        "{process} opens topic '{topic}' as its {role}, which the group's topology does not declare"
+    )]
+    Undeclared {
+        process: &'static str,
+        topic: &'static str,
+        role: &'static str,
+    },
     #[error("'{0}' did not get its peers within {1:?}: {2}")]
     NotConnected(String, Duration, String),
     #[error("no AHC group with prefix '{0}' is running")]
@@ -288,10 +239,11 @@ fn request_id() -> u64 {
     (u64::from(std::process::id()) << 32) | u64::from(n)
 }
 
-/// Whether a service has its whole group on it: one publisher and `T::SUBSCRIBERS` subscribers.
+/// Whether a service has its whole group on it: one publisher and the subscribers its topic
+/// declares ([`Topic::SUBSCRIBED_BY`]; observers such as `ahc top` may add to them).
 pub fn connected<T: Topic>(svc: &Service<T>) -> bool {
     let d = svc.dynamic_config();
-    d.number_of_publishers() >= 1 && d.number_of_subscribers() >= T::SUBSCRIBERS
+    d.number_of_publishers() >= 1 && d.number_of_subscribers() >= T::SUBSCRIBED_BY.len()
 }
 
 /// Counts of a service, for error messages.
@@ -302,7 +254,7 @@ pub fn describe<T: Topic>(svc: &Service<T>) -> String {
         T::NAME,
         d.number_of_publishers(),
         d.number_of_subscribers(),
-        T::SUBSCRIBERS
+        T::SUBSCRIBED_BY.len()
     )
 }
 

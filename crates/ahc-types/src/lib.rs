@@ -2,7 +2,8 @@
 //! motion of a point ([`Motion`]: position, rate, acceleration) and the names that the tasks
 //! (`ahc-task`), the wire (`ahc-msg`) and the record (`ahc-record`, `ahc-report`) share: why the
 //! brake is on, why the task is in its safe state, what a controller change was and who asked
-//! for it, the set-point buffer's length, the stall histogram's bins.
+//! for it, the set-point buffer's length, the stall histogram's bins; and the group's processes
+//! ([`ProcessName`]), which the wire's topology (`ahc-ipc`) and the launcher name alike.
 //!
 //! It depends on nothing, so that the wire types depend on no domain crate: `ahc-msg` carries
 //! these values, `ahc-task` gives them their meaning.
@@ -126,6 +127,9 @@ pub fn plan_entry(seq: u64, k: u64) -> Option<usize> {
 /// `STALL_BINS_TICKS[i] ..< STALL_BINS_TICKS[i + 1]` ticks, the last one everything longer. The
 /// default ride-through (20 ticks) is an edge, so the bins below it are the gaps bridged.
 pub const STALL_BINS_TICKS: [u64; 9] = [1, 2, 3, 5, 10, 20, 50, 100, 1000];
+
+mod process;
+pub use process::{ProcessName, UnknownProcess};
 
 #[cfg(test)]
 mod tests {

@@ -1,4 +1,5 @@
-//! The processes of the group, named once.
+//! The processes of the group, named once (the launcher, the wire's topology and the run file's
+//! `[supervision]` take them from here).
 
 /// A process of the group. [`ProcessName::ALL`] is the order the launcher starts them in: the
 /// monitor first, so that nothing is published before it listens.
@@ -57,9 +58,21 @@ impl std::str::FromStr for ProcessName {
 }
 
 /// A name that is not one of [`ProcessName::ALL`].
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("'{0}' is not a process of the group ({list})", list = ProcessName::list())]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct UnknownProcess(pub String);
+
+impl std::fmt::Display for UnknownProcess {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "'{}' is not a process of the group ({})",
+            self.0,
+            ProcessName::list()
+        )
+    }
+}
+
+impl std::error::Error for UnknownProcess {}
 
 #[cfg(test)]
 mod tests {
