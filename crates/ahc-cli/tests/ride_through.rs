@@ -193,8 +193,6 @@ struct LoadMotion {
     payout0: f64,
     from_s: f64,
     sum2: f64,
-    /// Σ heave², for ζ.
-    heave2: f64,
     n: u64,
     peak: f64,
 }
@@ -205,7 +203,6 @@ impl LoadMotion {
             payout0: plant.outputs(x).payout_m,
             from_s,
             sum2: 0.0,
-            heave2: 0.0,
             n: 0,
             peak: 0.0,
         }
@@ -215,7 +212,6 @@ impl LoadMotion {
         if t.t_s >= self.from_s {
             let load = t.measured.pos_m - (plant.outputs(x).payout_m - self.payout0);
             self.sum2 += load * load;
-            self.heave2 += t.measured.pos_m * t.measured.pos_m;
             self.n += 1;
             self.peak = self.peak.max(load.abs());
         }
@@ -223,11 +219,6 @@ impl LoadMotion {
 
     fn rms(&self) -> f64 {
         (self.sum2 / self.n as f64).sqrt()
-    }
-
-    /// ζ = 1 − RMS(load) / RMS(heave).
-    fn zeta(&self) -> f64 {
-        1.0 - (self.sum2 / self.heave2).sqrt()
     }
 }
 
@@ -425,8 +416,7 @@ fn the_group_comes_back_from_a_host_freeze() {
 }
 
 /// What a run's actuator did: the largest change of the winch-speed set-point from one tick to
-/// the next, rad/s (across a gap of the controller, per tick of it), the valve's peak |current|
-/// after the first second, A, and ζ from 20 s.
+/// the next, rad/s, the valve's peak |current|, A, and ζ from the scenario's scoring start.
 #[derive(Debug, Clone, Copy)]
 struct Actuator {
     set_point_step: f64,
@@ -434,62 +424,49 @@ struct Actuator {
     zeta: f64,
 }
 
-/// 60 s of the sea, with gaps of 1-5 ticks at pseudo-random ticks (a seeded LCG, one gap every
-/// ≈ 150 ms on average): in the controller (not run, the drive bridging with its buffer), in the
-/// heave sample or in the plant sample (missing, the task bridging), or both samples, as
-/// `kinds` says.
+/// 60 s of the sea through `ahc_sim` (the controller task, the drive and the plant, as the group
+/// runs them), with gaps of 1-5 ticks at pseudo-random ticks (a seeded LCG, one gap every ≈ 150 ms
+/// on average) played as faults: the controller stalled (the drive bridging with its buffer), the
+/// heave sample or the plant sample dropped (the task bridging), or both samples, as `kinds`
+/// says. The set-point's largest change is per tick: a tick the controller missed is recorded
+/// with its buffer's entry, as the monitor records it.
 fn gaps_on_the_sea(kinds: &[Gap]) -> Actuator {
-    let (plant, mut heave, mut a) = setup();
-    let rule = ahc_task::Drive::new(&task_config(&plant), plant.equilibrium_current_a());
-    let mut ds = rule.state();
-    let mut x = plant.equilibrium();
-    let mut motion = LoadMotion::new(&plant, &x, 20.0);
-    let (mut rng, mut gap, mut kind) = (0x2545_f491_4f6c_dd1du64, (0u64, 0u64), Gap::Controller);
-    let (mut last_sp, mut sp_step, mut valve_peak) = ((0.0f64, 0u64), 0.0f64, 0.0f64);
-    for k in 0..60_000u64 {
-        let t = heave.next_tick();
-        if !kinds.is_empty() && k > 1_000 && k > gap.1 {
-            rng = rng.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
-            if (rng >> 33) % 150 == 0 {
-                let len = 1 + (rng >> 40) % 5;
-                gap = (k, k + len - 1);
-                kind = kinds[((rng >> 50) % kinds.len() as u64) as usize];
-            }
+    let mut faults = Vec::new();
+    let (mut rng, mut next) = (0x2545_f491_4f6c_dd1du64, 1_001u64);
+    for k in 1_001..60_000u64 {
+        if kinds.is_empty() || k < next {
+            continue;
         }
-        let in_gap = (gap.0..=gap.1).contains(&k);
-        let h = match (in_gap, kind) {
-            (true, Gap::Heave | Gap::Inputs) => Input::Missing,
-            _ => heave_in(k, &t.measured),
-        };
-        let p = match (in_gap, kind) {
-            (true, Gap::Plant | Gap::Inputs) => Input::Missing,
-            _ => plant_in(k, &plant, &x),
-        };
-        let fresh = (!(in_gap && kind == Gap::Controller)).then(|| {
-            let c = a.tick(k, h, p);
-            // Per tick: over a gap of the controller, the change since its last command
-            // divided by the ticks since.
-            let ticks = (k - last_sp.1) as f64;
-            sp_step = sp_step.max((c.winch_speed_ref_rad_s - last_sp.0).abs() / ticks);
-            last_sp = (c.winch_speed_ref_rad_s, k);
-            set_point(&c, a.plan(&c))
-        });
-        let sensed = plant_in(k, &plant, &x).admitted();
-        let applied = rule.tick(&mut ds, k, fresh, sensed.as_ref());
-        if k > 1_000 {
-            valve_peak = valve_peak.max(applied.valve_a.abs());
+        rng = rng.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+        if (rng >> 33) % 150 != 0 {
+            continue;
         }
-        step(&plant, &mut x, applied.valve_a, t.load_acc_mid_m_s2);
-        motion.add(&plant, &x, &t);
+        let len = 1 + (rng >> 40) % 5;
+        let at = |kind| Fault::once(kind, k, len);
+        match kinds[((rng >> 50) % kinds.len() as u64) as usize] {
+            Gap::Controller => faults.push(at(FaultKind::StallController)),
+            Gap::Heave => faults.push(at(FaultKind::DropHeave)),
+            Gap::Plant => faults.push(at(FaultKind::DropPlant)),
+            Gap::Inputs => faults.extend([at(FaultKind::DropHeave), at(FaultKind::DropPlant)]),
+        }
+        next = k + len;
     }
-    assert_eq!(
-        a.counters().accounts.safe_episodes,
-        [0; ahc_task::SafeCause::COUNT]
+    // The valve's peak after the first second (the start's transient is the same in every run).
+    let mut valve_peak = 0.0f64;
+    let s = faulted_rows("sea", 60.0, faults, |row| {
+        if row.t_s >= 1.0 {
+            valve_peak = valve_peak.max(row.valve_a.abs());
+        }
+    });
+    assert!(
+        s.safe_episodes.iter().all(|e| e.1 == 0),
+        "{:?}",
+        s.safe_episodes
     );
     Actuator {
-        set_point_step: sp_step,
+        set_point_step: s.winch.set_point_steps.max,
         valve_peak,
-        zeta: motion.zeta(),
+        zeta: s.compensation.zeta,
     }
 }
 
@@ -506,7 +483,9 @@ enum Gap {
 /// sample or both, at random ticks, leave the actuator as smooth as a run without them: the
 /// largest per-tick set-point change and the valve's peak within 1.5×, ζ within 0.05 points.
 /// Before the task caught up on the ticks it missed, the controller's gaps gave a set-point
-/// step of 48.7 rad/s against 0.077 (×633) and a valve peak ×35 (measured on this test).
+/// step of 48.7 rad/s against 0.077 (×633) and a valve peak ×35 (measured on this test, then a
+/// loop of its own); with the missed ticks recorded with the last command held instead of the
+/// buffer's entry, a step ×4.6 (now that the gaps are `[[fault]]`s played by `ahc_sim`).
 #[test]
 fn short_gaps_leave_the_actuator_smooth() {
     let clean = gaps_on_the_sea(&[]);
@@ -542,6 +521,16 @@ fn sea_with(faults: Vec<Fault>) -> ahc_sim::Summary {
 
 /// `duration_s` of `scenario` under the ADRC through `ahc_sim` with `faults`.
 fn faulted(scenario: &str, duration_s: f64, faults: Vec<Fault>) -> ahc_sim::Summary {
+    faulted_rows(scenario, duration_s, faults, |_| {})
+}
+
+/// [`faulted`], each trace row handed to `sink`.
+fn faulted_rows(
+    scenario: &str,
+    duration_s: f64,
+    faults: Vec<Fault>,
+    sink: impl FnMut(&ahc_record::TraceRow),
+) -> ahc_sim::Summary {
     let c = cfg();
     let plant = load_plant(&c.plant_file()).unwrap();
     let sc = load_scenario(&c.resolve("scenarios", scenario).unwrap(), TICK_S).unwrap();
@@ -562,7 +551,7 @@ fn faulted(scenario: &str, duration_s: f64, faults: Vec<Fault>) -> ahc_sim::Summ
         ride_through_ticks: ahc_task::DEFAULT_RIDE_THROUGH_TICKS,
         faults,
     };
-    ahc_sim::simulate(&run, duration_s, |_| {}).unwrap()
+    ahc_sim::simulate(&run, duration_s, sink).unwrap()
 }
 
 /// Issue 27 item 4: a loss past the ride-through that ends before the brake grips (0.15 s) costs
