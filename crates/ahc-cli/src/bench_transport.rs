@@ -61,10 +61,12 @@ pub struct PongArgs {
 
 const SIZE: usize = core::mem::size_of::<Telemetry>();
 
-fn as_bytes(t: &Telemetry) -> [u8; SIZE] {
-    // SAFETY: Telemetry is #[repr(C)], Copy, plain old data (u64/f64/u32 fields, no padding holes
-    // that matter for an echo).
-    unsafe { core::mem::transmute_copy(t) }
+/// A datagram as long as a `Telemetry` sample, its tick in the first 8 bytes (the echo is timed,
+/// not read): the socket transports carry what the iceoryx2 one carries, in size.
+fn datagram(seq: u64) -> [u8; SIZE] {
+    let mut b = [0u8; SIZE];
+    b[..8].copy_from_slice(&seq.to_le_bytes());
+    b
 }
 
 struct IoxEnds {
@@ -244,9 +246,8 @@ pub fn ping(kind: &str, seconds: f64) -> Result<Dist> {
             let mut buf = [0u8; SIZE];
             for k in 0..n {
                 clock.wait();
-                msg.seq = k;
                 let t0 = now_ns();
-                s.send_to(&as_bytes(&msg), &peer)?;
+                s.send_to(&datagram(k), &peer)?;
                 if s.recv(&mut buf).is_ok() {
                     h.saturating_record(now_ns() - t0);
                 }
@@ -265,9 +266,8 @@ pub fn ping(kind: &str, seconds: f64) -> Result<Dist> {
             let mut buf = [0u8; SIZE];
             for k in 0..n {
                 clock.wait();
-                msg.seq = k;
                 let t0 = now_ns();
-                s.send(&as_bytes(&msg))?;
+                s.send(&datagram(k))?;
                 if s.recv(&mut buf).is_ok() {
                     h.saturating_record(now_ns() - t0);
                 }
