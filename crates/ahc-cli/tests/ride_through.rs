@@ -672,3 +672,47 @@ fn a_resume_waits_for_fresh_samples() {
         step(&plant, &mut x, c.valve_a, t.load_acc_mid_m_s2);
     }
 }
+
+/// Issue 27: the ride-through runs out while the controller itself is stalled (the realtime
+/// default run met it: plant-process's samples 17 ms old, the controller running one tick in
+/// three to five). Its buffer took the safe state at the tick the ride-through ran out; the task
+/// takes it there too and resumes on the fresh samples when it runs, primed where the winch is,
+/// instead of running its loops on from the states of before the stall: the plant's samples
+/// lost for 22 ticks with the controller stalled over the last 8 of them gave a set-point step
+/// of 12.9 rad/s and a valve peak of 0.20 mA (the loss alone: 0.062 and 0.017), and no episode
+/// counted, measured here before the mend.
+#[test]
+fn a_ride_through_that_runs_out_while_the_controller_stalls_resumes_smoothly() {
+    let actuator = |faults: Vec<Fault>| {
+        let mut valve_peak = 0.0f64;
+        let s = faulted_rows("seapath", 40.0, faults, |row| {
+            if row.t_s >= 1.0 {
+                valve_peak = valve_peak.max(row.valve_a.abs());
+            }
+        });
+        (s.winch.set_point_steps.max, valve_peak, s.safe_episodes)
+    };
+    for (lost, kind, stalled) in [
+        (22, FaultKind::DropPlant, 8),
+        (25, FaultKind::DropHeave, 12),
+        (21, FaultKind::DropPlant, 3),
+    ] {
+        let loss = Fault::once(kind, 30_000, lost);
+        let (step0, valve0, _) = actuator(vec![loss]);
+        let stall = Fault::once(FaultKind::StallController, 30_000 + lost - stalled, stalled);
+        let (step, valve, episodes) = actuator(vec![loss, stall]);
+        println!(
+            "{} {lost} ticks, the controller stalled over the last {stalled}: set-point step {step:.3} rad/s (×{:.2} the loss alone), valve peak {:.4} mA (×{:.2}), {episodes:?}",
+            kind.name(),
+            step / step0,
+            1e3 * valve,
+            valve / valve0
+        );
+        let n: u32 = episodes.iter().map(|e| e.1).sum();
+        assert_eq!(n, 1, "the loss is one episode: {episodes:?}");
+        assert!(
+            step <= 1.5 * step0 && valve <= 1.5 * valve0,
+            "{step} {valve}"
+        );
+    }
+}

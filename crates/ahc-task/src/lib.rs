@@ -358,10 +358,24 @@ impl<C: Law> ControllerTask<C> {
             return;
         };
         let mut state = self.state;
-        let (mut valve, limit) = (self.last_valve_a, self.cfg.safe_after_ticks());
+        let mut valve = self.last_valve_a;
         for j in k - skipped..k {
-            let age = |seq: u64| j.saturating_sub(seq);
-            if age(h.seq) >= limit || age(p.seq) >= limit {
+            if let Some(cause) = self.stale_input(j) {
+                // The ride-through ran out at tick `j`, while this task was not running: its
+                // buffer took the safe state there (the valve ramped to neutral; the brake is
+                // asked for by the first safe command, at `k`), so the task takes it too and
+                // resumes at `k` on fresh samples, primed where the winch is. (Run on from the
+                // loops' states of before the stall, the sea with the plant's samples lost for 22
+                // ticks and the controller stalled over the last 8 of them gave a set-point step
+                // of 12.9 rad/s and 0.20 mA.)
+                self.state = state;
+                let slew = self.cfg.envelope.valve_slew_a;
+                self.last_valve_a = (j..k).fold(valve, |v, _| ramp_to_neutral(v, slew));
+                self.safety = Safety::Safe {
+                    brake_from: Some(k),
+                    trip: None,
+                };
+                self.book.enter(cause, self.origins());
                 return;
             }
             match self.bridged_step(&self.bank[self.active], &mut state, j, &h, &p, valve) {
