@@ -248,7 +248,7 @@ impl GroupRecord {
             tension_n: p.tension_n,
             // What the valve got: the drive's (its buffer through a gap of the controller), the
             // command's until plant(k+1) says.
-            valve_a: s.applied_a.unwrap_or(c.valve_a),
+            valve_a: s.applied_a().unwrap_or(c.valve_a),
             winch_speed_ref_rad_s: c.winch_speed_ref_rad_s,
             piston_ref_m: c.piston_ref_m,
             hydraulic_power_w: p.hydraulic_power_w,

@@ -106,10 +106,15 @@ pub struct TickSamples {
     /// The controller skipped tick k (a late wake-up): `command` and `telemetry` are the ones
     /// before it, which the drive held.
     pub command_held: bool,
-    /// The current the drive applied over tick k (plant(k+1) says; `None` before it came).
-    pub applied_a: Option<f64>,
     /// plant(k + 1): what the drive did over tick k (`None` before it came).
     pub drive: Option<PlantSample>,
+}
+
+impl TickSamples {
+    /// The current the drive applied over tick k (plant(k+1) says; `None` before it came), A.
+    pub fn applied_a(&self) -> Option<f64> {
+        self.drive.map(|p| p.valve_applied_a)
+    }
 }
 
 /// The rings of every topic, and the episodes seen on them.
@@ -178,7 +183,6 @@ impl Streams {
             telemetry: self.telemetry.get(k)?,
             s2a_ns: self.plant.get(k + 1).map_or(0, |p| p.s2a_ns),
             command_held: false,
-            applied_a: self.plant.get(k + 1).map(|p| p.valve_applied_a),
             drive: self.plant.get(k + 1),
         })
     }
@@ -203,7 +207,6 @@ impl Streams {
             telemetry: prev.telemetry,
             s2a_ns: 0,
             command_held: true,
-            applied_a: self.plant.get(k + 1).map(|p| p.valve_applied_a),
             drive: self.plant.get(k + 1),
         })
     }

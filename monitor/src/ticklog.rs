@@ -1,7 +1,9 @@
 //! `ticks.csv` (realtime only): per tick, what the group's timing did to it, for finding where a
 //! spike of the valve or the set-point came from (issue 27): whether the controller ran at the
 //! tick, how late it woke, how old its samples were, and what the drive did with the command.
-//! The monitor writes it off the real-time cores, buffered; nothing of it is on a 1 kHz path.
+//! A tick the controller did not run (`ran` 0) repeats the telemetry of the last one it ran
+//! (lateness, sample ages, counts). The monitor writes it off the real-time cores, buffered;
+//! nothing of it is on a 1 kHz path.
 
 use crate::rows::TickSamples;
 use std::io::Write;
@@ -44,7 +46,7 @@ impl TickLog {
             t.stale_inputs,
             t.safe_state,
             s.command.valve_a,
-            s.applied_a.unwrap_or(f64::NAN),
+            s.applied_a().unwrap_or(f64::NAN),
             brake,
             stale,
             us(s.s2a_ns),

@@ -115,7 +115,7 @@ impl<C: ahc_control::Law> ControllerTask<C> {
         };
         let mut safe = self.safety.is_safe();
         // (In the safe state: since when the brake is asked for, as its command says.)
-        let mut brake_from = self.brake_from().or(safe.then_some(c.seq));
+        let mut brake_from = self.safety.brake_from().or(safe.then_some(c.seq));
         let limit = self.cfg.safe_after_ticks();
         let slew = self.cfg.envelope.valve_slew_a;
         let controller = &self.bank[self.active];

@@ -87,7 +87,8 @@ impl Safety {
         }
     }
 
-    fn brake_from(&self) -> Option<u64> {
+    /// The tick the brake was first asked for in the safe state, if it has been.
+    pub(crate) fn brake_from(&self) -> Option<u64> {
         match self {
             Self::Safe { brake_from, .. } => *brake_from,
             Self::Compensating => None,
@@ -294,11 +295,6 @@ impl<C: Law> ControllerTask<C> {
             let speed = if halting { 0.0 } else { p.winch_speed_rad_s };
             (speed, p.piston_m)
         })
-    }
-
-    /// The tick the brake was first asked for in the safe state, if it has been.
-    pub(crate) fn brake_from(&self) -> Option<u64> {
-        self.safety.brake_from()
     }
 
     /// Leaves the safe state: primes the active controller at the measured operating point,
