@@ -265,6 +265,7 @@ impl GroupRecord {
             hydraulic_power_w: p.hydraulic_power_w,
             payout_set_m: t.operator_payout_m,
             load_set_m: self.plant.load_at_rest_below_m(t.operator_payout_m),
+            tension_set_n: t.tension_set_n,
             ship: s.truth.filter(|_| self.ship).map(|x| ahc_record::ShipRow {
                 roll_rad: x.roll_rad,
                 pitch_rad: x.pitch_rad,

@@ -99,6 +99,7 @@ impl Motion {
 /// The truth's motion over its tick.
 fn over_tick(t: TruthSample) -> HeaveOverTick {
     HeaveOverTick {
+        pos_m: t.heave_m,
         rate_m_s: t.heave_rate_m_s,
         acc_mid_m_s2: t.load_acc_mid_m_s2,
     }
@@ -107,6 +108,7 @@ fn over_tick(t: TruthSample) -> HeaveOverTick {
 /// With no truth (a live unit on a bench), the measured heave's.
 fn measured_over_tick(h: HeaveSample) -> HeaveOverTick {
     HeaveOverTick {
+        pos_m: h.heave_m,
         rate_m_s: h.heave_rate_m_s,
         acc_mid_m_s2: h.heave_acc_m_s2,
     }

@@ -378,6 +378,7 @@ impl<C: Law> ControllerNode<C> {
                 window_alarms: n.window_alarms,
                 winch_cuts: n.winch_cuts,
                 operator_payout_m: self.task.operator_payout_m(),
+                tension_set_n: self.task.tension_set_n(),
             },
         );
     }

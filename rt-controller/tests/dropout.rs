@@ -91,6 +91,7 @@ fn a_dropout_at_speed_does_not_make_the_winch_run_away() {
             },
             heave_acc_m_s2: tick.load_acc_mid_m_s2,
             heave_vel_m_s: 0.0,
+            heave_m: 0.0,
             brake,
         };
         plant.step(&mut x, &input, 1e-3, 10);

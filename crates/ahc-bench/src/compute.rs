@@ -136,6 +136,7 @@ fn controller_tick(
                     payout_m: x,
                     winch_speed_rad_s: x,
                     piston_m: 0.006 + x,
+                    tension_n: 9810.0,
                 }),
             ));
         },

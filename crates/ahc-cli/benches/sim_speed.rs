@@ -102,6 +102,7 @@ fn main() {
                                 payout_m: x,
                                 winch_speed_rad_s: x,
                                 piston_m: 0.006 + x,
+                                tension_n: 9810.0,
                                 ..Default::default()
                             }),
                         ));

@@ -31,6 +31,7 @@ fn ticks(c: &mut Criterion) {
                         payout_m: x,
                         winch_speed_rad_s: x,
                         piston_m: 0.006 + x,
+                        tension_n: 9810.0,
                         ..Default::default()
                     }),
                 ))

@@ -378,6 +378,7 @@ fn a_drifting_heave_is_held_at_the_compensation_window() {
             valve_a: cmd.valve_a,
             heave_acc_m_s2: 0.0,
             heave_vel_m_s: 0.0,
+            heave_m: 0.0,
             brake: cmd.brake_request,
         };
         plant.step(&mut x, &u, TICK_S, 10);

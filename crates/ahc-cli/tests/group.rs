@@ -14,7 +14,8 @@ use std::time::{Duration, Instant};
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 fn lockstep_equals_sim(scenario: &str, duration_s: f64) {
-    let dir = tmp(&format!("ls-{scenario}"));
+    let name = std::path::Path::new(scenario).file_stem().unwrap();
+    let dir = tmp(&format!("ls-{}", name.to_string_lossy()));
     let run = run_file(&dir, scenario, duration_s, "lockstep");
     run_ok(&run, &dir.join("group"));
     let o = ahc()
@@ -71,6 +72,10 @@ fn lockstep_group_is_bit_identical_to_sim() {
     // An operated run at depth: the operator's payout from 30 s on, the rope EA/L, the load in
     // water (the plant-process steps the same plant with the truth's heave rate for the drag).
     lockstep_equals_sim("lower", 40.0);
+    // Landed and lifted off: the touchdown found from the tension, the swap to the constant-
+    // tension law and back (the plant-process steps the seabed with the truth's heave).
+    let dir = tmp("ls-landing");
+    lockstep_equals_sim(&short_landing(&dir), 80.0);
 }
 
 #[test]

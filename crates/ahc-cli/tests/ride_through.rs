@@ -71,6 +71,7 @@ fn step_braked(plant: &Plant, x: &mut PlantState, valve_a: f64, acc: f64, brake:
         valve_a,
         heave_acc_m_s2: acc,
         heave_vel_m_s: 0.0,
+        heave_m: 0.0,
         brake,
     };
     plant.step(x, &u, TICK_S, 10);

@@ -210,3 +210,84 @@ fn engage_and_disengage_never_move_the_load_past_the_seas_own_motion() {
         );
     }
 }
+
+/// Issue 30 item 4: `lower-land`'s load, its seabed raised to 14 m so that the test is short:
+/// lowered from 10 m in the sea-mru sea, the last 2 m at 0.05 m/s, landed, held, lifted off
+/// and hoisted. The touchdown is found from the tension and the task swaps to the constant-
+/// tension law: the load lands at ≤ 0.1 m/s; landed, the tension stays within ±5 % of its
+/// set-point (0.6 of the block's weight in water, and the rope's); a `lower`, a deeper `goto` and
+/// a `disengage` asked of the landed load are refused (the set-point never leaves the landed
+/// one until the hoist); the rope is never slack (≥ 10 % of its static tension); the hoist
+/// lifts it off and brings it to 11 m of wire, compensated.
+#[test]
+fn a_load_landed_on_the_seabed_is_held_at_constant_tension_and_lifted_off() {
+    use ahc_task::operate::OpCommand;
+    let mut case = Case::load(&cfg(), &Options::default(), "lower-land", "adrc-ff").unwrap();
+    let mut p = case.plant.params().clone();
+    let seabed = p.subsea.seabed.as_mut().unwrap();
+    seabed.depth_m = 14.0;
+    case.plant = ahc_plant::Plant::new(p).unwrap();
+    case.scenario.duration_s = 130.0;
+    case.operations = vec![
+        (25_000, OpCommand::Goto(11.9, 0.3)),
+        (40_000, OpCommand::Goto(15.0, 0.05)),
+        (95_000, OpCommand::Lower(0.1)),
+        (95_500, OpCommand::Goto(16.0, 0.1)),
+        (96_000, OpCommand::Disengage),
+        (100_000, OpCommand::Goto(11.0, 0.2)),
+    ];
+    let dir = out("lower-land");
+    case.run(&dir, ahc_plant::Integrator::default()).unwrap();
+    let names = [
+        "t_s",
+        "load_m",
+        "tension_n",
+        "payout_set_m",
+        "tension_set_n",
+    ];
+    let rows = columns(&dir, &names);
+    std::fs::remove_dir_all(&dir).ok();
+    let landed = rows.iter().position(|r| r[4] > 0.0).expect("never landed");
+    let lifted = landed
+        + rows[landed..]
+            .iter()
+            .position(|r| r[4] == 0.0)
+            .expect("never lifted");
+    println!(
+        "landed at {} s, lifted off at {} s",
+        rows[landed][0], rows[lifted][0]
+    );
+    assert!((80.0..100.0).contains(&rows[landed][0]));
+    assert!((100.0..105.0).contains(&rows[lifted][0]));
+    // The load's rest on the seabed (its earth-frame height, m from its start), and the speed
+    // with which it reached it.
+    let bottom = rows[landed + 5_000][1];
+    let touch = rows[..landed]
+        .iter()
+        .position(|r| r[1] <= bottom + 1e-3)
+        .unwrap();
+    let speed = (rows[touch - 1][1] - rows[touch][1]) / 1e-3;
+    println!("touchdown at {} s, {speed:.3} m/s", rows[touch][0]);
+    assert!(speed <= 0.1, "landed at {speed:.3} m/s");
+    // Held (after the set-point's ramp): within ±5 %, and at the landed set-point until the
+    // hoist, through the three requests refused.
+    let set = rows[landed + 10_000][4];
+    let static_n = |wire: f64| (1000.0 - 1025.0 * 0.127) * 9.81 + 9.1 * wire;
+    assert!(
+        (set - (0.6 * static_n(0.0) + 9.1 * 14.0)).abs() < 100.0,
+        "{set}"
+    );
+    let worst = rows[landed + 10_000..100_000]
+        .iter()
+        .map(|r| (r[2] / r[4] - 1.0).abs())
+        .fold(0.0, f64::max);
+    println!("held within {:.2} % of {set:.0} N", 100.0 * worst);
+    assert!(worst <= 0.05, "{:.2} %", 100.0 * worst);
+    assert!(rows[landed + 10_000..100_000].iter().all(|r| r[4] == set));
+    let t_min = rows.iter().map(|r| r[2]).fold(f64::INFINITY, f64::min);
+    assert!(t_min >= 0.1 * static_n(10.0), "slack: {t_min:.0} N");
+    // Hoisted to 11 m of wire, off the bottom and compensated.
+    let last = rows.last().unwrap();
+    assert!((last[3] - 1.0).abs() < 1e-9, "{last:?}");
+    assert!(last[1] > bottom + 2.5, "{last:?}");
+}

@@ -100,6 +100,7 @@ pub fn default_plant() -> raw::Plant {
         },
         rope: None,
         water: None,
+        seabed: None,
     }
 }
 

@@ -1,7 +1,7 @@
 //! `plant.toml` → [`Plant`].
 
 use crate::{ConfigError, FieldError, parse_file, raw};
-use ahc_plant::{Plant, PlantParams, Rope, Subsea, ValveModel, Water};
+use ahc_plant::{Plant, PlantParams, Rope, Seabed, Subsea, ValveModel, Water};
 use std::path::Path;
 
 /// Loads and validates a plant file.
@@ -90,6 +90,11 @@ impl TryFrom<raw::Plant> for Plant {
                     added_mass_coeff: w.added_mass,
                     drag_coeff: w.drag,
                     area_m2: w.area,
+                }),
+                seabed: r.seabed.map(|b| Seabed {
+                    depth_m: b.depth,
+                    stiffness_n_per_m: b.stiffness,
+                    damping_n_s_per_m: b.damping,
                 }),
             },
         };

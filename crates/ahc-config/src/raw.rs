@@ -75,6 +75,21 @@ pub struct Plant {
     /// The load in water (not given: in air).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub water: Option<Water>,
+    /// A seabed to land on (not given: none; needs `[water]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seabed: Option<Seabed>,
+}
+
+/// `[seabed]` of `plant.toml` (`ahc_plant::Seabed`).
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Seabed {
+    /// m below the sheave
+    pub depth: f64,
+    /// N/m
+    pub stiffness: f64,
+    /// N·s/m
+    pub damping: f64,
 }
 
 /// `[rope]` of `plant.toml` (`ahc_plant::Rope`).

@@ -60,6 +60,9 @@ pub struct ControlInputs {
     pub winch_speed_rad_s: f64,
     /// Control piston position, m.
     pub piston_m: f64,
+    /// Rope tension at the sheave, N (the constant-tension law's measurement; the position
+    /// laws do not read it).
+    pub tension_n: f64,
 }
 
 /// What every controller writes each tick.

@@ -25,6 +25,7 @@ pub mod han;
 mod params;
 mod pid;
 mod reference;
+mod tension;
 
 pub use adrc::{Adrc, AdrcConfig, AdrcState, Compensation, Prime, bandwidth_gains};
 pub use cascade::{Cascade, ControlInputs, ControlOutputs, InputRates, OperatingPoint};
@@ -33,6 +34,7 @@ pub use params::{
 };
 pub use pid::{Pid, PidConfig, PidState};
 pub use reference::{Reference, Shaping};
+pub use tension::{TensionConfig, TensionState};
 
 /// One loop of a cascade: a SISO controller with a saturated output.
 pub trait Loop {

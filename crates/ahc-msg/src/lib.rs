@@ -136,7 +136,7 @@ pub struct ValveCommand {
 
 /// Topic `telemetry`, from rt-controller, one per tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::ControllerTelemetry.v7")]
+#[type_name("ahc::ControllerTelemetry.v8")]
 #[repr(C)]
 pub struct Telemetry {
     pub seq: u64,
@@ -194,6 +194,9 @@ pub struct Telemetry {
     /// The operator's payout at the tick, m (`ahc_task::operate`; 0 without operations): the
     /// load's earth-frame trajectory is this far below its start. v7: added.
     pub operator_payout_m: f64,
+    /// The constant-tension law's set-point, N, while the load is landed (0 while it hangs;
+    /// `ahc_task::landing`). v8: added.
+    pub tension_set_n: f64,
 }
 
 /// Topic `progress`, from monitor: the last tick it has recorded (lockstep back-pressure).

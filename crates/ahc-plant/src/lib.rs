@@ -27,7 +27,7 @@ pub mod subsea;
 pub use exact::{ExactCounts, ExactStep, Integrator, Regime, Stepper};
 pub use params::{PlantError, PlantParams, ValveModel};
 pub use state::PlantState;
-pub use subsea::{Rope, Subsea, Water};
+pub use subsea::{Rope, Seabed, Subsea, Water};
 
 /// What the plant is given for one control tick; held constant over the tick (zero-order hold).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -39,6 +39,9 @@ pub struct PlantInput {
     /// Ship heave rate at the same instant, m/s, positive up: with the load in water its drag
     /// acts on its earth-frame speed ([`subsea`]); unused in air.
     pub heave_vel_m_s: f64,
+    /// Ship heave at the same instant, m, positive up: where the sheave is over a seabed
+    /// ([`subsea`] S4); unused without one.
+    pub heave_m: f64,
     /// The winch brake is asked for (the safe state of the real-time system; not in the paper).
     /// It grips `brake_delay_s` after the request, then brakes the drum with `brake_torque_nm`
     /// at the motor shaft: the drum decelerates and the load through the rope, and the drum
@@ -46,24 +49,27 @@ pub struct PlantInput {
     pub brake: bool,
 }
 
-/// The ship's motion that reaches the load over a tick, positive up: the heave rate at the
-/// tick's start, m/s, and the heave acceleration at mid-tick, m/s².
+/// The ship's motion that reaches the load over a tick, positive up: the heave at the tick's
+/// start, m, its rate, m/s, and the heave acceleration at mid-tick, m/s².
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct HeaveOverTick {
+    pub pos_m: f64,
     pub rate_m_s: f64,
     pub acc_mid_m_s2: f64,
 }
 
 impl PlantInput {
     /// The input of a tick of `dt` s: the valve current and the brake as the drive applies them,
-    /// the heave acceleration at mid-tick, and the heave rate carried to mid-tick along it (the
-    /// one rule for `ahc sim` and plant-process).
+    /// the heave acceleration at mid-tick, and the heave rate and position carried to mid-tick
+    /// along it (the one rule for `ahc sim` and plant-process).
     #[inline]
     pub fn over_tick(valve_a: f64, brake: bool, heave: HeaveOverTick, dt: f64) -> Self {
+        let half = 0.5 * dt;
         Self {
             valve_a,
             heave_acc_m_s2: heave.acc_mid_m_s2,
-            heave_vel_m_s: heave.rate_m_s + 0.5 * dt * heave.acc_mid_m_s2,
+            heave_vel_m_s: heave.rate_m_s + half * heave.acc_mid_m_s2,
+            heave_m: heave.pos_m + half * (heave.rate_m_s + 0.5 * half * heave.acc_mid_m_s2),
             brake,
         }
     }
@@ -241,6 +247,14 @@ impl Plant {
         payout_m + stretch(self.l0 + payout_m) - stretch(self.l0)
     }
 
+    /// The seabed's push on the load in state `x`, N, up (0 off the bottom or without a
+    /// `[seabed]`, [`subsea`] S4), the sheave at `heave_m` m moving at `heave_vel_m_s` m/s: the
+    /// truth of a landing, not a sensor (the winch knows it from its tension).
+    pub fn seabed_n(&self, x: &PlantState, heave_m: f64, heave_vel_m_s: f64) -> f64 {
+        self.subsea
+            .map_or(0.0, |s| s.contact_n(x.s, x.s_dot, heave_m, heave_vel_m_s))
+    }
+
     /// The rope and the water, if the plant models them ([`subsea`]).
     pub fn subsea(&self) -> Option<&Subsea> {
         self.subsea.as_ref()
@@ -356,7 +370,8 @@ impl Plant {
         let tension = (a.k * dl + a.c * dl_dot).max(0.0);
         let z_dot = u.heave_vel_m_s - x.s_dot;
         let drag = sub.drag_n(z_dot);
-        let s_ddot = u.heave_acc_m_s2 - (tension - a.load_weight_n + drag) * a.inv_mass;
+        let contact = sub.contact_n(x.s, x.s_dot, u.heave_m, u.heave_vel_m_s);
+        let s_ddot = u.heave_acc_m_s2 - (tension - a.load_weight_n + drag + contact) * a.inv_mass;
         (tension + a.rope_weight_n, s_ddot, -drag * z_dot)
     }
 

@@ -107,6 +107,12 @@ pub enum PlantError {
         on_drum_m: f64,
         out_m: f64,
     },
+    /// A seabed without water to lie under, or not below the rope paid out at the start, m.
+    Seabed {
+        depth_m: f64,
+        out_m: f64,
+        in_water: bool,
+    },
 }
 
 impl PlantError {
@@ -119,6 +125,7 @@ impl PlantError {
             PlantError::LoadTooHeavy { .. } => "m_eq",
             PlantError::TensionBand { .. } => "t_min",
             PlantError::RopeOnDrum { .. } => "rope.on_drum",
+            PlantError::Seabed { .. } => "seabed.depth",
         }
     }
 
@@ -133,6 +140,12 @@ impl PlantError {
             ),
             PlantError::RopeOnDrum { on_drum_m, out_m } => format!(
                 "the drum holds {on_drum_m} m of rope, less than the {out_m} m paid out at the start (rope_length)"
+            ),
+            PlantError::Seabed {
+                in_water: false, ..
+            } => "a seabed needs a [water] for the load to be lowered through".into(),
+            PlantError::Seabed { depth_m, out_m, .. } => format!(
+                "the seabed at {depth_m} m must lie below the {out_m} m of rope out at the start (rope_length)"
             ),
             PlantError::TensionBand {
                 min_n,
@@ -313,6 +326,20 @@ impl PlantParams {
                 ("water.drag", w.drag_coeff, false),
                 ("water.area", w.area_m2, false),
             ]);
+        }
+        if let Some(b) = self.subsea.seabed {
+            fields.extend([
+                ("seabed.depth", b.depth_m, true),
+                ("seabed.stiffness", b.stiffness_n_per_m, true),
+                ("seabed.damping", b.damping_n_s_per_m, false),
+            ]);
+            if self.subsea.water.is_none() || b.depth_m <= self.rope_length_m {
+                return Err(PlantError::Seabed {
+                    depth_m: b.depth_m,
+                    out_m: self.rope_length_m,
+                    in_water: self.subsea.water.is_some(),
+                });
+            }
         }
         for (name, v, strictly) in fields {
             if !v.is_finite() {

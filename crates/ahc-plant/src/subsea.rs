@@ -22,6 +22,17 @@
 //!   `s'' = a_h − (T − W + D) / M`; in air (ρ = 0) with a massless rope this is the two-mass
 //!   form of eq. 11, `s'' = a_h + g − T/m`.
 //!
+//! * (S4) A seabed at depth `D` below the sheave's mean position (`[seabed]`, with a `[water]`):
+//!   the load's penetration `δ = s − x_h − D` (its earth-frame depth past the seabed; `x_h` the
+//!   heave at mid-tick, [`crate::PlantInput::heave_m`]) and its rate `δ' = s' − v_h` give the
+//!   contact force `F_c = max(0, k_c δ + c_c δ')` for `δ > 0`, up on the load (a soil cannot
+//!   pull): `M z'' = T − W + D + F_c`. A rigid footing on an elastic half-space (Lysmer's analog,
+//!   as given by Gazetas, "Formulas and charts for impedances of surface and embedded
+//!   foundations", J. Geotech. Eng. 117 (1991)): `k_c = 4 G r / (1 − ν)`,
+//!   `c_c = 3.4 r² √(ρ_s G) / (1 − ν)` for a footing of equivalent radius `r`; the shipped
+//!   values are justified where they are set. The load's added mass is kept on the seabed (it
+//!   is not: a load at rest on the bottom has none), a small error at the contact's own mode.
+//!
 //! Not modelled: the splash zone (the load is in the water from the start), currents, the rope's
 //! own drag and added mass, its static stretch under its own weight (w L² / 2EA: 0.4 m at 1 000 m
 //! of the shipped steel rope, a constant offset), and the drum's layers (R is fixed).
@@ -56,13 +67,27 @@ pub struct Water {
     pub area_m2: f64,
 }
 
-/// The rope and the water together; either may be given alone.
+/// The seabed the load may land on (`[seabed]` of `plant.toml`, S4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Seabed {
+    /// Its depth below the sheave's mean position, m: the load's distance below the sheave
+    /// (`s`, the rope and its stretch) at which it touches with the ship at rest.
+    pub depth_m: f64,
+    /// Contact stiffness k_c, N/m, and damping c_c, N·s/m (S4).
+    pub stiffness_n_per_m: f64,
+    pub damping_n_s_per_m: f64,
+}
+
+/// The rope, the water and the seabed; the rope and the water may be given alone, a seabed
+/// only with the water.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Subsea {
     /// `None`: the paper's spring `k_l`, `c_l`, massless.
     pub rope: Option<Rope>,
     /// `None`: the load in air.
     pub water: Option<Water>,
+    /// `None`: nothing to land on.
+    pub seabed: Option<Seabed>,
 }
 
 /// The shortest rope the stiffness is taken at, m: `EA / L` is not let grow without bound if a
@@ -115,6 +140,20 @@ impl Subsea {
             inv_mass: 1.0 / mass,
             load_weight_n: (m_kg - displaced) * g,
         }
+    }
+
+    /// The seabed's push on the load, N, up (S4): the load at `s` m below the sheave moving
+    /// down at `s_dot` m/s (ship frame), the sheave at `heave_m` m moving up at `heave_vel` m/s.
+    #[inline]
+    pub(crate) fn contact_n(&self, s: f64, s_dot: f64, heave_m: f64, heave_vel: f64) -> f64 {
+        let Some(b) = self.seabed else {
+            return 0.0;
+        };
+        let delta = s - heave_m - b.depth_m;
+        if delta <= 0.0 {
+            return 0.0;
+        }
+        (b.stiffness_n_per_m * delta + b.damping_n_s_per_m * (s_dot - heave_vel)).max(0.0)
     }
 
     /// The drag on the load moving at `z_dot` m/s (earth frame, up), N, up (S3).

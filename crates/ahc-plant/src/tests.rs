@@ -155,6 +155,7 @@ fn brake_holds_the_drum() {
         valve_a: 0.01,
         heave_acc_m_s2: 0.0,
         heave_vel_m_s: 0.0,
+        heave_m: 0.0,
         brake: true,
     };
     // Not before the brake's delay...
@@ -191,6 +192,7 @@ fn a_brake_at_full_speed_decelerates_through_the_rope() {
         valve_a: 0.0,
         heave_acc_m_s2: 0.0,
         heave_vel_m_s: 0.0,
+        heave_m: 0.0,
         brake: true,
     };
     let (mut peak, mut stopped_at) = (0.0f64, None);
@@ -238,6 +240,7 @@ fn state_from_outputs_reads_its_outputs() {
         valve_a: 0.02,
         heave_acc_m_s2: 0.3,
         heave_vel_m_s: 0.0,
+        heave_m: 0.0,
         brake: false,
     };
     for _ in 0..300 {
@@ -284,6 +287,7 @@ mod subsea {
                 drag_coeff: 1.05,
                 area_m2: 0.253,
             }),
+            seabed: None,
         };
         Plant::new(p).unwrap()
     }
@@ -365,5 +369,60 @@ mod subsea {
         p.rope_length_m = 1000.0;
         let e = Plant::new(p).unwrap_err();
         assert!(matches!(e, crate::PlantError::LoadTooHeavy { .. }), "{e}");
+    }
+
+    /// S4: the drum held, the ship at rest, a seabed 0.2 m under the load at rest: the drum
+    /// paid out 0.5 m lets the load down on it, where it rests with the soil carrying what the
+    /// rope no longer does (its penetration `F_c / k_c`), still; a seabed in air, or above the
+    /// rope out at the start, is refused.
+    #[test]
+    fn a_load_let_down_on_the_seabed_rests_on_it() {
+        let mut p = deep(10.0).params().clone();
+        let rest_s = Plant::new(p.clone()).unwrap().equilibrium().s;
+        p.subsea.seabed = Some(crate::Seabed {
+            depth_m: rest_s + 0.2,
+            stiffness_n_per_m: 4.5e6,
+            damping_n_s_per_m: 3.2e4,
+        });
+        p.brake_delay_s = 0.0;
+        p.brake_torque_nm = 1e9;
+        let plant = Plant::new(p.clone()).unwrap();
+        let mut x = plant.equilibrium();
+        // 0.5 m more rope out, the drum held there.
+        x.theta -= 0.5 / plant.rope_ratio();
+        let u = PlantInput {
+            brake: true,
+            ..PlantInput::default()
+        };
+        for _ in 0..5_000 {
+            plant.step(&mut x, &u, 1e-3, 10);
+        }
+        let contact = plant.seabed_n(&x, 0.0, 0.0);
+        let y = plant.outputs(&x);
+        let w = (1000.0 - 1025.0 * 0.127) * 9.81;
+        let rope_w = 9.1 * plant.rope_length_m(&x);
+        assert!(x.s_dot.abs() < 1e-6, "{x:?}");
+        assert!(contact > 0.0 && y.tension_n < w + rope_w, "{contact} {y:?}");
+        assert!(
+            (contact + (y.tension_n - rope_w) - w).abs() < 1.0,
+            "the soil's {contact:.1} N and the rope's {:.1} N against the weight {w:.1} N",
+            y.tension_n - rope_w
+        );
+        let pen = x.s - (rest_s + 0.2);
+        assert!((pen - contact / 4.5e6).abs() < 1e-6, "{pen}");
+        // The heave's position moves the seabed under the sheave: 0.1 m up lifts it off.
+        assert_eq!(plant.seabed_n(&x, 0.1, 0.0), 0.0);
+        let mut air = p.clone();
+        air.subsea.water = None;
+        assert!(matches!(
+            Plant::new(air).unwrap_err(),
+            crate::PlantError::Seabed {
+                in_water: false,
+                ..
+            }
+        ));
+        let mut above = p;
+        above.subsea.seabed.as_mut().unwrap().depth_m = 9.0;
+        assert_eq!(Plant::new(above).unwrap_err().field(), "seabed.depth");
     }
 }

@@ -40,6 +40,10 @@ pub struct TraceRow {
     /// earth-frame trajectory is `−load_set_m`, and the run is scored on the load's distance
     /// from it ([`TraceRow::load_off_m`]). Both are columns of an operated run's trace.
     pub load_set_m: f64,
+    /// The constant-tension law's set-point, N, while the load is landed or lifting off (0
+    /// while it hangs: the position law runs; `ahc_task::landing`). A column of an operated
+    /// run's trace.
+    pub tension_set_n: f64,
     /// On a vessel: the ship's roll and pitch and the MRU's own heave (`heave_m` is then the
     /// sheave's).
     pub ship: Option<ShipRow>,
@@ -57,8 +61,8 @@ impl TraceRow {
     pub const CSV_HEADER: &'static str = "t_s,heave_m,load_m,piston_m,winch_speed_rad_s,pressure_pa,tension_n,valve_a,payout_m,winch_speed_ref_rad_s,piston_ref_m,hydraulic_power_w,heave_measured_m";
     /// The columns a vessel's trace has after [`Self::CSV_HEADER`]'s.
     pub const CSV_SHIP_COLUMNS: &'static str = ",roll_rad,pitch_rad,heave_mru_m";
-    /// The column an operated run's trace has after those (`payout_set_m`).
-    pub const CSV_OPERATED_COLUMNS: &'static str = ",payout_set_m,load_set_m";
+    /// The columns an operated run's trace has after those.
+    pub const CSV_OPERATED_COLUMNS: &'static str = ",payout_set_m,load_set_m,tension_set_n";
 
     /// The load's distance from the operator's trajectory, m, up: what ζ and Δmax score (the
     /// load's own earth-frame motion when nobody lowers it).

@@ -225,7 +225,11 @@ impl TraceWriter {
         }
         if self.operated {
             self.line.pop();
-            let _ = writeln!(self.line, ",{:?},{:?}", r.payout_set_m, r.load_set_m);
+            let _ = writeln!(
+                self.line,
+                ",{:?},{:?},{:?}",
+                r.payout_set_m, r.load_set_m, r.tension_set_n
+            );
         }
         self.buf.extend_from_slice(self.line.as_bytes());
         if self.buf.len() >= TRACE_BUFFER {

@@ -215,6 +215,7 @@ pub fn simulate_reporting<C: Law>(
             None => (measured, measured.acc_m_s2),
         };
         let moving = HeaveOverTick {
+            pos_m: truth.pos_m,
             rate_m_s: truth.vel_m_s,
             acc_mid_m_s2: load_acc,
         };
@@ -223,6 +224,7 @@ pub fn simulate_reporting<C: Law>(
         let mut row = trace_row(o.t_s, &truth, &measured, &y, &out);
         row.payout_set_m = driver.task().map_or(0.0, |t| t.operator_payout_m());
         row.load_set_m = plant.load_at_rest_below_m(row.payout_set_m);
+        row.tension_set_n = driver.task().map_or(0.0, |t| t.tension_set_n());
         row.ship = o.truth.and_then(|t| t.vessel).map(|v| ahc_record::ShipRow {
             roll_rad: v.ship.roll.pos_m,
             pitch_rad: v.ship.pitch.pos_m,
@@ -286,6 +288,7 @@ fn trace_row(
         hydraulic_power_w: y.hydraulic_power_w,
         payout_set_m: 0.0,
         load_set_m: 0.0,
+        tension_set_n: 0.0,
         ship: None,
     }
 }

@@ -154,6 +154,8 @@ pub fn closed_loop_from<C: Law>(
     if bounds == Bounds::Off {
         cfg.winch = cfg.winch.trips_only();
     }
+    // The law's own loop: no operator lowers the load, nothing lands.
+    cfg.landing = None;
     let mut task = ControllerTask::new(vec![c.clone()], &op, cfg, vec![]);
     let n = (CHECK_S / TICK_S).round() as u64;
     let half = n / 4;
@@ -198,6 +200,7 @@ pub fn closed_loop_from<C: Law>(
             valve_a: cmd.valve_a,
             heave_acc_m_s2: -AMPLITUDE_M * w * w * (w * tm).sin(),
             heave_vel_m_s: AMPLITUDE_M * w * (w * tm).cos(),
+            heave_m: AMPLITUDE_M * (w * tm).sin(),
             brake: cmd.brake_request,
         };
         plant.step(&mut x, &u, TICK_S, 10);

@@ -65,6 +65,7 @@ pub fn control_inputs(h: &HeaveIn, p: &PlantIn) -> ControlInputs {
         payout_m: p.payout_m,
         winch_speed_rad_s: p.winch_speed_rad_s,
         piston_m: p.piston_m,
+        tension_n: p.tension_n,
     }
 }
 
@@ -125,6 +126,7 @@ pub fn operating_point_at(
             payout_m: y.payout_m,
             winch_speed_rad_s: y.winch_speed_rad_s,
             piston_m: y.piston_m,
+            tension_n: y.tension_n,
         },
         rates: InputRates {
             payout_m_s: -plant.rope_ratio() * y.winch_speed_rad_s,

@@ -40,6 +40,7 @@ pub mod drive;
 mod envelope;
 pub mod fault;
 mod inputs;
+pub mod landing;
 pub mod operate;
 pub mod plan;
 mod safe;
@@ -109,6 +110,9 @@ pub struct TaskConfig {
     pub window_m: f64,
     /// The operator's payout limits ([`operate`]).
     pub operating: operate::Operating,
+    /// Landing and lifting off at constant tension, for a plant with a rope in water
+    /// ([`landing`]; `None`: the load only hangs).
+    pub landing: Option<landing::LandingConfig>,
 }
 
 impl TaskConfig {
@@ -123,6 +127,7 @@ impl TaskConfig {
             winch: winch::WinchEnvelope::for_plant(plant.params()),
             window_m: plant.params().window_m,
             operating: operate::Operating::for_plant(plant),
+            landing: landing::LandingConfig::for_plant(plant),
         }
     }
 
@@ -210,6 +215,8 @@ pub struct ControllerTask<C: Law = Controller> {
     operations: Vec<(u64, operate::OpCommand)>,
     next_operation: usize,
     last_operation: Option<operate::OpOutcome>,
+    /// Hanging or landed, and the constant-tension law's state ([`landing`]).
+    landing: landing::Landing,
 }
 
 impl<C: Law> ControllerTask<C> {
@@ -266,6 +273,7 @@ impl<C: Law> ControllerTask<C> {
             operations: Vec::new(),
             next_operation: 0,
             last_operation: None,
+            landing: landing::Landing::default(),
         }
     }
 
@@ -281,6 +289,17 @@ impl<C: Law> ControllerTask<C> {
     /// earth-frame trajectory is this far below its start.
     pub fn operator_payout_m(&self) -> f64 {
         self.payout.pos_m
+    }
+
+    /// Hanging, landed or lifting off ([`landing`]); the constant-tension law's set-point is
+    /// [`landing::Mode::set_n`].
+    pub fn mode(&self) -> landing::Mode {
+        self.landing.mode
+    }
+
+    /// The constant-tension law's set-point, N (0 while the load hangs).
+    pub fn tension_set_n(&self) -> f64 {
+        self.landing.mode.set_n().unwrap_or(0.0)
     }
 
     /// The last operator's request taken or refused, with its tick.
@@ -396,7 +415,7 @@ impl<C: Law> ControllerTask<C> {
         let (Some(h), Some(p)) = (self.last_heave, self.last_plant) else {
             return;
         };
-        let mut state = self.state;
+        let mut states = self.laws();
         let mut valve = self.last_valve_a;
         for j in k - skipped..k {
             if let Some(cause) = self.stale_input(j) {
@@ -407,7 +426,7 @@ impl<C: Law> ControllerTask<C> {
                 // loops' states of before the stall, the sea with the plant's samples lost for 22
                 // ticks and the controller stalled over the last 8 of them gave a set-point step
                 // of 12.9 rad/s and 0.20 mA.)
-                self.state = state;
+                (self.state, self.landing.law) = (states.bank, states.tension);
                 let slew = self.cfg.envelope.valve_slew_a;
                 self.last_valve_a = (j..k).fold(valve, |v, _| ramp_to_neutral(v, slew));
                 self.safety = Safety::Safe {
@@ -419,13 +438,13 @@ impl<C: Law> ControllerTask<C> {
             }
             self.advance_payout(j);
             let op = self.payout;
-            match self.bridged_step(&mut state, j, &h, &p, valve, &op) {
+            match self.bridged_step(&mut states, j, &h, &p, valve, &op) {
                 Some(o) => valve = o.valve_a,
                 // (Left to tick `k`'s own run to find and count.)
                 None => return,
             }
         }
-        self.state = state;
+        (self.state, self.landing.law) = (states.bank, states.tension);
         self.last_valve_a = valve;
     }
 
@@ -433,16 +452,28 @@ impl<C: Law> ControllerTask<C> {
     #[inline]
     fn run(&mut self, k: u64, h: HeaveIn, p: PlantIn, change: Option<Box<Change<C>>>) -> Command {
         self.counters.bridged_ticks += u64::from(h.seq != k || p.seq != k);
+        let fresh = p.seq == k;
         let (h, p) = (bridged(&h, k), self.bridged_plant(&p, k));
+        if fresh {
+            self.land(k, &h, &p);
+        }
         let (inputs, at_edge) = self.inputs_at(k, &h, &p);
         self.count_window(at_edge);
-        let out = match change {
-            Some(c) => {
+        let out = match (self.landed(), change) {
+            (None, Some(c)) => {
                 let (out, c, ack) = self.apply_change(k, c, &h, &p, &inputs);
                 self.give_back(c, ack);
                 out
             }
-            None => self.bank[self.active].process(&mut self.state, &inputs),
+            (None, None) => self.bank[self.active].process(&mut self.state, &inputs),
+            // Landed: a change of the bank takes effect, primed at lift-off.
+            (Some((law, set_n)), c) => {
+                if let Some(c) = c {
+                    let (c, ack) = self.apply_without_inputs(k, c);
+                    self.give_back(c, ack);
+                }
+                law.process(&mut self.landing.law, &inputs, set_n)
+            }
         };
         if !(out.valve_a.is_finite()
             && out.winch_speed_ref_rad_s.is_finite()

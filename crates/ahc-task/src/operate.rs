@@ -71,6 +71,10 @@ pub enum OpRefusal {
     NonFinite,
     #[error("the compensation is {0} already")]
     Already(&'static str),
+    #[error(
+        "the load is landed and held at constant tension: `hoist` or a shallower `goto` lifts it off; lowering it further or disengaging is not taken"
+    )]
+    Landed,
 }
 
 /// Whether the heave is compensated, and the blend under way since the last engage or
@@ -162,7 +166,7 @@ pub struct Payout {
     /// The acceleration of the last tick, m/s² (fed forward with the rate).
     pub acc_m_s2: f64,
     /// The payout it moves toward and the speed it may take (`None`: coming to rest).
-    target: Option<(f64, f64)>,
+    pub(crate) target: Option<(f64, f64)>,
 }
 
 impl Payout {
@@ -320,11 +324,13 @@ impl<C: ahc_control::Law> crate::ControllerTask<C> {
         let engaged = self.compensation.engaged;
         let refused = match (self.safety.is_safe(), cmd) {
             (true, _) => Some(OpRefusal::SafeState),
+            _ if self.landed_refuses(cmd) => Some(OpRefusal::Landed),
             (_, OpCommand::Engage) if engaged => Some(OpRefusal::Already("engaged")),
             (_, OpCommand::Disengage) if !engaged => Some(OpRefusal::Already("disengaged")),
             _ => self.cfg.operating.admit(cmd).err(),
         };
-        if refused.is_none() {
+        // (A landed load's request lifts it off, or cancels a lift: `landing`.)
+        if refused.is_none() && !self.lift(cmd) {
             self.cfg.operating.apply(&mut self.payout, cmd);
             self.compensate(k, cmd);
         }

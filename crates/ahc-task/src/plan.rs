@@ -62,6 +62,14 @@ impl Plan {
     }
 }
 
+/// The states a bridged tick advances (on copies in the plan): the bank's active law's and the
+/// constant-tension law's; the task's mode says which one runs ([`crate::landing`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Laws<S> {
+    pub bank: S,
+    pub tension: ahc_control::TensionState,
+}
+
 // The buffer's length, `ahc_types::PLAN_TICKS` (16): measured on this VM, the controller's
 // stalls are mostly under 10 ms (`summary.json`'s `stall_lengths`); 16 covers them and stays
 // under the default ride-through (20), after which the drive ramps to neutral on its own anyway.
@@ -76,7 +84,7 @@ impl<C: ahc_control::Law> ControllerTask<C> {
     #[inline]
     pub(crate) fn bridged_step(
         &self,
-        state: &mut C::State,
+        states: &mut Laws<C::State>,
         k: u64,
         h: &crate::HeaveIn,
         p: &crate::PlantIn,
@@ -88,7 +96,10 @@ impl<C: ahc_control::Law> ControllerTask<C> {
         if let Some(e) = self.engage {
             let _ = e.apply(k, &mut inputs);
         }
-        let out = self.bank[self.active].process(state, &inputs);
+        let out = match self.landed() {
+            None => self.bank[self.active].process(&mut states.bank, &inputs),
+            Some((law, set_n)) => law.process(&mut states.tension, &inputs, set_n),
+        };
         let finite = out.valve_a.is_finite()
             && out.winch_speed_ref_rad_s.is_finite()
             && out.piston_ref_m.is_finite();
@@ -99,6 +110,14 @@ impl<C: ahc_control::Law> ControllerTask<C> {
         })
     }
 
+    /// Copies of the laws' states.
+    pub(crate) fn laws(&self) -> Laws<C::State> {
+        Laws {
+            bank: self.state,
+            tension: self.landing.law,
+        }
+    }
+
     /// What [`ControllerTask::tick`] would return at ticks `c.seq + 1 ..= c.seq + PLAN_TICKS`
     /// if every input were [`crate::Input::Missing`] meanwhile, `c` being the command it has just
     /// returned. Exact, except when a scheduled or requested change falls in the window (not
@@ -106,7 +125,7 @@ impl<C: ahc_control::Law> ControllerTask<C> {
     /// resume; the plan keeps ramping to neutral). Where the law does not run (the safe state,
     /// no inputs yet, a non-finite output) the set-points are held at the last ones.
     pub fn plan(&self, c: &Command) -> Plan {
-        let mut state = self.state;
+        let mut states = self.laws();
         let mut out = ControlOutputs {
             valve_a: self.last_valve_a,
             winch_speed_ref_rad_s: c.winch_speed_ref_rad_s,
@@ -138,7 +157,7 @@ impl<C: ahc_control::Law> ControllerTask<C> {
             };
             out = match (safe, self.last_heave, self.last_plant) {
                 (false, Some(h), Some(p)) => {
-                    match self.bridged_step(&mut state, k, &h, &p, out.valve_a, &op) {
+                    match self.bridged_step(&mut states, k, &h, &p, out.valve_a, &op) {
                         Some(o) => o,
                         None => {
                             safe = true;
@@ -147,7 +166,7 @@ impl<C: ahc_control::Law> ControllerTask<C> {
                     }
                 }
                 (false, _, _) => {
-                    let held = controller.last_output(&state);
+                    let held = controller.last_output(&states.bank);
                     self.cfg.envelope.apply(held, out.valve_a).0
                 }
                 (true, _, _) => neutral(out, *brake_from.get_or_insert(k)),

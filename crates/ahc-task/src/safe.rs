@@ -346,6 +346,10 @@ impl<C: Law> ControllerTask<C> {
             op.rates.piston_m_s = 0.0;
         }
         self.bank[self.active].prime(&mut self.state, &op);
+        // Landed: the tension law takes the winch where the safe state left it.
+        if let Some((law, set_n)) = self.landed() {
+            law.prime(&mut self.landing.law, &op.inputs, set_n, &op.outputs);
+        }
         self.safety = Safety::Compensating;
         self.book.leave(self.origins());
     }

@@ -377,6 +377,7 @@ mod tests {
                 valve_a: valve,
                 heave_acc_m_s2: 0.0,
                 heave_vel_m_s: 0.0,
+                heave_m: 0.0,
                 brake: true,
             };
             plant.step(&mut x, &u, TICK_S, 10);
@@ -417,6 +418,7 @@ mod tests {
                     valve_a: valve,
                     heave_acc_m_s2: 0.0,
                     heave_vel_m_s: 0.0,
+                    heave_m: 0.0,
                     brake: false,
                 };
                 plant.step(&mut x, &u, TICK_S, 10);

@@ -74,6 +74,24 @@ pub fn short_sine(dir: &Path) -> String {
     p.display().to_string()
 }
 
+/// `lower-land` made short: its seabed at 13 m (the load starts at 10 m), lowered from 20 s,
+/// landed near 50 s, lifted off and hoisted from 65 s; written to `dir`, its path returned.
+#[allow(dead_code)]
+pub fn short_landing(dir: &Path) -> String {
+    let shipped = std::fs::read_to_string(cfg_dir().join("scenarios/lower-land.toml")).unwrap();
+    let (head, _) = shipped.split_once("[[schedule]]").unwrap();
+    let head = head.replace("depth = 100.0", "depth = 13.0");
+    assert!(
+        head.contains("depth = 13.0"),
+        "lower-land.toml's seabed moved"
+    );
+    let ops = "[[schedule]]\nat_s = 20.0\ngoto = 12.0\n[[schedule]]\nat_s = 30.0\ngoto = 14.0\nspeed = 0.05\n[[schedule]]\nat_s = 65.0\ngoto = 11.0\n";
+    std::fs::create_dir_all(dir).unwrap();
+    let p = dir.join("short-landing.toml");
+    std::fs::write(&p, format!("{head}{ops}")).unwrap();
+    p.display().to_string()
+}
+
 /// `ahc run RUN --prefix PREFIX --out OUT` in the background, until the launcher prints a line
 /// with `until` in it; the rest of its output is read and dropped (so that it never blocks on a
 /// full pipe). Its stderr is dropped.
