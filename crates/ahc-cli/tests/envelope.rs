@@ -279,6 +279,112 @@ proptest! {
     }
 }
 
+/// One operator's request as a draw: its tick, its kind (lower, hoist, stop, goto, engage,
+/// disengage) and its value (a speed or a wire-out; absurd ones included).
+type Request = (u64, u8, f64, f64);
+
+fn request() -> impl Strategy<Value = Request> {
+    let wire = prop_oneof![8 => 9.0..13.0, 1 => Just(f64::NAN), 1 => Just(-1.0), 1 => Just(1e6)];
+    let speed = prop_oneof![8 => 0.01..0.15, 2 => 0.15..0.3, 1 => Just(0.0), 1 => Just(0.6)];
+    (0u64..25_000, 0u8..6, wire, speed)
+}
+
+fn command((_, kind, wire, speed): Request) -> ahc_task::operate::OpCommand {
+    use ahc_task::operate::OpCommand;
+    match kind {
+        0 => OpCommand::Lower(speed),
+        1 => OpCommand::Hoist(speed),
+        2 => OpCommand::Stop,
+        3 => OpCommand::Goto(wire, speed),
+        4 => OpCommand::Engage,
+        _ => OpCommand::Disengage,
+    }
+}
+
+proptest! {
+    // A fixed seed, as above.
+    #![proptest_config(ProptestConfig {
+        cases: 24,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(30),
+        .. ProptestConfig::default()
+    })]
+
+    /// Issue 30: sequences of the operator's requests (lower, hoist, stop, goto, engage,
+    /// disengage at random ticks, absurd speeds and wire-outs included, each checked by the task
+    /// as a request from `ahc ctl` is) on `lower-land`'s load with its seabed 1 m under it, in the
+    /// paper's sine: landings, lift-offs and landings at speed or disengaged among them.
+    /// Whatever they ask, the valve stays within I_max and its slew, the operator's trajectory
+    /// within the wire-out range, the tension under T_max; the drum passes n_max + 10 % only
+    /// where the overspeed trip acted, and the rope is slack (under T_min past the trip's
+    /// ticks) only where a trip acted.
+    #[test]
+    fn the_operators_requests_never_take_the_winch_out_of_its_envelope(
+        requests in prop::collection::vec(request(), 1..10),
+    ) {
+        let c = cfg();
+        let mut case = ahc_case::Case::load(&c, &ahc_case::Options::default(), "lower-land", "adrc-ff").unwrap();
+        let mut p = case.plant.params().clone();
+        p.subsea.seabed.as_mut().unwrap().depth_m = 11.0;
+        case.plant = ahc_plant::Plant::new(p).unwrap();
+        let plant = &case.plant;
+        let envelope = Envelope::for_plant(plant.params());
+        let limits = ahc_task::operate::Operating::for_plant(plant);
+        let sc = ahc_config::load_scenario(&c.resolve("scenarios", "sine").unwrap(), 1e-3).unwrap();
+        let bank = vec![case.controller.as_ref().unwrap().controller.clone()];
+        let mut run = run_of(plant, bank, Vec::new(), &sc.heave, Sensing::Ideal);
+        run.operations = requests.iter().map(|r| (r.0, command(*r))).collect();
+        let omega_max = 1.1 * plant.params().omega_max_rad_s();
+        let (t_min, t_max) = (plant.params().tension_min_n, plant.params().tension_max_n);
+        let payout = (limits.wire_min_m - limits.wire_start_m)..=(limits.wire_max_m - limits.wire_start_m);
+        let mut last = plant.equilibrium_current_a();
+        let (mut worst, mut slack, mut slack_at, mut landed) = (None, 0, None, false);
+        let mut over = None;
+        let s = simulate(&run, 30.0, |row| {
+            let v = row.valve_a;
+            let bad = if v.abs() > envelope.valve_a
+                || (v - last).abs() > envelope.valve_slew_a * (1.0 + 1e-12)
+            {
+                Some(format!("valve {v} A after {last} A"))
+            } else if !payout.contains(&row.payout_set_m) {
+                Some(format!("the operator's payout at {} m", row.payout_set_m))
+            } else if row.tension_n > t_max {
+                Some(format!("tension {} N", row.tension_n))
+            } else {
+                None
+            };
+            if worst.is_none() && let Some(b) = bad {
+                worst = Some(format!("t = {} s: {b}", row.t_s));
+            }
+            landed |= row.tension_set_n > 0.0;
+            if over.is_none() && row.winch_speed_rad_s.abs() > omega_max {
+                over = Some(row.t_s);
+            }
+            slack = if row.t_s > 1.0 && row.tension_n < t_min { slack + 1 } else { 0 };
+            if slack > ahc_task::winch::TRIP_TICKS {
+                slack_at = slack_at.or(Some(row.t_s));
+            }
+            last = v;
+        });
+        prop_assert!(worst.is_none(), "{}", worst.unwrap_or_default());
+        let s = s.unwrap();
+        let episodes = |cause: &str| s.safe_episodes.iter().any(|(name, n)| *name == cause && *n > 0);
+        // (Once a trip has braked the drum, a seabed-held load's rope slackens as the sheave
+        // goes down: the braked winch's physics, the trip's doing.)
+        let tripped = episodes("slack_rope") || episodes("overspeed");
+        // A load landed disengaged (nothing takes it for landed) on the operator's goto, the
+        // drum held to the tension floor: the drum rings on the stiff short rope against the
+        // seabed-held load, which no displacement limit stops (drawn: 1.10 n_max); the
+        // overspeed trip must then have acted, as for a law let past the admission check.
+        if let Some(t) = over {
+            prop_assert!(episodes("overspeed"), "t = {t} s: past 1.1 n_max and no overspeed trip");
+        }
+        println!("{} requests: landed {landed}, tripped {tripped}", requests.len());
+        if let Some(t) = slack_at {
+            prop_assert!(tripped, "t = {t} s: slack past the trip's ticks, and no trip");
+        }
+    }
+}
+
 /// A controller that would bang the valve between ±9 I_max (a PID with the largest gain its domain
 /// allows and a limit nine times the valve's, let in past the admission check) is held to the
 /// envelope by the task: the command reaches I_max and moves at the slew bound, never beyond.

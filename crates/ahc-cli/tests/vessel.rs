@@ -227,6 +227,12 @@ fn a_load_landed_on_the_seabed_is_held_at_constant_tension_and_lifted_off() {
     let seabed = p.subsea.seabed.as_mut().unwrap();
     seabed.depth_m = 14.0;
     case.plant = ahc_plant::Plant::new(p).unwrap();
+    // A wire-out more than 2 m past the seabed's depth is refused before anything lands.
+    let limits = ahc_task::operate::Operating::for_plant(&case.plant);
+    assert!(matches!(
+        limits.admit(OpCommand::Goto(16.5, 0.05)),
+        Err(ahc_task::operate::OpRefusal::OutOfRange { max: 16.0, .. })
+    ));
     case.scenario.duration_s = 130.0;
     case.operations = vec![
         (25_000, OpCommand::Goto(11.9, 0.3)),
@@ -246,7 +252,17 @@ fn a_load_landed_on_the_seabed_is_held_at_constant_tension_and_lifted_off() {
         "tension_set_n",
     ];
     let rows = columns(&dir, &names);
+    // The report page draws the depth, the tension with the set-point, and marks the mode.
+    let page = std::fs::read_to_string(ahc_report::page::write_report(&dir).unwrap()).unwrap();
     std::fs::remove_dir_all(&dir).ok();
+    for what in [
+        "the load's depth",
+        "constant-tension set-point",
+        "landed",
+        "lifted off",
+    ] {
+        assert!(page.contains(what), "the report has no {what}");
+    }
     let landed = rows.iter().position(|r| r[4] > 0.0).expect("never landed");
     let lifted = landed
         + rows[landed..]

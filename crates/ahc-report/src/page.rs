@@ -94,7 +94,8 @@ pub fn report_html(dir: &Path) -> Result<String, ReportError> {
         },
     })?;
     let trace = Trace::read(&dir.join("trace.csv"))?;
-    let markers = markers(&summary);
+    let mut markers = markers(&summary);
+    markers.extend(mode_markers(&trace));
     let mut body = String::new();
     body += &headline(&summary);
     for chart in trace_charts(&trace, &summary, &markers) {
@@ -184,15 +185,6 @@ fn headline(s: &RunRecord) -> String {
 /// The trace's charts: positions, the load's error, valve current, pressure, winch speed, the
 /// set-point's per-tick change.
 fn trace_charts(t: &Trace, s: &RunRecord, markers: &[(f64, String)]) -> Vec<String> {
-    let series =
-        |label: &'static str, color: &'static str, dashed, pts: Option<Vec<(f64, f64)>>| {
-            pts.map(|p| Series {
-                label,
-                color,
-                dashed,
-                points: decimate(&p, BINS),
-            })
-        };
     let measured_apart = match (t.points("heave_m", 1.0), t.points("heave_measured_m", 1.0)) {
         (Some(a), Some(b)) => a.iter().zip(&b).any(|(x, y)| (x.1 - y.1).abs() > 1e-9),
         _ => false,
@@ -301,7 +293,70 @@ fn trace_charts(t: &Trace, s: &RunRecord, markers: &[(f64, String)]) -> Vec<Stri
             )],
         ),
     ];
+    let mut charts = charts;
+    charts.extend(operated_charts(t));
     render_charts(charts, markers)
+}
+
+/// A series of the chart, if the trace has its column.
+fn series(
+    label: &'static str,
+    color: &'static str,
+    dashed: bool,
+    pts: Option<Vec<(f64, f64)>>,
+) -> Option<Series<'static>> {
+    pts.map(|p| Series {
+        label,
+        color,
+        dashed,
+        points: decimate(&p, BINS),
+    })
+}
+
+/// An operated run's (issue 30): the load's depth against the operator's trajectory, and the
+/// rope's tension with the constant-tension law's set-point (0 while the load hangs: the mode).
+fn operated_charts(t: &Trace) -> Vec<(&'static str, &'static str, Vec<Option<Series<'static>>>)> {
+    let Some(set) = t.points("load_set_m", -1.0) else {
+        return Vec::new();
+    };
+    vec![
+        (
+            "the load's depth: its earth-frame height and the operator's trajectory",
+            "m from the start, up",
+            vec![
+                series("operator's trajectory", "#7f7f7f", true, Some(set)),
+                series("load", "#d62728", false, t.points("load_m", 1.0)),
+            ],
+        ),
+        (
+            "rope tension at the sheave, and the constant-tension set-point (0: hanging)",
+            "kN",
+            vec![
+                series("tension", "#8c564b", false, t.points("tension_n", 1e-3)),
+                series(
+                    "constant-tension set-point",
+                    "#ff7f0e",
+                    true,
+                    t.points("tension_set_n", 1e-3),
+                ),
+            ],
+        ),
+    ]
+}
+
+/// The landings and lift-offs of an operated run, as chart markers: where the trace's
+/// constant-tension set-point leaves 0 and returns to it.
+fn mode_markers(t: &Trace) -> Vec<(f64, String)> {
+    let Some(set) = t.points("tension_set_n", 1.0) else {
+        return Vec::new();
+    };
+    set.windows(2)
+        .filter_map(|w| match (w[0].1 > 0.0, w[1].1 > 0.0) {
+            (false, true) => Some((w[1].0, "landed".to_string())),
+            (true, false) => Some((w[1].0, "lifted off".to_string())),
+            _ => None,
+        })
+        .collect()
 }
 
 /// Each (title, y label, its series that the trace has) drawn against time, the markers on each.

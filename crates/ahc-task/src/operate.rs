@@ -60,7 +60,7 @@ pub enum OpRefusal {
     #[error("a speed must be > 0 (got {0}); `stop` stops")]
     NotPositive(f64),
     #[error(
-        "a wire-out of {asked} m is outside [{min}, {max}] m (the sheave's clearance, and the rope on the drum and the pull the winch holds at depth)"
+        "a wire-out of {asked} m is outside [{min}, {max}] m (the sheave's clearance; the rope on the drum, the pull the winch holds at depth, the seabed)"
     )]
     OutOfRange { asked: f64, min: f64, max: f64 },
     #[error(
@@ -157,6 +157,9 @@ pub const WIRE_MIN_M: f64 = 2.0;
 pub const PULL_SHARE: f64 = 0.9;
 /// Rope left on the drum at the deepest wire-out, m (dead wraps).
 pub const DEAD_WRAPS_M: f64 = 5.0;
+/// How far past the seabed's depth a wire-out may be asked, m: a landing is aimed past the
+/// seabed (the touchdown stops it, [`crate::landing`]), a `goto` deeper than that is refused.
+pub const PAST_SEABED_M: f64 = 2.0;
 
 /// The profile's state: payout from the start, m, its rate m/s, and what it moves toward.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -185,8 +188,10 @@ impl Operating {
     /// The limits for `plant`: the operator's share of its rope speed, and the wire-out range.
     /// With a `[rope]`, the deepest wire-out is where the rope on the drum ends
     /// ([`DEAD_WRAPS_M`] left) or where the static pull reaches [`PULL_SHARE`] of what the winch
-    /// holds, whichever is shallower. Without one the rope is the paper's spring `k_l`, true only
-    /// near its length: the range is that length ± the compensation window.
+    /// holds, whichever is shallower; with a `[seabed]` (its depth known from the survey, as a
+    /// vessel knows the water depth) at most [`PAST_SEABED_M`] past it. Without a rope the rope
+    /// is the paper's spring `k_l`, true only near its length: the range is that length ± the
+    /// compensation window.
     pub fn for_plant(plant: &ahc_plant::Plant) -> Self {
         let start = plant.start_length_m();
         let window = plant.params().window_m;
@@ -198,7 +203,14 @@ impl Operating {
                     true => (PULL_SHARE * plant.max_pull_n() - w0) / rope.weight_n_per_m,
                     false => f64::INFINITY,
                 };
-                (rope.on_drum_m - DEAD_WRAPS_M).min(held).max(start)
+                let seabed = plant
+                    .subsea()
+                    .and_then(|s| s.seabed)
+                    .map_or(f64::INFINITY, |b| b.depth_m + PAST_SEABED_M);
+                (rope.on_drum_m - DEAD_WRAPS_M)
+                    .min(held)
+                    .min(seabed)
+                    .max(start)
             }
         };
         Self {

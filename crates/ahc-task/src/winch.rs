@@ -192,9 +192,14 @@ impl WinchEnvelope {
     }
 
     /// The piston band allowed at this state, m: the governor's (its speed loop aimed at
-    /// ±governor), the tension band's and the stroke's, intersected. Should they not meet (an
-    /// overspeed hauling in with the rope near slack), the floor wins: a taut rope first, the
-    /// overspeed trip behind it.
+    /// ±governor), the tension band's and the stroke's, intersected. Should they not meet, the
+    /// governor wins: hauling in past it with the rope near slack (the floor above the
+    /// governor's piston), the drum would only snap the rope taut at speed. (The floor won
+    /// before issue 30: a load landed with the compensation disengaged on 11 m of rope, its
+    /// tension at 1 kN, had the floor's torque accelerate the unloaded drum to 1.10 n_max in
+    /// 40 ms, a tick past the overspeed bound and too short for its trip; the slack-rope trip
+    /// is behind the governor now.) Paying out past it with the rope near overload, the
+    /// governor's piston is above the ceiling, and wins too.
     #[inline]
     fn band_m(&self, p: &PlantIn) -> (f64, f64) {
         let lo = self
@@ -205,7 +210,12 @@ impl WinchEnvelope {
             .speed_loop_m(self.governor_rad_s, p)
             .min(self.piston_ceiling_m)
             .min(self.stroke_m);
-        (lo, hi.max(lo))
+        match hi >= lo {
+            true => (lo, hi),
+            // (Hauling in: `hi` is the governor's; paying out: `lo` is.)
+            false if p.winch_speed_rad_s > 0.0 => (hi, hi),
+            false => (lo, lo),
+        }
     }
 
     /// Eq. W4: the piston loop's current toward `target_m`, A (unclamped).
