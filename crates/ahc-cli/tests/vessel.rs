@@ -285,20 +285,30 @@ fn a_load_landed_on_the_seabed_is_held_at_constant_tension_and_lifted_off() {
     let speed = (rows[touch - 1][1] - rows[touch][1]) / 1e-3;
     println!("touchdown at {} s, {speed:.3} m/s", rows[touch][0]);
     assert!(speed <= 0.1, "landed at {speed:.3} m/s");
-    // Held (after the set-point's ramp): within ±5 %, and at the landed set-point until the
-    // hoist, through the three requests refused.
+    // Held: within ±5 % of the set-point (ramped from the tension measured to the landed one)
+    // from 1 s after the swap, and at the landed set-point until the hoist, through the three
+    // requests refused.
     let set = rows[landed + 10_000][4];
     let static_n = |wire: f64| (1000.0 - 1025.0 * 0.127) * 9.81 + 9.1 * wire;
     assert!(
         (set - (0.6 * static_n(0.0) + 9.1 * 14.0)).abs() < 100.0,
         "{set}"
     );
-    let worst = rows[landed + 10_000..100_000]
-        .iter()
-        .map(|r| (r[2] / r[4] - 1.0).abs())
-        .fold(0.0, f64::max);
-    println!("held within {:.2} % of {set:.0} N", 100.0 * worst);
-    assert!(worst <= 0.05, "{:.2} %", 100.0 * worst);
+    let worst = |from: usize| {
+        rows[from..100_000]
+            .iter()
+            .map(|r| (r[2] / r[4] - 1.0).abs())
+            .fold(0.0, f64::max)
+    };
+    let (swap, held) = (worst(landed), worst(landed + 1_000));
+    println!(
+        "held within {:.2} % of {set:.0} N from 1 s after the swap, {:.2} % from the swap",
+        100.0 * held,
+        100.0 * swap
+    );
+    // (On 14 m of rope the drum's payout at the swap undershoots the tension by 6.5 % for a
+    // few ticks; on lower-land's 100 m by 3.8 %: BENCHMARKS.)
+    assert!(held <= 0.05 && swap <= 0.1, "{held} {swap}");
     assert!(rows[landed + 10_000..100_000].iter().all(|r| r[4] == set));
     let t_min = rows.iter().map(|r| r[2]).fold(f64::INFINITY, f64::min);
     assert!(t_min >= 0.1 * static_n(10.0), "slack: {t_min:.0} N");

@@ -104,7 +104,12 @@ pub(crate) enum Transition {
 
 impl LandingConfig {
     /// For `plant`, with a rope and water (a load in air, or on the paper's spring, is not
-    /// landed by this winch: `None`).
+    /// landed by this winch: `None`). The law's gains, swept on `lower-land` (100 m) and its
+    /// seabed at 13 m: c_a = 5 000 N·s/m damps the drum on 100 m of rope at ζ ≈ 0.5 (T4); k_p is
+    /// what holds the first 0.1 s after the swap, when the drum still pays out the approach:
+    /// the tension undershoots its set-point by 5.6 / 7.7 % (100 / 13 m) at k_p = 0.5, 4.7 / 6.4 %
+    /// at 1, 3.8 / 4.8 % at 2 (shipped; c_a = 10 000 did worse), and from 1 s on holds within
+    /// 0.3 / 1.0 %; k_i = 5 /s. Stable on the stiffest rope, landed at 10.6 m (within 0.4 %).
     pub fn for_plant(plant: &ahc_plant::Plant) -> Option<Self> {
         let (rope, water) = (plant.rope()?, plant.subsea()?.water?);
         let p = plant.params();
@@ -117,7 +122,7 @@ impl LandingConfig {
                 torque_per_m,
                 inertia_kg_m2: p.j_er_kg_m2,
                 viscous_nm_s: p.b_er,
-                kp: 0.5,
+                kp: 2.0,
                 ki_per_s: 5.0,
                 damping_n_s_per_m: 5000.0,
                 piston_loop_rad_s,
