@@ -317,3 +317,47 @@ fn a_load_landed_on_the_seabed_is_held_at_constant_tension_and_lifted_off() {
     assert!((last[3] - 1.0).abs() < 1e-9, "{last:?}");
     assert!(last[1] > bottom + 2.5, "{last:?}");
 }
+
+/// A controller restarted into a running group with the load lowered 80 m (the operator's
+/// profile of the new process starts at 0): it resumes where the drum is, the winch-speed
+/// set-point stays near rest instead of hauling the load 80 m back up at the governor's speed;
+/// and with a landed load's tension it resumes at constant tension.
+#[test]
+fn a_restarted_controller_resumes_where_the_drum_is_not_at_the_start() {
+    use ahc_task::{HeaveIn, Input, Motion, PlantIn};
+    let case = Case::load(&cfg(), &Options::default(), "lower", "adrc-ff").unwrap();
+    let plant = &case.plant;
+    let law = case.controller.as_ref().unwrap().controller.clone();
+    let mut y = plant.outputs(&plant.equilibrium());
+    y.payout_m = 80.0;
+    y.tension_n = plant.static_tension_n(90.0);
+    let run = |y: ahc_plant::PlantOutputs| {
+        let start = ahc_task::equilibrium_operating_point(plant);
+        let cfg = ahc_task::TaskConfig::for_plant(plant, ahc_task::DEFAULT_STALE_TICKS);
+        let mut task = ahc_task::ControllerTask::new(vec![law.clone()], &start, cfg, vec![]);
+        task.start_safe();
+        let mut fastest = 0.0f64;
+        for k in 0..3_000 {
+            let h = HeaveIn {
+                seq: k,
+                heave: Motion::default(),
+                ..HeaveIn::default()
+            };
+            let c = task.tick(
+                k,
+                Input::Admitted(h),
+                Input::Admitted(PlantIn::sensed(k, &y)),
+            );
+            fastest = fastest.max(c.winch_speed_ref_rad_s.abs());
+        }
+        (task.operator_payout_m(), fastest, task.tension_set_n())
+    };
+    let (payout, fastest, set) = run(y);
+    assert!((payout - 80.0).abs() < 1e-9, "{payout}");
+    assert!(fastest < 1.0, "the set-point reached {fastest} rad/s");
+    assert_eq!(set, 0.0);
+    // Landed: 0.6 of the block's weight left on the rope.
+    y.tension_n = 9.1 * 90.0 + 0.4 * (1000.0 - 1025.0 * 0.127) * 9.81;
+    let (_, _, set) = run(y);
+    assert!(set > 0.0, "not taken for landed");
+}

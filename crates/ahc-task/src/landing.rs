@@ -90,6 +90,10 @@ impl Default for Mode {
 pub struct Landing {
     pub mode: Mode,
     pub law: TensionState,
+    /// This process restarted into a running group and has not resumed yet
+    /// ([`crate::ControllerTask::start_safe`]): the operator's payout and the mode are the
+    /// winch's, found at the first resume.
+    pub restarted: bool,
 }
 
 /// What a tick's sample does to the mode.
@@ -250,6 +254,33 @@ impl<C: ahc_control::Law> crate::ControllerTask<C> {
                 self.bank[self.active].prime(&mut self.state, &op);
                 self.cfg.operating.apply(&mut self.payout, then);
             }
+        }
+    }
+
+    /// A restarted task's first resume at tick `k`, on the fresh samples `h`, `p`, with a rope
+    /// at depth: its operator's profile starts where the drum is (the reference is the payout,
+    /// the heave's part aside), not at the run's start: from 0 the resume's blend would haul a
+    /// load lowered 90 m back up by 90 m at the governor's speed. A tension under the
+    /// touchdown's share is a landed load (held at constant tension from the tension read: the
+    /// approach that found the landing is not there to find it again). (The paper's plant
+    /// keeps the blend back to its fixed trajectory.)
+    pub(crate) fn rejoin(&mut self, k: u64, h: &crate::HeaveIn, p: &crate::PlantIn) {
+        if !std::mem::take(&mut self.landing.restarted) || !self.cfg.operating.at_depth {
+            return;
+        }
+        let (heave, _) = self.reference(k, h, p, &crate::operate::Payout::default());
+        self.payout = crate::operate::Payout {
+            pos_m: p.payout_m - heave.heave_m,
+            ..Default::default()
+        };
+        self.payout_k = Some(k);
+        if let Some(cfg) = self.cfg.landing
+            && p.tension_n < cfg.tension_n(TOUCH_SHARE, p.payout_m)
+        {
+            self.landing.mode = Mode::Landed {
+                set_n: p.tension_n,
+                to_n: cfg.tension_n(LANDED_SHARE, p.payout_m),
+            };
         }
     }
 

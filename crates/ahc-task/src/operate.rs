@@ -128,6 +128,9 @@ pub struct Operating {
     pub wire_max_m: f64,
     /// The wire-out at the start, m (`rope_length` of the plant).
     pub wire_start_m: f64,
+    /// The plant has a rope at depth (`[rope]`): the payout is the drum's, and the operator's
+    /// trajectory is wherever the operator put it (not the paper's fixed 10 m).
+    pub at_depth: bool,
 }
 
 /// Whether a run's record carries the operator's payout (the trace's `payout_set_m` and
@@ -220,6 +223,7 @@ impl Operating {
             wire_min_m: WIRE_MIN_M.min(start),
             wire_max_m,
             wire_start_m: start,
+            at_depth: plant.rope().is_some(),
         }
     }
 
@@ -384,6 +388,7 @@ mod tests {
             wire_min_m: 2.0,
             wire_max_m: 500.0,
             wire_start_m: 10.0,
+            at_depth: true,
         }
     }
 

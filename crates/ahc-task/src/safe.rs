@@ -117,6 +117,7 @@ impl<C: Law> ControllerTask<C> {
     /// Starts in the safe state (a process restarted into a running group: the winch is on its
     /// brake, so the first fresh inputs prime the controller where it is).
     pub fn start_safe(&mut self) {
+        self.landing.restarted = true;
         self.safety.enter();
         // This process is the peer that died.
         self.book.enter(SafeCause::DeadPeer, self.origins());
@@ -322,6 +323,7 @@ impl<C: Law> ControllerTask<C> {
     ///   every 2 s on the sea cost 1.6 points of ζ (the load held off for 3 s each time);
     ///   without, 0.02-0.04 points (`ride_through.rs`, `a_short_loss_costs_a_short_loss`).
     pub(crate) fn resume(&mut self, k: u64, h: &HeaveIn, p: &PlantIn) {
+        self.rejoin(k, h, p);
         let braked = self
             .safety
             .brake_from()
