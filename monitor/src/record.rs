@@ -171,6 +171,10 @@ pub struct GroupRecord {
     heave: HeaveQuality,
     pub events: Vec<Event>,
     changes_seen: u64,
+    /// The operator's requests recorded, and the constant-tension set-point of the last row
+    /// (its leaving 0 is a landing, its return a lift-off).
+    operations_seen: u64,
+    tension_set_n: f64,
     names: Vec<String>,
     last_tel: Option<Telemetry>,
     realtime: bool,
@@ -220,6 +224,8 @@ impl GroupRecord {
             heave: HeaveQuality::default(),
             events: Vec::new(),
             changes_seen: 0,
+            operations_seen: 0,
+            tension_set_n: 0.0,
             names,
             last_tel: None,
             realtime: ctx.mode == Mode::Realtime,
@@ -284,6 +290,8 @@ impl GroupRecord {
         self.scores.push(&row, &measured, t.safe_state != 0);
         self.heave.push(s.k, h);
         self.see_change(s.k, t);
+        self.see_operation(t);
+        self.see_landing(s.k, t);
         self.segments.push(&row);
         self.plot.push(s.k, &row);
         if let Some(tm) = &mut self.timing
@@ -381,6 +389,55 @@ impl GroupRecord {
             valve_bump_a: t.last_bump_a,
         });
         self.segments.switch(k, &self.name(t.active_controller));
+    }
+
+    /// An operator's request answered (issue 30): an event `operator` (taken) or `refused`, its
+    /// command as `to`.
+    fn see_operation(&mut self, t: &Telemetry) {
+        if t.operations <= self.operations_seen {
+            return;
+        }
+        self.operations_seen = t.operations;
+        let [a, b] = t.last_operation_values;
+        let Some(cmd) = ahc_task::operate::OpCommand::from_code(t.last_operation_kind, a, b) else {
+            return;
+        };
+        self.events.push(Event {
+            tick: t.last_operation_tick,
+            t_s: t.last_operation_tick as f64 * TICK_S,
+            kind: if t.last_operation_refused != 0 {
+                "refused"
+            } else {
+                "operator"
+            }
+            .into(),
+            from: String::new(),
+            to: cmd.to_string(),
+            requester: "operator".into(),
+            valve_bump_a: 0.0,
+        });
+    }
+
+    /// A landing or a lift-off (the task's swap to the constant-tension law and back), at row `k`.
+    fn see_landing(&mut self, k: u64, t: &Telemetry) {
+        let (was, now) = (self.tension_set_n > 0.0, t.tension_set_n > 0.0);
+        self.tension_set_n = t.tension_set_n;
+        if was == now {
+            return;
+        }
+        let (kind, to) = match now {
+            true => ("landed", "constant tension".to_string()),
+            false => ("lifted off", self.name(t.active_controller)),
+        };
+        self.events.push(Event {
+            tick: k,
+            t_s: k as f64 * TICK_S,
+            kind: kind.into(),
+            from: String::new(),
+            to,
+            requester: "task".into(),
+            valve_bump_a: 0.0,
+        });
     }
 
     /// The live line, once a second (realtime).

@@ -345,6 +345,8 @@ impl<C: Law> ControllerNode<C> {
     ) {
         let c = self.task.last_change();
         let n = self.task.counters();
+        let op = self.task.last_operation();
+        let op_code = op.map_or((0, 0.0, 0.0), |o| o.command.code());
         send(
             &self.ports.tel,
             Telemetry {
@@ -379,6 +381,11 @@ impl<C: Law> ControllerNode<C> {
                 winch_cuts: n.winch_cuts,
                 operator_payout_m: self.task.operator_payout_m(),
                 tension_set_n: self.task.tension_set_n(),
+                operations: n.operations,
+                last_operation_tick: op.map_or(0, |o| o.tick),
+                last_operation_kind: op_code.0,
+                last_operation_refused: u32::from(op.is_some_and(|o| o.refused.is_some())),
+                last_operation_values: [op_code.1, op_code.2],
             },
         );
     }

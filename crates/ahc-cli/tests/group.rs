@@ -76,6 +76,33 @@ fn lockstep_group_is_bit_identical_to_sim() {
     // tension law and back (the plant-process steps the seabed with the truth's heave).
     let dir = tmp("ls-landing");
     lockstep_equals_sim(&short_landing(&dir), 80.0);
+    // The record's events: the operator's three requests, the landing and the lift-off.
+    let ran = std::env::temp_dir().join(format!(
+        "ahc-group-{}-ls-short-landing/group/summary.json",
+        std::process::id()
+    ));
+    let s = json(&ran);
+    let events: Vec<(String, String)> = s["group"]["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            (
+                e["kind"].as_str().unwrap().into(),
+                e["to"].as_str().unwrap().into(),
+            )
+        })
+        .collect();
+    let kinds: Vec<&str> = events.iter().map(|(k, _)| k.as_str()).collect();
+    assert_eq!(
+        kinds,
+        ["operator", "operator", "landed", "operator", "lifted off"],
+        "{events:?}"
+    );
+    assert!(
+        events[1].1.contains("14 m of wire at 0.05 m/s"),
+        "{events:?}"
+    );
 }
 
 #[test]

@@ -197,6 +197,13 @@ pub struct Telemetry {
     /// The constant-tension law's set-point, N, while the load is landed (0 while it hangs;
     /// `ahc_task::landing`). v8: added.
     pub tension_set_n: f64,
+    /// The operator's requests answered so far, and the last: its tick, its kind and values
+    /// (`ahc_task::operate::OpCommand::code`), 1 if it was refused. v8: added.
+    pub operations: u64,
+    pub last_operation_tick: u64,
+    pub last_operation_kind: u32,
+    pub last_operation_refused: u32,
+    pub last_operation_values: [f64; 2],
 }
 
 /// Topic `progress`, from monitor: the last tick it has recorded (lockstep back-pressure).

@@ -133,9 +133,11 @@ fn markers(s: &RunRecord) -> Vec<(f64, String)> {
     let Some(g) = s.recorded() else {
         return Vec::new();
     };
+    // (Landings and lift-offs are marked from the trace, for `ahc sim`'s runs too.)
     let mut m: Vec<(f64, String)> = g
         .events
         .iter()
+        .filter(|e| !["landed", "lifted off"].contains(&e.kind.as_str()))
         .map(|e| (e.t_s, format!("{} → {}", e.kind, e.to)))
         .collect();
     for (k, label) in [

@@ -426,7 +426,8 @@ pub struct Event {
     pub tick: u64,
     /// Its time, s.
     pub t_s: f64,
-    /// `switch` or `retune`.
+    /// `switch` or `retune`; `operator` or `refused` (an operator's request, `to` its command);
+    /// `landed` or `lifted off` (the task's swap to the constant-tension law and back).
     pub kind: String,
     /// The controller before.
     pub from: String,

@@ -162,6 +162,8 @@ pub struct TaskCounters {
     pub window_ticks: u64,
     pub window_alarms: u64,
     pub changes: u64,
+    /// The operator's requests answered (taken or refused).
+    pub operations: u64,
     /// Ticks the controller ran on an older sample than the tick's (a gap ridden through).
     pub bridged_ticks: u64,
     pub accounts: Accounts,

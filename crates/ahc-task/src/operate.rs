@@ -50,6 +50,34 @@ impl core::fmt::Display for OpCommand {
     }
 }
 
+impl OpCommand {
+    /// The request as three numbers (a kind 1-6, a speed or a wire-out, a speed), for a topic's
+    /// fixed layout; [`OpCommand::from_code`] reads it back.
+    pub fn code(&self) -> (u32, f64, f64) {
+        match *self {
+            OpCommand::Lower(v) => (1, v, 0.0),
+            OpCommand::Hoist(v) => (2, v, 0.0),
+            OpCommand::Stop => (3, 0.0, 0.0),
+            OpCommand::Goto(d, v) => (4, d, v),
+            OpCommand::Engage => (5, 0.0, 0.0),
+            OpCommand::Disengage => (6, 0.0, 0.0),
+        }
+    }
+
+    /// The request of [`OpCommand::code`] (`None`: no request, kind 0, or not a kind).
+    pub fn from_code(kind: u32, a: f64, b: f64) -> Option<Self> {
+        Some(match kind {
+            1 => OpCommand::Lower(a),
+            2 => OpCommand::Hoist(a),
+            3 => OpCommand::Stop,
+            4 => OpCommand::Goto(a, b),
+            5 => OpCommand::Engage,
+            6 => OpCommand::Disengage,
+            _ => return None,
+        })
+    }
+}
+
 /// Why an operator's request is refused, with the figures.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum OpRefusal {
@@ -356,6 +384,7 @@ impl<C: ahc_control::Law> crate::ControllerTask<C> {
             refused,
         };
         self.last_operation = Some(outcome);
+        self.counters.operations += 1;
         outcome
     }
 }
