@@ -216,8 +216,8 @@ impl Case {
         Ok((json, line))
     }
 
-    /// The simulation of this case with `truth` for its heave.
-    fn assemble(
+    /// The simulation of this case with `truth` for its heave (`ahc_sim::simulate` runs it).
+    pub fn assemble(
         &self,
         truth: ahc_heave::HeaveConfig,
         integrator: ahc_plant::Integrator,

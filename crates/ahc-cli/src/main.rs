@@ -4,6 +4,7 @@ mod bench;
 mod ctl;
 mod doctor;
 mod envelope;
+mod fmu;
 mod mru_sim;
 mod paper;
 mod report;
@@ -58,6 +59,9 @@ enum Cmd {
     MruSim(mru_sim::MruSimArgs),
     /// Latency and jitter of the 1 kHz loop against this machine's own floor, in one run.
     Bench(bench::BenchArgs),
+    /// Writes the FMI 2.0 co-simulation FMUs of the controller, the winch and the heave source
+    /// (docs/fmu.md).
+    Fmu(fmu::FmuArgs),
     /// (internal) The echoing end of `ahc bench`'s transport part.
     #[command(hide = true)]
     BenchPong(bench::PongArgs),
@@ -99,6 +103,7 @@ fn main() -> std::process::ExitCode {
         Cmd::Clean(args) => doctor::clean(args),
         Cmd::Report(args) => report::main(args),
         Cmd::Bench(args) => bench::main(args),
+        Cmd::Fmu(args) => fmu::main(args),
         Cmd::BenchPong(args) => ahc_bench::pong(&args.kind, &args.prefix).map_err(Into::into),
     };
     match result {

@@ -324,6 +324,20 @@ impl Controller {
         }
     }
 
+    /// The value of one parameter (`path` = `<loop>.<param>`, as [`Controller::with_param`] takes
+    /// it; `h` included), or `None` for a path this controller's kind does not have.
+    pub fn param(&self, path: &str) -> Option<f64> {
+        fn get<C>(table: &[Param<C>], cfg: &C, key: &str) -> Option<f64> {
+            table.iter().find(|p| p.key == key).map(|p| (p.get)(cfg))
+        }
+        let (loop_name, key) = path.split_once('.')?;
+        let idx = LOOP_NAMES.iter().position(|l| *l == loop_name)?;
+        match self {
+            Self::Adrc(c) => get(&ADRC, c.as_array()[idx].config(), key),
+            Self::Pid(c) => get(&PID, c.as_array()[idx].config(), key),
+        }
+    }
+
     /// The parameters of each loop, as `key value` text (for `ahc ctl list`), the ADRC's with its
     /// ESO's spectral radius.
     pub fn describe(&self) -> String {
