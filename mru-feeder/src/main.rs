@@ -191,8 +191,16 @@ fn start_feeder(
             mru::ReceiverThread::none(),
         ),
     };
+    let arm = ctx.run.mru.as_ref().and_then(|m| m.lever_arm.clone());
+    if let Some(a) = &arm {
+        ahc_log::info!(
+            "the unit's heave is taken from its mounting ({:?}) to the sheave ({:?}), ship frame, m",
+            [a.mru.x_m, a.mru.y_m, a.mru.z_m],
+            [a.sheave.x_m, a.sheave.y_m, a.sheave.z_m]
+        );
+    }
     let feeder = Feeder {
-        source: HeaveSource::new(truth, sensor, TICK_S)?,
+        source: HeaveSource::new(truth, sensor, TICK_S)?.with_lever_arm(arm),
         delay_s: ctx.run.mru.as_ref().map_or(0.0, |m| m.estimator.delay_s()),
     };
     Ok((feeder, receiver))

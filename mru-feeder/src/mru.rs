@@ -494,6 +494,7 @@ mod tests {
             resample: MruConfig::DEFAULT_RESAMPLE,
             estimator: ahc_mru::chain::EstimatorConfig::Lowpass(MruConfig::DEFAULT_RESAMPLE),
             log_interval_s: 5.0,
+            lever_arm: None,
         }
     }
 

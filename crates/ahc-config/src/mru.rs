@@ -40,6 +40,10 @@ pub struct MruConfig {
     pub estimator: EstimatorConfig,
     /// Bad input is logged at most once per kind in this interval, s.
     pub log_interval_s: f64,
+    /// Where a live unit is mounted and where the sheave is (`mounting_m`, `sheave_m`): the
+    /// receiver takes the unit's heave to the sheave with the unit's roll and pitch. `None`: the
+    /// unit's heave is used where it is (a unit set to report at the sheave itself).
+    pub lever_arm: Option<ahc_heave::source::ReceiverLeverArm>,
 }
 
 impl MruConfig {
@@ -107,14 +111,53 @@ pub(crate) fn load_mru(file: &Path, m: &raw::Mru, tick_s: f64) -> Result<MruConf
         ..KalmanConfig::DEFAULT
     };
     Ok(MruConfig {
-        source,
         format,
         conditioning: conditioning(m, scale).map_err(in_file)?,
         limits: limits(m, resample.timeout_s).map_err(in_file)?,
         resample,
         estimator: estimator_config(file, "mru", m.estimator, unit, resample)?,
         log_interval_s: or_default("log_interval_s", m.log_interval_s, 5.0).map_err(in_file)?,
+        lever_arm: lever_arm(m, &source).map_err(in_file)?,
+        source,
     })
+}
+
+/// `mounting_m` and `sheave_m`, both or neither: a live unit's lever arm to the sheave.
+fn lever_arm(
+    m: &raw::Mru,
+    source: &MruSource,
+) -> Result<Option<ahc_heave::source::ReceiverLeverArm>, FieldError> {
+    let point = |key: &str, [x_m, y_m, z_m]: [f64; 3]| {
+        if [x_m, y_m, z_m]
+            .iter()
+            .all(|c| c.is_finite() && c.abs() <= 500.0)
+        {
+            Ok(ahc_heave::vessel::Point { x_m, y_m, z_m })
+        } else {
+            Err(FieldError::new(key, "three coordinates within ±500 m"))
+        }
+    };
+    match (m.mounting_m, m.sheave_m) {
+        (None, None) => Ok(None),
+        (Some(_), None) => Err(FieldError::new(
+            "sheave_m",
+            "missing: give it with mounting_m",
+        )),
+        (None, Some(_)) => Err(FieldError::new(
+            "mounting_m",
+            "missing: give it with sheave_m",
+        )),
+        (Some(_), Some(_)) if matches!(source, MruSource::File { .. }) => Err(FieldError::new(
+            "sheave_m",
+            "a recording's truth is the heave where its unit was mounted (the simulated load \
+             moves with it): the lever arm is taken for a live unit (udp, stdin) only",
+        )),
+        (Some(a), Some(b)) => Ok(Some(ahc_heave::source::ReceiverLeverArm {
+            mru: point("mounting_m", a)?,
+            sheave: point("sheave_m", b)?,
+            slews: Vec::new(),
+        })),
+    }
 }
 
 /// `v`, or `default` when absent, if it is finite and > 0.

@@ -614,6 +614,13 @@ pub struct Mru {
     /// s: the unit's latency, from its data sheet (the Kalman filter applies each fix at its time).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub latency_s: Option<f64>,
+    /// m, ship frame [x forward, y port, z up]: where the unit is mounted. With `sheave_m`, the
+    /// receiver takes the unit's heave to the sheave with its roll and pitch (a live unit).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mounting_m: Option<[f64; 3]>,
+    /// m, ship frame: the sheave the load hangs from (with `mounting_m`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sheave_m: Option<[f64; 3]>,
     /// m²/s⁵: the Kalman filter's jerk power spectral density.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub jerk_psd: Option<f64>,

@@ -696,3 +696,63 @@ fn operator_requests_are_refused_with_their_key() {
         "schedule[0].stop"
     );
 }
+
+/// `[mru] mounting_m` and `sheave_m`: a live unit's lever arm, both or neither, and not for a
+/// recording (whose truth is the heave where its unit was mounted).
+#[test]
+fn a_live_units_lever_arm_is_both_points_and_not_for_a_recording() {
+    let dir = config().root.join("..").join("target").join("lever-arm");
+    std::fs::create_dir_all(&dir).unwrap();
+    // The names a run file gives resolve in its own folder: the base's, as paths.
+    let cfg = config().root.display().to_string();
+    let names = format!(
+        "scenario = \"{cfg}/scenarios/mru.toml\"\ncontroller = \"{cfg}/controllers/adrc.toml\"\ncontrollers = [\"{cfg}/controllers/adrc.toml\"]\nplant = \"{cfg}/plant.toml\"\n"
+    );
+    let run = |name: &str, base: &str, keys: &str| {
+        let p = dir.join(format!("{name}.toml"));
+        let file = match base {
+            "mru-seapath.toml" => format!("file = \"{cfg}/data/NBP1406_seap-2014-08-01.nmea\"\n"),
+            _ => String::new(),
+        };
+        let text = format!("base = \"{cfg}/{base}\"\n{names}[mru]\n{file}{keys}\n");
+        std::fs::write(&p, text).unwrap();
+        load_run(&p, 1e-3)
+    };
+    let both = "mounting_m = [0.0, 0.0, 0.0]\nsheave_m = [-20.0, -15.0, 20.0]";
+    let arm = run("both", "mru-udp.toml", both)
+        .unwrap()
+        .mru
+        .unwrap()
+        .lever_arm
+        .unwrap();
+    assert_eq!(
+        (arm.sheave.x_m, arm.sheave.y_m, arm.sheave.z_m),
+        (-20.0, -15.0, 20.0)
+    );
+    assert!(
+        run("none", "mru-udp.toml", "")
+            .unwrap()
+            .mru
+            .unwrap()
+            .lever_arm
+            .is_none()
+    );
+    for (name, base, keys, key) in [
+        (
+            "one",
+            "mru-udp.toml",
+            "sheave_m = [1.0, 2.0, 3.0]",
+            "mru.mounting_m",
+        ),
+        (
+            "far",
+            "mru-udp.toml",
+            "mounting_m = [0.0, 0.0, 0.0]\nsheave_m = [1e4, 0.0, 0.0]",
+            "mru.sheave_m",
+        ),
+        ("file", "mru-seapath.toml", both, "mru.sheave_m"),
+    ] {
+        let msg = run(name, base, keys).unwrap_err().to_string();
+        assert!(msg.contains(key), "{name}: {msg}");
+    }
+}

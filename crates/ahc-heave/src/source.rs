@@ -9,7 +9,7 @@
 
 use crate::vessel::{self, Moving, Point, Slew};
 use crate::{HeaveGenerator, HeaveTick, Motion};
-use ahc_mru::attitude::AttitudeEstimate;
+use ahc_mru::attitude::{AttitudeEstimate, AttitudeFilter};
 use ahc_mru::chain::{
     Estimator, EstimatorConfig, LineReport, Measurement, ModelledUnit, ReplayedUnit, due,
 };
@@ -64,11 +64,14 @@ impl<A> Sensor<A> {
     }
 }
 
-/// A live unit's 1 kHz side: its fixes into the estimator.
+/// A live unit's 1 kHz side: its fixes into the estimator, and their roll and pitch into the
+/// attitude filter (as a modelled or replayed unit's), for a receiver that takes the heave to
+/// the sheave.
 #[derive(Debug)]
 pub struct LiveUnit<A> {
     arrivals: A,
     estimator: Estimator,
+    attitude: AttitudeFilter,
     counters: Arc<Counters>,
 }
 
@@ -78,6 +81,7 @@ impl<A: Arrivals> LiveUnit<A> {
         Self {
             arrivals,
             estimator: Estimator::new(estimator),
+            attitude: AttitudeFilter::new(estimator.latency_s()),
             counters,
         }
     }
@@ -88,6 +92,7 @@ impl<A: Arrivals> LiveUnit<A> {
         while self.arrivals.oldest_s().is_some_and(|a| due(a, t_s))
             && let Some(f) = self.arrivals.take()
         {
+            self.attitude.push(&f);
             self.estimator.push(f);
         }
         self.estimator.sample(t_s)
@@ -212,6 +217,17 @@ impl<A: Arrivals> HeaveSource<A> {
         })
     }
 
+    /// The receiver's lever arm of a real unit (a run file's geometry, `ahc_config`'s `[mru]`):
+    /// it takes the unit's heave from where the unit is mounted to the sheave with the unit's
+    /// own roll and pitch, as it does a modelled unit's on a simulated vessel. `None` keeps the
+    /// truth's (a simulated vessel's, or none).
+    pub fn with_lever_arm(mut self, arm: Option<ReceiverLeverArm>) -> Self {
+        if arm.is_some() {
+            self.lever_arm = arm;
+        }
+        self
+    }
+
     /// Whether the source has the ship's true heave.
     pub fn truth_known(&self) -> bool {
         self.truth.is_some()
@@ -246,7 +262,7 @@ impl<A: Arrivals> HeaveSource<A> {
                     }),
                     Sensor::Modelled(u) => Some(u.attitude(t_s)),
                     Sensor::Replayed(u) => Some(u.attitude(t_s)),
-                    Sensor::Live(_) => None,
+                    Sensor::Live(u) => Some(u.attitude.sample(t_s)),
                 };
                 angles.map_or(measured, |a| arm.transfer(t_s, measured, &a))
             }
@@ -356,6 +372,105 @@ mod tests {
         assert!(
             o.usable() && (o.measured.heave_m - 0.5).abs() < 1e-3,
             "{o:?}"
+        );
+    }
+
+    /// A live unit on a ship (its fixes the heave at its mounting point with its roll and
+    /// pitch, 20 Hz, 5 ms late) with the receiver's lever arm gives the sheave's heave, as the
+    /// modelled unit does; without it, the unit's own heave, off by the lever arm's motion.
+    #[test]
+    fn a_live_units_heave_is_taken_to_the_sheave() {
+        use crate::ship::{LeverArm, VesselSpec};
+        use crate::vessel::{Hull, Point};
+        struct Queue(std::collections::VecDeque<Fix>);
+        impl Arrivals for Queue {
+            fn oldest_s(&self) -> Option<f64> {
+                self.0.front().map(|f| f.t_s)
+            }
+            fn take(&mut self) -> Option<Fix> {
+                self.0.pop_front()
+            }
+        }
+        let (mru, sheave) = (
+            Point::default(),
+            Point {
+                x_m: -20.0,
+                y_m: -15.0,
+                z_m: 20.0,
+            },
+        );
+        let spec = VesselSpec {
+            sea: crate::JonswapSpec::new(1.0, 8.0, 1),
+            hull: Hull {
+                length_m: 90.0,
+                beam_m: 20.0,
+                draught_m: 6.0,
+                block_coefficient: 0.7,
+                roll_period_s: 11.6,
+                roll_damping_ratio: 0.1,
+            },
+            speed_m_s: 0.0,
+            wave_heading_deg: 150.0,
+            mru,
+            sheave,
+            slews: Vec::new(),
+            lever_arm: LeverArm::Receiver,
+        };
+        let mut ship = HeaveGenerator::new(&HeaveConfig {
+            spec: HeaveSpec::Vessel(Box::new(spec)),
+            scale: crate::Scale::Factor(1.0),
+            fade_in_s: 0.0,
+            duration_s: 60.0,
+            tick_s: 1e-3,
+        })
+        .unwrap();
+        let latency_s = 0.005;
+        let (mut fixes, mut truth) = (std::collections::VecDeque::new(), Vec::new());
+        for k in 0..60_000u64 {
+            let t = ship.next_tick();
+            let v = t.vessel.unwrap();
+            if k % 50 == 0 {
+                fixes.push_back(Fix {
+                    t_s: t.t_s + latency_s,
+                    heave_m: v.at_mru.pos_m,
+                    acc_m_s2: Some(v.at_mru.acc_m_s2),
+                    attitude: Attitude {
+                        roll_rad: v.ship.roll.pos_m,
+                        pitch_rad: v.ship.pitch.pos_m,
+                    },
+                    degraded: false,
+                });
+            }
+            truth.push(t.measured.pos_m);
+        }
+        let est = EstimatorConfig::Kalman(ahc_mru::estimate::KalmanConfig {
+            latency_s,
+            ..ahc_mru::estimate::KalmanConfig::DEFAULT
+        });
+        let rms_error = |arm: Option<ReceiverLeverArm>| {
+            let unit = LiveUnit::new(Queue(fixes.clone()), &est, Arc::new(Counters::new()));
+            let mut s = HeaveSource::new(None, Sensor::Live(Box::new(unit)), 1e-3)
+                .unwrap()
+                .with_lever_arm(arm);
+            let mut sum = 0.0;
+            for (k, x) in truth.iter().enumerate() {
+                let o = s.tick();
+                if k >= 10_000 {
+                    sum += (o.measured.heave_m - x).powi(2);
+                }
+            }
+            (sum / 50_000.0).sqrt()
+        };
+        let arm = ReceiverLeverArm {
+            mru,
+            sheave,
+            slews: Vec::new(),
+        };
+        let (with, without) = (rms_error(Some(arm)), rms_error(None));
+        println!("{with} m with, {without} m without");
+        assert!(
+            with < 0.005 && with < 0.1 * without,
+            "{with} m with, {without} m without"
         );
     }
 
