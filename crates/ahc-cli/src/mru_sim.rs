@@ -1,6 +1,7 @@
 //! `ahc mru-sim`: a stand-in motion reference unit. Plays a scenario's heave or a recording out as
 //! TSS1 or `$PSXN,23` telegrams over UDP at a chosen rate, so that the feeder's whole chain runs as
-//! if a real unit were connected.
+//! if a real unit were connected. A vessel scenario's unit sends the heave where it is mounted
+//! with the ship's roll and pitch, as the modelled unit does.
 
 use ahc_mru::signal::{Decoded, Format};
 use ahc_mru::{Tss1, Tss1Status, format_psxn23, format_tss1};
@@ -39,8 +40,17 @@ pub struct MruSimArgs {
     pub config_dir: Option<PathBuf>,
 }
 
-/// One telegram to send: time from the start, s, and heave, m positive up, with its acceleration.
-type Point = (f64, f64, f64);
+/// One telegram to send.
+#[derive(Clone, Copy)]
+struct Point {
+    /// From the start, s.
+    t: f64,
+    /// Heave where the unit is, m positive up, and its acceleration, m/s².
+    heave_m: f64,
+    acc_m_s2: f64,
+    /// The ship's roll and pitch as the unit reports them (on a vessel scenario; else 0).
+    attitude: ahc_mru::signal::Attitude,
+}
 
 pub fn main(a: MruSimArgs) -> Result<()> {
     let nmea = match a.format.as_str() {
@@ -62,13 +72,13 @@ pub fn main(a: MruSimArgs) -> Result<()> {
     };
     let end = a
         .duration
-        .unwrap_or_else(|| points.last().map_or(0.0, |p| p.0));
+        .unwrap_or_else(|| points.last().map_or(0.0, |p| p.t));
     let sock = UdpSocket::bind("0.0.0.0:0").context("binding a UDP socket")?;
     sock.connect(&a.to)
         .with_context(|| format!("--to {}: not an address:port", a.to))?;
     ahc_log::info!(
         "mru-sim: {} telegrams ({}) to {}, {} per datagram, {:.1} s",
-        points.iter().filter(|p| p.0 <= end).count(),
+        points.iter().filter(|p| p.t <= end).count(),
         if nmea { "$PSXN,23" } else { "TSS1" },
         a.to,
         a.per_datagram,
@@ -80,23 +90,25 @@ pub fn main(a: MruSimArgs) -> Result<()> {
     ahc_log::info!("mru-sim: clock start {t0} ns (CLOCK_MONOTONIC)");
     let mut datagram = Vec::with_capacity(64 * a.per_datagram);
     let (mut sent, mut lost) = (0u64, 0u64);
-    for (i, &(t, h, acc)) in points.iter().enumerate() {
+    for (i, p) in points.iter().enumerate() {
+        let t = p.t;
         if t > end || stop.is_set() {
             break;
         }
+        let (roll_deg, pitch_deg) = p.attitude.unit_deg();
         let mut line = if nmea {
-            format_psxn23(0.0, 0.0, 0.0, h)
+            format_psxn23(roll_deg, pitch_deg, 0.0, p.heave_m)
         } else {
             format_tss1(&Tss1 {
                 horizontal_acc_m_s2: 0.0,
-                vertical_acc_m_s2: acc,
-                heave_m: h,
+                vertical_acc_m_s2: p.acc_m_s2,
+                heave_m: p.heave_m,
                 status: Tss1Status {
                     aiding: b'F',
                     settled: true,
                 },
-                roll_deg: 0.0,
-                pitch_deg: 0.0,
+                roll_deg,
+                pitch_deg,
             })
         }
         .into_bytes();
@@ -133,7 +145,18 @@ fn scenario(a: &MruSimArgs, rate: f64) -> Result<Vec<Point>> {
         let t = k as f64 * crate::sim::TICK_S;
         let s = g.next_tick();
         if t + 1e-9 >= next {
-            out.push((t, s.measured.pos_m, s.measured.acc_m_s2));
+            // What the scenario's unit measures: on a vessel, where it is mounted, with the
+            // ship's roll and pitch (a receiver with `[mru] mounting_m`/`sheave_m` takes it on).
+            let ship = s.vessel.map(|v| v.ship);
+            out.push(Point {
+                t,
+                heave_m: s.sensed.pos_m,
+                acc_m_s2: s.sensed.acc_m_s2,
+                attitude: ship.map_or_else(Default::default, |m| ahc_mru::signal::Attitude {
+                    roll_rad: m.roll.pos_m,
+                    pitch_rad: m.pitch.pos_m,
+                }),
+            });
             next += 1.0 / rate;
         }
     }
@@ -148,13 +171,18 @@ fn recording(f: &std::path::Path, rate: Option<f64>) -> Result<Vec<Point>> {
         .lines
         .iter()
         .filter_map(|l| match l.decoded {
-            Ok(Decoded::Heave { heave_m, .. }) => Some((l.t_s, heave_m, 0.0)),
+            Ok(Decoded::Heave { heave_m, .. }) => Some(Point {
+                t: l.t_s,
+                heave_m,
+                acc_m_s2: 0.0,
+                attitude: Default::default(),
+            }),
             _ => None,
         })
         .collect();
     if let Some(rate) = rate {
         for (i, p) in out.iter_mut().enumerate() {
-            p.0 = i as f64 / rate;
+            p.t = i as f64 / rate;
         }
     }
     Ok(out)

@@ -255,24 +255,43 @@ mod tests {
     }
 
     /// The rotated phasors give the harmonics' sum evaluated directly, now and half a tick on,
-    /// across two re-synchronisations.
+    /// across two re-synchronisations: at rest, and under way in bow seas, where each harmonic
+    /// turns at its encounter frequency ω_e = ω − k U cos β (faster than ω heading into the
+    /// waves) with the transfer functions at that speed.
     #[test]
     fn the_rotated_phasors_equal_the_direct_sum() {
-        let s = spec(135.0);
+        for speed in [0.0, 5.0] {
+            let s = VesselSpec {
+                speed_m_s: speed,
+                ..spec(135.0)
+            };
+            phasors_equal_the_direct_sum(&s);
+        }
+        let beta = 135f64.to_radians();
+        let w = 0.8;
+        let we = vessel::encounter_frequency(w, beta, 5.0);
+        assert!(
+            (we - (w + w * w / 9.81 * 5.0 * (0.5f64).sqrt())).abs() < 1e-3,
+            "{we}"
+        );
+    }
+
+    fn phasors_equal_the_direct_sum(s: &VesselSpec) {
         let h = 1e-3;
-        let mut sea = ShipSea::new(&s, h).unwrap();
+        let mut sea = ShipSea::new(s, h).unwrap();
         let (w, ph, a) = crate::jonswap::harmonics(&s.sea);
         let beta = s.wave_heading_deg.to_radians();
         let direct = |t: f64| {
             let mut m = [Motion::default(); 3];
             for i in 0..w.len() {
-                let r = vessel::raos(&s.hull, w[i], beta, 0.0);
+                let r = vessel::raos(&s.hull, w[i], beta, s.speed_m_s);
+                let we = vessel::encounter_frequency(w[i], beta, s.speed_m_s);
                 for (j, c) in [r.heave, r.pitch, r.roll].into_iter().enumerate() {
-                    let (sn, cs) = (w[i] * t + ph[i]).sin_cos();
+                    let (sn, cs) = (we * t + ph[i]).sin_cos();
                     let x = a[i] * (c.re * cs - c.im * sn);
                     m[j].pos_m += x;
-                    m[j].vel_m_s -= a[i] * w[i] * (c.re * sn + c.im * cs);
-                    m[j].acc_m_s2 -= w[i] * w[i] * x;
+                    m[j].vel_m_s -= a[i] * we * (c.re * sn + c.im * cs);
+                    m[j].acc_m_s2 -= we * we * x;
                 }
             }
             m
