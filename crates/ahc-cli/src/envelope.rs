@@ -32,6 +32,10 @@ pub struct EnvelopeArgs {
     /// Length of each run, s [default: 600].
     #[arg(long)]
     pub duration: Option<f64>,
+    /// The waves' headings against the bow, deg, comma-separated (180 head seas, 90 beam seas),
+    /// for a vessel scenario (`--scenario vessel-head`) [default: the scenario's own].
+    #[arg(long, value_delimiter = ',')]
+    pub headings: Option<Vec<f64>>,
     /// The controller (a name in config/controllers or a .toml path) [default: adrc].
     #[arg(long, short)]
     pub controller: Option<String>,
@@ -58,6 +62,7 @@ struct GridFile {
     periods_s: Option<Vec<f64>>,
     seeds: Option<u64>,
     duration_s: Option<f64>,
+    headings_deg: Option<Vec<f64>>,
     controller: Option<String>,
     scenario: Option<String>,
 }
@@ -92,7 +97,19 @@ fn plan(args: &EnvelopeArgs) -> Result<Plan> {
             .unwrap_or(d.periods_s),
         seeds: (1..=seeds).collect(),
         duration_s: args.duration.or(file.duration_s).unwrap_or(d.duration_s),
+        headings_deg: args
+            .headings
+            .clone()
+            .or(file.headings_deg)
+            .unwrap_or_default(),
     };
+    if let Some(b) = grid
+        .headings_deg
+        .iter()
+        .find(|b| !(b.is_finite() && (0.0..=360.0).contains(*b)))
+    {
+        bail!("headings: each in [0, 360] deg (got {b})");
+    }
     let positive = |what: &str, v: &[f64]| -> Result<()> {
         if v.is_empty() || v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
             bail!("{what}: need at least one, each a finite number > 0 (got {v:?})");
@@ -130,6 +147,12 @@ fn template(args: &EnvelopeArgs, plan: &Plan) -> Result<Run> {
             "duration {} s: must be longer than the scenario's evaluation start ({} s)",
             plan.grid.duration_s,
             sc.eval_start_s
+        );
+    }
+    if !plan.grid.headings_deg.is_empty() && ahc_heave::VesselSpec::of(&sc.heave.spec).is_none() {
+        bail!(
+            "headings: the scenario '{}' has no [vessel] (try --scenario vessel-head)",
+            plan.scenario
         );
     }
     let c = load_controller(
@@ -174,8 +197,16 @@ pub fn main(args: EnvelopeArgs) -> Result<()> {
     let limits = Limits::of(&run.plant);
     let cells = cells(&plan.grid, &runs);
     write_json(&out, &plan, &run, limits, &runs, &cells, wall_s, threads)?;
-    std::fs::write(out.join("envelope.svg"), heat_map(&plan, &cells))?;
-    print_table(&plan, &cells);
+    // One heat map and one table per heading (cells come heading by heading).
+    let per_heading = cells.len() / plan.grid.headings().len();
+    for (heading, cells) in plan.grid.headings().iter().zip(cells.chunks(per_heading)) {
+        let name = match heading {
+            None => "envelope.svg".to_string(),
+            Some(b) => format!("envelope-{b}deg.svg"),
+        };
+        std::fs::write(out.join(name), heat_map(&plan, *heading, cells))?;
+        print_table(&plan, *heading, cells);
+    }
     let n = runs.len();
     println!(
         "ahc envelope: {n} runs of {} s in {wall_s:.1} s on {threads} thread(s), {:.2} runs/s ({} integrator); {}",
@@ -217,7 +248,7 @@ fn write_json(
         .iter()
         .map(|r| {
             json!({
-                "hs_m": r.hs_m, "tp_s": r.tp_s, "seed": r.seed,
+                "heading_deg": r.heading_deg, "hs_m": r.hs_m, "tp_s": r.tp_s, "seed": r.seed,
                 "zeta": r.summary.as_ref().ok().map(|s| s.compensation.zeta),
                 "delta_max_m": r.summary.as_ref().ok().map(|s| s.compensation.delta_max_m),
                 "zeta_measured": r.summary.as_ref().ok().and_then(|s| s.compensation_measured.map(|c| c.zeta)),
@@ -233,7 +264,7 @@ fn write_json(
         .iter()
         .map(|c| {
             json!({
-                "hs_m": c.hs_m, "tp_s": c.tp_s, "zeta_mean": c.zeta_mean, "zeta_min": c.zeta_min,
+                "heading_deg": c.heading_deg, "hs_m": c.hs_m, "tp_s": c.tp_s, "zeta_mean": c.zeta_mean, "zeta_min": c.zeta_min,
                 "delta_max_m": c.delta_max_m,
                 "seeds_reaching": { "rope_speed": c.reached[0], "piston_stroke": c.reached[1], "valve": c.reached[2] },
                 "seeds_diverged": c.diverged,
@@ -244,7 +275,7 @@ fn write_json(
         "controller": plan.controller,
         "scenario": plan.scenario,
         "integrator": run.integrator.name(),
-        "grid": { "heights_m": plan.grid.heights_m, "periods_s": plan.grid.periods_s, "seeds": plan.grid.seeds, "duration_s": plan.grid.duration_s },
+        "grid": { "heights_m": plan.grid.heights_m, "periods_s": plan.grid.periods_s, "seeds": plan.grid.seeds, "duration_s": plan.grid.duration_s, "headings_deg": plan.grid.headings_deg },
         "eval_start_s": run.eval_start_s,
         "limits": { "rope_speed_m_s": limits.rope_speed_m_s, "piston_stroke_m": limits.piston_m, "valve_a": limits.valve_a },
         "cells": cells,
@@ -259,8 +290,8 @@ fn write_json(
     Ok(())
 }
 
-/// The heat map of the cells (`ahc_report::heatmap::envelope`).
-fn heat_map(plan: &Plan, cells: &[Cell]) -> String {
+/// The heat map of one heading's cells (`ahc_report::heatmap::envelope`).
+fn heat_map(plan: &Plan, heading: Option<f64>, cells: &[Cell]) -> String {
     let g = &plan.grid;
     let seas: Vec<SeaState> = cells
         .iter()
@@ -276,14 +307,23 @@ fn heat_map(plan: &Plan, cells: &[Cell]) -> String {
         seeds: g.seeds.len(),
         duration_s: g.duration_s,
         controller: &plan.controller,
-        scenario: &plan.scenario,
+        scenario: &heading_label(plan, heading),
     };
     ahc_report::heatmap::envelope(&of, &seas)
 }
 
-fn print_table(plan: &Plan, cells: &[Cell]) {
+/// The scenario, with the heading the cells are for.
+fn heading_label(plan: &Plan, heading: Option<f64>) -> String {
+    match heading {
+        None => plan.scenario.clone(),
+        Some(b) => format!("{}, waves from {b}°", plan.scenario),
+    }
+}
+
+fn print_table(plan: &Plan, heading: Option<f64>, cells: &[Cell]) {
     println!(
-        "ζ (mean over seeds) and Δmax (largest), by Hs (rows) and Tp (columns); S/X/V: limits reached"
+        "{}: ζ (mean over seeds) and Δmax (largest), by Hs (rows) and Tp (columns); S/X/V: limits reached",
+        heading_label(plan, heading)
     );
     print!("{:>8}", "Hs \\ Tp");
     for t in &plan.grid.periods_s {

@@ -551,6 +551,74 @@ fn envelope_results_do_not_depend_on_the_threads() {
     );
 }
 
+/// Issue 29: the envelope over the waves' headings on the shipped vessel: each heading's cell
+/// is the vessel scenario at that heading, bit for bit (`ahc sim vessel-head` and
+/// `vessel-beam`, which differ in the heading only), the ship and its unit kept (not a JONSWAP
+/// heave at the sheave); a heat map per heading; refused without a vessel.
+#[test]
+fn the_envelope_runs_over_the_headings_of_a_vessel() {
+    let out = tmp("envelope-headings");
+    let o = ahc()
+        .args([
+            "envelope",
+            "--scenario",
+            "vessel-head",
+            "--headings",
+            "180,90",
+        ])
+        .args([
+            "--heights",
+            "1",
+            "--periods",
+            "8",
+            "--seeds",
+            "1",
+            "--duration",
+            "40",
+        ])
+        .args(["--integrator", "rk4", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("envelope.json")).unwrap()).unwrap();
+    let cells = v["cells"].as_array().unwrap();
+    for (cell, scenario, heading) in [
+        (&cells[0], "vessel-head", 180.0),
+        (&cells[1], "vessel-beam", 90.0),
+    ] {
+        assert_eq!(cell["heading_deg"], heading, "{cell}");
+        assert!(out.join(format!("envelope-{heading}deg.svg")).exists());
+        let sim = out.join(scenario);
+        let s = ahc()
+            .args(["sim", scenario, "--duration", "40", "--out"])
+            .arg(&sim)
+            .output()
+            .unwrap();
+        assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(sim.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(cell["zeta_mean"], summary["zeta"], "{scenario}");
+        assert_eq!(cell["delta_max_m"], summary["delta_max_m"], "{scenario}");
+    }
+    let o = ahc()
+        .args([
+            "envelope",
+            "--scenario",
+            "sea-mru",
+            "--headings",
+            "90",
+            "--out",
+        ])
+        .arg(out.join("none"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("has no [vessel]"));
+}
+
 /// Issue 15, item 9: with /dev/shm nearly full, `ahc run` refuses to start and names /dev/shm
 /// (it used to start, and rt-controller died of SIGBUS). The test gives the launcher a /dev/shm of
 /// 8 MB of its own: a tmpfs mounted over it in a private mount namespace (needs root and

@@ -4,7 +4,10 @@
 //!
 //! Each run is the template [`Run`] with its heave replaced by the cell's sea, unscaled (the
 //! height is the sea's own), and is deterministic: the results are the same whatever the number
-//! of threads (a test).
+//! of threads (a test). On a vessel template (a scenario's `[vessel]`) the cell's sea is the
+//! waves the ship meets, the ship, its unit and its sheave kept; and the grid may run over the
+//! waves' headings too (head, bow, beam seas): where on a ship a lift can be made is a heading
+//! as much as a sea state.
 
 use crate::{Run, SimError, Summary, simulate};
 use ahc_heave::{HeaveConfig, HeaveSpec, JonswapSpec, Scale};
@@ -21,6 +24,9 @@ pub struct Grid {
     pub seeds: Vec<u64>,
     /// Length of each run, s.
     pub duration_s: f64,
+    /// The waves' headings against the bow, deg (180 head seas), on a vessel template; empty:
+    /// the template's own (and the only choice without a vessel).
+    pub headings_deg: Vec<f64>,
 }
 
 impl Grid {
@@ -33,24 +39,48 @@ impl Grid {
             periods_s: vec![5.0, 6.0, 7.0, 8.0, 10.0, 12.0],
             seeds: vec![1, 2, 3],
             duration_s: 600.0,
+            headings_deg: Vec::new(),
         }
     }
 
     pub fn runs(&self) -> usize {
-        self.heights_m.len() * self.periods_s.len() * self.seeds.len()
+        self.headings().len() * self.heights_m.len() * self.periods_s.len() * self.seeds.len()
     }
 
-    /// Every (H_s, T_p, seed), heights outermost.
-    fn points(&self) -> Vec<(f64, f64, u64)> {
+    /// The headings the grid runs over (`None`: the template's own).
+    pub fn headings(&self) -> Vec<Option<f64>> {
+        match self.headings_deg.is_empty() {
+            true => vec![None],
+            false => self.headings_deg.iter().copied().map(Some).collect(),
+        }
+    }
+
+    /// Every (heading, H_s, T_p, seed), headings outermost, then heights.
+    fn points(&self) -> Vec<(Option<f64>, f64, f64, u64)> {
         let mut v = Vec::with_capacity(self.runs());
-        for &h in &self.heights_m {
-            for &t in &self.periods_s {
-                for &s in &self.seeds {
-                    v.push((h, t, s));
+        for b in self.headings() {
+            for &h in &self.heights_m {
+                for &t in &self.periods_s {
+                    for &s in &self.seeds {
+                        v.push((b, h, t, s));
+                    }
                 }
             }
         }
         v
+    }
+}
+
+/// The heave of a cell: the sea (H_s, T_p, seed); on a vessel template the waves the ship meets
+/// from `heading_deg` (`None`: the template's), the ship, its unit and its sheave kept.
+pub fn cell_heave(template: &HeaveSpec, sea: JonswapSpec, heading_deg: Option<f64>) -> HeaveSpec {
+    match template {
+        HeaveSpec::Vessel(v) => HeaveSpec::Vessel(Box::new(ahc_heave::VesselSpec {
+            sea,
+            wave_heading_deg: heading_deg.unwrap_or(v.wave_heading_deg),
+            ..(**v).clone()
+        })),
+        _ => HeaveSpec::Jonswap(sea),
     }
 }
 
@@ -86,6 +116,8 @@ pub struct Reached {
 /// One run of the grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridRun {
+    /// The waves' heading, deg (`None`: the template's own).
+    pub heading_deg: Option<f64>,
     pub hs_m: f64,
     pub tp_s: f64,
     pub seed: u64,
@@ -100,6 +132,8 @@ pub struct GridRun {
 /// One sea state over its seeds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cell {
+    /// The waves' heading, deg (`None`: the template's own).
+    pub heading_deg: Option<f64>,
     /// Significant height, m, and peak period, s.
     pub hs_m: f64,
     pub tp_s: f64,
@@ -125,6 +159,7 @@ pub fn cells(grid: &Grid, runs: &[GridRun]) -> Vec<Cell> {
             let zetas: Vec<f64> = ok.iter().map(|s| s.compensation.zeta).collect();
             let count = |f: fn(&GridRun) -> bool| seeds.iter().filter(|r| f(r)).count();
             Cell {
+                heading_deg: seeds[0].heading_deg,
                 hs_m: seeds[0].hs_m,
                 tp_s: seeds[0].tp_s,
                 zeta_mean: all.then(|| zetas.iter().sum::<f64>() / zetas.len() as f64),
@@ -170,10 +205,11 @@ pub fn run_grid(template: &Run, grid: &Grid, done: impl Fn() + Sync) -> Vec<Grid
     let rope_ratio = template.plant.rope_ratio();
     grid.points()
         .into_par_iter()
-        .map(|(hs_m, tp_s, seed)| {
+        .map(|(heading_deg, hs_m, tp_s, seed)| {
+            let sea = JonswapSpec::new(hs_m, tp_s, seed);
             let run = Run {
                 heave: HeaveConfig {
-                    spec: HeaveSpec::Jonswap(JonswapSpec::new(hs_m, tp_s, seed)),
+                    spec: cell_heave(&template.heave.spec, sea, heading_deg),
                     scale: Scale::Factor(1.0),
                     duration_s: grid.duration_s,
                     ..template.heave.clone()
@@ -191,6 +227,7 @@ pub fn run_grid(template: &Run, grid: &Grid, done: impl Fn() + Sync) -> Vec<Grid
                 .as_ref()
                 .is_ok_and(|s| s.valve_saturated_fraction > 0.0);
             GridRun {
+                heading_deg,
                 hs_m,
                 tp_s,
                 seed,
@@ -221,6 +258,7 @@ mod tests {
             })
             .ok_or_else(|| "diverged".to_string());
         GridRun {
+            heading_deg: None,
             hs_m,
             tp_s: 8.0,
             seed,
@@ -240,6 +278,7 @@ mod tests {
             periods_s: vec![8.0],
             seeds: vec![1, 2],
             duration_s: 60.0,
+            headings_deg: Vec::new(),
         };
         let speed = Reached {
             rope_speed: true,
