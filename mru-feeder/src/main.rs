@@ -152,7 +152,7 @@ fn main() -> Result<()> {
             .transpose()?,
         progress: member.subscriber()?,
     };
-    let rt = ctx.apply_rt(&ctx.run.peers_rt);
+    let rt = ctx.apply_rt();
     drop(creating);
     let t0 = ctx.handshake(|| member.connected(), || member.describe())?;
 

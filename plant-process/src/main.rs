@@ -175,7 +175,7 @@ fn main() -> Result<()> {
         heave: member.subscriber()?,
     };
     let (publ, cmd) = (member.publisher()?, member.subscriber()?);
-    let rt = ctx.apply_rt(&ctx.run.peers_rt);
+    let rt = ctx.apply_rt();
     drop(creating);
     let t0 = ctx.handshake(|| member.connected(), || member.describe())?;
 

@@ -75,7 +75,7 @@ pub fn run<C: Law>(
     let creating = ctx.watchdog("creating the iceoryx2 node and services");
     let group = Group::join(&ctx.prefix, ProcessName::RtController.as_str())?;
     let (ports, services) = open_ports(&group)?;
-    let rt = ctx.apply_rt(&ctx.run.controller_rt);
+    let rt = ctx.apply_rt();
     let (mut node, control) = build(&ctx, bank, ports, rt.as_ref().map_or(0, |r| r.flags))?;
     drop(creating);
     let t0 = ctx.handshake(|| services.connected(), || services.describe())?;

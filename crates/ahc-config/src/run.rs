@@ -83,6 +83,32 @@ impl RunConfig {
         Some(u64::from(self.phases_us[i]) * 1000)
     }
 
+    /// Process `p`'s real-time settings, the one rule of who runs how: rt-controller's
+    /// `[controller_rt]`, mru-feeder's and plant-process's `[peers_rt]`; `None` for the monitor,
+    /// which runs at normal priority off the cores the loops are pinned to.
+    pub fn rt_of(&self, p: crate::ProcessName) -> Option<&RtConfig> {
+        use crate::ProcessName::*;
+        match p {
+            RtController => Some(&self.controller_rt),
+            MruFeeder | PlantProcess => Some(&self.peers_rt),
+            Monitor => None,
+        }
+    }
+
+    /// The CPUs the group's real-time loops are pinned to, each once, in process order.
+    pub fn pinned_cores(&self) -> Vec<usize> {
+        let mut cores: Vec<usize> = Vec::new();
+        for c in crate::ProcessName::ALL
+            .into_iter()
+            .filter_map(|p| self.rt_of(p)?.core)
+        {
+            if !cores.contains(&c) {
+                cores.push(c);
+            }
+        }
+        cores
+    }
+
     /// The controllers of the bank, the active one first (what the controller task holds).
     pub fn task_bank(&self) -> Vec<ahc_control::Controller> {
         self.bank.iter().map(|c| c.controller.clone()).collect()

@@ -756,3 +756,21 @@ fn a_live_units_lever_arm_is_both_points_and_not_for_a_recording() {
         assert!(msg.contains(key), "{name}: {msg}");
     }
 }
+
+/// Who runs with which real-time settings, written once (`RunConfig::rt_of`): the controller its
+/// own, the feeder and the plant the peers', the monitor none; the pinned cores each once.
+#[test]
+fn each_process_has_its_real_time_settings_from_one_rule() {
+    let run = load_run(&config().root.join("default.toml"), 1e-3).unwrap();
+    for p in ProcessName::ALL {
+        let rt = run.rt_of(p);
+        match p {
+            ProcessName::RtController => assert_eq!(rt, Some(&run.controller_rt)),
+            ProcessName::MruFeeder | ProcessName::PlantProcess => {
+                assert_eq!(rt, Some(&run.peers_rt))
+            }
+            ProcessName::Monitor => assert!(rt.is_none()),
+        }
+    }
+    assert_eq!(run.pinned_cores(), vec![0, 1]);
+}

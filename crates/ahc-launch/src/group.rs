@@ -41,11 +41,7 @@ impl Launch {
     /// alternated pairs the controller bridged more ticks for a late heave (31-40 a minute
     /// against 7-24; within the host's drift between runs, BENCHMARKS.md).
     pub fn off_core(&self) -> Option<ahc_rt::CpuSet> {
-        let rt = &self.run;
-        let pinned: Vec<usize> = [rt.controller_rt.core, rt.peers_rt.core]
-            .into_iter()
-            .flatten()
-            .collect();
+        let pinned = self.run.pinned_cores();
         (self.mode == Mode::Realtime && !pinned.is_empty())
             .then(|| ahc_rt::CpuSet::all_but(&pinned))
             .flatten()

@@ -179,8 +179,11 @@ impl Context {
         }
     }
 
-    /// Applies real-time settings (realtime mode only); reports each failure once.
-    pub fn apply_rt(&self, rt: &ahc_rt::RtConfig) -> Option<ahc_rt::RtState> {
+    /// Applies this process's real-time settings (`RunConfig::rt_of`; realtime mode only);
+    /// reports each failure once.
+    pub fn apply_rt(&self) -> Option<ahc_rt::RtState> {
+        let process = self.name.parse::<ahc_config::ProcessName>().ok()?;
+        let rt = self.run.rt_of(process)?;
         if self.mode != Mode::Realtime {
             return None;
         }
