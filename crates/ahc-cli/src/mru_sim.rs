@@ -95,23 +95,7 @@ pub fn main(a: MruSimArgs) -> Result<()> {
         if t > end || stop.is_set() {
             break;
         }
-        let (roll_deg, pitch_deg) = p.attitude.unit_deg();
-        let mut line = if nmea {
-            format_psxn23(roll_deg, pitch_deg, 0.0, p.heave_m)
-        } else {
-            format_tss1(&Tss1 {
-                horizontal_acc_m_s2: 0.0,
-                vertical_acc_m_s2: p.acc_m_s2,
-                heave_m: p.heave_m,
-                status: Tss1Status {
-                    aiding: b'F',
-                    settled: true,
-                },
-                roll_deg,
-                pitch_deg,
-            })
-        }
-        .into_bytes();
+        let mut line = telegram(p, nmea).into_bytes();
         if a.corrupt_every
             .is_some_and(|n| n > 0 && (i as u64 + 1).is_multiple_of(n))
         {
@@ -130,6 +114,25 @@ pub fn main(a: MruSimArgs) -> Result<()> {
     }
     ahc_log::info!("mru-sim: {sent} datagrams sent, {lost} refused");
     Ok(())
+}
+
+/// The telegram of `p`: `$PSXN,23` or TSS1 (a settled, aided unit).
+fn telegram(p: &Point, nmea: bool) -> String {
+    let (roll_deg, pitch_deg) = p.attitude.unit_deg();
+    if nmea {
+        return format_psxn23(roll_deg, pitch_deg, 0.0, p.heave_m);
+    }
+    format_tss1(&Tss1 {
+        horizontal_acc_m_s2: 0.0,
+        vertical_acc_m_s2: p.acc_m_s2,
+        heave_m: p.heave_m,
+        status: Tss1Status {
+            aiding: b'F',
+            settled: true,
+        },
+        roll_deg,
+        pitch_deg,
+    })
 }
 
 fn scenario(a: &MruSimArgs, rate: f64) -> Result<Vec<Point>> {

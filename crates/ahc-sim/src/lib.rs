@@ -191,17 +191,7 @@ pub fn simulate_reporting<C: Law>(
     };
     let mut source = HeaveSource::new(truth, run.sensing.sensor(h), h)?;
     let mut driver = Driver::new(run);
-    let mut rec = Recorder::new(&RecorderConfig {
-        eval_start_s: run.eval_start_s,
-        tick_s: h,
-        measured_apart: run.sensing != Sensing::Ideal && run.sensing.truth_known(),
-        predict_s: driver.predict_s(),
-        step_at_s: run.step_at_s,
-        i_max_a: plant.params().i_max_a,
-        ticks: n,
-        n_max_rad_s: plant.params().omega_max_rad_s(),
-        tension_min_n: plant.params().tension_min_n,
-    });
+    let mut rec = Recorder::new(&recorder_config(run, h, n, driver.predict_s()));
     let mut x: PlantState = plant.equilibrium();
     let mut stepper = ahc_plant::Stepper::new(plant, run.integrator, h);
 
@@ -222,9 +212,7 @@ pub fn simulate_reporting<C: Law>(
         let y = plant.outputs(&x);
         let (out, brake, safe) = driver.command(k, o.t_s, o.usable().then_some(&measured), &y);
         let mut row = trace_row(o.t_s, &truth, &measured, &y, &out);
-        row.payout_set_m = driver.task().map_or(0.0, |t| t.operator_payout_m());
-        row.load_set_m = plant.load_at_rest_below_m(row.payout_set_m);
-        row.tension_set_n = driver.task().map_or(0.0, |t| t.tension_set_n());
+        driver.operated_row(plant, &mut row);
         row.ship = o.truth.and_then(|t| t.vessel).map(|v| ahc_record::ShipRow {
             roll_rad: v.ship.roll.pos_m,
             pitch_rad: v.ship.pitch.pos_m,
@@ -251,16 +239,24 @@ pub fn simulate_reporting<C: Law>(
         dissipated_j: x.e_diss_j,
     };
     let mut summary = rec.finish(energy, n);
-    summary.safe_episodes = driver.episodes();
-    if let Some(t) = driver.task() {
-        let c = t.counters();
-        (
-            summary.winch_cuts,
-            summary.window_ticks,
-            summary.window_alarms,
-        ) = (c.winch_cuts, c.window_ticks, c.window_alarms);
-    }
+    driver.account(&mut summary);
     Ok((summary, source.report()))
+}
+
+/// What the recorder of `run` scores, over `n` ticks of `h` s.
+fn recorder_config<C: Law>(run: &Run<C>, h: f64, n: u64, predict_s: f64) -> RecorderConfig {
+    let p = run.plant.params();
+    RecorderConfig {
+        eval_start_s: run.eval_start_s,
+        tick_s: h,
+        measured_apart: run.sensing != Sensing::Ideal && run.sensing.truth_known(),
+        predict_s,
+        step_at_s: run.step_at_s,
+        i_max_a: p.i_max_a,
+        ticks: n,
+        n_max_rad_s: p.omega_max_rad_s(),
+        tension_min_n: p.tension_min_n,
+    }
 }
 
 /// The row of a tick: the true and the measured heave, the plant's outputs at the tick and the
@@ -489,11 +485,25 @@ impl<C: Law> Driver<C> {
         }
     }
 
-    /// The task's safe-state episodes by cause (none for a bump test).
-    fn episodes(&self) -> Vec<(&'static str, u32)> {
-        self.task().map_or_else(Vec::new, |t| {
-            t.counters().accounts.episodes_by_cause().collect()
-        })
+    /// The operator's columns of a row: the payout asked for, where the load would rest at it,
+    /// the constant-tension set-point (0 without a task).
+    fn operated_row(&self, plant: &Plant, row: &mut TraceRow) {
+        row.payout_set_m = self.task().map_or(0.0, |t| t.operator_payout_m());
+        row.load_set_m = plant.load_at_rest_below_m(row.payout_set_m);
+        row.tension_set_n = self.task().map_or(0.0, |t| t.tension_set_n());
+    }
+
+    /// The task's accounts into the run's summary: safe-state episodes by cause, the winch's
+    /// cuts, the compensation window's ticks and alarms (none for a bump test).
+    fn account(&self, summary: &mut Summary) {
+        let Some(t) = self.task() else { return };
+        let c = t.counters();
+        summary.safe_episodes = c.accounts.episodes_by_cause().collect();
+        (
+            summary.winch_cuts,
+            summary.window_ticks,
+            summary.window_alarms,
+        ) = (c.winch_cuts, c.window_ticks, c.window_alarms);
     }
 
     fn divergence_hint(&self) -> String {
