@@ -16,6 +16,7 @@ the step before instead, as a Jacobi master does: the command reaches the winch 
 `--check-refusals` sets parameters through FMI that the task refuses (outside a domain, an
 output limit past the winch's envelope, a PID gain on an ADRC) and checks each is fmi2Error
 with its reason in the log; and that an admissible retune is taken between steps.
+`--check-operator` makes the operator's requests through FMI (lower, a refused one, stop).
 Needs: pip install fmpy.
 """
 
@@ -49,30 +50,37 @@ _libc.calloc.argtypes = [ctypes.c_size_t, ctypes.c_size_t]
 _libc.free.argtypes = [ctypes.c_void_p]
 
 
+# Each instance's log lines, by instance name. FMPy's logger proxy (which formats the FMU's
+# printf-style messages) holds one target for the process, so one callback serves every instance.
+LOGS = {}
+
+
+def _logger(_env, name, status, category, message):
+    LOGS.setdefault(name.decode(), []).append((status, category.decode(), message.decode()))
+
+
+_CALLBACKS = fmi2CallbackFunctions()
+_CALLBACKS.logger = fmi2CallbackLoggerTYPE(_logger)
+_CALLBACKS.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_libc.calloc)
+_CALLBACKS.freeMemory = fmi2CallbackFreeMemoryTYPE(_libc.free)
+addLoggerProxy(ctypes.byref(_CALLBACKS))
+
+
 class Unit:
     """One FMU instance, its variables by name, and the lines it logged."""
 
     def __init__(self, path, name):
         md = read_model_description(path)
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.log = []
-
-        def logger(_env, _name, status, category, message):
-            self.log.append((status, category.decode(), message.decode()))
-
-        # Kept on self: ctypes frees a callback that nothing refers to.
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(logger)
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_libc.calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(_libc.free)
-        addLoggerProxy(ctypes.byref(self._callbacks))
+        self.log = LOGS.setdefault(name, [])
+        self.log.clear()
         self.fmu = FMU2Slave(
             guid=md.guid,
             unzipDirectory=extract(path),
             modelIdentifier=md.coSimulation.modelIdentifier,
             instanceName=name,
         )
-        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        self.fmu.instantiate(callbacks=_CALLBACKS, loggingOn=True)
 
     def refs(self, *names):
         return [self.vr[n] for n in names]
@@ -89,8 +97,9 @@ class Unit:
         self.fmu.freeInstance()
 
 
-def cosimulate(fmus, scenario, controller, duration_s, eval_start_s, jacobi, trace):
-    """Runs the three FMUs for duration_s; returns (zeta, delta_max_m, steps)."""
+def cosimulate(fmus, scenario, controller, duration_s, eval_start_s, jacobi, trace, on_step=None):
+    """Runs the three FMUs for duration_s; returns (zeta, delta_max_m, steps). on_step(k, ctl,
+    winch), if given, is called before each step's controller."""
     heave = Unit(f"{fmus}/ahc-heave.fmu", "heave")
     ctl = Unit(f"{fmus}/ahc-controller.fmu", "controller")
     winch = Unit(f"{fmus}/ahc-winch.fmu", "winch")
@@ -126,6 +135,8 @@ def cosimulate(fmus, scenario, controller, duration_s, eval_start_s, jacobi, tra
         ctl.fmu.setReal(c_in, [hv[3], hv[4], hv[5], y[0], y[1], y[2], y[3]])
         ctl.fmu.setBoolean(c_flags, [heave.fmu.getBoolean(h_valid)[0],
                                      winch.fmu.getBoolean(w_wd)[0]])
+        if on_step is not None:
+            on_step(k, ctl, winch)
         ctl.fmu.doStep(t, STEP)
         fresh = command()
         (u, brake, tick), held = (held, fresh) if jacobi else (fresh, fresh)
@@ -204,6 +215,42 @@ def check_refusals(fmus):
     return said
 
 
+def check_operator(fmus):
+    """The operator's requests through FMI, on the sine: lower at 0.05 m/s, a request too fast
+    (refused: fmi2Warning, its reason in the log), stop; the winch pays out as asked."""
+    said, seen = [], {}
+
+    def request(ctl, n, kind, speed=0.0):
+        r = ctl.refs("operator_request", "operator_kind")
+        ctl.fmu.setInteger(r, [n, kind])
+        ctl.fmu.setReal(ctl.refs("operator_speed_m_s"), [speed])
+
+    def on_step(k, ctl, winch):
+        if k == 2000:
+            request(ctl, 1, 1, 0.05)
+        elif k == 9000:
+            seen["lowered"] = ctl.fmu.getReal(ctl.refs("payout_set_m"))[0]
+            # The drum pays out the operator's payout plus the heave it compensates.
+            seen["payout"] = (winch.fmu.getReal(winch.refs("payout_m"))[0]
+                              - ctl.fmu.getReal(ctl.refs("heave_m"))[0])
+            seen["answered"] = ctl.fmu.getInteger(ctl.refs("operator_answered"))[0]
+            request(ctl, 2, 1, 10.0)
+        elif k == 9002:
+            seen["refused"] = ctl.fmu.getBoolean(ctl.refs("operator_refused"))[0]
+            seen["warnings"] = [m for (st, _c, m) in ctl.log if st == 1]
+            request(ctl, 3, 3)
+
+    cosimulate(fmus, "sine", "adrc", 12.0, 10.0, False, None, on_step)
+    if not (0.3 < seen["lowered"] < 0.4 and abs(seen["payout"] - seen["lowered"]) < 0.05):
+        raise SystemExit(f"lowered: {seen}")
+    said.append(f"lowered at 0.05 m/s for 7 s: payout set {seen['lowered']:.3f} m, the winch's "
+                f"less the heave {seen['payout']:.3f} m (request {seen['answered']} answered)")
+    if not seen["refused"] or not any("past the operator's limit" in w for w in seen["warnings"]):
+        raise SystemExit(f"a lowering at 10 m/s was not refused: {seen}")
+    said.append(f"warned: {seen['warnings'][-1]}")
+    return said
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--fmus", default="target/fmu", help="folder of the three .fmu files")
@@ -215,6 +262,7 @@ def main():
     p.add_argument("--trace", help="write each step's row (CSV, full precision) here")
     p.add_argument("--validate", action="store_true", help="fmpy's validation of each FMU first")
     p.add_argument("--check-refusals", action="store_true")
+    p.add_argument("--check-operator", action="store_true")
     a = p.parse_args()
     if a.validate:
         for name in ("ahc-heave", "ahc-controller", "ahc-winch"):
@@ -225,6 +273,10 @@ def main():
     if a.check_refusals:
         for line in check_refusals(a.fmus):
             print(f"refused or taken as expected: {line}")
+        return
+    if a.check_operator:
+        for line in check_operator(a.fmus):
+            print(f"operator: {line}")
         return
     trace = open(a.trace, "w") if a.trace else None
     t0 = time.monotonic()

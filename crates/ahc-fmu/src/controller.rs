@@ -16,6 +16,7 @@ use crate::{Experiment, FmuError, Model, TaskParams, config_file, refused};
 use ahc_control::{ADRC, Controller, LOOP_NAMES, Law, PID, Param, Sign, StabilityPolicy};
 use ahc_plant::Plant;
 use ahc_task::check::{Admission, Start};
+use ahc_task::operate::OpCommand;
 use ahc_task::{
     Change, ControlEnd, ControllerTask, HeaveIn, Input, Motion, PlantIn, Requester, TICK_S,
 };
@@ -41,8 +42,75 @@ pub struct Io {
     command_tick: u32,
     brake_request: u32,
     safe_state: u32,
+    operator: Operator,
     /// The tuning parameters: (kind, `<loop>.<key>`, Real reference).
     params: Vec<(&'static str, String, u32)>,
+}
+
+/// The operator's requests (`ahc ctl lower|hoist|stop|goto|engage|disengage` as FMI variables)
+/// and what the task made of them.
+#[derive(Debug, Clone, Copy)]
+struct Operator {
+    /// Inputs: a new value of `request` is a new request, of `kind` with `speed` and `wire_out`.
+    request: u32,
+    kind: u32,
+    speed: u32,
+    wire_out: u32,
+    /// Outputs: the last request answered and whether it was refused; the operator's payout,
+    /// the constant-tension set-point, whether the load is landed.
+    answered: u32,
+    refused: u32,
+    payout_set: u32,
+    tension_set: u32,
+    landed: u32,
+}
+
+impl Operator {
+    fn describe(v: &mut Vars) -> Self {
+        use Causality::{Input, Output};
+        let discrete = Variability::Discrete;
+        let int = |v: &mut Vars, name: &str, c, doc: &str| {
+            v.add(name, c, discrete, Value::Integer(0), doc)
+        };
+        Self {
+            request: int(v, "operator_request", Input,
+                "the operator's request number: each new value is a request (operator_kind with its speed and wire-out)"),
+            kind: int(v, "operator_kind", Input,
+                "1 lower, 2 hoist (at operator_speed_m_s), 3 stop, 4 go to operator_wire_out_m at operator_speed_m_s, 5 engage, 6 disengage"),
+            speed: v.real("operator_speed_m_s", Input, Some("m/s"), "the request's speed (> 0)"),
+            wire_out: v.real("operator_wire_out_m", Input, Some("m"), "a go-to's wire-out below the sheave"),
+            answered: int(v, "operator_answered", Output, "the last request the task answered (taken or refused)"),
+            refused: v.flag("operator_refused", Output, false,
+                "the last request answered was refused (the reason is in the log, and the step returns fmi2Warning)"),
+            payout_set: v.real("payout_set_m", Output, Some("m"), "the operator's payout the task runs"),
+            tension_set: v.real("tension_set_n", Output, Some("N"), "the constant-tension set-point of a landed load (0 hanging)"),
+            landed: v.flag("landed", Output, false, "the load is landed (the constant-tension law runs)"),
+        }
+    }
+
+    /// A request asked for in step `k`'s inputs, if `request` changed since `last`.
+    fn asked(&self, v: &Values, last: &mut i32) -> Result<Option<(u64, OpCommand)>, String> {
+        let id = v.integer[self.request as usize];
+        if id == *last {
+            return Ok(None);
+        }
+        *last = id;
+        let kind = v.integer[self.kind as usize];
+        let (speed, wire_out) = (v.real[self.speed as usize], v.real[self.wire_out as usize]);
+        let (a, b) = match kind {
+            4 => (wire_out, speed),
+            _ => (speed, 0.0),
+        };
+        let cmd = u32::try_from(kind)
+            .ok()
+            .and_then(|k| OpCommand::from_code(k, a, b));
+        match cmd {
+            Some(c) => Ok(Some((id as u64, c))),
+            None => Err(format!(
+                "operator_request {id}: operator_kind {kind} is none of 1-6: ignored"
+            )),
+        }
+    }
 }
 
 /// The heave estimate (Real inputs): name, unit, meaning.
@@ -126,6 +194,7 @@ impl Io {
             "the command asks for the brake (the safe state)",
         );
         let safe_state = v.flag("safe_state", Output, false, "the task is in its safe state");
+        let operator = Operator::describe(&mut v);
         let mut params = Vec::new();
         add_params(&mut v, &mut params, "adrc", &ADRC, &adrc);
         add_params(&mut v, &mut params, "pid", &PID, &pid);
@@ -141,6 +210,7 @@ impl Io {
             command_tick,
             brake_request,
             safe_state,
+            operator,
             params,
         };
         Ok((v, io))
@@ -208,6 +278,8 @@ struct Running {
     /// The last plant sample and command (a retune is checked from the winch's state now).
     last: (PlantIn, f64),
     changes: u64,
+    /// The operator's last request number seen.
+    request: i32,
 }
 
 pub struct ControllerModel {
@@ -277,6 +349,23 @@ impl ControllerModel {
         v.boolean[self.io.safe_state as usize] = safe;
     }
 
+    /// The operator's outputs after a tick; a refusal's reason (the importer is warned).
+    fn write_operator(&self, v: &mut Values, r: &mut Running) -> Option<String> {
+        let o = &self.io.operator;
+        v.real[o.payout_set as usize] = r.task.operator_payout_m();
+        v.real[o.tension_set as usize] = r.task.tension_set_n();
+        v.boolean[o.landed as usize] =
+            !matches!(r.task.mode(), ahc_task::landing::Mode::Hanging { .. });
+        let (id, outcome) = r.end.operated.pop().ok()?;
+        v.integer[o.answered as usize] = id as i32;
+        v.boolean[o.refused as usize] = outcome.refused.is_some();
+        let why = outcome.refused?;
+        Some(format!(
+            "operator_request {id} ({}) refused: {why}",
+            outcome.command
+        ))
+    }
+
     /// The inputs of step `k` as the task takes them.
     fn inputs(&self, v: &Values, k: u64) -> (Input<HeaveIn>, Input<PlantIn>) {
         let r = |vr: u32| v.real[vr as usize];
@@ -336,16 +425,25 @@ impl Model for ControllerModel {
             admission,
             last: (p, plant.equilibrium_current_a()),
             changes: 0,
+            request: v.integer[self.io.operator.request as usize],
         }));
         Ok(())
     }
 
-    fn step(&mut self, v: &mut Values, k: u64) -> Result<(), FmuError> {
+    fn step(&mut self, v: &mut Values, k: u64) -> Result<Option<String>, FmuError> {
         let (h, p) = self.inputs(v, k);
         let mut r = self
             .running
             .take()
             .ok_or(FmuError::Model("not started".into()))?;
+        let mut warning = None;
+        match self.io.operator.asked(v, &mut r.request) {
+            Ok(Some(asked)) => {
+                let _ = r.end.operations.push(asked);
+            }
+            Ok(None) => {}
+            Err(w) => warning = Some(w),
+        }
         let c = r.task.tick(k, h, p);
         if let Input::Admitted(p) = p {
             r.last = (p, c.valve_a);
@@ -357,12 +455,15 @@ impl Model for ControllerModel {
         if ack.is_some() {
             self.write_params(v, r.task.active_controller());
         }
+        if let Some(w) = self.write_operator(v, &mut r) {
+            warning = Some(w);
+        }
         self.running = Some(r);
         match ack.and_then(|a| a.refused) {
             Some(why) => Err(FmuError::Model(format!(
                 "the retune was refused at tick {k}: {why}"
             ))),
-            None => Ok(()),
+            None => Ok(warning),
         }
     }
 

@@ -17,6 +17,7 @@ type Str = *const c_char;
 type Status = c_int;
 
 const OK: Status = 0;
+const WARNING: Status = 1;
 const ERROR: Status = 3;
 const FATAL: Status = 4;
 const CO_SIMULATION: c_int = 1;
@@ -293,7 +294,18 @@ pub unsafe extern "C" fn fmi2DoStep(
     step: f64,
     _no_set_prior: c_int,
 ) -> Status {
-    call(c, "fmi2DoStep", |f| f.instance.do_step(current, step))
+    let mut warned = false;
+    let status = call(c, "fmi2DoStep", |f| {
+        if let Some(w) = f.instance.do_step(current, step)? {
+            f.log(WARNING, c"logStatusWarning", &w);
+            warned = true;
+        }
+        Ok(())
+    });
+    match (status, warned) {
+        (OK, true) => WARNING,
+        (s, _) => s,
+    }
 }
 
 #[unsafe(no_mangle)]

@@ -147,7 +147,7 @@ impl Model for HeaveModel {
         Ok(())
     }
 
-    fn step(&mut self, v: &mut Values, k: u64) -> Result<(), FmuError> {
+    fn step(&mut self, v: &mut Values, k: u64) -> Result<Option<String>, FmuError> {
         if k + 1 > self.ticks {
             return Err(FmuError::Model(format!(
                 "the heave ends at tick {} (the experiment's stop time)",
@@ -160,6 +160,6 @@ impl Model for HeaveModel {
             .ok_or(FmuError::Model("not started".into()))?;
         let o = source.tick();
         self.write(v, &o);
-        Ok(())
+        Ok(None)
     }
 }

@@ -179,8 +179,9 @@ pub struct Experiment {
 trait Model {
     /// `fmi2ExitInitializationMode`: build from the parameters, write the outputs at the start.
     fn start(&mut self, v: &mut Values, e: &Experiment) -> Result<(), FmuError>;
-    /// `fmi2DoStep` from tick `k`: read the inputs, advance, write the outputs.
-    fn step(&mut self, v: &mut Values, k: u64) -> Result<(), FmuError>;
+    /// `fmi2DoStep` from tick `k`: read the inputs, advance, write the outputs; `Some` says
+    /// what the importer should hear of (an operator's request refused: `fmi2Warning`).
+    fn step(&mut self, v: &mut Values, k: u64) -> Result<Option<String>, FmuError>;
     /// A tunable parameter set between steps; `Ok` when it took effect (or will at the next step).
     fn tune(&mut self, _v: &Values, var: &Var, _value: f64) -> Result<(), FmuError> {
         Err(FmuError::NotSettable {
@@ -278,8 +279,9 @@ impl Instance {
         }
     }
 
-    /// `fmi2DoStep(t_s, h_s)`: only the 1 ms step, from where the model is.
-    pub fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), FmuError> {
+    /// `fmi2DoStep(t_s, h_s)`: only the 1 ms step, from where the model is; `Some`: a warning
+    /// for the importer (the step was taken).
+    pub fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<Option<String>, FmuError> {
         self.expect("fmi2DoStep", &[Phase::Stepping])?;
         if (h_s - STEP_S).abs() > 1e-12 {
             return Err(self.failed(FmuError::StepSize { h_s }));
@@ -289,9 +291,9 @@ impl Instance {
             return Err(self.failed(FmuError::StepTime { t_s, expected_s }));
         }
         match self.model.step(&mut self.values, self.k) {
-            Ok(()) => {
+            Ok(warning) => {
                 self.k += 1;
-                Ok(())
+                Ok(warning)
             }
             Err(e) => Err(self.failed(e)),
         }

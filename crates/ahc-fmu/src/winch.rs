@@ -246,7 +246,7 @@ impl Model for WinchModel {
         Ok(())
     }
 
-    fn step(&mut self, v: &mut Values, k: u64) -> Result<(), FmuError> {
+    fn step(&mut self, v: &mut Values, k: u64) -> Result<Option<String>, FmuError> {
         let sp = self.set_point(v, k)?;
         let mut r = self
             .running
@@ -277,6 +277,6 @@ impl Model for WinchModel {
         v.boolean[self.io.brake as usize] = a.brake.is_some();
         v.boolean[self.io.drive_watchdog as usize] = r.watchdog;
         self.running = Some(r);
-        Ok(())
+        Ok(None)
     }
 }

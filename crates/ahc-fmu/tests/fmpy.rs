@@ -183,3 +183,17 @@ fn what_the_task_refuses_is_refused_through_fmi_with_its_reason_logged() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_operators_requests_go_through_fmi_and_a_refused_one_is_a_warning() {
+    let dir = fmus("operator");
+    let out = cosim(&["--fmus", dir.to_str().expect("utf-8"), "--check-operator"]);
+    for expected in [
+        "lowered at 0.05 m/s for 7 s: payout set 0.337 m",
+        "(request 1 answered)",
+        "operator_request 2 (lower at 10 m/s) refused: a speed of 10 m/s is past the operator's limit",
+    ] {
+        assert!(out.contains(expected), "no '{expected}' in:\n{out}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
