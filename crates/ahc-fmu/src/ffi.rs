@@ -122,6 +122,36 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> &'a mut [T] {
     }
 }
 
+/// `fmi2Get<T>`: `get` of each of the `n` references at `vr` into `v`.
+fn get_each<T>(
+    c: Component,
+    what: &'static str,
+    (vr, v): (&[u32], &mut [T]),
+    get: impl Fn(&Instance, u32) -> Result<T, FmuError>,
+) -> Status {
+    call(c, what, |f| {
+        for (r, out) in vr.iter().zip(v) {
+            *out = get(&f.instance, *r)?;
+        }
+        Ok(())
+    })
+}
+
+/// `fmi2Set<T>`: `set` of each of the `n` references at `vr` to its value in `v`.
+fn set_each<T: Copy>(
+    c: Component,
+    what: &'static str,
+    (vr, v): (&[u32], &[T]),
+    set: impl Fn(&mut Fmu, u32, T) -> Result<(), FmuError>,
+) -> Status {
+    call(c, what, |f| {
+        for (r, x) in vr.iter().zip(v) {
+            set(f, *r, *x)?;
+        }
+        Ok(())
+    })
+}
+
 /// A C string as `&str` (`None`: null or not UTF-8).
 unsafe fn text<'a>(s: Str) -> Option<&'a str> {
     if s.is_null() {
@@ -315,13 +345,8 @@ pub unsafe extern "C" fn fmi2GetReal(
     n: usize,
     v: *mut f64,
 ) -> Status {
-    let (vr, v) = unsafe { (slice(vr, n), slice_mut(v, n)) };
-    call(c, "fmi2GetReal", |f| {
-        for (r, out) in vr.iter().zip(v) {
-            *out = f.instance.get_real(*r)?;
-        }
-        Ok(())
-    })
+    let arrays = unsafe { (slice(vr, n), slice_mut(v, n)) };
+    get_each(c, "fmi2GetReal", arrays, Instance::get_real)
 }
 
 #[unsafe(no_mangle)]
@@ -331,13 +356,8 @@ pub unsafe extern "C" fn fmi2GetInteger(
     n: usize,
     v: *mut c_int,
 ) -> Status {
-    let (vr, v) = unsafe { (slice(vr, n), slice_mut(v, n)) };
-    call(c, "fmi2GetInteger", |f| {
-        for (r, out) in vr.iter().zip(v) {
-            *out = f.instance.get_integer(*r)?;
-        }
-        Ok(())
-    })
+    let arrays = unsafe { (slice(vr, n), slice_mut(v, n)) };
+    get_each(c, "fmi2GetInteger", arrays, Instance::get_integer)
 }
 
 #[unsafe(no_mangle)]
@@ -347,12 +367,9 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     n: usize,
     v: *mut c_int,
 ) -> Status {
-    let (vr, v) = unsafe { (slice(vr, n), slice_mut(v, n)) };
-    call(c, "fmi2GetBoolean", |f| {
-        for (r, out) in vr.iter().zip(v) {
-            *out = c_int::from(f.instance.get_boolean(*r)?);
-        }
-        Ok(())
+    let arrays = unsafe { (slice(vr, n), slice_mut(v, n)) };
+    get_each(c, "fmi2GetBoolean", arrays, |i, r| {
+        i.get_boolean(r).map(c_int::from)
     })
 }
 
@@ -400,12 +417,10 @@ pub unsafe extern "C" fn fmi2SetReal(
     n: usize,
     v: *const f64,
 ) -> Status {
-    let (vr, v) = unsafe { (slice(vr, n), slice(v, n)) };
-    call(c, "fmi2SetReal", |f| {
-        for (r, x) in vr.iter().zip(v) {
-            f.instance.set_real(*r, *x)?;
-            tuned(f, *r, *x);
-        }
+    let arrays = unsafe { (slice(vr, n), slice(v, n)) };
+    set_each(c, "fmi2SetReal", arrays, |f, r, x| {
+        f.instance.set_real(r, x)?;
+        tuned(f, r, x);
         Ok(())
     })
 }
@@ -417,12 +432,9 @@ pub unsafe extern "C" fn fmi2SetInteger(
     n: usize,
     v: *const c_int,
 ) -> Status {
-    let (vr, v) = unsafe { (slice(vr, n), slice(v, n)) };
-    call(c, "fmi2SetInteger", |f| {
-        for (r, x) in vr.iter().zip(v) {
-            f.instance.set_integer(*r, *x)?;
-        }
-        Ok(())
+    let arrays = unsafe { (slice(vr, n), slice(v, n)) };
+    set_each(c, "fmi2SetInteger", arrays, |f, r, x| {
+        f.instance.set_integer(r, x)
     })
 }
 
@@ -433,12 +445,9 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     n: usize,
     v: *const c_int,
 ) -> Status {
-    let (vr, v) = unsafe { (slice(vr, n), slice(v, n)) };
-    call(c, "fmi2SetBoolean", |f| {
-        for (r, x) in vr.iter().zip(v) {
-            f.instance.set_boolean(*r, *x != 0)?;
-        }
-        Ok(())
+    let arrays = unsafe { (slice(vr, n), slice(v, n)) };
+    set_each(c, "fmi2SetBoolean", arrays, |f, r, x| {
+        f.instance.set_boolean(r, x != 0)
     })
 }
 

@@ -225,33 +225,40 @@ impl ShipSea {
     }
 }
 
+/// The shipped 90 m vessel in the paper's kind of sea, waves from `heading` [deg], the sheave
+/// 20 m aft, 15 m to starboard and 20 m up from the MRU (the tests' ship).
+#[cfg(test)]
+pub(crate) fn test_spec(heading: f64) -> VesselSpec {
+    VesselSpec {
+        sea: JonswapSpec::new(1.0, 8.0, 1),
+        hull: Hull {
+            length_m: 90.0,
+            beam_m: 20.0,
+            draught_m: 6.0,
+            block_coefficient: 0.7,
+            roll_period_s: 11.6,
+            roll_damping_ratio: 0.1,
+        },
+        speed_m_s: 0.0,
+        wave_heading_deg: heading,
+        mru: Point::default(),
+        sheave: Point {
+            x_m: -20.0,
+            y_m: -15.0,
+            z_m: 20.0,
+        },
+        slews: Vec::new(),
+        lever_arm: LeverArm::Receiver,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::vessel::{Moving, point_motion};
 
     fn spec(heading: f64) -> VesselSpec {
-        VesselSpec {
-            sea: JonswapSpec::new(1.0, 8.0, 1),
-            hull: Hull {
-                length_m: 90.0,
-                beam_m: 20.0,
-                draught_m: 6.0,
-                block_coefficient: 0.7,
-                roll_period_s: 11.6,
-                roll_damping_ratio: 0.1,
-            },
-            speed_m_s: 0.0,
-            wave_heading_deg: heading,
-            mru: Point::default(),
-            sheave: Point {
-                x_m: -20.0,
-                y_m: -15.0,
-                z_m: 20.0,
-            },
-            slews: Vec::new(),
-            lever_arm: LeverArm::Receiver,
-        }
+        test_spec(heading)
     }
 
     /// The rotated phasors give the harmonics' sum evaluated directly, now and half a tick on,

@@ -313,6 +313,17 @@ mod tests {
         .unwrap()
     }
 
+    /// A live unit's fixes, each arriving at its `t_s`.
+    struct Queue(std::collections::VecDeque<Fix>);
+    impl Arrivals for Queue {
+        fn oldest_s(&self) -> Option<f64> {
+            self.0.front().map(|f| f.t_s)
+        }
+        fn take(&mut self) -> Option<Fix> {
+            self.0.pop_front()
+        }
+    }
+
     /// Ideal sensing hands the controller the truth, tick for tick, good and fresh.
     #[test]
     fn ideal_sensing_is_the_truth() {
@@ -332,15 +343,6 @@ mod tests {
     /// without fixes its heave is invalid. No truth, and the source says so.
     #[test]
     fn a_live_unit_takes_in_its_fixes_when_due() {
-        struct Queue(std::collections::VecDeque<Fix>);
-        impl Arrivals for Queue {
-            fn oldest_s(&self) -> Option<f64> {
-                self.0.front().map(|f| f.t_s)
-            }
-            fn take(&mut self) -> Option<Fix> {
-                self.0.pop_front()
-            }
-        }
         let fixes = (0..50).map(|i| Fix {
             t_s: 0.0105 + 0.05 * i as f64,
             heave_m: 0.5,
@@ -380,42 +382,8 @@ mod tests {
     /// modelled unit does; without it, the unit's own heave, off by the lever arm's motion.
     #[test]
     fn a_live_units_heave_is_taken_to_the_sheave() {
-        use crate::ship::{LeverArm, VesselSpec};
-        use crate::vessel::{Hull, Point};
-        struct Queue(std::collections::VecDeque<Fix>);
-        impl Arrivals for Queue {
-            fn oldest_s(&self) -> Option<f64> {
-                self.0.front().map(|f| f.t_s)
-            }
-            fn take(&mut self) -> Option<Fix> {
-                self.0.pop_front()
-            }
-        }
-        let (mru, sheave) = (
-            Point::default(),
-            Point {
-                x_m: -20.0,
-                y_m: -15.0,
-                z_m: 20.0,
-            },
-        );
-        let spec = VesselSpec {
-            sea: crate::JonswapSpec::new(1.0, 8.0, 1),
-            hull: Hull {
-                length_m: 90.0,
-                beam_m: 20.0,
-                draught_m: 6.0,
-                block_coefficient: 0.7,
-                roll_period_s: 11.6,
-                roll_damping_ratio: 0.1,
-            },
-            speed_m_s: 0.0,
-            wave_heading_deg: 150.0,
-            mru,
-            sheave,
-            slews: Vec::new(),
-            lever_arm: LeverArm::Receiver,
-        };
+        let spec = crate::ship::test_spec(150.0);
+        let (mru, sheave) = (spec.mru, spec.sheave);
         let mut ship = HeaveGenerator::new(&HeaveConfig {
             spec: HeaveSpec::Vessel(Box::new(spec)),
             scale: crate::Scale::Factor(1.0),
