@@ -435,7 +435,7 @@ impl Model for ControllerModel {
         let mut r = self
             .running
             .take()
-            .ok_or(FmuError::Model("not started".into()))?;
+            .ok_or_else(|| FmuError::Model("not started".into()))?;
         let mut warning = None;
         match self.io.operator.asked(v, &mut r.request) {
             Ok(Some(asked)) => {
@@ -471,7 +471,7 @@ impl Model for ControllerModel {
         let r = self
             .running
             .as_mut()
-            .ok_or(FmuError::Model("not started".into()))?;
+            .ok_or_else(|| FmuError::Model("not started".into()))?;
         let (kind, path) = var.name.split_once('.').unwrap_or(("", &var.name));
         let refuse = |why: &str| refused(&var.name, &value.to_string(), why);
         let now = r.task.active_controller();

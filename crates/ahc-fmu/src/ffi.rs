@@ -461,8 +461,8 @@ pub unsafe extern "C" fn fmi2SetString(
     let (vr, v) = unsafe { (slice(vr, n), slice(v, n)) };
     call(c, "fmi2SetString", |f| {
         for (r, s) in vr.iter().zip(v) {
-            let s =
-                unsafe { text(*s) }.ok_or(FmuError::Model("a null or non-UTF-8 string".into()))?;
+            let s = unsafe { text(*s) }
+                .ok_or_else(|| FmuError::Model("a null or non-UTF-8 string".into()))?;
             f.instance.set_string(*r, s)?;
         }
         Ok(())

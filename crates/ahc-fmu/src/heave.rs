@@ -157,7 +157,7 @@ impl Model for HeaveModel {
         let source = self
             .source
             .as_mut()
-            .ok_or(FmuError::Model("not started".into()))?;
+            .ok_or_else(|| FmuError::Model("not started".into()))?;
         let o = source.tick();
         self.write(v, &o);
         Ok(None)

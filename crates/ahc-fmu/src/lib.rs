@@ -336,12 +336,16 @@ impl Instance {
     }
 
     pub fn set_real(&mut self, vr: u32, value: f64) -> Result<(), FmuError> {
-        let var = self.settable(0, vr)?.clone();
-        match (var.causality, self.phase) {
+        let causality = self.settable(0, vr)?.causality;
+        match (causality, self.phase) {
             // A retune: the model admits it (or refuses it and nothing changes), and writes the
             // value when the task runs it (a get reads what the task runs).
             (Causality::Parameter, Phase::Stepping) => {
-                return self.model.tune(&self.values, &var, value);
+                let var = self
+                    .vars
+                    .get(0, vr)
+                    .ok_or(FmuError::Unknown { ty: "Real", vr })?;
+                return self.model.tune(&self.values, var, value);
             }
             (Causality::Parameter, _) => self.values.real_set[vr as usize] = true,
             _ => {}

@@ -251,7 +251,7 @@ impl Model for WinchModel {
         let mut r = self
             .running
             .take()
-            .ok_or(FmuError::Model("not started".into()))?;
+            .ok_or_else(|| FmuError::Model("not started".into()))?;
         let y = r.plant.outputs(&r.x);
         let sensed = PlantIn {
             drive_watchdog: r.watchdog,
