@@ -244,17 +244,25 @@ pub unsafe extern "C" fn fmi2Instantiate(
     Box::into_raw(fmu) as Component
 }
 
-/// The model whose description carries `guid`, over `config`.
+/// The model whose description carries `guid`, over `config`. A model whose variables cannot
+/// be described from `config` (the controller's start values come from its files) is not the
+/// one asked for unless none matches: then its reason is the answer.
 fn instantiate(guid: &str, config: &std::path::Path) -> Result<Instance, String> {
+    let mut unreadable = None;
     for kind in Kind::ALL {
-        let vars = kind.vars(config).map_err(|e| e.to_string())?;
-        if kind.guid(&vars) == guid {
-            return Instance::new(kind, config).map_err(|e| e.to_string());
+        match kind.vars(config) {
+            Ok(vars) if kind.guid(&vars) == guid => {
+                return Instance::new(kind, config).map_err(|e| e.to_string());
+            }
+            Ok(_) => {}
+            Err(e) => unreadable = Some(format!("{}: {e}", kind.model_name())),
         }
     }
-    Err(format!(
-        "guid {guid} is none of this library's models (the FMU's description and binary are from different builds?)"
-    ))
+    Err(unreadable.unwrap_or_else(|| {
+        format!(
+            "guid {guid} is none of this library's models (the FMU's description and binary are from different builds?)"
+        )
+    }))
 }
 
 #[unsafe(no_mangle)]
