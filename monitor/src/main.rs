@@ -48,7 +48,7 @@ const IDLE_NS: u64 = 2_000_000_000;
 
 fn main() -> Result<()> {
     let args = Args::parse();
-    let ctx = Context::new("monitor", &args.p)?;
+    let ctx: Context = Context::new("monitor", &args.p)?;
     std::fs::create_dir_all(&ctx.out).with_context(|| format!("creating {}", ctx.out.display()))?;
     // Room for how the run ended, kept from the start: a disk that fills up meanwhile still
     // gets its summary (`complete: false`, the record error), in place of the placeholder.

@@ -10,7 +10,7 @@
 
 mod mru;
 
-use ahc_config::{Mode, MruConfig, ProcessName, RunConfig};
+use ahc_config::{FeederRun, Mode, MruConfig, ProcessName};
 use ahc_heave::HeaveGenerator;
 use ahc_heave::source::{HeaveSource, Sensor};
 use ahc_ipc::{Group, LOCKSTEP_WINDOW, Member, Pub, Sub, latest, send};
@@ -22,6 +22,9 @@ use anyhow::{Context as _, Result};
 use clap::Parser;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
+
+/// The feeder's view of the run: where the heave comes from.
+type Ctx = Context<FeederRun>;
 
 #[derive(Parser)]
 #[command(name = "mru-feeder", about = "AHC: ship heave at 1 kHz")]
@@ -126,8 +129,7 @@ struct Ports {
 
 fn main() -> Result<()> {
     let args = Args::parse();
-    let ctx = Context::new("mru-feeder", &args.p)?;
-    ctx.run.check_mode(ctx.mode)?;
+    let ctx: Ctx = Context::new("mru-feeder", &args.p)?;
     // The truth's generator is built before READY: `HeaveGenerator::new` scans the whole
     // duration for a `target_max_m` scale (0.35 s for an hour), which, done after START at FIFO
     // priority, starved plant-process and the monitor on the same core (the soaks' first 115
@@ -160,7 +162,7 @@ fn main() -> Result<()> {
     let (mut feeder, mut receiver) = start_feeder(&ctx, truth, t0, &launcher_stop)?;
     let done = Arc::new(AtomicBool::new(false));
     let reporter = feeder.source.counters().map(|c| {
-        let (interval, timeout) = report_intervals(&ctx.run);
+        let (interval, timeout) = ctx.run.report_intervals();
         mru::report(c.clone(), interval, timeout, done.clone())
     });
     match ctx.mode {
@@ -179,7 +181,7 @@ fn main() -> Result<()> {
 
 /// The heave source task of the run, and a real unit's receiver thread (none without one).
 fn start_feeder(
-    ctx: &Context,
+    ctx: &Ctx,
     truth: Option<HeaveGenerator>,
     t0: u64,
     launcher_stop: &Arc<AtomicBool>,
@@ -187,7 +189,7 @@ fn start_feeder(
     let (sensor, receiver) = match &ctx.run.mru {
         Some(cfg) => start_unit(ctx, cfg, t0, launcher_stop)?,
         None => (
-            Sensor::modelled_or_ideal(ctx.run.scenario.measurement.as_ref(), TICK_S),
+            Sensor::modelled_or_ideal(ctx.run.measurement.as_ref(), TICK_S),
             mru::ReceiverThread::none(),
         ),
     };
@@ -208,7 +210,7 @@ fn start_feeder(
 
 /// After the run: with telegrams on stdin, until its reader sees the launcher's STOP (it raises
 /// `launcher_stop`); else the usual linger.
-fn end(ctx: &Context, launcher_stop: &AtomicBool) -> Result<()> {
+fn end(ctx: &Ctx, launcher_stop: &AtomicBool) -> Result<()> {
     if matches!(
         ctx.run.mru.as_ref().map(|m| &m.source),
         Some(ahc_config::MruSource::Stdin)
@@ -225,7 +227,7 @@ fn end(ctx: &Context, launcher_stop: &AtomicBool) -> Result<()> {
 
 /// Starts a real unit's source (`[mru]`) and says where its heave comes from.
 fn start_unit(
-    ctx: &Context,
+    ctx: &Ctx,
     cfg: &MruConfig,
     t0: u64,
     launcher_stop: &Arc<AtomicBool>,
@@ -234,7 +236,7 @@ fn start_unit(
         ahc_config::MruSource::File { .. } => None,
         _ => open_log(ctx, t0, &describe_source(&cfg.source)),
     };
-    let rt_core = ctx.run.peers_rt.core;
+    let rt_core = ctx.placement.as_ref().and_then(|p| p.rt.as_ref()?.core);
     let m = mru::start(
         cfg,
         t0,
@@ -260,11 +262,7 @@ fn start_unit(
 
 /// `mru.log` in the run folder, for a live unit: every telegram with its arrival, replayable by
 /// `[mru] source = "file"`. A folder that cannot be written is said and the run goes on unlogged.
-fn open_log(
-    ctx: &Context,
-    t0_ns: u64,
-    what: &str,
-) -> Option<ahc_mru::log::TelegramLog<std::fs::File>> {
+fn open_log(ctx: &Ctx, t0_ns: u64, what: &str) -> Option<ahc_mru::log::TelegramLog<std::fs::File>> {
     let path = ctx.out.join("mru.log");
     // The wall-clock time of tick 0: now, less the monotonic time since it.
     let epoch_now_us = std::time::SystemTime::now()
@@ -285,18 +283,9 @@ fn open_log(
     }
 }
 
-/// How often the signal path's rejections are logged, and after how long the signal is lost, s.
-fn report_intervals(run: &RunConfig) -> (f64, f64) {
-    match (&run.mru, &run.scenario.measurement) {
-        (Some(m), _) => (m.log_interval_s, m.resample.timeout_s),
-        (None, Some(m)) => (5.0, m.receiver.estimator.timeout_s()),
-        (None, None) => (5.0, 0.5),
-    }
-}
-
 /// Realtime: heave(k) at phase 0 of tick k. Deadline: the feeder's phase of each 1 ms tick.
-fn run_realtime(ctx: &Context, t0: u64, feeder: &mut Feeder, ports: &Ports) {
-    let phase_ns = ctx.run.phase_ns(ProcessName::MruFeeder).unwrap_or(0);
+fn run_realtime(ctx: &Ctx, t0: u64, feeder: &mut Feeder, ports: &Ports) {
+    let phase_ns = ctx.phase_ns();
     let mut clock = Periodic::new(t0, TICK_NS, phase_ns);
     let mut produced = 0u64;
     while !ctx.stop.is_set() {
@@ -314,7 +303,7 @@ fn run_realtime(ctx: &Context, t0: u64, feeder: &mut Feeder, ports: &Ports) {
 }
 
 /// Lockstep: as fast as the monitor records, at most `LOCKSTEP_WINDOW` ticks ahead of it.
-fn run_lockstep(ctx: &Context, feeder: &mut Feeder, ports: &Ports) {
+fn run_lockstep(ctx: &Ctx, feeder: &mut Feeder, ports: &Ports) {
     let mut recorded: i64 = -1;
     for k in 0..ctx.ticks {
         while k as i64 > recorded + LOCKSTEP_WINDOW as i64 {
@@ -332,7 +321,7 @@ fn run_lockstep(ctx: &Context, feeder: &mut Feeder, ports: &Ports) {
 }
 
 /// `mru.json`: the signal path's counts by kind (a real or a modelled unit), written then renamed.
-fn write_totals(ctx: &Context, feeder: &Feeder) {
+fn write_totals(ctx: &Ctx, feeder: &Feeder) {
     let Some(c) = feeder.source.counters() else {
         return;
     };

@@ -12,7 +12,7 @@
 //! sensors (speed governor, tension band). Before the first command the current that holds the
 //! load is applied.
 
-use ahc_config::{Mode, ProcessName};
+use ahc_config::{Mode, PlantRun, ProcessName};
 use ahc_ipc::{Group, Member, Pub, Sub, latest, next, send};
 use ahc_msg::{BrakeCause, HeaveSample, PlantSample, TruthSample, ValveCommand};
 use ahc_node::{Context, LOCKSTEP_TIMEOUT_NS, ProcessArgs, TICK_NS, TICK_S, WaitEnd, wait_seq};
@@ -116,7 +116,7 @@ fn measured_over_tick(h: HeaveSample) -> HeaveOverTick {
 
 /// The simulated winch of one run: the plant, its state and its ports.
 struct Winch<'a> {
-    ctx: &'a Context,
+    ctx: &'a Context<PlantRun>,
     plant: Plant,
     stepper: Stepper,
     x: PlantState,
@@ -159,19 +159,14 @@ fn set_point(c: ValveCommand) -> SetPoint {
 
 fn main() -> Result<()> {
     let args = Args::parse();
-    let ctx = Context::new("plant-process", &args.p)?;
+    let ctx: Context<PlantRun> = Context::new("plant-process", &args.p)?;
     let plant = ctx.run.plant.clone();
 
     let creating = ctx.watchdog("creating the iceoryx2 node and services");
     let group = Group::join(&ctx.prefix, ProcessName::PlantProcess.as_str())?;
     let mut member = Member::new(&group, ProcessName::PlantProcess);
     let motion = Motion {
-        truth: ctx
-            .run
-            .truth
-            .as_ref()
-            .map(|_| member.subscriber())
-            .transpose()?,
+        truth: ctx.run.truth.then(|| member.subscriber()).transpose()?,
         heave: member.subscriber()?,
     };
     let (publ, cmd) = (member.publisher()?, member.subscriber()?);
@@ -274,8 +269,8 @@ impl Received {
 /// buffer; before the first command the current that holds the load.
 fn run_realtime(w: &mut Winch, t0: u64) {
     let ctx = w.ctx;
-    let max_age = u64::from(ctx.run.stale_ticks) * TICK_NS;
-    let phase_ns = ctx.run.phase_ns(ProcessName::PlantProcess).unwrap_or(0);
+    let max_age = ctx.run.max_age_ns;
+    let phase_ns = ctx.phase_ns();
     let mut clock = Periodic::new(t0, TICK_NS, phase_ns);
     // Brake transitions are printed by a reporter thread, not from this loop.
     let episode = Arc::new(ahc_node::Episode::default());
@@ -291,9 +286,9 @@ fn run_realtime(w: &mut Winch, t0: u64) {
             }
         },
         "fresh commands again: brake released",
-        ctx.run.controller_rt.core,
+        ctx.controller_core(),
     );
-    let drive = Drive::new(&ctx.run.task_config(), w.plant.equilibrium_current_a());
+    let drive = Drive::new(&ctx.run.task, w.plant.equilibrium_current_a());
     let mut ds = drive.state();
     let mut last = HeaveOverTick::default();
     // The next tick to integrate. From tick 0 at the start, so that a late first wake-up still
@@ -347,7 +342,7 @@ fn run_realtime(w: &mut Winch, t0: u64) {
 /// finite brakes and halts.
 fn run_lockstep(w: &mut Winch) {
     let ctx = w.ctx;
-    let drive = Drive::new(&ctx.run.task_config(), w.plant.equilibrium_current_a());
+    let drive = Drive::new(&ctx.run.task, w.plant.equilibrium_current_a());
     let mut ds = drive.state();
     for k in 0..ctx.ticks {
         let f = ahc_task::fault::at(&ctx.run.faults, k);

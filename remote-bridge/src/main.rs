@@ -6,6 +6,7 @@
 //! Not real-time: normal priority, off the controller's core (its zenoh threads inherit that),
 //! a pump every [`PERIOD`].
 
+use ahc_config::RemoteRun;
 use ahc_ipc::Group;
 use ahc_node::{Context, ProcessArgs};
 use ahc_remote::Bridge;
@@ -26,11 +27,11 @@ const PERIOD: Duration = Duration::from_millis(5);
 
 fn main() -> Result<()> {
     let args = Args::parse();
-    let ctx = Context::new("remote-bridge", &args.p)?;
+    let ctx: Context<RemoteRun> = Context::new("remote-bridge", &args.p)?;
     let Some(cfg) = ctx.run.remote.clone() else {
         bail!("the run file has no [remote] table with enabled = true");
     };
-    let rt_core = ctx.run.controller_rt.core;
+    let rt_core = ctx.run.controller_core;
     if let Err(e) = ahc_rt::demote_current_thread(rt_core) {
         ahc_log::warn!("could not move off the controller's core: {e}");
     }

@@ -159,12 +159,12 @@ fn config() -> ConfigDir {
     ConfigDir::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config"))
 }
 
-fn law_for(run: &RunConfig) -> Result<FeedForwardP> {
+fn law_for(plant: &ahc_plant::Plant) -> Result<FeedForwardP> {
     let pid = load_controller(
         &config().resolve("controllers", "pid-overshoot")?,
         StabilityPolicy::Refuse,
     )?;
-    FeedForwardP::new(KP_PER_S, &run.plant, &pid.controller)
+    FeedForwardP::new(KP_PER_S, plant, &pid.controller)
 }
 
 /// `run` simulated with `law` in place of its bank: ζ and Δmax, m.
@@ -208,7 +208,7 @@ fn sim(seconds: f64) -> Result<()> {
     for (scenario, what) in [("sea", "the true heave"), ("sea-mru", "a modelled MRU")] {
         let run = load_run(&run_file(&dir, scenario, seconds)?, ahc_task::TICK_S)?;
         println!("{seconds} s of JONSWAP sea, {what}, simulated ({scenario}):");
-        let law = law_for(&run)?;
+        let law = law_for(&run.plant)?;
         ahc_task::check::Admission::for_plant(&run.plant)
             .admit(&law)
             .context("the closed-loop check")?;
@@ -272,7 +272,7 @@ fn group(seconds: f64) -> Result<()> {
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json"))?)?;
     let zeta = s["zeta"].as_f64().context("summary.json: zeta")?;
-    let (z_sim, _) = simulate_run(&l.run, law_for(&l.run)?)?;
+    let (z_sim, _) = simulate_run(&l.run, law_for(&l.run.plant)?)?;
     println!(
         "group, lockstep, feed-forward-p: zeta {:.4} %; the simulator: {:.4} %",
         100.0 * zeta,
@@ -304,7 +304,7 @@ fn main() -> Result<()> {
                 p: ahc_node::ProcessArgs,
             }
             rt_controller::process::run(&Args::parse().p, |run| {
-                let law = law_for(run).map_err(|e| format!("{e:#}"))?;
+                let law = law_for(&run.plant).map_err(|e| format!("{e:#}"))?;
                 Ok(rt_controller::process::Bank {
                     laws: vec![("ff".into(), "heave feed-forward + P".into(), law)],
                     refused: Vec::new(),

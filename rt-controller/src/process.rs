@@ -12,7 +12,7 @@
 
 use crate::control::{ControlService, serve_control};
 use crate::{ControllerNode, Ports, Scheduled, TickTiming, mailbox};
-use ahc_config::{Mode, ProcessName, RunConfig};
+use ahc_config::{ControllerRun, Mode, ProcessName};
 use ahc_control::{Controller, Law};
 use ahc_ipc::{Group, IpcError, Member};
 use ahc_node::{Context, NodeError, ProcessArgs, TICK_NS};
@@ -45,26 +45,25 @@ pub struct Bank<C> {
 
 impl Bank<Controller> {
     /// The run file's bank and `[[schedule]]`.
-    pub fn of_run(run: &RunConfig) -> Result<Self, String> {
+    pub fn of_run(run: &ControllerRun) -> Result<Self, String> {
         Ok(Self {
-            laws: run
-                .bank
-                .iter()
-                .map(|c| (c.name.clone(), c.description.clone(), c.controller.clone()))
-                .collect(),
+            laws: run.bank.clone(),
             refused: run.bank_refused.clone(),
-            schedule: run.task_schedule(),
+            schedule: run.schedule.clone(),
         })
     }
 }
+
+/// The controller's view of the run.
+type Ctx = Context<ControllerRun>;
 
 /// The process: joins the group, runs the bank's laws at 1 kHz until the run ends, and serves
 /// `ahc ctl` beside them. `bank` is built from the run file once it is loaded.
 pub fn run<C: Law>(
     args: &ProcessArgs,
-    bank: impl FnOnce(&RunConfig) -> Result<Bank<C>, String>,
+    bank: impl FnOnce(&ControllerRun) -> Result<Bank<C>, String>,
 ) -> Result<(), RunError> {
-    let ctx = Context::new("rt-controller", args)?;
+    let ctx: Ctx = Context::new("rt-controller", args)?;
     let bank = bank(&ctx.run).map_err(RunError::Bank)?;
     if bank.laws.is_empty() {
         return Err(RunError::Bank("no controller in it".into()));
@@ -111,7 +110,7 @@ struct ControlThread {
 /// The node around the task (primed at the plant's equilibrium, or in its safe state when
 /// restarted into a running group) and the control thread serving `ahc ctl` for it.
 fn build<C: Law>(
-    ctx: &Context,
+    ctx: &Ctx,
     bank: Bank<C>,
     ports: Ports,
     rt_flags: u32,
@@ -124,7 +123,7 @@ fn build<C: Law>(
         laws.clone(),
         &start,
         ports,
-        ctx.run.task_config(),
+        ctx.run.task,
         rt_flags,
         bank.schedule,
     )
@@ -144,11 +143,11 @@ fn build<C: Law>(
         refused: bank.refused,
         mirror: laws,
         admission: ahc_task::check::Admission::for_plant(&ctx.run.plant),
-        operating: ctx.run.task_config().operating,
+        operating: ctx.run.task.operating,
     };
     let stop = Arc::new(AtomicBool::new(false));
     let (prefix, stop2, shared) = (ctx.prefix.clone(), stop.clone(), node.shared.clone());
-    let rt_core = ctx.run.controller_rt.core;
+    let rt_core = ctx.controller_core();
     let (serving, up) = std::sync::mpsc::channel();
     let thread = std::thread::Builder::new()
         .name("control".into())
@@ -168,14 +167,14 @@ fn build<C: Law>(
     // The group is announced connected only once `ahc ctl` and `ahc top` can find it (on a busy
     // host the thread's start took longer than the handshake, and `ahc top` saw no group). A
     // service that failed to start has said why; the group runs without it.
-    let _ = up.recv_timeout(Duration::from_secs_f64(ctx.run.connect_timeout_s));
+    let _ = up.recv_timeout(Duration::from_secs_f64(ctx.connect_timeout_s));
     Ok((node, ControlThread { stop, thread }))
 }
 
 /// The 1 kHz loop on absolute deadlines. Deadline of each tick: the plant's phase, 300 µs after
 /// the controller's. Safe-state transitions are printed by a reporter thread, not from this loop.
-fn run_realtime<C: Law>(ctx: &Context, node: &mut ControllerNode<C>, t0: u64) {
-    let phase_ns = ctx.run.phase_ns(ProcessName::RtController).unwrap_or(0);
+fn run_realtime<C: Law>(ctx: &Ctx, node: &mut ControllerNode<C>, t0: u64) {
+    let phase_ns = ctx.phase_ns();
     let mut clock = Periodic::new(t0, TICK_NS, phase_ns);
     let episode = Arc::new(ahc_node::Episode::default());
     let reporter_done = Arc::new(AtomicBool::new(false));
@@ -184,7 +183,7 @@ fn run_realtime<C: Law>(ctx: &Context, node: &mut ControllerNode<C>, t0: u64) {
         reporter_done.clone(),
         |_| "an input is missing or stale: safe state (drum stopped, brake requested)",
         "inputs fresh again: controller resumed from the current measurements",
-        ctx.run.controller_rt.core,
+        ctx.controller_core(),
     );
     while !ctx.stop.is_set() {
         let w = clock.wait();
@@ -208,7 +207,7 @@ fn run_realtime<C: Law>(ctx: &Context, node: &mut ControllerNode<C>, t0: u64) {
 
 /// Tick k as soon as heave(k) and plant(k) are there; a tick the run's faults stall this
 /// process is not run (the drive bridges it; the next tick catches up, as after a late wake-up).
-fn run_lockstep<C: Law>(ctx: &Context, node: &mut ControllerNode<C>) {
+fn run_lockstep<C: Law>(ctx: &Ctx, node: &mut ControllerNode<C>) {
     let faults = &ctx.run.faults;
     for k in 0..ctx.ticks {
         let f = ahc_task::fault::at(faults, k);

@@ -16,7 +16,7 @@ mod remote;
 mod scenario;
 pub mod vessel;
 
-pub use ahc_types::{ProcessName, UnknownProcess};
+pub use ahc_types::{Phase, ProcessDecl, ProcessName, RtClass, UnknownProcess};
 pub use controller::{NamedController, load_controller};
 pub use defaults::{DefaultFile, default_toml};
 pub use field::FieldError;
@@ -231,7 +231,9 @@ impl std::fmt::Display for Mode {
     }
 }
 
+mod parts;
 mod run;
+pub use parts::*;
 pub use run::*;
 
 #[cfg(test)]

@@ -42,7 +42,7 @@ pub struct RunConfig {
     pub controller_rt: RtConfig,
     /// Real-time settings of mru-feeder and plant-process.
     pub peers_rt: RtConfig,
-    /// Phases within the tick, µs: feeder, controller, plant.
+    /// Phases within the tick, µs, by [`Phase`] (feeder, controller, plant).
     pub phases_us: [u32; 3],
     /// `Some`: heave from a motion reference unit (`[mru]`), not the scenario's generator.
     pub mru: Option<MruConfig>,
@@ -70,35 +70,27 @@ pub enum Supervision {
 }
 
 impl RunConfig {
-    /// Process `p`'s phase within the tick, ns (`phases_us`: one heave sample's way through the
-    /// tick, feeder → controller → plant); `None` for the monitor, which drains every 10 ms.
-    pub fn phase_ns(&self, p: crate::ProcessName) -> Option<u64> {
-        use crate::ProcessName::*;
-        let i = match p {
-            MruFeeder => 0,
-            RtController => 1,
-            PlantProcess => 2,
-            Monitor => return None,
-        };
-        Some(u64::from(self.phases_us[i]) * 1000)
+    /// Process `p`'s phase within the tick, ns: the `phases_us` entry of its slot
+    /// ([`ProcessName::decl`]); `None` for a process off the tick (the monitor).
+    pub fn phase_ns(&self, p: ProcessName) -> Option<u64> {
+        let slot = p.decl().phase?;
+        Some(u64::from(self.phases_us[slot.index()]) * 1000)
     }
 
-    /// Process `p`'s real-time settings, the one rule of who runs how: rt-controller's
-    /// `[controller_rt]`, mru-feeder's and plant-process's `[peers_rt]`; `None` for the monitor,
-    /// which runs at normal priority off the cores the loops are pinned to.
-    pub fn rt_of(&self, p: crate::ProcessName) -> Option<&RtConfig> {
-        use crate::ProcessName::*;
-        match p {
-            RtController => Some(&self.controller_rt),
-            MruFeeder | PlantProcess => Some(&self.peers_rt),
-            Monitor => None,
+    /// Process `p`'s real-time settings, by its declared class: `[controller_rt]` or
+    /// `[peers_rt]`; `None` for a process that runs at normal priority off the loops' cores.
+    pub fn rt_of(&self, p: ProcessName) -> Option<&RtConfig> {
+        match p.decl().rt {
+            RtClass::Controller => Some(&self.controller_rt),
+            RtClass::Peer => Some(&self.peers_rt),
+            RtClass::None => None,
         }
     }
 
     /// The CPUs the group's real-time loops are pinned to, each once, in process order.
     pub fn pinned_cores(&self) -> Vec<usize> {
         let mut cores: Vec<usize> = Vec::new();
-        for c in crate::ProcessName::ALL
+        for c in ProcessName::ALL
             .into_iter()
             .filter_map(|p| self.rt_of(p)?.core)
         {
@@ -784,7 +776,7 @@ fn run_supervision(
             )
         })?;
         let policy = Supervision::try_from(sv).map_err(in_file)?;
-        if process == ProcessName::Monitor && policy != Supervision::StopGroup {
+        if !process.decl().restartable && policy != Supervision::StopGroup {
             return Err(in_file(FieldError::new(
                 "policy",
                 "the monitor holds the run's record and cannot be restarted; use stop-group",

@@ -774,3 +774,67 @@ fn each_process_has_its_real_time_settings_from_one_rule() {
     }
     assert_eq!(run.pinned_cores(), vec![0, 1]);
 }
+
+/// Each process's part of the shipped default run: its place from the declaration and the run
+/// file's values, and its task's part equal to what the whole run holds.
+#[test]
+fn each_process_gets_its_place_and_its_part_of_the_run() {
+    use ahc_types::Phase;
+    let run = load_run(&config().root.join("default.toml"), 1e-3).unwrap();
+    let place = |p| run.placement(p);
+    let phases: Vec<_> = ProcessName::ALL
+        .into_iter()
+        .filter_map(|p| Some((p.decl().phase?, place(p).phase_ns?)))
+        .collect();
+    assert_eq!(
+        phases,
+        [
+            (Phase::Plant, 500_000),
+            (Phase::Controller, 200_000),
+            (Phase::Feeder, 0)
+        ]
+    );
+    assert_eq!(
+        place(ProcessName::RtController).rt.unwrap().fifo_priority,
+        Some(80)
+    );
+    assert_eq!(place(ProcessName::MruFeeder).rt.unwrap().core, Some(0));
+    assert_eq!(
+        place(ProcessName::PlantProcess).rt,
+        place(ProcessName::MruFeeder).rt
+    );
+    let monitor = place(ProcessName::Monitor);
+    assert_eq!((monitor.phase_ns, monitor.rt), (None, None));
+    assert!(
+        ProcessName::ALL
+            .iter()
+            .all(|p| place(*p).controller_core == Some(1))
+    );
+
+    let c = ControllerRun::part(run.clone());
+    let names: Vec<_> = c.bank.iter().map(|(n, _, _)| n.as_str()).collect();
+    assert_eq!(
+        names,
+        run.bank.iter().map(|b| b.name.as_str()).collect::<Vec<_>>()
+    );
+    assert_eq!(c.task.stale_ticks, u64::from(run.stale_ticks));
+    let p = PlantRun::part(run.clone());
+    assert_eq!(p.max_age_ns, u64::from(run.stale_ticks) * 1_000_000);
+    assert_eq!(p.truth, run.truth.is_some());
+    let f = FeederRun::part(run.clone());
+    assert_eq!(f.mru.is_some(), run.mru.is_some());
+
+    // A process the declaration does not let restart is refused a restart policy by name.
+    let root = config().root.display().to_string();
+    let p = write(
+        "monitor-restart.toml",
+        &format!(
+            "base = \"{root}/default.toml\"\nscenario = \"{root}/scenarios/sine.toml\"\ncontroller = \"{root}/controllers/adrc.toml\"\ncontrollers = [\"{root}/controllers/adrc.toml\"]\nplant = \"{root}/plant.toml\"\nmode = \"realtime\"\n[supervision.monitor]\npolicy = \"restart\"\nmax_restarts = 1\n"
+        ),
+    );
+    let msg = load_run(&p, 1e-3).unwrap_err().to_string();
+    assert!(
+        msg.contains("supervision.monitor.policy: the monitor holds the run's record"),
+        "{msg}"
+    );
+}

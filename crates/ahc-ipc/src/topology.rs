@@ -1,5 +1,6 @@
 //! The group's topology, declared once (issue 26 item 2): each topic with its message type, the
-//! process that publishes it and the processes that subscribe to it. A process opens its topics
+//! process that publishes it, the processes that subscribe to it and its slot in the tick (its
+//! publisher's, from the processes' declaration in `ahc_types::process`). A process opens its topics
 //! as a [`Member`] of the group, which refuses a role the declaration does not give it, and
 //! whose one connection check (the launcher's READY) covers every topic it opened: no process
 //! lists its services or counts its peers by hand.
@@ -12,6 +13,7 @@ use ahc_msg::{
     GroupEvent, HeaveSample, LiveRow, PlantSample, Progress, Telemetry, TruthSample, ValveCommand,
     WindowSummary,
 };
+use ahc_types::Phase;
 use ahc_types::ProcessName::{self, Monitor, MruFeeder, PlantProcess, RtController};
 use core::fmt::Debug;
 use iceoryx2::prelude::ZeroCopySend;
@@ -23,6 +25,10 @@ pub trait Topic: Debug + Copy + ZeroCopySend + 'static {
     const PUBLISHER: ProcessName;
     /// The processes of the group that subscribe to it (the running group waits for them all).
     const SUBSCRIBED_BY: &'static [ProcessName];
+    /// Published for the next tick: plant-process publishes plant(k + 1) at its phase of tick
+    /// k, which the controller reads at its phase of tick k + 1. Every other topic of the tick
+    /// is read later in the tick it is published in.
+    const FOR_NEXT_TICK: bool = false;
 }
 
 /// One row of the topology, for a table or a check.
@@ -31,6 +37,7 @@ pub struct TopicInfo {
     pub name: &'static str,
     pub publisher: ProcessName,
     pub subscribed_by: &'static [ProcessName],
+    pub for_next_tick: bool,
 }
 
 impl TopicInfo {
@@ -39,7 +46,14 @@ impl TopicInfo {
             name: T::NAME,
             publisher: T::PUBLISHER,
             subscribed_by: T::SUBSCRIBED_BY,
+            for_next_tick: T::FOR_NEXT_TICK,
         }
+    }
+
+    /// Its slot in the tick: its publisher's ([`ProcessName::decl`]); `None` for a topic
+    /// published off the tick (the monitor's).
+    pub const fn phase(&self) -> Option<Phase> {
+        self.publisher.decl().phase
     }
 }
 
@@ -73,6 +87,7 @@ impl Topic for PlantSample {
     const NAME: &'static str = "plant";
     const PUBLISHER: ProcessName = PlantProcess;
     const SUBSCRIBED_BY: &'static [ProcessName] = &[RtController, Monitor];
+    const FOR_NEXT_TICK: bool = true;
 }
 impl Topic for ValveCommand {
     const NAME: &'static str = "command";
@@ -180,6 +195,23 @@ impl<'g> Member<'g> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_sample_of_the_tick_is_read_after_its_phase_or_at_the_next_tick() {
+        for t in TOPICS {
+            let Some(published) = t.phase() else { continue };
+            for s in t.subscribed_by {
+                let Some(read) = s.decl().phase else { continue };
+                assert_eq!(read > published, !t.for_next_tick, "{} read by {s}", t.name);
+            }
+        }
+        let next: Vec<_> = TOPICS
+            .iter()
+            .filter(|t| t.for_next_tick)
+            .map(|t| t.name)
+            .collect();
+        assert_eq!(next, ["plant"]);
+    }
 
     #[test]
     fn every_process_is_on_the_topology_and_none_subscribes_to_its_own_topic() {

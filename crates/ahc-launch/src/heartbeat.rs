@@ -52,15 +52,21 @@ impl Heartbeat {
         seen.0 = seen.0.max(until_ns);
     }
 
-    /// The first process found hung, if any: its index and a description.
-    /// The newest sequence number each process published since the last look.
+    /// The newest sequence number `name` published since the last look, on the topic the
+    /// topology declares it the publisher of (`None`: nothing new, or no watched topic is its).
     fn newest(&self, name: ProcessName) -> Option<u64> {
-        match name {
-            ProcessName::Monitor => ahc_ipc::latest(&self.progress).map(|p| p.seq),
-            ProcessName::PlantProcess => ahc_ipc::latest(&self.plant).map(|p| p.seq),
-            ProcessName::RtController => ahc_ipc::latest(&self.telemetry).map(|t| t.seq),
-            ProcessName::MruFeeder => ahc_ipc::latest(&self.heave).map(|h| h.seq),
+        fn on<T: ahc_ipc::Topic>(
+            s: &ahc_ipc::Sub<T>,
+            name: ProcessName,
+            seq: fn(&T) -> u64,
+        ) -> Option<Option<u64>> {
+            (T::PUBLISHER == name).then(|| ahc_ipc::latest(s).map(|x| seq(&x)))
         }
+        on(&self.heave, name, |h| h.seq)
+            .or_else(|| on(&self.plant, name, |p| p.seq))
+            .or_else(|| on(&self.telemetry, name, |t| t.seq))
+            .or_else(|| on(&self.progress, name, |p| p.seq))
+            .flatten()
     }
 
     /// The first process found hung, and how. `procs` in [`ProcessName::ALL`] order.
@@ -146,5 +152,20 @@ mod tests {
         assert!(is_hung(after(10.6), t, timeout, Some("D")));
         assert!(!is_hung(after(10.4), t, timeout, Some("Z")));
         assert!(is_hung(after(10.6), t, timeout, Some("Z")));
+    }
+
+    /// Each process is watched on exactly one of the topics the heartbeat subscribes to.
+    #[test]
+    fn every_process_publishes_one_watched_topic() {
+        use ahc_ipc::Topic;
+        let watched = [
+            ahc_msg::HeaveSample::PUBLISHER,
+            ahc_msg::PlantSample::PUBLISHER,
+            ahc_msg::Telemetry::PUBLISHER,
+            ahc_msg::Progress::PUBLISHER,
+        ];
+        for p in ProcessName::ALL {
+            assert_eq!(watched.iter().filter(|w| **w == p).count(), 1, "{p}");
+        }
     }
 }

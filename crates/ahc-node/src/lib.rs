@@ -2,7 +2,7 @@
 //! configuration *before* any shared memory is touched, arrange to die with the launcher, and the
 //! READY / START handshake on stdin/stdout with which `ahc run` starts the group on one clock.
 
-use ahc_config::{ConfigError, Mode, RunConfig, load_run};
+use ahc_config::{ConfigError, Mode, Placement, ProcessName, RunConfig, RunPart, load_run};
 use ahc_ipc::{Sub, Topic};
 use ahc_rt::{StopFlag, now_ns};
 use std::io::{BufRead, Write};
@@ -61,10 +61,13 @@ pub enum NodeError {
     Signalled,
 }
 
-/// A process's view of the run.
-pub struct Context {
+/// A process's view of the run: its own part `R` of it ([`ahc_config::RunPart`]; the monitor's
+/// is the whole [`RunConfig`]), its place in the group, and the launcher's arguments.
+pub struct Context<R = RunConfig> {
     pub name: &'static str,
-    pub run: RunConfig,
+    pub run: R,
+    /// Its place in the group; `None` for a process beside it (the remote bridge).
+    pub placement: Option<Placement>,
     pub prefix: String,
     pub mode: Mode,
     pub out: PathBuf,
@@ -74,10 +77,13 @@ pub struct Context {
     pub ticks: u64,
     /// Started again into a running group (`--restarted`).
     pub restarted: bool,
+    /// How long the group may take to connect, s (`connect_timeout_s`).
+    pub connect_timeout_s: f64,
 }
 
-impl Context {
-    /// Loads and validates everything; no shared memory is touched yet.
+impl<R: RunPart> Context<R> {
+    /// Loads and validates the whole run (and its mode), then keeps this process's part of it;
+    /// no shared memory is touched yet.
     pub fn new(name: &'static str, args: &ProcessArgs) -> Result<Self, NodeError> {
         ahc_log::init(name);
         if args.print_default_config {
@@ -91,6 +97,7 @@ impl Context {
         let stop = StopFlag::install().map_err(NodeError::Signal)?;
         let run = load_run(&args.config, TICK_S)?;
         let mode = args.mode.unwrap_or(run.mode);
+        run.check_mode(mode)?;
         let prefix = args.prefix.clone().unwrap_or_else(|| {
             if run.prefix.is_empty() {
                 "ahc".into()
@@ -98,19 +105,34 @@ impl Context {
                 run.prefix.clone()
             }
         });
-        let out = args.out.clone().unwrap_or_else(|| run.out.clone());
-        let ticks = (run.scenario.duration_s / TICK_S).round() as u64;
         Ok(Self {
             name,
-            run,
+            placement: name.parse::<ProcessName>().ok().map(|p| run.placement(p)),
             prefix,
             mode,
-            out,
+            out: args.out.clone().unwrap_or_else(|| run.out.clone()),
             stop,
             standalone: args.standalone,
-            ticks,
+            ticks: (run.scenario.duration_s / TICK_S).round() as u64,
             restarted: args.restarted,
+            connect_timeout_s: run.connect_timeout_s,
+            run: R::part(run),
         })
+    }
+}
+
+impl<R> Context<R> {
+    /// This process's phase within the tick, ns (0 for one off the tick).
+    pub fn phase_ns(&self) -> u64 {
+        self.placement
+            .as_ref()
+            .and_then(|p| p.phase_ns)
+            .unwrap_or(0)
+    }
+
+    /// The control law's CPU, which every helper thread keeps off.
+    pub fn controller_core(&self) -> Option<usize> {
+        self.placement.as_ref().and_then(|p| p.controller_core)
     }
 
     /// Waits until `connected` holds (every service of this process has its whole group), says
@@ -120,7 +142,7 @@ impl Context {
         connected: impl FnMut() -> bool,
         describe: impl Fn() -> String,
     ) -> Result<u64, NodeError> {
-        let timeout = std::time::Duration::from_secs_f64(self.run.connect_timeout_s);
+        let timeout = std::time::Duration::from_secs_f64(self.connect_timeout_s);
         ahc_ipc::wait_until(self.name, timeout, connected, describe)?;
         if self.standalone {
             return Ok(now_ns() + 10 * TICK_NS);
@@ -179,11 +201,10 @@ impl Context {
         }
     }
 
-    /// Applies this process's real-time settings (`RunConfig::rt_of`; realtime mode only);
+    /// Applies this process's real-time settings ([`Placement::rt`]; realtime mode only);
     /// reports each failure once.
     pub fn apply_rt(&self) -> Option<ahc_rt::RtState> {
-        let process = self.name.parse::<ahc_config::ProcessName>().ok()?;
-        let rt = self.run.rt_of(process)?;
+        let rt = self.placement.as_ref()?.rt.as_ref()?;
         if self.mode != Mode::Realtime {
             return None;
         }
@@ -202,7 +223,7 @@ impl Context {
     /// of hanging. The launcher reports the exit.
     pub fn watchdog(&self, what: &'static str) -> Watchdog {
         let (tx, rx) = std::sync::mpsc::channel::<()>();
-        let timeout = std::time::Duration::from_secs_f64(self.run.connect_timeout_s);
+        let timeout = std::time::Duration::from_secs_f64(self.connect_timeout_s);
         std::thread::spawn(move || {
             if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(timeout) {
                 ahc_log::error!(

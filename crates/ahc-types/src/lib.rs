@@ -129,7 +129,7 @@ pub fn plan_entry(seq: u64, k: u64) -> Option<usize> {
 pub const STALL_BINS_TICKS: [u64; 9] = [1, 2, 3, 5, 10, 20, 50, 100, 1000];
 
 mod process;
-pub use process::{ProcessName, UnknownProcess};
+pub use process::{Phase, ProcessDecl, ProcessName, RtClass, UnknownProcess};
 
 #[cfg(test)]
 mod tests {

@@ -1,5 +1,8 @@
-//! The processes of the group, named once (the launcher, the wire's topology and the run file's
-//! `[supervision]` take them from here).
+//! The processes of the group, named and declared once: each one's place in the tick, its
+//! real-time class and whether it may be restarted ([`ProcessName::decl`]). The launcher's
+//! process list, the run file's `[phases_us]`, `[controller_rt]`/`[peers_rt]` and `[supervision]`,
+//! and the wire's topology (`ahc_ipc::topology`, which adds each topic's publisher and
+//! subscribers) take them from here.
 
 /// A process of the group. [`ProcessName::ALL`] is the order the launcher starts them in: the
 /// monitor first, so that nothing is published before it listens.
@@ -39,6 +42,79 @@ impl ProcessName {
     pub fn list() -> String {
         Self::ALL.map(Self::as_str).join(", ")
     }
+
+    /// The declaration of this process: the one table of who runs where and how.
+    pub const fn decl(self) -> ProcessDecl {
+        use ProcessName::*;
+        use RtClass::{Controller, Peer};
+        match self {
+            // Drains its subscriptions every 10 ms at normal priority off the loops' cores; it
+            // holds the run's record, so a restart would begin a second one.
+            Monitor => ProcessDecl {
+                phase: None,
+                rt: RtClass::None,
+                restartable: false,
+            },
+            // One heave sample's way through the tick: the feeder publishes it, the controller
+            // acts on it, the plant applies the command.
+            MruFeeder => ProcessDecl {
+                phase: Some(Phase::Feeder),
+                rt: Peer,
+                restartable: true,
+            },
+            RtController => ProcessDecl {
+                phase: Some(Phase::Controller),
+                rt: Controller,
+                restartable: true,
+            },
+            PlantProcess => ProcessDecl {
+                phase: Some(Phase::Plant),
+                rt: Peer,
+                restartable: true,
+            },
+        }
+    }
+}
+
+/// How one process of the group runs ([`ProcessName::decl`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ProcessDecl {
+    /// Its slot in the 1 ms tick; `None`: not on the tick.
+    pub phase: Option<Phase>,
+    /// Which real-time settings of a run file it takes.
+    pub rt: RtClass,
+    /// Whether a run file's `[supervision]` may have the launcher start it again.
+    pub restartable: bool,
+}
+
+/// A slot in the tick, in the order a heave sample passes them; its offset from the tick's start
+/// is the run file's `[phases_us]` entry of the same name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Phase {
+    Feeder,
+    Controller,
+    Plant,
+}
+
+impl Phase {
+    /// Every slot, in the tick's order.
+    pub const ALL: [Phase; 3] = [Phase::Feeder, Phase::Controller, Phase::Plant];
+
+    /// Its index in [`Phase::ALL`] (and in a run's `phases_us` array).
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// The real-time settings a process runs with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RtClass {
+    /// `[controller_rt]`: the control law's loop (its own core, the highest priority).
+    Controller,
+    /// `[peers_rt]`: the loops beside it (feeder, plant).
+    Peer,
+    /// None: normal priority, off the cores the loops are pinned to.
+    None,
 }
 
 impl std::fmt::Display for ProcessName {
@@ -87,5 +163,21 @@ mod tests {
         assert_eq!(ProcessName::ALL[0], ProcessName::Monitor);
         let e = "plant".parse::<ProcessName>().unwrap_err();
         assert!(e.to_string().contains("monitor, plant-process"), "{e}");
+    }
+
+    #[test]
+    fn each_slot_of_the_tick_has_one_process_and_only_the_off_tick_one_is_not_restartable() {
+        for ph in Phase::ALL {
+            let on: Vec<_> = ProcessName::ALL
+                .into_iter()
+                .filter(|p| p.decl().phase == Some(ph))
+                .collect();
+            assert_eq!(on.len(), 1, "{ph:?}: {on:?}");
+        }
+        for p in ProcessName::ALL {
+            let d = p.decl();
+            assert_eq!(d.phase.is_some(), d.rt != RtClass::None, "{p}");
+            assert_eq!(d.restartable, d.phase.is_some(), "{p}");
+        }
     }
 }
