@@ -13,9 +13,10 @@ mod mru;
 use ahc_config::{FeederRun, Mode, MruConfig, ProcessName};
 use ahc_heave::HeaveGenerator;
 use ahc_heave::source::{HeaveSource, Sensor};
-use ahc_ipc::{Group, LOCKSTEP_WINDOW, Member, Pub, Sub, latest, send};
+use ahc_heave::vessel::{Point, Slew};
+use ahc_ipc::{Group, LOCKSTEP_WINDOW, Member, Pub, Sub, latest, next, send};
 use ahc_mru::signal::{Resampled, SignalQuality};
-use ahc_msg::{HeaveSample, Progress, Quality, TruthSample};
+use ahc_msg::{HeaveSample, Progress, Quality, SheaveSlew, TruthSample};
 use ahc_node::{Context, ProcessArgs, TICK_NS, TICK_S};
 use ahc_rt::{Periodic, now_ns};
 use anyhow::{Context as _, Result};
@@ -39,6 +40,8 @@ struct Feeder {
     source: HeaveSource<mru::Ring>,
     /// A real unit's stated delay, published with every sample, s.
     delay_s: f64,
+    /// Live sheave slews taken (`ahc ctl set sheave.*`), and refused by the source.
+    slews: [u32; 2],
 }
 
 /// What the feeder publishes for one tick.
@@ -48,6 +51,22 @@ struct Published {
 }
 
 impl Feeder {
+    /// Takes in the sheave slews `ahc ctl` asked for (each stamped to start at a tick not
+    /// produced yet); allocation-free.
+    #[inline]
+    fn take_slews(&mut self, sub: &Sub<SheaveSlew>) {
+        while let Some(m) = next(sub) {
+            let [x_m, y_m, z_m] = m.to_m;
+            let slew = Slew {
+                at_s: m.at_s,
+                duration_s: m.duration_s,
+                to: Point { x_m, y_m, z_m },
+            };
+            let ok = self.source.slew_sheave(slew).is_ok();
+            self.slews[usize::from(!ok)] += 1;
+        }
+    }
+
     /// heave(k) and truth(k). Called once for every tick in order, skipped ones included (the
     /// source's state advances by one tick a call).
     #[inline]
@@ -125,6 +144,7 @@ struct Ports {
     heave: Pub<HeaveSample>,
     truth: Option<Pub<TruthSample>>,
     progress: Sub<Progress>,
+    sheave: Sub<SheaveSlew>,
 }
 
 fn main() -> Result<()> {
@@ -153,6 +173,7 @@ fn main() -> Result<()> {
             .map(|_| member.publisher())
             .transpose()?,
         progress: member.subscriber()?,
+        sheave: member.subscriber()?,
     };
     let rt = ctx.apply_rt();
     drop(creating);
@@ -204,6 +225,7 @@ fn start_feeder(
     let feeder = Feeder {
         source: HeaveSource::new(truth, sensor, TICK_S)?.with_lever_arm(arm),
         delay_s: ctx.run.mru.as_ref().map_or(0.0, |m| m.estimator.delay_s()),
+        slews: [0; 2],
     };
     Ok((feeder, receiver))
 }
@@ -295,6 +317,7 @@ fn run_realtime(ctx: &Ctx, t0: u64, feeder: &mut Feeder, ports: &Ports) {
         }
         // Ticks a late wake-up skipped are computed and published too, in order: the heave stays
         // on time and every tick's sample reaches the record (readers take the newest).
+        feeder.take_slews(&ports.sheave);
         while produced <= wake.k {
             publish(&feeder.sample(produced), &ports.heave, ports.truth.as_ref());
             produced += 1;
@@ -316,12 +339,17 @@ fn run_lockstep(ctx: &Ctx, feeder: &mut Feeder, ports: &Ports) {
                 return;
             }
         }
+        feeder.take_slews(&ports.sheave);
         publish(&feeder.sample(k), &ports.heave, ports.truth.as_ref());
     }
 }
 
 /// `mru.json`: the signal path's counts by kind (a real or a modelled unit), written then renamed.
 fn write_totals(ctx: &Ctx, feeder: &Feeder) {
+    if feeder.slews != [0; 2] {
+        let [taken, refused] = feeder.slews;
+        ahc_log::info!("sheave slews asked for by ahc ctl: {taken} taken, {refused} refused");
+    }
     let Some(c) = feeder.source.counters() else {
         return;
     };

@@ -5,9 +5,11 @@
 //! the wait-free mailbox, waits for the tick at which it took effect and replies.
 
 use crate::{Ack, Change, ControlEnd, Shared};
+use ahc_config::ProcessName;
 use ahc_control::Law;
-use ahc_ipc::Group;
-use ahc_msg::{CtlOp, CtlRequest, CtlResponse, Requester};
+use ahc_heave::vessel::SheavePlan;
+use ahc_ipc::{Group, Member};
+use ahc_msg::{CtlOp, CtlRequest, CtlResponse, Requester, SheaveSlew};
 use ahc_task::operate::OpCommand;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -27,7 +29,15 @@ pub struct ControlService<C> {
     pub admission: ahc_task::check::Admission,
     /// The operator's limits (`ahc_task::operate`): a request past them is refused here.
     pub operating: ahc_task::operate::Operating,
+    /// The sheave's schedule (`ahc ctl set sheave.*`); `None` when the heave is one signal.
+    pub sheave: Option<SheavePlan>,
 }
+
+/// How far ahead of the controller's tick a sheave slew starts, ticks: past the most the feeder
+/// can lead it (`LOCKSTEP_WINDOW` in lockstep, a stall of the controller in real time), so that
+/// the feeder has not produced that tick yet and the truth and the heave the controller gets
+/// move from the same tick in both modes.
+pub const SHEAVE_LEAD_TICKS: u64 = ahc_ipc::LOCKSTEP_WINDOW + 136;
 
 /// Why the control service stopped (it is logged: the group runs on without it).
 #[derive(Debug, thiserror::Error)]
@@ -48,6 +58,9 @@ pub fn serve_control<C: Law>(
     ready: impl FnOnce(),
 ) -> Result<(), ServeError> {
     let group = Group::join(prefix, "rt-controller-control")?;
+    // Opened before the feeder's connection check can pass: the group waits for it.
+    let mut member = Member::new(&group, ProcessName::RtController);
+    let sheave_out = member.publisher::<SheaveSlew>()?;
     let svc = group.control()?;
     let server = svc
         .server_builder()
@@ -59,6 +72,7 @@ pub fn serve_control<C: Law>(
         end,
         shared,
         next_id: 1,
+        sheave_out,
     };
     let mut rate = RateLimit::new(REQUESTS_PER_S);
     while !stop.load(Ordering::Relaxed) {
@@ -113,6 +127,7 @@ struct Server<'a, C> {
     end: ControlEnd<C>,
     shared: &'a Shared,
     next_id: u64,
+    sheave_out: ahc_ipc::Pub<SheaveSlew>,
 }
 
 impl<C: Law> Server<'_, C> {
@@ -130,6 +145,9 @@ impl<C: Law> Server<'_, C> {
             Some(CtlOp::List) => return self.list(),
             Some(CtlOp::Status) => return vec![Reply::done(self.tick(), self.status())],
             Some(CtlOp::Switch) => return vec![self.change(r.arg(), None)],
+            Some(CtlOp::Set) if r.arg().starts_with("sheave.") => {
+                return vec![self.slew(r.arg(), r.value)];
+            }
             Some(CtlOp::Set) => return vec![self.change(r.arg(), Some(r.value))],
             Some(CtlOp::Lower) => Some(OpCommand::Lower(r.value)),
             Some(CtlOp::Hoist) => Some(OpCommand::Hoist(r.value)),
@@ -182,6 +200,46 @@ impl<C: Law> Server<'_, C> {
             self.tick(),
             "refused: the controller did not take the request within 2 s (is the run over?)",
         )
+    }
+
+    /// `sheave.<x|y|z>_m = value`: a slew planned from where the sheave's schedule leaves it,
+    /// [`SHEAVE_LEAD_TICKS`] from now at the earliest, and sent to the feeder; answered with
+    /// where it goes, from when and for how long.
+    fn slew(&mut self, path: &str, value: f64) -> Reply {
+        let now = self.tick();
+        let Some(plan) = self.s.sheave.as_mut() else {
+            let why = "refused: no sheave moves in this run (the heave is one signal, not a point on a vessel)";
+            return Reply::refused(now, why);
+        };
+        let from = plan.end();
+        let earliest_s = (now + SHEAVE_LEAD_TICKS) as f64 * ahc_task::TICK_S;
+        let coord = path.trim_start_matches("sheave.");
+        let s = match plan.plan(coord, value, earliest_s) {
+            Ok(s) => s,
+            Err(e) => return Reply::refused(now, format!("refused: {e}")),
+        };
+        let id = self.next_id;
+        self.next_id += 1;
+        ahc_ipc::send(
+            &self.sheave_out,
+            SheaveSlew {
+                id,
+                at_s: s.at_s,
+                duration_s: s.duration_s,
+                to_m: [s.to.x_m, s.to.y_m, s.to.z_m],
+                t_ns: ahc_rt::now_ns(),
+            },
+        );
+        let at_tick = (s.at_s / ahc_task::TICK_S).ceil() as u64;
+        let p = |q: ahc_heave::vessel::Point| format!("({:.2}, {:.2}, {:.2})", q.x_m, q.y_m, q.z_m);
+        let text = format!(
+            "sheave.{coord} = {value} m: the sheave slews from {} to {} m over {:.2} s from tick {at_tick}",
+            p(from),
+            p(s.to),
+            s.duration_s
+        );
+        ahc_log::info!("{text}");
+        Reply::done(at_tick, text)
     }
 
     /// Every controller of the bank (the active one marked), then those refused at load.

@@ -144,6 +144,7 @@ fn build<C: Law>(
         mirror: laws,
         admission: ahc_task::check::Admission::for_plant(&ctx.run.plant),
         operating: ctx.run.task.operating,
+        sheave: ctx.run.sheave.clone(),
     };
     let stop = Arc::new(AtomicBool::new(false));
     let (prefix, stop2, shared) = (ctx.prefix.clone(), stop.clone(), node.shared.clone());

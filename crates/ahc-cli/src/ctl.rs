@@ -28,7 +28,8 @@ pub enum CtlCmd {
     /// Switch to another controller of the bank, bumplessly, at the next tick.
     Switch { name: String },
     /// Retune one parameter: `ahc ctl set adrc.outer.h1 0.15` (validated before it is applied;
-    /// negative values are values, not options: `ahc ctl set pid-overshoot.outer.kff -1`).
+    /// negative values are values, not options: `ahc ctl set pid-overshoot.outer.kff -1`); or
+    /// slew the sheave on a vessel: `ahc ctl set sheave.y_m -5` (ship frame, m; docs/vessel.md).
     #[command(allow_negative_numbers = true)]
     Set { path: String, value: f64 },
     /// The parameters a loop of each kind takes: key, unit, domain, what it is (no group needed;

@@ -615,6 +615,11 @@ fn ahc_ctl_switches_a_running_group() {
     assert!(!ok && text.contains("must be a finite number"), "{text}");
     let (ok, text) = ctl(&["switch", "nope"]);
     assert!(!ok && text.contains("unknown controller 'nope'"), "{text}");
+    let (ok, text) = ctl(&["set", "sheave.y_m", "5"]);
+    assert!(
+        !ok && text.contains("no sheave moves in this run"),
+        "{text}"
+    );
     // Issue 15, items 3, 4, 11: retunes beyond a physical tuning or the plant's limits are
     // refused, with the domain or the bound named; a negative value is a value, not an option.
     for (args, expect) in [
@@ -690,6 +695,97 @@ fn ahc_ctl_switches_a_running_group() {
     // With no group running, ctl says so instead of hanging.
     let (ok, text) = ctl(&["status"]);
     assert!(!ok && text.contains("no AHC group with prefix"), "{text}");
+}
+
+/// Issue 29: the sheave as a live parameter. A crane slews the sheave of a running group
+/// (`ahc ctl set sheave.x_m`) 1 m forward onto the MRU's mounting point: the slew starts at the
+/// tick the reply names, the truth the load moves with is the sheave's until then and the MRU's
+/// own heave once it has ended (the same point: equal to the bit), and targets off the crane's
+/// range or of no coordinate are refused.
+#[test]
+fn ahc_ctl_slews_the_sheave_of_a_running_group() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tmp("sheave");
+    let c = cfg_dir();
+    std::fs::create_dir_all(dir.join("scenarios")).unwrap();
+    std::fs::create_dir_all(dir.join("vessels")).unwrap();
+    std::fs::copy(
+        c.join("vessels/ocv-90.toml"),
+        dir.join("vessels/ocv-90.toml"),
+    )
+    .unwrap();
+    let scenario = std::fs::read_to_string(c.join("scenarios/vessel-head.toml"))
+        .unwrap()
+        .replace("sheave = [-20.0, -15.0, 20.0]", "sheave = [-1.0, 0.0, 0.0]")
+        .replace("fade_in_s = 20.0", "fade_in_s = 1.0")
+        .replace("eval_start_s = 30.0", "eval_start_s = 2.0");
+    let scen = dir.join("scenarios/near.toml");
+    std::fs::write(&scen, scenario).unwrap();
+    let run = run_file(&dir, &scen.display().to_string(), 10.0, "realtime");
+    let prefix = format!("ahc-sheave-test-{}", std::process::id());
+    let out = dir.join("out");
+    let mut launcher = spawn_group(&run, &prefix, &out, "all four connected");
+    std::thread::sleep(Duration::from_millis(1000));
+    let ctl = |args: &[&str]| {
+        let o = ahc()
+            .args(["ctl", "--prefix", &prefix, "set"])
+            .args(args)
+            .output()
+            .unwrap();
+        let text =
+            String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr);
+        (o.status.success(), text)
+    };
+    for (args, expect) in [
+        (["sheave.y_m", "1000"], "outside [-40, 40] m"),
+        (["sheave.yaw", "1"], "no such coordinate"),
+    ] {
+        let (ok, text) = ctl(&args);
+        assert!(!ok && text.contains(expect), "{args:?}: {text}");
+    }
+    let (ok, text) = ctl(&["sheave.x_m", "0"]);
+    assert!(
+        ok && text.contains("from (-1.00, 0.00, 0.00) to (0.00, 0.00, 0.00) m over 3.75 s"),
+        "{text}"
+    );
+    let from: f64 = text
+        .split("from tick ")
+        .nth(1)
+        .and_then(|t| t.split_whitespace().next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("{text}"));
+    assert!(launcher.wait().unwrap().success());
+    let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let mut rows = trace.lines();
+    let head: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let (t, heave, mru) = (col("t_s"), col("heave_m"), col("heave_mru_m"));
+    let rows: Vec<Vec<f64>> = rows
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    // The sheave's heave less the MRU's over the rows between `t0` and `t1`, s: the largest, m,
+    // and how many rows.
+    let off = |t0: f64, t1: f64| {
+        let within = rows.iter().filter(|r| r[t] > t0 && r[t] < t1);
+        within.fold((0.0f64, 0), |(m, n), r| {
+            (m.max((r[heave] - r[mru]).abs()), n + 1)
+        })
+    };
+    let start_s = from * 1e-3;
+    let (before, n_before) = off(0.5, start_s);
+    let (after, n_after) = off(start_s + 3.76, 11.0);
+    assert!(
+        before > 1e-4 && after == 0.0,
+        "before {before} m, after {after} m"
+    );
+    assert!(
+        n_before > 300 && n_after > 1000,
+        "{n_before} and {n_after} rows"
+    );
 }
 
 /// The MRU chain end to end: `ahc mru-sim` streams the sine as TSS1 at 20 Hz over UDP on loopback

@@ -8,7 +8,8 @@
 
 use crate::{ProcessName, RunConfig, Supervision};
 use ahc_control::Controller;
-use ahc_heave::HeaveConfig;
+use ahc_heave::vessel::SheavePlan;
+use ahc_heave::{HeaveConfig, HeaveSpec};
 use ahc_mru::chain::Measurement;
 use ahc_plant::{Integrator, Plant};
 use ahc_rt::RtConfig;
@@ -39,6 +40,26 @@ impl RunConfig {
             rt: self.rt_of(p).cloned(),
             supervision: self.supervision_of(p),
             controller_core: self.controller_rt.core,
+        }
+    }
+}
+
+impl RunConfig {
+    /// The sheave's schedule where the heave is taken at a sheave that can move: a live unit's
+    /// lever arm (`[mru] sheave_m`; no hull known: bounded to a 100 m deck), or the scenario's
+    /// vessel.
+    pub fn sheave_plan(&self) -> Option<SheavePlan> {
+        if let Some(a) = self.mru.as_ref().and_then(|m| m.lever_arm.as_ref()) {
+            return Some(SheavePlan::new(a.sheave, a.slews.clone(), 140.0, 140.0));
+        }
+        match &self.truth.as_ref()?.spec {
+            HeaveSpec::Vessel(v) => Some(SheavePlan::new(
+                v.sheave,
+                v.slews.clone(),
+                v.hull.length_m,
+                v.hull.beam_m,
+            )),
+            _ => None,
         }
     }
 }
@@ -89,11 +110,14 @@ pub struct ControllerRun {
     pub operations: Vec<(u64, OpCommand)>,
     /// Faults played in lockstep.
     pub faults: Vec<Fault>,
+    /// The sheave's schedule, for `ahc ctl set sheave.*`; `None` when the heave is one signal.
+    pub sheave: Option<SheavePlan>,
 }
 
 impl RunPart for ControllerRun {
     fn part(run: RunConfig) -> Self {
         Self {
+            sheave: run.sheave_plan(),
             task: run.task_config(),
             schedule: run.task_schedule(),
             bank: run

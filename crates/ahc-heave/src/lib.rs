@@ -385,9 +385,17 @@ impl HeaveGenerator {
                 Some(source::ReceiverLeverArm {
                     mru: s.mru,
                     sheave: s.sheave,
-                    slews: s.slews.clone(),
+                    slews: vessel::with_live_room(&s.slews),
                 })
             }
+            _ => None,
+        }
+    }
+
+    /// A vessel's sheave schedule (`None` for a heave signal), to add a live slew to.
+    pub(crate) fn slews_mut(&mut self) -> Option<&mut Vec<vessel::Slew>> {
+        match &mut self.source {
+            Source::Ship(s) => Some(&mut s.slews),
             _ => None,
         }
     }
@@ -465,7 +473,7 @@ impl Source {
                 sea: ship::ShipSea::new(v, cfg.tick_s)?,
                 mru: v.mru,
                 sheave: v.sheave,
-                slews: v.slews.clone(),
+                slews: vessel::with_live_room(&v.slews),
                 lever_arm: v.lever_arm,
             }),
         })

@@ -222,10 +222,50 @@ impl<A: Arrivals> HeaveSource<A> {
     /// own roll and pitch, as it does a modelled unit's on a simulated vessel. `None` keeps the
     /// truth's (a simulated vessel's, or none).
     pub fn with_lever_arm(mut self, arm: Option<ReceiverLeverArm>) -> Self {
-        if arm.is_some() {
-            self.lever_arm = arm;
+        if let Some(mut a) = arm {
+            a.slews = vessel::with_live_room(&a.slews);
+            self.lever_arm = Some(a);
         }
         self
+    }
+
+    /// A live move of the sheave (`ahc ctl set sheave.*`), on the ship's true sheave and on the
+    /// receiver's lever arm alike: started at `s.at_s`, or at the next tick if that one is
+    /// produced already, or when the slew under way ends; the slew as it will run is returned.
+    /// Allocation-free (the schedules reserve [`vessel::LIVE_SLEWS`]): callable between ticks of
+    /// the 1 kHz loop.
+    pub fn slew_sheave(&mut self, s: Slew) -> Result<Slew, vessel::SlewRefused> {
+        let finite = s.at_s.is_finite()
+            && s.duration_s.is_finite()
+            && [s.to.x_m, s.to.y_m, s.to.z_m].iter().all(|v| v.is_finite());
+        if !finite || s.duration_s <= 0.0 {
+            return Err(vessel::SlewRefused::Invalid);
+        }
+        let now_s = self.k as f64 * self.tick_s;
+        let truth = self.truth.as_mut().and_then(HeaveGenerator::slews_mut);
+        let arm = self.lever_arm.as_mut().map(|a| &mut a.slews);
+        let (truth, arm) = match (truth, arm) {
+            (None, None) => return Err(vessel::SlewRefused::NoSheave),
+            lists => lists,
+        };
+        if truth.as_deref().is_some_and(|v| !vessel::has_room(v))
+            || arm.as_deref().is_some_and(|v| !vessel::has_room(v))
+        {
+            return Err(vessel::SlewRefused::Full);
+        }
+        let first: &[Slew] = match (&truth, &arm) {
+            (Some(t), _) => t,
+            (None, Some(a)) => a,
+            (None, None) => &[],
+        };
+        let run = Slew {
+            at_s: vessel::slew_start_s(first, &s, now_s),
+            ..s
+        };
+        for v in [truth, arm].into_iter().flatten() {
+            v.push(run);
+        }
+        Ok(run)
     }
 
     /// Whether the source has the ship's true heave.
@@ -322,6 +362,64 @@ mod tests {
         fn take(&mut self) -> Option<Fix> {
             self.0.pop_front()
         }
+    }
+
+    fn vessel(slews: Vec<Slew>) -> HeaveSource {
+        let g = HeaveGenerator::new(&HeaveConfig {
+            spec: HeaveSpec::Vessel(Box::new(crate::VesselSpec {
+                slews,
+                ..crate::ship::test_spec(150.0)
+            })),
+            scale: crate::Scale::Factor(1.0),
+            fade_in_s: 0.0,
+            duration_s: 30.0,
+            tick_s: 1e-3,
+        })
+        .unwrap();
+        HeaveSource::new(Some(g), Sensor::Ideal, 1e-3).unwrap()
+    }
+
+    /// A live slew asked for a tick not produced yet runs as the same slew scheduled from the
+    /// start, bit for bit, on the truth and on what the controller gets (the receiver's lever
+    /// arm moves with the sheave); one asked for the past starts at the next tick, one asked
+    /// while another runs after it; a heave signal has no sheave, and the room runs out.
+    #[test]
+    fn a_live_slew_runs_as_a_scheduled_one() {
+        let slew = Slew {
+            at_s: 2.0,
+            duration_s: 4.0,
+            // The MRU's mounting point.
+            to: Point::default(),
+        };
+        let (mut scheduled, mut live) = (vessel(vec![slew]), vessel(Vec::new()));
+        for k in 0..8000 {
+            if k == 1500 {
+                assert_eq!(live.slew_sheave(slew), Ok(slew));
+            }
+            let (a, b) = (scheduled.tick(), live.tick());
+            assert_eq!(a.truth, b.truth, "tick {k}");
+            assert_eq!(a.measured, b.measured, "tick {k}");
+        }
+        // Past the slew the sheave is over the MRU: what the controller gets is the MRU's heave.
+        let o = live.tick();
+        let mru = o.truth.unwrap().vessel.unwrap().at_mru;
+        assert!((o.measured.heave_m - mru.pos_m).abs() < 1e-12, "{o:?}");
+
+        let late = Slew { at_s: 1.0, ..slew };
+        let run = live.slew_sheave(late).unwrap();
+        assert_eq!(run.at_s, 8001.0 * 1e-3);
+        let queued = live.slew_sheave(late).unwrap();
+        assert_eq!(queued.at_s, run.at_s + run.duration_s);
+        let bad = Slew {
+            duration_s: 0.0,
+            ..slew
+        };
+        assert_eq!(live.slew_sheave(bad), Err(vessel::SlewRefused::Invalid));
+        let mut signal = HeaveSource::<NoArrivals>::new(Some(sine()), Sensor::Ideal, 1e-3).unwrap();
+        assert_eq!(signal.slew_sheave(slew), Err(vessel::SlewRefused::NoSheave));
+        let added = (0..).take_while(|_| live.slew_sheave(slew).is_ok()).count();
+        assert_eq!(added, vessel::LIVE_SLEWS - 3);
+        assert_eq!(live.slew_sheave(slew), Err(vessel::SlewRefused::Full));
     }
 
     /// Ideal sensing hands the controller the truth, tick for tick, good and fresh.

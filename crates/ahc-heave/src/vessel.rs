@@ -343,6 +343,127 @@ pub fn sheave_at(start: Point, slews: &[Slew], t_s: f64) -> Moving {
     }
 }
 
+/// Live slews a run may add to its schedule (`ahc ctl set sheave.*`): the schedule reserves room
+/// for them at the start, so that adding one on the 1 kHz path allocates nothing.
+pub const LIVE_SLEWS: usize = 64;
+
+/// The peak speed of a live slew, m/s: a deck crane's tip slewing or luffing (the smootherstep's
+/// peak rate is 1.875 × distance / duration).
+pub const SLEW_PEAK_M_S: f64 = 0.5;
+
+/// The shortest live slew, s: a move of a few centimetres still takes this long.
+pub const SLEW_MIN_S: f64 = 1.0;
+
+/// The duration of a live slew over `from` → `to` at [`SLEW_PEAK_M_S`], s.
+pub fn slew_duration_s(from: Point, to: Point) -> f64 {
+    let d =
+        ((to.x_m - from.x_m).powi(2) + (to.y_m - from.y_m).powi(2) + (to.z_m - from.z_m).powi(2))
+            .sqrt();
+    (1.875 * d / SLEW_PEAK_M_S).max(SLEW_MIN_S)
+}
+
+/// Why a live slew was not added.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum SlewRefused {
+    #[error("no sheave moves here: the heave is one signal, not a point on a vessel")]
+    NoSheave,
+    #[error("the run's {LIVE_SLEWS} live slews are used up")]
+    Full,
+    #[error("not a slew: its duration and target must be finite, the duration > 0")]
+    Invalid,
+}
+
+/// Where a slew asked for `s.at_s` can start in `slews` at `now_s` [s]: not before now (a tick
+/// already produced keeps its sheave) nor before the last slew has ended (they are in time
+/// order, each from where the last left it).
+pub fn slew_start_s(slews: &[Slew], s: &Slew, now_s: f64) -> f64 {
+    let last_end = slews.last().map_or(0.0, |l| l.at_s + l.duration_s);
+    s.at_s.max(now_s).max(last_end)
+}
+
+/// `slews` with room for [`LIVE_SLEWS`] more.
+pub fn with_live_room(slews: &[Slew]) -> Vec<Slew> {
+    let mut v = Vec::with_capacity(slews.len() + LIVE_SLEWS);
+    v.extend_from_slice(slews);
+    v
+}
+
+/// Whether `slews` has room for a live slew without allocating.
+pub fn has_room(slews: &Vec<Slew>) -> bool {
+    slews.len() < slews.capacity()
+}
+
+/// The sheave's schedule as `ahc ctl` sees it (rt-controller's control service): where the sheave
+/// starts, the slews so far (scheduled and live), and the box a target must be in. It plans a
+/// live slew from where the last one leaves the sheave, by the rule `HeaveSource::slew_sheave`
+/// (in `crate::source`) runs it by, so that the reply says what the feeder will do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SheavePlan {
+    pub start: Point,
+    pub slews: Vec<Slew>,
+    /// Each coordinate's range, ship frame, m: x, y, z.
+    pub bounds: [(f64, f64); 3],
+    /// Live slews planned so far.
+    pub live: usize,
+}
+
+/// A sheave coordinate by name, in `ahc ctl set sheave.<name>`.
+pub const SHEAVE_COORDS: [&str; 3] = ["x_m", "y_m", "z_m"];
+
+impl SheavePlan {
+    /// A plan from `start` and its scheduled `slews`, the targets bounded to a deck crane's
+    /// working range about a hull of `length_m` × `beam_m` (30 m past the hull's ends and sides,
+    /// 0-80 m above the waterline): a bound against a mistyped number, not a crane's model.
+    pub fn new(start: Point, slews: Vec<Slew>, length_m: f64, beam_m: f64) -> Self {
+        let (hx, hy) = (length_m / 2.0 + 30.0, beam_m / 2.0 + 30.0);
+        Self {
+            start,
+            slews,
+            bounds: [(-hx, hx), (-hy, hy), (0.0, 80.0)],
+            live: 0,
+        }
+    }
+
+    /// Where the sheave is once every slew planned has run.
+    pub fn end(&self) -> Point {
+        self.slews.last().map_or(self.start, |s| s.to)
+    }
+
+    /// A live slew of coordinate `coord` (`x_m`, `y_m`, `z_m`) to `value` [m], from the end of the
+    /// plan, starting not before `earliest_s` [s]: checked, planned and kept. `Err` says why not.
+    pub fn plan(&mut self, coord: &str, value: f64, earliest_s: f64) -> Result<Slew, String> {
+        let Some(i) = SHEAVE_COORDS.iter().position(|c| *c == coord) else {
+            return Err(format!(
+                "sheave.{coord}: no such coordinate (sheave.x_m, sheave.y_m, sheave.z_m)"
+            ));
+        };
+        let (lo, hi) = self.bounds[i];
+        if !(value.is_finite() && (lo..=hi).contains(&value)) {
+            return Err(format!(
+                "sheave.{coord}: {value} is outside [{lo}, {hi}] m (ship frame)"
+            ));
+        }
+        if self.live >= LIVE_SLEWS {
+            return Err(format!("the run's {LIVE_SLEWS} live slews are used up"));
+        }
+        let from = self.end();
+        let mut to = from;
+        *[&mut to.x_m, &mut to.y_m, &mut to.z_m][i] = value;
+        let asked = Slew {
+            at_s: earliest_s,
+            duration_s: slew_duration_s(from, to),
+            to,
+        };
+        let s = Slew {
+            at_s: slew_start_s(&self.slews, &asked, earliest_s),
+            ..asked
+        };
+        self.slews.push(s);
+        self.live += 1;
+        Ok(s)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -591,6 +712,51 @@ mod tests {
         ] {
             assert!((g - w).abs() < 1e-12, "{got:?} against {want:?}");
         }
+    }
+
+    /// A live slew is planned from where the plan leaves the sheave, one coordinate changed, at
+    /// the crane's speed, after the slew before it; a target off the crane's range, an unknown
+    /// coordinate and one slew past the reserve are refused.
+    #[test]
+    fn a_sheave_plan_moves_one_coordinate_after_the_last_slew() {
+        let start = Point {
+            x_m: -20.0,
+            y_m: -15.0,
+            z_m: 20.0,
+        };
+        let scheduled = Slew {
+            at_s: 10.0,
+            duration_s: 5.0,
+            to: Point { y_m: -5.0, ..start },
+        };
+        let mut p = SheavePlan::new(start, vec![scheduled], 90.0, 20.0);
+        let s = p.plan("x_m", -10.0, 3.0).unwrap();
+        assert_eq!(
+            s.to,
+            Point {
+                x_m: -10.0,
+                ..scheduled.to
+            }
+        );
+        assert_eq!(s.at_s, 15.0);
+        assert_eq!(s.duration_s, 1.875 * 10.0 / SLEW_PEAK_M_S);
+        let short = p.plan("z_m", 20.01, 100.0).unwrap();
+        assert_eq!((short.at_s, short.duration_s), (100.0, SLEW_MIN_S));
+        assert!(
+            p.plan("y_m", 41.0, 0.0)
+                .unwrap_err()
+                .contains("outside [-40, 40]")
+        );
+        assert!(p.plan("z_m", f64::NAN, 0.0).is_err());
+        assert!(
+            p.plan("yaw", 1.0, 0.0)
+                .unwrap_err()
+                .contains("no such coordinate")
+        );
+        while p.live < LIVE_SLEWS {
+            p.plan("y_m", 0.0, 0.0).unwrap();
+        }
+        assert!(p.plan("y_m", 1.0, 0.0).unwrap_err().contains("used up"));
     }
 
     /// A slew goes from where the sheave is to where it is told, smoothly, and stays.

@@ -14,7 +14,7 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use std::time::{Duration, Instant};
 
 mod topology;
-pub use topology::{Member, TOPICS, Topic, TopicInfo};
+pub use topology::{Member, TOPICS, Timing, Topic, TopicInfo};
 
 /// The settings of every service; fixed at creation. The buffer holds 256 samples per subscriber:
 /// the monitor drains every 10 ms in realtime mode, and in lockstep the feeder runs at most

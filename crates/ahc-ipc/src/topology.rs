@@ -10,8 +10,8 @@
 
 use crate::{Group, IpcError, Pub, Service, Sub, connected, describe};
 use ahc_msg::{
-    GroupEvent, HeaveSample, LiveRow, PlantSample, Progress, Telemetry, TruthSample, ValveCommand,
-    WindowSummary,
+    GroupEvent, HeaveSample, LiveRow, PlantSample, Progress, SheaveSlew, Telemetry, TruthSample,
+    ValveCommand, WindowSummary,
 };
 use ahc_types::Phase;
 use ahc_types::ProcessName::{self, Monitor, MruFeeder, PlantProcess, RtController};
@@ -25,10 +25,21 @@ pub trait Topic: Debug + Copy + ZeroCopySend + 'static {
     const PUBLISHER: ProcessName;
     /// The processes of the group that subscribe to it (the running group waits for them all).
     const SUBSCRIBED_BY: &'static [ProcessName];
-    /// Published for the next tick: plant-process publishes plant(k + 1) at its phase of tick
-    /// k, which the controller reads at its phase of tick k + 1. Every other topic of the tick
-    /// is read later in the tick it is published in.
-    const FOR_NEXT_TICK: bool = false;
+    /// When its subscribers read a sample, against the tick it is published in.
+    const TIMING: Timing = Timing::SameTick;
+}
+
+/// When a topic's sample is read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Timing {
+    /// Later in the tick it is published in (heave, truth, command).
+    SameTick,
+    /// At the next tick: plant-process publishes plant(k + 1) at its phase of tick k, which the
+    /// controller reads at its phase of tick k + 1.
+    NextTick,
+    /// Not on the tick: published when something happens (`ahc ctl`'s sheave moves), each
+    /// sample stamped with the tick it acts at.
+    Asynchronous,
 }
 
 /// One row of the topology, for a table or a check.
@@ -37,7 +48,7 @@ pub struct TopicInfo {
     pub name: &'static str,
     pub publisher: ProcessName,
     pub subscribed_by: &'static [ProcessName],
-    pub for_next_tick: bool,
+    pub timing: Timing,
 }
 
 impl TopicInfo {
@@ -46,7 +57,7 @@ impl TopicInfo {
             name: T::NAME,
             publisher: T::PUBLISHER,
             subscribed_by: T::SUBSCRIBED_BY,
-            for_next_tick: T::FOR_NEXT_TICK,
+            timing: T::TIMING,
         }
     }
 
@@ -59,11 +70,12 @@ impl TopicInfo {
 
 /// Every topic, in the order of a tick (the control service, request-response from `ahc ctl` to
 /// rt-controller, is apart: [`Group::control`]).
-pub const TOPICS: [TopicInfo; 9] = [
+pub const TOPICS: [TopicInfo; 10] = [
     TopicInfo::of::<TruthSample>(),
     TopicInfo::of::<HeaveSample>(),
     TopicInfo::of::<PlantSample>(),
     TopicInfo::of::<ValveCommand>(),
+    TopicInfo::of::<SheaveSlew>(),
     TopicInfo::of::<Telemetry>(),
     TopicInfo::of::<Progress>(),
     TopicInfo::of::<LiveRow>(),
@@ -87,7 +99,14 @@ impl Topic for PlantSample {
     const NAME: &'static str = "plant";
     const PUBLISHER: ProcessName = PlantProcess;
     const SUBSCRIBED_BY: &'static [ProcessName] = &[RtController, Monitor];
-    const FOR_NEXT_TICK: bool = true;
+    const TIMING: Timing = Timing::NextTick;
+}
+impl Topic for SheaveSlew {
+    const NAME: &'static str = "sheave";
+    /// rt-controller's control service, which serves `ahc ctl`.
+    const PUBLISHER: ProcessName = RtController;
+    const SUBSCRIBED_BY: &'static [ProcessName] = &[MruFeeder];
+    const TIMING: Timing = Timing::Asynchronous;
 }
 impl Topic for ValveCommand {
     const NAME: &'static str = "command";
@@ -202,15 +221,19 @@ mod tests {
             let Some(published) = t.phase() else { continue };
             for s in t.subscribed_by {
                 let Some(read) = s.decl().phase else { continue };
-                assert_eq!(read > published, !t.for_next_tick, "{} read by {s}", t.name);
+                match t.timing {
+                    Timing::SameTick => assert!(read > published, "{} read by {s}", t.name),
+                    Timing::NextTick => assert!(read <= published, "{} read by {s}", t.name),
+                    Timing::Asynchronous => {}
+                }
             }
         }
-        let next: Vec<_> = TOPICS
-            .iter()
-            .filter(|t| t.for_next_tick)
-            .map(|t| t.name)
-            .collect();
-        assert_eq!(next, ["plant"]);
+        let of = |timing| {
+            let names = TOPICS.iter().filter(|t| t.timing == timing);
+            names.map(|t| t.name).collect::<Vec<_>>()
+        };
+        assert_eq!(of(Timing::NextTick), ["plant"]);
+        assert_eq!(of(Timing::Asynchronous), ["sheave"]);
     }
 
     #[test]

@@ -58,6 +58,28 @@ pub struct TruthSample {
     pub heave_mru_m: f64,
 }
 
+/// Topic `sheave`, from rt-controller's control service to mru-feeder: a move of the sheave (a
+/// crane that slews or luffs) asked for with `ahc ctl set sheave.<x|y|z>_m`. Not on the tick: the
+/// service stamps it with the time it starts at, far enough ahead of the controller's tick that
+/// the feeder (at most `LOCKSTEP_WINDOW` ticks ahead in lockstep) has not produced that tick yet,
+/// so the truth and the heave the controller gets both move from the same tick.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("ahc::SheaveSlew.v1")]
+#[repr(C)]
+pub struct SheaveSlew {
+    /// The request's number, from 1.
+    pub id: u64,
+    /// When the slew starts, s from tick 0 (the feeder starts it later if it has passed that
+    /// time already, or if a slew is still under way then).
+    pub at_s: f64,
+    /// Its duration, s (a quintic smootherstep: rate and acceleration start and end at 0).
+    pub duration_s: f64,
+    /// Where it takes the sheave, ship frame (x forward, y to port, z up from the still
+    /// waterline), m.
+    pub to_m: [f64; 3],
+    pub t_ns: u64,
+}
+
 /// Signal quality of a heave sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u32)]
