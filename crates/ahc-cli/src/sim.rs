@@ -14,7 +14,7 @@ pub use ahc_task::TICK_S;
 pub struct SimArgs {
     /// Scenario: a name in config/scenarios (step, sine, sea, seapath, seapath-unscaled, bump,
     /// sine-mru, sea-mru, seapath-mru, mru, bench, vessel-head, vessel-quartering, vessel-beam,
-    /// lower, lower-land) or a path to a .toml file. Or a run file (the one `ahc run`
+    /// vessel-box-bem, lower, lower-land) or a path to a .toml file. Or a run file (the one `ahc run`
     /// takes): its scenario, controller bank, `[[schedule]]`, `[mru]` recording and staleness rule,
     /// giving the trace `ahc run FILE --mode lockstep` gives.
     #[arg(default_value = "seapath")]

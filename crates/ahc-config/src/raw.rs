@@ -280,6 +280,9 @@ pub struct Vessel {
     pub lever_arm: Option<String>,
     #[serde(default)]
     pub slew: Vec<Slew>,
+    /// A transfer-function table under `vessels/`, by file name (`ahc_heave::rao`), in place of
+    /// the hull's closed form.
+    pub rao: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]

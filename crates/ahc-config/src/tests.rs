@@ -838,3 +838,41 @@ fn each_process_gets_its_place_and_its_part_of_the_run() {
         "{msg}"
     );
 }
+
+/// The shipped BEM table of the box barge (scripts/vessel-rao-table.py) is read in this
+/// project's conventions: at long waves it agrees with the closed form on the same hull in
+/// amplitude and in phase (heave with the surface, pitch and roll with its slope, head and
+/// beam seas), where a sign of phase or a heading read the other way would not.
+#[test]
+fn the_shipped_bem_table_agrees_with_the_closed_form_at_long_waves() {
+    use ahc_heave::vessel::{C64, raos};
+    let scen = config().root.join("scenarios/vessel-box-bem.toml");
+    let s = load_scenario(&scen, 1e-3).unwrap();
+    let Some(v) = ahc_heave::VesselSpec::of(&s.heave.spec) else {
+        panic!("no vessel")
+    };
+    let table = v.rao.as_ref().expect("the scenario's rao table");
+    let phase = |c: C64| c.im.atan2(c.re).to_degrees();
+    for (w, heading) in [(0.3, 180.0), (0.35, 135.0), (0.3, 90.0)] {
+        let (bem, cf) = (
+            table.at(w, heading),
+            raos(&v.hull, w, f64::to_radians(heading), 0.0),
+        );
+        let pairs = [
+            ("heave", bem.heave, cf.heave),
+            ("pitch", bem.pitch, cf.pitch),
+            ("roll", bem.roll, cf.roll),
+        ];
+        for (dof, b, c) in pairs {
+            if c.abs() < 1e-3 * w * w / 9.81 {
+                continue; // (no roll in head seas, no pitch in beam seas)
+            }
+            let amp = b.abs() / c.abs();
+            let dphi = (phase(b) - phase(c) + 540.0) % 360.0 - 180.0;
+            assert!(
+                (0.85..=1.15).contains(&amp) && dphi.abs() < 5.0,
+                "ω {w} β {heading} {dof}: BEM {b:?}, closed form {c:?}"
+            );
+        }
+    }
+}

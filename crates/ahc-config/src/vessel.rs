@@ -16,6 +16,41 @@ pub fn hull_file(scenario: &Path, name: &str) -> PathBuf {
         .join(format!("{name}.toml"))
 }
 
+/// A file under the vessels folder beside the scenarios' folder, by name (not a path).
+fn vessel_file(
+    scenario: &Path,
+    field: &str,
+    name: &str,
+    ext: &str,
+) -> Result<PathBuf, ConfigError> {
+    if name.is_empty() || name.contains(['/', '\\']) || name.contains("..") {
+        return Err(FieldError::new(field, "a name under vessels/, not a path").in_file(scenario));
+    }
+    let folder = scenario.parent().unwrap_or(Path::new("."));
+    let file = folder.join("..").join("vessels").join(name);
+    Ok(match file.extension() {
+        Some(_) => file,
+        None => file.with_extension(ext),
+    })
+}
+
+/// `[vessel] rao`: the table read and checked, its errors naming the file and the line.
+fn rao_table(
+    scenario: &Path,
+    name: &str,
+) -> Result<std::sync::Arc<ahc_heave::rao::RaoTable>, ConfigError> {
+    let file = vessel_file(scenario, "vessel.rao", name, "csv")?;
+    let text = std::fs::read_to_string(&file).map_err(|err| ConfigError::Read {
+        file: file.clone(),
+        err,
+    })?;
+    let table = ahc_heave::rao::RaoTable::parse(&text).map_err(|e| ConfigError::Parse {
+        file: file.clone(),
+        message: e.to_string(),
+    })?;
+    Ok(std::sync::Arc::new(table))
+}
+
 /// The scenario's vessel in its sea, its hull read and checked.
 pub(crate) fn load(
     scenario: &Path,
@@ -63,6 +98,11 @@ pub(crate) fn load(
         sheave: point(v.sheave),
         slews,
         lever_arm: lever_arm(v.lever_arm.as_deref()).map_err(in_scenario)?,
+        rao: v
+            .rao
+            .as_deref()
+            .map(|n| rao_table(scenario, n))
+            .transpose()?,
     })
 }
 

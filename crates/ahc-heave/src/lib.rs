@@ -5,6 +5,7 @@
 //! acceleration at mid-tick that the plant applies to the load over the tick. Heave is positive **up**.
 
 mod jonswap;
+pub mod rao;
 mod recorded;
 mod ship;
 pub mod source;

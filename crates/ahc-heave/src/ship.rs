@@ -28,6 +28,9 @@ pub struct VesselSpec {
     pub slews: Vec<Slew>,
     /// Where the lever arm from the MRU to the sheave is taken into account.
     pub lever_arm: LeverArm,
+    /// The transfer functions from a table (`crate::rao`) in place of the hull's closed form;
+    /// the hull's dimensions still bound the sheave's live slews.
+    pub rao: Option<std::sync::Arc<crate::rao::RaoTable>>,
 }
 
 /// Where the lever arm from the MRU to the sheave is taken into account.
@@ -75,6 +78,18 @@ impl VesselSpec {
         }
         if !self.wave_heading_deg.is_finite() {
             return refuse("wave_heading_deg", "must be a finite number");
+        }
+        if let Some(t) = &self.rao {
+            let (lo, hi) = t.headings_deg();
+            if !(lo..=hi).contains(&self.wave_heading_deg) {
+                return refuse("wave_heading_deg", "outside the headings of the rao table");
+            }
+            if self.speed_m_s != 0.0 {
+                return refuse(
+                    "speed_m_s",
+                    "must be 0 with a rao table (its frequencies are the waves' at zero speed)",
+                );
+            }
         }
         let points = [self.mru, self.sheave]
             .into_iter()
@@ -145,7 +160,10 @@ impl ShipSea {
         let beta = spec.wave_heading_deg.to_radians();
         let raos: Vec<_> = omega
             .iter()
-            .map(|&w| vessel::raos(&spec.hull, w, beta, spec.speed_m_s))
+            .map(|&w| match &spec.rao {
+                Some(t) => t.at(w, spec.wave_heading_deg),
+                None => vessel::raos(&spec.hull, w, beta, spec.speed_m_s),
+            })
             .collect();
         let amp = |f: fn(&vessel::Raos) -> vessel::C64| -> Vec<(f64, f64)> {
             raos.iter()
@@ -249,6 +267,7 @@ pub(crate) fn test_spec(heading: f64) -> VesselSpec {
         },
         slews: Vec::new(),
         lever_arm: LeverArm::Receiver,
+        rao: None,
     }
 }
 

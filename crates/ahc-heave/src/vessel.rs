@@ -23,7 +23,7 @@
 //! written, so the roll is this model's, not the paper's.
 //!
 //! The transfer functions were checked against a boundary-element solution (capytaine) of a box
-//! barge, `scripts/vessel-bem-check.py`; the test `the_box_barge_is_near_its_bem_solution` keeps
+//! barge, `scripts/vessel-rao-table.py --check`; the test `the_box_barge_is_near_its_bem_solution` keeps
 //! those figures.
 
 use crate::{HeaveError, Motion};
@@ -535,7 +535,7 @@ mod tests {
     }
 
     /// A box barge 90 × 20 × 6 m (C_B 1) against capytaine's boundary-element solution of the
-    /// same box (`scripts/vessel-bem-check.py`, 30 × 8 × 3 panels a side): heave in head and beam
+    /// same box (`scripts/vessel-rao-table.py --check`, 30 × 8 × 3 panels a side): heave in head and beam
     /// seas, pitch over the wave slope in head seas. At long waves (ω ≤ 0.6 rad/s) each is within
     /// 0.16 of the BEM. Over the paper's sea (JONSWAP H_s 1 m, T_p 8 s, on 0.4-1.2 rad/s, the BEM
     /// interpolated between its six frequencies) the closed form's RMS is 8 % low in beam seas

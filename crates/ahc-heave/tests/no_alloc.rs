@@ -60,6 +60,7 @@ fn live_slews_of_the_sheave_allocate_nothing() {
         },
         slews: Vec::new(),
         lever_arm: LeverArm::Receiver,
+        rao: None,
     };
     let g = HeaveGenerator::new(&HeaveConfig {
         spec: HeaveSpec::Vessel(Box::new(vessel)),
