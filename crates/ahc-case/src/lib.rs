@@ -4,6 +4,8 @@
 //! `summary.json`, `plot.svg`): what `ahc sim` and `ahc sim --paper` run, and what a lockstep
 //! group's run file gives byte for byte.
 
+pub mod paper;
+
 use ahc_config::{ConfigDir, NamedController, Scenario, load_controller, load_scenario};
 use ahc_control::StabilityPolicy;
 use ahc_mru::chain::LineReport;

@@ -3,13 +3,12 @@
 
 use crate::sim::{IntegratorArg, TICK_S, config_dir};
 use ahc_config::{load_controller, load_plant, load_scenario};
-use ahc_report::heatmap::{EnvelopeOf, SeaState};
-use ahc_sim::envelope::{Cell, Grid, GridRun, Limits, cells, run_grid};
+use ahc_report::envelope::Envelope;
+use ahc_sim::envelope::{Grid, Limits, cells, run_grid};
 use ahc_sim::{Drive, Run};
 use anyhow::{Context, Result, bail};
 use serde::Deserialize;
-use serde_json::json;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct EnvelopeArgs {
@@ -84,6 +83,10 @@ fn plan(args: &EnvelopeArgs) -> Result<Plan> {
     };
     let d = Grid::paper_default();
     let seeds = args.seeds.or(file.seeds).unwrap_or(d.seeds.len() as u64);
+    // (Before the seeds are listed: a mistyped count must not allocate them.)
+    if seeds == 0 || seeds > 1000 {
+        bail!("seeds: 1 to 1000 (got {seeds})");
+    }
     let grid = Grid {
         heights_m: args
             .heights
@@ -103,25 +106,7 @@ fn plan(args: &EnvelopeArgs) -> Result<Plan> {
             .or(file.headings_deg)
             .unwrap_or_default(),
     };
-    if let Some(b) = grid
-        .headings_deg
-        .iter()
-        .find(|b| !(b.is_finite() && (0.0..=360.0).contains(*b)))
-    {
-        bail!("headings: each in [0, 360] deg (got {b})");
-    }
-    let positive = |what: &str, v: &[f64]| -> Result<()> {
-        if v.is_empty() || v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
-            bail!("{what}: need at least one, each a finite number > 0 (got {v:?})");
-        }
-        Ok(())
-    };
-    positive("heights", &grid.heights_m)?;
-    positive("periods", &grid.periods_s)?;
-    positive("duration", &[grid.duration_s])?;
-    if seeds == 0 || seeds > 1000 {
-        bail!("seeds: 1 to 1000 (got {seeds})");
-    }
+    grid.check()?;
     Ok(Plan {
         grid,
         controller: args
@@ -194,18 +179,26 @@ pub fn main(args: EnvelopeArgs) -> Result<()> {
     let runs = pool.install(|| run_grid(&run, &plan.grid, || bar.inc(1)));
     let wall_s = t0.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    let limits = Limits::of(&run.plant);
-    let cells = cells(&plan.grid, &runs);
-    write_json(&out, &plan, &run, limits, &runs, &cells, wall_s, threads)?;
-    // One heat map and one table per heading (cells come heading by heading).
-    let per_heading = cells.len() / plan.grid.headings().len();
-    for (heading, cells) in plan.grid.headings().iter().zip(cells.chunks(per_heading)) {
+    let envelope = Envelope {
+        controller: &plan.controller,
+        scenario: &plan.scenario,
+        integrator: run.integrator.name(),
+        grid: &plan.grid,
+        eval_start_s: run.eval_start_s,
+        limits: Limits::of(&run.plant),
+        runs: &runs,
+        cells: &cells(&plan.grid, &runs),
+        wall_s,
+        threads,
+    };
+    envelope.write_json(&out)?;
+    for (heading, cells) in envelope.by_heading() {
         let name = match heading {
             None => "envelope.svg".to_string(),
             Some(b) => format!("envelope-{b}deg.svg"),
         };
-        std::fs::write(out.join(name), heat_map(&plan, *heading, cells))?;
-        print_table(&plan, *heading, cells);
+        std::fs::write(out.join(name), envelope.heat_map(heading, cells))?;
+        print!("{}", envelope.table(heading, cells));
     }
     let n = runs.len();
     println!(
@@ -231,115 +224,4 @@ fn progress_bar(n: u64) -> indicatif::ProgressBar {
         bar.set_style(style);
     }
     bar
-}
-
-#[allow(clippy::too_many_arguments)]
-fn write_json(
-    out: &Path,
-    plan: &Plan,
-    run: &Run,
-    limits: Limits,
-    runs: &[GridRun],
-    cells: &[Cell],
-    wall_s: f64,
-    threads: usize,
-) -> Result<()> {
-    let runs: Vec<_> = runs
-        .iter()
-        .map(|r| {
-            json!({
-                "heading_deg": r.heading_deg, "hs_m": r.hs_m, "tp_s": r.tp_s, "seed": r.seed,
-                "zeta": r.summary.as_ref().ok().map(|s| s.compensation.zeta),
-                "delta_max_m": r.summary.as_ref().ok().map(|s| s.compensation.delta_max_m),
-                "zeta_measured": r.summary.as_ref().ok().and_then(|s| s.compensation_measured.map(|c| c.zeta)),
-                "valve_saturated_fraction": r.summary.as_ref().ok().map(|s| s.valve_saturated_fraction),
-                "peak_rope_speed_m_s": r.peak_rope_speed_m_s,
-                "peak_piston_m": r.peak_piston_m,
-                "reached": { "rope_speed": r.reached.rope_speed, "piston_stroke": r.reached.piston_stroke, "valve": r.reached.valve },
-                "diverged": r.summary.as_ref().err(),
-            })
-        })
-        .collect();
-    let cells: Vec<_> = cells
-        .iter()
-        .map(|c| {
-            json!({
-                "heading_deg": c.heading_deg, "hs_m": c.hs_m, "tp_s": c.tp_s, "zeta_mean": c.zeta_mean, "zeta_min": c.zeta_min,
-                "delta_max_m": c.delta_max_m,
-                "seeds_reaching": { "rope_speed": c.reached[0], "piston_stroke": c.reached[1], "valve": c.reached[2] },
-                "seeds_diverged": c.diverged,
-            })
-        })
-        .collect();
-    let doc = json!({
-        "controller": plan.controller,
-        "scenario": plan.scenario,
-        "integrator": run.integrator.name(),
-        "grid": { "heights_m": plan.grid.heights_m, "periods_s": plan.grid.periods_s, "seeds": plan.grid.seeds, "duration_s": plan.grid.duration_s, "headings_deg": plan.grid.headings_deg },
-        "eval_start_s": run.eval_start_s,
-        "limits": { "rope_speed_m_s": limits.rope_speed_m_s, "piston_stroke_m": limits.piston_m, "valve_a": limits.valve_a },
-        "cells": cells,
-        "runs": runs,
-        "wall_s": wall_s,
-        "threads": threads,
-    });
-    ahc_report::write_atomic(
-        &out.join("envelope.json"),
-        serde_json::to_string_pretty(&doc)?.as_bytes(),
-    )?;
-    Ok(())
-}
-
-/// The heat map of one heading's cells (`ahc_report::heatmap::envelope`).
-fn heat_map(plan: &Plan, heading: Option<f64>, cells: &[Cell]) -> String {
-    let g = &plan.grid;
-    let seas: Vec<SeaState> = cells
-        .iter()
-        .map(|c| SeaState {
-            zeta_mean: c.zeta_mean,
-            delta_max_m: c.delta_max_m,
-            flags: c.flags(),
-        })
-        .collect();
-    let of = EnvelopeOf {
-        heights_m: &g.heights_m,
-        periods_s: &g.periods_s,
-        seeds: g.seeds.len(),
-        duration_s: g.duration_s,
-        controller: &plan.controller,
-        scenario: &heading_label(plan, heading),
-    };
-    ahc_report::heatmap::envelope(&of, &seas)
-}
-
-/// The scenario, with the heading the cells are for.
-fn heading_label(plan: &Plan, heading: Option<f64>) -> String {
-    match heading {
-        None => plan.scenario.clone(),
-        Some(b) => format!("{}, waves from {b}°", plan.scenario),
-    }
-}
-
-fn print_table(plan: &Plan, heading: Option<f64>, cells: &[Cell]) {
-    println!(
-        "{}: ζ (mean over seeds) and Δmax (largest), by Hs (rows) and Tp (columns); S/X/V: limits reached",
-        heading_label(plan, heading)
-    );
-    print!("{:>8}", "Hs \\ Tp");
-    for t in &plan.grid.periods_s {
-        print!(" {:>16}", format!("{t} s"));
-    }
-    println!();
-    for (i, h) in plan.grid.heights_m.iter().enumerate() {
-        print!("{:>8}", format!("{h} m"));
-        for j in 0..plan.grid.periods_s.len() {
-            let c = &cells[i * plan.grid.periods_s.len() + j];
-            let v = match (c.zeta_mean, c.delta_max_m) {
-                (Some(z), Some(d)) => format!("{:.1}% {:.0}mm {}", 100.0 * z, 1e3 * d, c.flags()),
-                _ => format!("diverged {}", c.flags()),
-            };
-            print!(" {v:>16}");
-        }
-        println!();
-    }
 }

@@ -401,6 +401,32 @@ impl HeaveGenerator {
         }
     }
 
+    /// What a stand-in unit at the MRU measures and sends (`ahc mru-sim`): over `duration_s`,
+    /// a telegram every 1/`rate` s, each with the heave where the unit is mounted (on a vessel,
+    /// not the sheave's), its acceleration and the ship's roll and pitch.
+    pub fn unit_samples(&mut self, duration_s: f64, rate: f64) -> Vec<ahc_mru::sender::Sent> {
+        let ticks = (duration_s / self.tick_s).round() as u64;
+        let (mut out, mut next) = (Vec::new(), 0.0);
+        for k in 0..ticks {
+            let t_s = k as f64 * self.tick_s;
+            let s = self.next_tick();
+            if t_s + 1e-9 >= next {
+                let ship = s.vessel.map(|v| v.ship);
+                out.push(ahc_mru::sender::Sent {
+                    t_s,
+                    heave_m: s.sensed.pos_m,
+                    acc_m_s2: s.sensed.acc_m_s2,
+                    attitude: ship.map_or_else(Default::default, |m| ahc_mru::signal::Attitude {
+                        roll_rad: m.roll.pos_m,
+                        pitch_rad: m.pitch.pos_m,
+                    }),
+                });
+                next += 1.0 / rate;
+            }
+        }
+        out
+    }
+
     /// The scale factor in use (after `TargetMax` resolved it).
     pub fn scale(&self) -> f64 {
         self.scale

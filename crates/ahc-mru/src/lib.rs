@@ -11,6 +11,7 @@ pub mod log;
 pub mod model;
 mod nmea;
 mod replay;
+pub mod sender;
 pub mod signal;
 mod tss1;
 pub mod waves;

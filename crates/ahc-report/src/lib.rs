@@ -1,7 +1,9 @@
 //! Writing a run folder: `trace.csv` (1 kHz, header row, SI), `summary.json`, `plot.svg`.
 //! Files are written to a temporary name and renamed, so a folder never holds a half-written file.
 
+pub mod envelope;
 pub mod hdr;
+pub mod headline;
 pub mod heatmap;
 pub mod page;
 pub mod record;

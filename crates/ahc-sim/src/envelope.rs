@@ -43,6 +43,34 @@ impl Grid {
         }
     }
 
+    /// Checked: at least one height and one period, each finite and > 0, a duration > 0, 1 to
+    /// 1000 seeds, headings in [0, 360] deg.
+    pub fn check(&self) -> Result<(), GridError> {
+        let positive = |v: &[f64]| !v.is_empty() && v.iter().all(|x| x.is_finite() && *x > 0.0);
+        let refuse = |field: &'static str, reason: String| Err(GridError { field, reason });
+        if let Some(b) = self
+            .headings_deg
+            .iter()
+            .find(|b| !(b.is_finite() && (0.0..=360.0).contains(*b)))
+        {
+            return refuse("headings", format!("each in [0, 360] deg (got {b})"));
+        }
+        for (field, v) in [
+            ("heights", &self.heights_m[..]),
+            ("periods", &self.periods_s[..]),
+            ("duration", &[self.duration_s][..]),
+        ] {
+            if !positive(v) {
+                let why = format!("need at least one, each a finite number > 0 (got {v:?})");
+                return refuse(field, why);
+            }
+        }
+        if self.seeds.is_empty() || self.seeds.len() > 1000 {
+            return refuse("seeds", format!("1 to 1000 (got {})", self.seeds.len()));
+        }
+        Ok(())
+    }
+
     pub fn runs(&self) -> usize {
         self.headings().len() * self.heights_m.len() * self.periods_s.len() * self.seeds.len()
     }
@@ -69,6 +97,14 @@ impl Grid {
         }
         v
     }
+}
+
+/// A grid refused by [`Grid::check`]: the setting and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {reason}")]
+pub struct GridError {
+    pub field: &'static str,
+    pub reason: String,
 }
 
 /// The heave of a cell: the sea (H_s, T_p, seed); on a vessel template the waves the ship meets
@@ -247,6 +283,39 @@ pub fn run_grid(template: &Run, grid: &Grid, done: impl Fn() + Sync) -> Vec<Grid
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_grid_is_checked_and_a_bad_setting_named() {
+        let ok = Grid::paper_default();
+        assert_eq!(ok.check(), Ok(()));
+        let bad = [
+            Grid {
+                heights_m: vec![],
+                ..ok.clone()
+            },
+            Grid {
+                periods_s: vec![8.0, f64::NAN],
+                ..ok.clone()
+            },
+            Grid {
+                duration_s: 0.0,
+                ..ok.clone()
+            },
+            Grid {
+                seeds: vec![],
+                ..ok.clone()
+            },
+            Grid {
+                headings_deg: vec![180.0, -1.0],
+                ..ok.clone()
+            },
+        ];
+        let fields: Vec<_> = bad.iter().map(|g| g.check().unwrap_err().field).collect();
+        assert_eq!(
+            fields,
+            ["heights", "periods", "duration", "seeds", "headings"]
+        );
+    }
 
     fn run(hs_m: f64, seed: u64, zeta: Option<f64>, reached: Reached) -> GridRun {
         let summary = zeta

@@ -43,64 +43,10 @@ pub fn salvage_record(out: &Path, of: &RunOf, why: &str) -> Result<String> {
 }
 
 pub fn print_headline(out: &Path) {
-    let r = match RunRecord::read(out) {
-        Ok(r) => r,
-        Err(e) => return ahc_log::warn!("summary.json unreadable: {e}"),
-    };
-    println!("ahc run: run folder {}", out.display());
-    let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
-    match &r.scores {
-        Some(s) if s.zeta.is_some() => println!(
-            "  ζ = {:.2} %, Δmax = {:.4} m over {:.1} s",
-            100.0 * nan(s.zeta),
-            nan(s.delta_max_m),
-            r.duration_s
-        ),
-        Some(s) if !r.truth_known => println!(
-            "  ζ against the true heave: unknown (heave from a unit: the group has only what it measured); against the measured heave ζ = {:.2} %, Δmax = {:.4} m over {:.1} s",
-            100.0 * nan(s.zeta_measured),
-            nan(s.delta_max_measured_m),
-            r.duration_s
-        ),
-        _ if r.duration_s < r.eval_start_s => println!(
-            "  ζ and Δmax: none, the run ended ({:.1} s) before the evaluation window (from {} s)",
-            r.duration_s, r.eval_start_s
-        ),
-        _ => println!("  ζ and Δmax: none (no evaluated samples: see summary.json)"),
-    }
-    if let (Some(w), Some(s)) = (&r.winch, &r.scores) {
-        crate::sim::print_winch(w, s.valve_peak_a);
-    }
-    if let Some(t) = &r.timing {
-        let w = &t.wake_lateness;
-        println!(
-            "  controller wake-up lateness p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; overruns {}; wake-ups > 500 µs {}",
-            nan(w.p50_us),
-            nan(w.p99_us),
-            nan(w.p99_9_us),
-            nan(w.max_us),
-            t.overruns,
-            t.wakeups_over_500us
-        );
-    }
-    let Some(g) = &r.group else { return };
-    if let Some(why) = &g.ended {
-        let rows = g.rows_in_trace.map_or("?".into(), |n| n.to_string());
-        println!("  INCOMPLETE run ({why}): {rows} rows kept in trace.csv");
-    }
-    let Some(rec) = &g.recorded else { return };
-    if !g.complete {
-        println!(
-            "  INCOMPLETE run: {} of {} ticks recorded",
-            rec.rows_recorded, rec.ticks_planned
-        );
-    }
-    if rec.plant_brake_tick.is_some() || rec.controller_safe_state_tick.is_some() {
-        let tick = |v: Option<u64>| v.map_or("none".to_string(), |t| format!("tick {t}"));
-        println!(
-            "  safe state: controller {}, plant brake {} (first occurrence)",
-            tick(rec.controller_safe_state_tick),
-            tick(rec.plant_brake_tick)
-        );
+    match RunRecord::read(out) {
+        Ok(r) => ahc_report::headline::group(&r, out)
+            .iter()
+            .for_each(|l| println!("{l}")),
+        Err(e) => ahc_log::warn!("summary.json unreadable: {e}"),
     }
 }
