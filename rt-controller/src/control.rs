@@ -214,7 +214,8 @@ impl<C: Law> Server<'_, C> {
         let from = plan.end();
         let earliest_s = (now + SHEAVE_LEAD_TICKS) as f64 * ahc_task::TICK_S;
         let coord = path.trim_start_matches("sheave.");
-        let s = match plan.plan(coord, value, earliest_s) {
+        let now_s = now as f64 * ahc_task::TICK_S;
+        let s = match plan.plan(coord, value, earliest_s, now_s) {
             Ok(s) => s,
             Err(e) => return Reply::refused(now, format!("refused: {e}")),
         };

@@ -393,10 +393,11 @@ impl HeaveGenerator {
         }
     }
 
-    /// A vessel's sheave schedule (`None` for a heave signal), to add a live slew to.
-    pub(crate) fn slews_mut(&mut self) -> Option<&mut Vec<vessel::Slew>> {
+    /// A vessel's sheave schedule, its start and its slews (`None` for a heave signal), to add a
+    /// live slew to.
+    pub(crate) fn slews_mut(&mut self) -> Option<(&mut vessel::Point, &mut Vec<vessel::Slew>)> {
         match &mut self.source {
-            Source::Ship(s) => Some(&mut s.slews),
+            Source::Ship(s) => Some((&mut s.sheave, &mut s.slews)),
             _ => None,
         }
     }

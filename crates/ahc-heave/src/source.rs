@@ -243,26 +243,31 @@ impl<A: Arrivals> HeaveSource<A> {
         }
         let now_s = self.k as f64 * self.tick_s;
         let truth = self.truth.as_mut().and_then(HeaveGenerator::slews_mut);
-        let arm = self.lever_arm.as_mut().map(|a| &mut a.slews);
-        let (truth, arm) = match (truth, arm) {
-            (None, None) => return Err(vessel::SlewRefused::NoSheave),
-            lists => lists,
-        };
-        if truth.as_deref().is_some_and(|v| !vessel::has_room(v))
-            || arm.as_deref().is_some_and(|v| !vessel::has_room(v))
-        {
+        let arm = self
+            .lever_arm
+            .as_mut()
+            .map(|a| (&mut a.sheave, &mut a.slews));
+        let mut lists = [truth, arm];
+        if lists.iter().all(Option::is_none) {
+            return Err(vessel::SlewRefused::NoSheave);
+        }
+        for (start, v) in lists.iter_mut().flatten() {
+            vessel::compact(start, v, now_s);
+        }
+        if lists.iter().flatten().any(|(_, v)| !vessel::has_room(v)) {
             return Err(vessel::SlewRefused::Full);
         }
-        let first: &[Slew] = match (&truth, &arm) {
-            (Some(t), _) => t,
-            (None, Some(a)) => a,
-            (None, None) => &[],
-        };
+        let first: &[Slew] = lists
+            .iter()
+            .flatten()
+            .map(|(_, v)| &v[..])
+            .next()
+            .unwrap_or(&[]);
         let run = Slew {
             at_s: vessel::slew_start_s(first, &s, now_s),
             ..s
         };
-        for v in [truth, arm].into_iter().flatten() {
+        for (_, v) in lists.into_iter().flatten() {
             v.push(run);
         }
         Ok(run)
@@ -417,8 +422,9 @@ mod tests {
         assert_eq!(live.slew_sheave(bad), Err(vessel::SlewRefused::Invalid));
         let mut signal = HeaveSource::<NoArrivals>::new(Some(sine()), Sensor::Ideal, 1e-3).unwrap();
         assert_eq!(signal.slew_sheave(slew), Err(vessel::SlewRefused::NoSheave));
+        // The first has ended and left the schedule: two wait, and room for 62 more.
         let added = (0..).take_while(|_| live.slew_sheave(slew).is_ok()).count();
-        assert_eq!(added, vessel::LIVE_SLEWS - 3);
+        assert_eq!(added, vessel::LIVE_SLEWS - 2);
         assert_eq!(live.slew_sheave(slew), Err(vessel::SlewRefused::Full));
     }
 

@@ -343,8 +343,10 @@ pub fn sheave_at(start: Point, slews: &[Slew], t_s: f64) -> Moving {
     }
 }
 
-/// Live slews a run may add to its schedule (`ahc ctl set sheave.*`): the schedule reserves room
-/// for them at the start, so that adding one on the 1 kHz path allocates nothing.
+/// Live slews the sheave's schedule holds at once besides its scheduled ones (`ahc ctl set
+/// sheave.*`): room reserved at the start, so that adding one on the 1 kHz path allocates
+/// nothing; a slew that has ended leaves the schedule ([`compact`]), so a run may have any number
+/// of them, this many under way or waiting at a time.
 pub const LIVE_SLEWS: usize = 64;
 
 /// The peak speed of a live slew, m/s: a deck crane's tip slewing or luffing (the smootherstep's
@@ -367,7 +369,7 @@ pub fn slew_duration_s(from: Point, to: Point) -> f64 {
 pub enum SlewRefused {
     #[error("no sheave moves here: the heave is one signal, not a point on a vessel")]
     NoSheave,
-    #[error("the run's {LIVE_SLEWS} live slews are used up")]
+    #[error("{LIVE_SLEWS} live slews are waiting already")]
     Full,
     #[error("not a slew: its duration and target must be finite, the duration > 0")]
     Invalid,
@@ -379,6 +381,20 @@ pub enum SlewRefused {
 pub fn slew_start_s(slews: &[Slew], s: &Slew, now_s: f64) -> f64 {
     let last_end = slews.last().map_or(0.0, |l| l.at_s + l.duration_s);
     s.at_s.max(now_s).max(last_end)
+}
+
+/// Takes the slews of `slews` that have ended by `now_s` [s] out of it, `start` moved to where
+/// they left the sheave: [`sheave_at`] gives the same, to the bit, at `now_s` and after.
+/// Allocation-free.
+pub fn compact(start: &mut Point, slews: &mut Vec<Slew>, now_s: f64) {
+    let ended = slews
+        .iter()
+        .take_while(|s| s.at_s + s.duration_s <= now_s)
+        .count();
+    if let Some(last) = ended.checked_sub(1).map(|i| slews[i]) {
+        *start = last.to;
+        slews.drain(..ended);
+    }
 }
 
 /// `slews` with room for [`LIVE_SLEWS`] more.
@@ -403,8 +419,8 @@ pub struct SheavePlan {
     pub slews: Vec<Slew>,
     /// Each coordinate's range, ship frame, m: x, y, z.
     pub bounds: [(f64, f64); 3],
-    /// Live slews planned so far.
-    pub live: usize,
+    /// Slews the feeder's schedule holds at most: the scheduled ones and [`LIVE_SLEWS`].
+    pub room: usize,
 }
 
 /// A sheave coordinate by name, in `ahc ctl set sheave.<name>`.
@@ -418,9 +434,9 @@ impl SheavePlan {
         let (hx, hy) = (length_m / 2.0 + 30.0, beam_m / 2.0 + 30.0);
         Self {
             start,
+            room: slews.len() + LIVE_SLEWS,
             slews,
             bounds: [(-hx, hx), (-hy, hy), (0.0, 80.0)],
-            live: 0,
         }
     }
 
@@ -431,7 +447,16 @@ impl SheavePlan {
 
     /// A live slew of coordinate `coord` (`x_m`, `y_m`, `z_m`) to `value` [m], from the end of the
     /// plan, starting not before `earliest_s` [s]: checked, planned and kept. `Err` says why not.
-    pub fn plan(&mut self, coord: &str, value: f64, earliest_s: f64) -> Result<Slew, String> {
+    /// `now_s`: the controller's time, which the feeder's is at or past, so the slews this plan
+    /// takes out as ended the feeder has taken out too, and a slew it has room for, so has the
+    /// feeder.
+    pub fn plan(
+        &mut self,
+        coord: &str,
+        value: f64,
+        earliest_s: f64,
+        now_s: f64,
+    ) -> Result<Slew, String> {
         let Some(i) = SHEAVE_COORDS.iter().position(|c| *c == coord) else {
             return Err(format!(
                 "sheave.{coord}: no such coordinate (sheave.x_m, sheave.y_m, sheave.z_m)"
@@ -443,8 +468,9 @@ impl SheavePlan {
                 "sheave.{coord}: {value} is outside [{lo}, {hi}] m (ship frame)"
             ));
         }
-        if self.live >= LIVE_SLEWS {
-            return Err(format!("the run's {LIVE_SLEWS} live slews are used up"));
+        compact(&mut self.start, &mut self.slews, now_s);
+        if self.slews.len() >= self.room {
+            return Err(format!("{LIVE_SLEWS} live slews are waiting already"));
         }
         let from = self.end();
         let mut to = from;
@@ -459,7 +485,6 @@ impl SheavePlan {
             ..asked
         };
         self.slews.push(s);
-        self.live += 1;
         Ok(s)
     }
 }
@@ -730,7 +755,7 @@ mod tests {
             to: Point { y_m: -5.0, ..start },
         };
         let mut p = SheavePlan::new(start, vec![scheduled], 90.0, 20.0);
-        let s = p.plan("x_m", -10.0, 3.0).unwrap();
+        let s = p.plan("x_m", -10.0, 3.0, 2.8).unwrap();
         assert_eq!(
             s.to,
             Point {
@@ -740,23 +765,54 @@ mod tests {
         );
         assert_eq!(s.at_s, 15.0);
         assert_eq!(s.duration_s, 1.875 * 10.0 / SLEW_PEAK_M_S);
-        let short = p.plan("z_m", 20.01, 100.0).unwrap();
+        let short = p.plan("z_m", 20.01, 100.0, 99.8).unwrap();
         assert_eq!((short.at_s, short.duration_s), (100.0, SLEW_MIN_S));
-        assert!(
-            p.plan("y_m", 41.0, 0.0)
-                .unwrap_err()
-                .contains("outside [-40, 40]")
-        );
-        assert!(p.plan("z_m", f64::NAN, 0.0).is_err());
-        assert!(
-            p.plan("yaw", 1.0, 0.0)
-                .unwrap_err()
-                .contains("no such coordinate")
-        );
-        while p.live < LIVE_SLEWS {
-            p.plan("y_m", 0.0, 0.0).unwrap();
+        let refused = |p: &mut SheavePlan, c: &str, v: f64| p.plan(c, v, 0.0, 0.0).unwrap_err();
+        assert!(refused(&mut p, "y_m", 41.0).contains("outside [-40, 40]"));
+        assert!(refused(&mut p, "z_m", f64::NAN).contains("outside"));
+        assert!(refused(&mut p, "yaw", 1.0).contains("no such coordinate"));
+        // The three before have ended by 120 s and leave the plan; it fills to its room (the
+        // scheduled slew's place and 64), and the next is refused.
+        for i in 0..p.room {
+            p.plan("y_m", i as f64 / 10.0, 120.0, 120.0).unwrap();
         }
-        assert!(p.plan("y_m", 1.0, 0.0).unwrap_err().contains("used up"));
+        assert_eq!(p.start, short.to);
+        let full = p.plan("y_m", 1.0, 120.0, 120.0).unwrap_err();
+        assert!(full.contains("waiting already"), "{full}");
+        // Once they have run, there is room again.
+        let end = p.slews.last().map(|s| s.at_s + s.duration_s).unwrap();
+        assert!(p.plan("y_m", 1.0, end, end).is_ok());
+        assert_eq!(p.slews.len(), 1);
+    }
+
+    /// Taking the ended slews out changes nowhere the sheave is from then on, to the bit.
+    #[test]
+    fn compacting_the_schedule_keeps_the_sheave_where_it_is() {
+        let mut start = Point {
+            x_m: -20.0,
+            y_m: -15.0,
+            z_m: 20.0,
+        };
+        let mut slews = Vec::new();
+        for i in 0..5 {
+            slews.push(Slew {
+                at_s: 3.0 * i as f64,
+                duration_s: 2.5,
+                to: Point {
+                    y_m: -15.0 + i as f64,
+                    ..start
+                },
+            });
+        }
+        let at = |start, slews: &[Slew]| -> Vec<Moving> {
+            (700..1600)
+                .map(|i| sheave_at(start, slews, i as f64 * 0.01))
+                .collect()
+        };
+        let before = at(start, &slews);
+        compact(&mut start, &mut slews, 7.0);
+        assert_eq!(slews.len(), 3);
+        assert_eq!(before, at(start, &slews));
     }
 
     /// A slew goes from where the sheave is to where it is told, smoothly, and stays.

@@ -1,5 +1,6 @@
 //! A live slew of the sheave (`ahc ctl set sheave.*`, taken in by mru-feeder between the ticks of
-//! its 1 kHz loop) allocates nothing: the schedules reserve room for `LIVE_SLEWS` at the start.
+//! its 1 kHz loop) allocates nothing: the schedules reserve room for `LIVE_SLEWS` at the start,
+//! and a slew that has run leaves them.
 //! Counted with a global allocator that counts, on this thread only.
 
 use ahc_heave::source::{HeaveSource, Sensor};
@@ -73,7 +74,8 @@ fn live_slews_of_the_sheave_allocate_nothing() {
     let mut s: HeaveSource = HeaveSource::new(Some(g), Sensor::Ideal, 1e-3).unwrap();
     s.tick();
     COUNTING.with(|c| c.set(true));
-    for i in 0..LIVE_SLEWS {
+    // Three times the room: each has run before the next (0.1 s), and leaves the schedule.
+    for i in 0..3 * LIVE_SLEWS {
         let y_m = if i % 2 == 0 { -5.0 } else { -15.0 };
         let slew = Slew {
             at_s: 0.0,
