@@ -14,37 +14,9 @@ mod common;
 use ahc_ipc::send;
 use ahc_msg::{HeaveSample, PlantSample, Requester};
 use rt_controller::{Change, ControllerNode, TickTiming, mailbox};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
-
-struct Counting;
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
-static FREES: AtomicU64 = AtomicU64::new(0);
-/// Sizes seen while counting (bitmask of size / 8 for sizes < 512 B, bit 63 for larger).
-static SIZES: AtomicU64 = AtomicU64::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        SIZES.fetch_or(1 << (l.size() / 8).min(63), Ordering::Relaxed);
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        FREES.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(p, l, n) }
-    }
-    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc_zeroed(l) }
-    }
-}
 
 #[global_allocator]
-static A: Counting = Counting;
+static A: ahc_alloc_count::Counting = ahc_alloc_count::Counting;
 
 #[test]
 fn controller_tick_allocates_nothing_of_its_own() {
@@ -97,11 +69,8 @@ fn controller_tick_allocates_nothing_of_its_own() {
         (c, last)
     };
     let tick = |node: &mut ControllerNode, k: u64| {
-        let (a0, f0) = (
-            ALLOCS.load(Ordering::Relaxed),
-            FREES.load(Ordering::Relaxed),
-        );
-        SIZES.store(0, Ordering::Relaxed);
+        let (a0, f0) = (ahc_alloc_count::allocations(), ahc_alloc_count::frees());
+        ahc_alloc_count::reset_sizes();
         node.tick_realtime(
             k,
             TickTiming {
@@ -110,12 +79,12 @@ fn controller_tick_allocates_nothing_of_its_own() {
             },
         );
         assert!(
-            SIZES.load(Ordering::Relaxed).count_ones() <= 1,
+            ahc_alloc_count::sizes().count_ones() <= 1,
             "tick {k}: allocations of more than one size"
         );
         (
-            ALLOCS.load(Ordering::Relaxed) - a0,
-            FREES.load(Ordering::Relaxed) - f0,
+            ahc_alloc_count::allocations() - a0,
+            ahc_alloc_count::frees() - f0,
         )
     };
     // Warm-up: the first ticks may set up lazily (connections, buffers).
@@ -154,7 +123,7 @@ fn controller_tick_allocates_nothing_of_its_own() {
     let mut counted = 0;
     for k in 1100..1600 {
         feed(k, true);
-        let before = ALLOCS.load(Ordering::Relaxed);
+        let before = ahc_alloc_count::allocations();
         // With faults played (a sample dropped now and then, the buffer published) as without.
         let f = ahc_task::fault::Faulted {
             heave_dropped: k % 7 == 0,
@@ -162,7 +131,7 @@ fn controller_tick_allocates_nothing_of_its_own() {
             ..Default::default()
         };
         node.tick_lockstep(k, &stop, f, k % 2 == 0).unwrap();
-        counted += ALLOCS.load(Ordering::Relaxed) - before;
+        counted += ahc_alloc_count::allocations() - before;
         drain();
     }
     assert_eq!(

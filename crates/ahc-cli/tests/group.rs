@@ -583,17 +583,7 @@ fn ahc_ctl_switches_a_running_group() {
     let out = dir.join("out");
     let mut launcher = spawn_group(&run, &prefix, &out, "all four connected");
     std::thread::sleep(Duration::from_millis(1000));
-    let ctl = |args: &[&str]| {
-        let o = ahc()
-            .args(["ctl", "--prefix", &prefix])
-            .args(args)
-            .output()
-            .unwrap();
-        (
-            o.status.success(),
-            String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr),
-        )
-    };
+    let ctl = |args: &[&str]| ahc_ctl(&prefix, args);
     let (ok, list) = ctl(&["list"]);
     assert!(
         ok && list.contains("adrc (active)")
@@ -726,16 +716,7 @@ fn ahc_ctl_slews_the_sheave_of_a_running_group() {
     let out = dir.join("out");
     let mut launcher = spawn_group(&run, &prefix, &out, "all four connected");
     std::thread::sleep(Duration::from_millis(1000));
-    let ctl = |args: &[&str]| {
-        let o = ahc()
-            .args(["ctl", "--prefix", &prefix, "set"])
-            .args(args)
-            .output()
-            .unwrap();
-        let text =
-            String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr);
-        (o.status.success(), text)
-    };
+    let ctl = |args: &[&str]| ahc_ctl(&prefix, &[&["set"], args].concat());
     for (args, expect) in [
         (["sheave.y_m", "1000"], "outside [-40, 40] m"),
         (["sheave.yaw", "1"], "no such coordinate"),
@@ -1328,16 +1309,7 @@ fn live_retunes_and_switches_keep_the_winch_in_its_envelope() {
     let out = dir.join("out");
     let mut launcher = spawn_group(&run, &prefix, &out, "all four connected");
     std::thread::sleep(Duration::from_millis(1500));
-    let ctl = |args: &[&str]| {
-        let o = ahc()
-            .args(["ctl", "--prefix", &prefix])
-            .args(args)
-            .output()
-            .unwrap();
-        let text =
-            String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr);
-        (o.status.success(), text)
-    };
+    let ctl = |args: &[&str]| ahc_ctl(&prefix, args);
     let steps: [&[&str]; 9] = [
         &["set", "pid-overshoot.outer.ki", "1e9"],
         &["switch", "pid-overshoot"],

@@ -1,7 +1,8 @@
 //! Each process's own part of a validated run (issue 26 item 2): a process of the group is given
 //! its place in the group ([`Placement`]) and what its task needs ([`FeederRun`],
-//! [`ControllerRun`], [`PlantRun`], [`RemoteRun`]), not the whole [`RunConfig`]. The whole run is validated
-//! first, by every process alike (a run file one process refuses, all refuse), and then split.
+//! [`ControllerRun`], [`PlantRun`], [`RemoteRun`]), not the whole [`RunConfig`]. The whole run
+//! is validated first, by every process alike (a run file one process refuses, all refuse), and
+//! then split.
 //!
 //! The monitor is the exception: it records the run (scenario, bank, plant, the heave's sources,
 //! the scores' window), so it keeps the whole [`RunConfig`].
@@ -46,8 +47,8 @@ impl RunConfig {
 
 impl RunConfig {
     /// The sheave's schedule where the heave is taken at a sheave that can move: a live unit's
-    /// lever arm (`[mru] sheave_m`; no hull known: bounded to a 100 m deck), or the scenario's
-    /// vessel.
+    /// lever arm (`[mru] sheave_m`; no hull known: targets within ±100 m of the ship frame's
+    /// origin across and along, 0-80 m up), or the scenario's vessel.
     pub fn sheave_plan(&self) -> Option<SheavePlan> {
         if let Some(a) = self.mru.as_ref().and_then(|m| m.lever_arm.as_ref()) {
             return Some(SheavePlan::new(a.sheave, a.slews.clone(), 140.0, 140.0));

@@ -4,33 +4,10 @@
 //! test of this binary, so that nothing else allocates while it counts.
 
 use ahc_fmu::{Instance, Kind, STEP_S};
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
-
-struct Counting;
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(p, l, n) }
-    }
-    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc_zeroed(l) }
-    }
-}
 
 #[global_allocator]
-static A: Counting = Counting;
+static A: ahc_alloc_count::Counting = ahc_alloc_count::Counting;
 
 fn started(kind: Kind) -> Instance {
     let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config");
@@ -80,10 +57,10 @@ fn the_fmus_steps_allocate_nothing() {
         ["valve_a", "heave_m", "heave_rate_m_s", "heave_acc_mid_m_s2"],
     );
     let [w_brake, w_tick] = refs(&winch, ["brake_request", "command_tick"]);
-    let mut counted = 0;
+    let (mut counted, mut from) = (0, 0);
     for k in 0..12_000u64 {
         if k == 2_000 {
-            ALLOCS.store(0, Ordering::Relaxed);
+            from = ahc_alloc_count::allocations();
         }
         if k == 5_000 {
             ctl.set_integer(kind, 1).expect("kind");
@@ -118,7 +95,7 @@ fn the_fmus_steps_allocate_nothing() {
             .expect("set");
         winch.do_step(t, STEP_S).expect("winch");
         heave.do_step(t, STEP_S).expect("heave");
-        counted = ALLOCS.load(Ordering::Relaxed);
+        counted = ahc_alloc_count::allocations() - from;
     }
     let [payout_set] = refs(&ctl, ["payout_set_m"]);
     assert!(

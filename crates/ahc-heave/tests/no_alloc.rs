@@ -3,41 +3,13 @@
 //! and a slew that has run leaves them.
 //! Counted with a global allocator that counts, on this thread only.
 
+use ahc_alloc_count::on_this_thread;
 use ahc_heave::source::{HeaveSource, Sensor};
 use ahc_heave::vessel::{Hull, LIVE_SLEWS, Point, Slew};
 use ahc_heave::{HeaveConfig, HeaveGenerator, HeaveSpec, JonswapSpec, LeverArm, Scale, VesselSpec};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
-
-struct Counting;
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
-
-thread_local! {
-    static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-fn count() {
-    if COUNTING.with(|c| c.get()) {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(p, l, n) }
-    }
-}
 
 #[global_allocator]
-static A: Counting = Counting;
+static A: ahc_alloc_count::Counting = ahc_alloc_count::Counting;
 
 #[test]
 fn live_slews_of_the_sheave_allocate_nothing() {
@@ -73,7 +45,7 @@ fn live_slews_of_the_sheave_allocate_nothing() {
     .unwrap();
     let mut s: HeaveSource = HeaveSource::new(Some(g), Sensor::Ideal, 1e-3).unwrap();
     s.tick();
-    COUNTING.with(|c| c.set(true));
+    let before = on_this_thread();
     // Three times the room: each has run before the next (0.1 s), and leaves the schedule.
     for i in 0..3 * LIVE_SLEWS {
         let y_m = if i % 2 == 0 { -5.0 } else { -15.0 };
@@ -90,6 +62,5 @@ fn live_slews_of_the_sheave_allocate_nothing() {
             std::hint::black_box(s.tick());
         }
     }
-    COUNTING.with(|c| c.set(false));
-    assert_eq!(ALLOCS.load(Ordering::Relaxed), 0);
+    assert_eq!(on_this_thread() - before, 0);
 }

@@ -2,43 +2,15 @@
 //! bad lines), validating, and the resampler's push and sample, counted with a global allocator
 //! that counts. (mru-feeder's 1 kHz loop runs `Resampler` and, for a recording, `Validator`.)
 
+use ahc_alloc_count::on_this_thread;
 use ahc_mru::signal::{
     Conditioning, Decoded, Decoder, Fix, Format, Limits, ResampleConfig, Resampler, Validator,
     hash_bytes,
 };
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
-
-struct Counting;
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
-
-thread_local! {
-    /// Only the test's own thread is counted (the harness may allocate on its own meanwhile).
-    static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-fn count() {
-    if COUNTING.with(|c| c.get()) {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(p, l, n) }
-    }
-}
+use std::sync::atomic::Ordering;
 
 #[global_allocator]
-static A: Counting = Counting;
+static A: ahc_alloc_count::Counting = ahc_alloc_count::Counting;
 
 #[test]
 fn signal_path_allocates_nothing() {
@@ -77,8 +49,7 @@ fn signal_path_allocates_nothing() {
     });
     let cond = Conditioning::IDENTITY;
     let mut out = 0.0;
-    let before = ALLOCS.load(Ordering::Relaxed);
-    COUNTING.with(|c| c.set(true));
+    let before = on_this_thread();
     for (i, line) in lines.iter().enumerate() {
         let t = i as f64 * 0.01;
         if let Ok(Decoded::Heave {
@@ -98,8 +69,7 @@ fn signal_path_allocates_nothing() {
             out += res.sample(t + j as f64 * 1e-3).heave_m;
         }
     }
-    COUNTING.with(|c| c.set(false));
-    let allocs = ALLOCS.load(Ordering::Relaxed) - before;
+    let allocs = on_this_thread() - before;
     assert!(out.is_finite());
     assert_eq!(
         allocs, 0,
@@ -129,16 +99,14 @@ fn modelled_unit_and_kalman_allocate_nothing() {
     };
     let mut unit = ModelledUnit::new(model, &rx, 1e-3);
     let mut out = 0.0;
-    let before = ALLOCS.load(Ordering::Relaxed);
-    COUNTING.with(|c| c.set(true));
+    let before = on_this_thread();
     for k in 0..20_000 {
         let t = k as f64 * 1e-3;
         out += unit
             .tick(t, 0.5 * (0.6 * t).sin(), -0.18 * (0.6 * t).sin())
             .heave_m;
     }
-    COUNTING.with(|c| c.set(false));
-    let allocs = ALLOCS.load(Ordering::Relaxed) - before;
+    let allocs = on_this_thread() - before;
     assert!(out.is_finite());
     // 400 telegrams, about a fifth lost and a fifth with a flipped bit.
     assert!(unit.counters().accepted.load(Ordering::Relaxed) > 200);
@@ -171,13 +139,11 @@ fn replayed_unit_allocates_nothing() {
     let counters = std::sync::Arc::new(ahc_mru::intake::Counters::new());
     let mut unit = ReplayedUnit::new(std::sync::Arc::new(replay), &rx, counters.clone());
     let mut out = 0.0;
-    let before = ALLOCS.load(Ordering::Relaxed);
-    COUNTING.with(|c| c.set(true));
+    let before = on_this_thread();
     for k in 0..20_000 {
         out += unit.tick(k as f64 * 1e-3).heave_m;
     }
-    COUNTING.with(|c| c.set(false));
-    let allocs = ALLOCS.load(Ordering::Relaxed) - before;
+    let allocs = on_this_thread() - before;
     assert!(out.is_finite());
     assert!(counters.accepted.load(Ordering::Relaxed) > 350);
     assert_eq!(allocs, 0, "{allocs} allocations in 20000 ticks");
@@ -205,8 +171,7 @@ fn the_wave_model_allocates_nothing() {
     };
     let mut unit = ModelledUnit::new(MruModelConfig::TYPICAL, &rx, 1e-3);
     let mut out = 0.0;
-    let before = ALLOCS.load(Ordering::Relaxed);
-    COUNTING.with(|c| c.set(true));
+    let before = on_this_thread();
     for k in 0..200_000 {
         let t = k as f64 * 1e-3;
         let (a, b) = ((0.7 * t).sin(), (1.1 * t + 1.0).sin());
@@ -214,8 +179,7 @@ fn the_wave_model_allocates_nothing() {
             .tick(t, 0.3 * a + 0.1 * b, -0.147 * a - 0.121 * b)
             .heave_m;
     }
-    COUNTING.with(|c| c.set(false));
-    let allocs = ALLOCS.load(Ordering::Relaxed) - before;
+    let allocs = on_this_thread() - before;
     assert!(out.is_finite());
     let (since, identified) = unit.estimator().waves().unwrap().identified();
     assert!(since.is_some() && identified >= 4, "{since:?} {identified}");

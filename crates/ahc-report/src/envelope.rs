@@ -27,9 +27,13 @@ pub struct Envelope<'a> {
 impl Envelope<'_> {
     /// `envelope.json`, written then renamed.
     pub fn write_json(&self, out: &Path) -> Result<(), crate::ReportError> {
-        // (A `Value` of numbers and strings always serialises.)
-        let doc = serde_json::to_string_pretty(&self.json()).unwrap_or_default();
-        crate::write_atomic(&out.join("envelope.json"), doc.as_bytes())
+        let path = out.join("envelope.json");
+        let doc =
+            serde_json::to_string_pretty(&self.json()).map_err(|e| crate::ReportError::Io {
+                path: path.clone(),
+                source: std::io::Error::other(e),
+            })?;
+        crate::write_atomic(&path, doc.as_bytes())
     }
 
     fn json(&self) -> serde_json::Value {

@@ -120,6 +120,17 @@ pub fn ahc() -> Command {
     Command::new(env!("CARGO_BIN_EXE_ahc"))
 }
 
+/// `ahc ctl --prefix PREFIX ARGS…`: whether it succeeded, and what it printed (stdout, stderr).
+pub fn ahc_ctl(prefix: &str, args: &[&str]) -> (bool, String) {
+    let o = ahc()
+        .args(["ctl", "--prefix", prefix])
+        .args(args)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr);
+    (o.status.success(), text)
+}
+
 /// A JSON file of a run folder. A `summary.json` must also be a whole typed record (issue 26
 /// item 4): read as `ahc_report::record::RunRecord` and written again, it gives the same JSON,
 /// so every key the programs write is in the type (and in its schema).
