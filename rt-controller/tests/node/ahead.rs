@@ -3,7 +3,7 @@
 //! taken at k it was a tick from the future, and at k + 1 nothing new came, so the task
 //! counted two late ticks and its observers saw the winch stand still for one.
 
-mod common;
+use crate::common;
 
 use ahc_ipc::send;
 use ahc_msg::{HeaveSample, PlantSample};

@@ -3,7 +3,7 @@
 //! command stays finite and within ±I_max, each refusal is counted by kind in the telemetry, a
 //! run of refused samples brings the safe state within the stale limit, and good samples end it.
 
-mod common;
+use crate::common;
 
 use ahc_ipc::send;
 use ahc_msg::{HeaveSample, PlantSample, Plausible, Telemetry};

@@ -3,7 +3,7 @@
 //! 3 ticks at 12 rad/s): the resume must not make the winch run away. The controller runs over real
 //! iceoryx2 services, the plant in this test (as plant-process would), heave from the sea scenario.
 
-mod common;
+use crate::common;
 
 use ahc_config::load_scenario;
 use ahc_ipc::send;
