@@ -122,7 +122,7 @@ def cosimulate(fmus, scenario, controller, duration_s, eval_start_s, jacobi, tra
     w_brake, w_tick = winch.refs("brake_request"), winch.refs("command_tick")
 
     def command():
-        return (ctl.fmu.getReal(c_out), ctl.fmu.getBoolean(c_brake), ctl.fmu.getInteger(c_tick))
+        return (ctl.fmu.getReal(c_out), ctl.fmu.getInteger(c_brake), ctl.fmu.getInteger(c_tick))
 
     held = command()  # a Jacobi master's command: the controller's outputs of the step before
     n = round(duration_s / STEP)
@@ -141,7 +141,7 @@ def cosimulate(fmus, scenario, controller, duration_s, eval_start_s, jacobi, tra
         fresh = command()
         (u, brake, tick), held = (held, fresh) if jacobi else (fresh, fresh)
         winch.fmu.setReal(w_in, [u[0], hv[0], hv[1], hv[2]])
-        winch.fmu.setBoolean(w_brake, brake)
+        winch.fmu.setInteger(w_brake, brake)
         winch.fmu.setInteger(w_tick, tick)
         winch.fmu.doStep(t, STEP)
         heave.fmu.doStep(t, STEP)

@@ -18,7 +18,7 @@ use ahc_msg::{BrakeCause, HeaveSample, PlantSample, TruthSample, ValveCommand};
 use ahc_node::{Context, LOCKSTEP_TIMEOUT_NS, ProcessArgs, TICK_NS, TICK_S, WaitEnd, wait_seq};
 use ahc_plant::{HeaveOverTick, Plant, PlantInput, PlantState, Stepper};
 use ahc_rt::{Periodic, StopFlag, now_ns};
-use ahc_task::{Applied, Drive, SetPoint};
+use ahc_task::{Applied, Drive, SetPoint, Stop};
 use anyhow::Result;
 use clap::Parser;
 use std::sync::Arc;
@@ -153,7 +153,7 @@ fn set_point(c: ValveCommand) -> SetPoint {
         seq: c.seq,
         valve_a: c.valve_a,
         plan_valve_a: c.plan_valve_a,
-        brake_request: c.brake_request != 0,
+        brake_request: Stop::from_code(c.brake_request),
     }
 }
 
@@ -203,7 +203,7 @@ fn main() -> Result<()> {
 
 /// The plant's input for a tick the drive applies `a` to, with the ship's motion `heave`.
 fn input(a: Applied, heave: HeaveOverTick) -> PlantInput {
-    PlantInput::over_tick(a.valve_a, a.brake.is_some(), heave, TICK_S)
+    PlantInput::over_tick(a.valve_a, a.brake_set, heave, TICK_S)
 }
 
 /// The commands received, by tick, in a ring as long as the subscriber's buffer. After a late
@@ -385,6 +385,7 @@ fn run_lockstep(w: &mut Winch) {
                 Applied {
                     valve_a: ds.applied_a,
                     brake: Some(BrakeCause::NoCommand),
+                    brake_set: true,
                 }
             }
         };

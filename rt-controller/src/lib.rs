@@ -299,7 +299,7 @@ impl<C: Law> ControllerNode<C> {
             winch_speed_ref_rad_s: cmd.winch_speed_ref_rad_s,
             piston_ref_m: cmd.piston_ref_m,
             input_t_ns: cmd.from.map_or(0, |(h, p)| h.t_ns.max(p.t_ns)),
-            brake_request: u32::from(cmd.brake_request),
+            brake_request: ahc_task::Stop::code(cmd.brake_request),
             _pad: 0,
             plan_valve_a: plan.valve_a,
             plan_winch_speed_ref_rad_s: plan.winch_speed_ref_rad_s,

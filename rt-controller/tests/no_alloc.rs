@@ -102,7 +102,7 @@ fn controller_tick_allocates_nothing_of_its_own() {
         (counted, freed) = (counted + a, freed + f);
         let (n, last) = drain();
         commands += n;
-        braked |= last.is_some_and(|c| c.brake_request == 1);
+        braked |= last.is_some_and(|c| c.brake_request != 0);
     }
     // Two samples a tick (command, telemetry): exactly iceoryx2's one Rc per loan, all freed.
     assert_eq!(

@@ -485,7 +485,7 @@ fn a_drifting_heave_is_held_at_the_compensation_window() {
             heave_acc_m_s2: 0.0,
             heave_vel_m_s: 0.0,
             heave_m: 0.0,
-            brake: cmd.brake_request,
+            brake: cmd.brake_request.is_some(),
         };
         plant.step(&mut x, &u, TICK_S, 10);
         let payout = plant.outputs(&x).payout_m - payout0;

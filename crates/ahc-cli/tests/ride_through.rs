@@ -361,7 +361,7 @@ fn frozen_group(freeze: u64, order: WakeOrder) -> (f64, f64, ahc_task::Accounts)
         let d = rule.tick(&mut ds, k, fresh, sensed.as_ref());
         let (valve, brake) = match order {
             WakeOrder::PlantOnlyHeld if frozen(k) => held,
-            _ => (d.valve_a, d.brake.is_some()),
+            _ => (d.valve_a, d.brake_set),
         };
         held = (valve, brake);
         step_braked(&plant, &mut x, valve, t.load_acc_mid_m_s2, brake);
@@ -557,6 +557,37 @@ fn faulted_rows(
     ahc_sim::simulate(&run, duration_s, sink).unwrap()
 }
 
+/// Issue 27: a loss past the short-loss window stops the drum gently and brakes it still (the
+/// drive's safe stop 1), whether or not the controller has its plant samples. The paper's run
+/// (Seapath, ADRC), the plant's samples or the heave lost at 20 s, figures over 19.9-26 s.
+/// Measured: 200 ms, tension 9.68-9.97 kN and the valve at most 0.11 mA (the heave's loss the
+/// same); 3 s, 9.52-10.09 kN and 0.18 mA. Before (this test on dde9253), the brake was set with
+/// the request and gripped the drum at 13 rad/s: 200 ms of the plant's samples lost gave
+/// 7.11-15.12 kN and 3.06 mA.
+#[test]
+fn a_loss_past_the_window_stops_the_drum_gently() {
+    for (kind, ms) in [
+        (FaultKind::DropPlant, 200),
+        (FaultKind::DropHeave, 200),
+        (FaultKind::DropPlant, 3000),
+    ] {
+        let (mut lo, mut hi, mut valve) = (f64::MAX, f64::MIN, 0.0f64);
+        let s = faulted_rows("seapath", 30.0, vec![Fault::once(kind, 20_000, ms)], |r| {
+            if (19.9..26.0).contains(&r.t_s) {
+                (lo, hi) = (lo.min(r.tension_n), hi.max(r.tension_n));
+                valve = valve.max(r.valve_a.abs());
+            }
+        });
+        eprintln!(
+            "{kind:?} {ms} ms: tension {lo:.0}-{hi:.0} N, valve peak {:.3} mA",
+            valve * 1e3
+        );
+        assert!(s.safe_state_ticks > ms / 2, "{kind:?} {ms}: a safe state");
+        assert!(hi - lo < 1000.0, "{kind:?} {ms}: tension {lo}-{hi} N");
+        assert!(valve < 0.3e-3, "{kind:?} {ms}: valve {valve} A");
+    }
+}
+
 /// Issue 27 item 4: a loss past the ride-through that ends before the brake grips (0.15 s) costs
 /// what the loss costs. Stalls of the controller, losses of either sample and of the commands,
 /// 25-100 ms every 2 s on the sea (50 safe-state episodes each): measured ζ −0.02 to −0.04
@@ -661,10 +692,15 @@ fn a_resume_waits_for_fresh_samples() {
         };
         let c = a.tick(k, heave_in(k, &t.measured), p);
         match k {
-            _ if k == lost + 20 => assert!(c.brake_request, "safe after the ride-through"),
-            _ if k == back => assert!(c.brake_request, "resumed on a sample 17 ticks old"),
+            _ if k == lost + 20 => {
+                assert!(c.brake_request.is_some(), "safe after the ride-through")
+            }
+            _ if k == back => assert!(
+                c.brake_request.is_some(),
+                "resumed on a sample 17 ticks old"
+            ),
             _ if k == back + 1 => {
-                assert!(!c.brake_request, "fresh samples: resumed");
+                assert!(c.brake_request.is_none(), "fresh samples: resumed");
                 let held: &Command = last.as_ref().expect("the tick before");
                 let step = (c.winch_speed_ref_rad_s - held.winch_speed_ref_rad_s).abs();
                 assert!(step < 0.5, "set-point step at the resume: {step} rad/s");

@@ -187,11 +187,12 @@ impl Io {
             Value::Integer(-1),
             "the tick the command is for (-1 before the first step)",
         );
-        let brake_request = v.flag(
+        let brake_request = v.add(
             "brake_request",
             Output,
-            false,
-            "the command asks for the brake (the safe state)",
+            Variability::Discrete,
+            Value::Integer(0),
+            "the command asks for the brake (the safe state): 0 no, 1 a safe stop 1 first (an input lost), 2 a halt first (a trip)",
         );
         let safe_state = v.flag("safe_state", Output, false, "the task is in its safe state");
         let operator = Operator::describe(&mut v);
@@ -345,7 +346,7 @@ impl ControllerModel {
             v.real[*vr as usize] = x;
         }
         v.integer[self.io.command_tick as usize] = c.seq as i32;
-        v.boolean[self.io.brake_request as usize] = c.brake_request;
+        v.integer[self.io.brake_request as usize] = ahc_task::Stop::code(c.brake_request) as i32;
         v.boolean[self.io.safe_state as usize] = safe;
     }
 

@@ -12,7 +12,7 @@
 use crate::vars::{Causality, Value, Values, Variability, Vars};
 use crate::{Experiment, FmuError, Model, STEP_S, TaskParams, config_file, refused};
 use ahc_plant::{HeaveOverTick, Plant, PlantInput, PlantState, Stepper};
-use ahc_task::{BrakeCause, Drive, DriveState, PlantIn, SetPoint};
+use ahc_task::{BrakeCause, Drive, DriveState, PlantIn, SetPoint, Stop};
 use std::path::{Path, PathBuf};
 
 /// The winch's value references.
@@ -101,11 +101,12 @@ impl Io {
         );
         let task = TaskParams::describe(&mut v);
         let [command, heave @ ..] = INPUTS.map(|(n, u, d)| v.real(n, Input, Some(u), d));
-        let brake_request = v.flag(
+        let brake_request = v.add(
             "brake_request",
             Input,
-            false,
-            "the command asks for the brake (the controller's safe state)",
+            Variability::Discrete,
+            Value::Integer(0),
+            "the command asks for the brake (the controller's safe state): 0 no, 1 a safe stop 1 first (an input lost), 2 a halt first (a trip)",
         );
         let command_tick = v.add(
             "command_tick",
@@ -125,7 +126,7 @@ impl Io {
             "brake",
             Output,
             false,
-            "the brake was applied over the last step",
+            "the brake was set over the last step (the drive's stop at its end)",
         );
         let drive_watchdog = v.flag("drive_watchdog", Output, false,
             "the drive's watchdog braked over the last step (no fresh command for the ride-through)");
@@ -232,7 +233,7 @@ impl WinchModel {
             seq,
             valve_a,
             plan_valve_a: [valve_a; ahc_task::PLAN_TICKS],
-            brake_request: v.boolean[self.io.brake_request as usize],
+            brake_request: Stop::from_code(v.integer[self.io.brake_request as usize].max(0) as u32),
         })
     }
 }
@@ -265,7 +266,7 @@ impl Model for WinchModel {
             rate_m_s,
             acc_mid_m_s2,
         };
-        let input = PlantInput::over_tick(a.valve_a, a.brake.is_some(), heave, STEP_S);
+        let input = PlantInput::over_tick(a.valve_a, a.brake_set, heave, STEP_S);
         r.stepper.step(&r.plant, &mut r.x, &input);
         if !r.x.is_finite() {
             return Err(FmuError::Model(format!(
@@ -274,7 +275,7 @@ impl Model for WinchModel {
         }
         self.write_sensors(v, &r);
         v.real[self.io.valve_applied_a as usize] = a.valve_a;
-        v.boolean[self.io.brake as usize] = a.brake.is_some();
+        v.boolean[self.io.brake as usize] = a.brake_set;
         v.boolean[self.io.drive_watchdog as usize] = r.watchdog;
         self.running = Some(r);
         Ok(None)

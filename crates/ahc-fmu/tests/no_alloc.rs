@@ -88,7 +88,7 @@ fn the_fmus_steps_allocate_nothing() {
             winch.set_real(*to, x).expect("set");
         }
         winch
-            .set_boolean(w_brake, ctl.get_boolean(brake).expect("brake"))
+            .set_integer(w_brake, ctl.get_integer(brake).expect("brake"))
             .expect("set");
         winch
             .set_integer(w_tick, ctl.get_integer(tick).expect("tick"))

@@ -132,7 +132,7 @@ pub use ahc_types::BrakeCause;
 
 /// Topic `command`, from rt-controller: the valve command for tick `seq`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ahc::ValveCommand.v3")]
+#[type_name("ahc::ValveCommand.v4")]
 #[repr(C)]
 pub struct ValveCommand {
     pub seq: u64,
@@ -144,7 +144,8 @@ pub struct ValveCommand {
     pub piston_ref_m: f64,
     /// Publication time of the newest input this command was computed from, ns.
     pub input_t_ns: u64,
-    /// 1: apply the brake (safe state).
+    /// The brake asked for (the safe state) and how the drum is to be stopped first:
+    /// `ahc_types::Stop::code` (0 none, 1 a lost input's safe stop 1, 2 a trip's halt).
     pub brake_request: u32,
     pub _pad: u32,
     /// The set-point buffer: the valve currents, A, the controller would publish at ticks

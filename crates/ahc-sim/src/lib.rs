@@ -317,13 +317,14 @@ struct Closed<C: Law> {
 impl<C: Law> Closed<C> {
     /// Tick `k`: the controller on the heave `heave` (`None`: invalid) and the sensors `y`, as
     /// the faults let it run, then the drive on what reached it. The outputs (the valve as
-    /// applied), why the brake is applied, and whether the last command was the safe state's.
+    /// applied), whether the drive sets the brake, and whether the last command was the safe
+    /// state's.
     fn tick(
         &mut self,
         k: u64,
         heave: Option<&Motion>,
         y: &ahc_plant::PlantOutputs,
-    ) -> (ControlOutputs, Option<ahc_task::BrakeCause>, bool) {
+    ) -> (ControlOutputs, bool, bool) {
         let f = ahc_task::fault::at(&self.faults, k);
         let sensed = PlantIn {
             drive_watchdog: self.watchdog,
@@ -351,14 +352,14 @@ impl<C: Law> Closed<C> {
             valve_a: a.valve_a,
             ..set_points
         };
-        (out, a.brake, self.safe)
+        (out, a.brake_set, self.safe)
     }
 }
 
 impl<C: Law> Closed<C> {
     /// The command of tick `k` as the drive keeps it (and as the trace's set-points).
     fn set_point(&mut self, k: u64, c: &ahc_task::Command) -> ahc_task::SetPoint {
-        self.safe = c.brake_request;
+        self.safe = c.brake_request.is_some();
         // Without faults every command reaches the drive and its buffer is never played: not
         // planned (16 more runs of the law a tick), as lockstep does not.
         let plan = match self.faults.is_empty() {
@@ -470,10 +471,7 @@ impl<C: Law> Driver<C> {
         y: &ahc_plant::PlantOutputs,
     ) -> (ControlOutputs, bool, bool) {
         match self {
-            Self::Task(closed) => {
-                let (out, brake, safe) = closed.tick(k, heave, y);
-                (out, brake.is_some(), safe)
-            }
+            Self::Task(closed) => closed.tick(k, heave, y),
             Self::Bump { step_a, at_s, i_eq } => {
                 let bump = if t_s >= *at_s { *step_a } else { 0.0 };
                 let out = ControlOutputs {

@@ -201,7 +201,7 @@ pub fn closed_loop_from<C: Law>(
             heave_acc_m_s2: -AMPLITUDE_M * w * w * (w * tm).sin(),
             heave_vel_m_s: AMPLITUDE_M * w * (w * tm).cos(),
             heave_m: AMPLITUDE_M * (w * tm).sin(),
-            brake: cmd.brake_request,
+            brake: cmd.brake_request.is_some(),
         };
         plant.step(&mut x, &u, TICK_S, 10);
     }

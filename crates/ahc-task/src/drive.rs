@@ -7,15 +7,24 @@
 //! - `age` < the ride-through (`TaskConfig::safe_after_ticks`): the command's current at its own
 //!   tick, then its set-point buffer ([`crate::plan`]) entry by entry, then the buffer's last
 //!   entry held: a drive with cyclic synchronous set-points bridging a late master;
-//! - `age` ≥ the ride-through: the drive's watchdog, [`BrakeCause::NoCommand`]: the brake, and
-//!   on the drive's own sensors the task's safe-state rule: the displacement held inside the
-//!   winch's bounds until the brake grips, then the winch's halt loop (`crate::winch`: the unit
-//!   stops the drum, the brake holds it), slewed from what was applied last; with no sensors
-//!   handed in, the current ramped to neutral;
+//! - `age` ≥ the ride-through: the drive's watchdog, [`BrakeCause::NoCommand`], a stop
+//!   ([`Stop::Ramp`], below) from the current ramped to neutral;
 //! - a command that asks for the brake (the controller's safe state): [`BrakeCause::Requested`],
-//!   its current (the controller's hold or halt) held to the bounds on the drive's sensors (a
-//!   controller with no fresh plant sample ramps to neutral, and the bounds then act here);
+//!   a stop of the command's kind from its current;
 //! - before the first command: the current that holds the load at rest (`hold_a`), no brake.
+//!
+//! A stop is the drive's safe stop 1 (`crate::winch`, "Why a lost input stops the drum
+//! slowly"), on its own sensors. [`Stop::Ramp`]: for the short-loss window (the brake's delay)
+//! the request's current (the displacement held, or the ramp to neutral of a controller with no
+//! fresh plant sample) inside the winch's bounds, so that a loss that ends there resumes without
+//! a stop; then the winch's stop loop, the drum slowed at a limited deceleration, and the brake
+//! set once the drum is still or after the stop's time-out. [`Stop::Halt`] (a trip: the winch
+//! outside its envelope, a drum that may be running away): the halt loop from the first tick
+//! and the brake at once, its grip helping the unit. The brake stays set until a fresh command
+//! without a request ends the stop. The drive runs the loops itself because the
+//! controller may have no plant sample to run them on; with one, it commands the same current
+//! (the same functions of the same sample). With no sensors handed in: the request's current
+//! and the brake at once.
 //!
 //! Whatever the current, the drive cuts it to the winch's envelope on its own sensors
 //! ([`crate::winch::WinchEnvelope::bound`]) and slews it: a command the controller already cut
@@ -27,7 +36,7 @@
 //! no allocation.
 
 use crate::winch::WinchEnvelope;
-use crate::{BrakeCause, PLAN_TICKS, PlantIn, TaskConfig, ramp_to_neutral};
+use crate::{BrakeCause, PLAN_TICKS, PlantIn, Stop, TaskConfig, ramp_to_neutral};
 
 /// A command as the drive keeps it: the valve current for tick `seq` and the buffer after it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -37,7 +46,8 @@ pub struct SetPoint {
     pub valve_a: f64,
     /// The currents for ticks `seq + 1 ..= seq + PLAN_TICKS`, A.
     pub plan_valve_a: [f64; PLAN_TICKS],
-    pub brake_request: bool,
+    /// The brake asked for, and how the drum is to be stopped first.
+    pub brake_request: Option<Stop>,
 }
 
 impl SetPoint {
@@ -65,11 +75,21 @@ pub struct Drive {
     pub winch: WinchEnvelope,
 }
 
-/// The drive's state: the newest good command and the current applied last.
+/// The drive's state: the newest good command, the current applied last, the stop under way.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DriveState {
     pub last: Option<SetPoint>,
     pub applied_a: f64,
+    pub stop: Option<StopState>,
+}
+
+/// A stop under way: since tick `from`; whether the brake has been set in it; the drum's speed
+/// where its ramp began (the short-loss window's end, on the drive's sensors), rad/s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StopState {
+    pub from: u64,
+    pub brake_set: bool,
+    pub ramp_from_rad_s: Option<f64>,
 }
 
 /// What the drive applies for one tick.
@@ -77,8 +97,10 @@ pub struct DriveState {
 pub struct Applied {
     /// Servo-valve current, A.
     pub valve_a: f64,
-    /// `Some(why)`: the brake is asked for.
+    /// `Some(why)`: the brake is asked for (a stop is under way).
     pub brake: Option<BrakeCause>,
+    /// Whether the brake is set (the plant's `PlantInput::brake`): the stop's end.
+    pub brake_set: bool,
 }
 
 impl Applied {
@@ -87,6 +109,7 @@ impl Applied {
     pub const DEAD: Self = Self {
         valve_a: 0.0,
         brake: Some(BrakeCause::NoCommand),
+        brake_set: true,
     };
 }
 
@@ -112,31 +135,51 @@ impl Drive {
             .clamp(applied_a - self.slew_a, applied_a + self.slew_a)
     }
 
-    /// The watchdog's current, `since` ticks into it: the displacement held (the ramp to
-    /// neutral) inside the winch's bounds until the brake grips, then the halt loop, on `sensed`
-    /// (the task's safe state, [`crate::ControllerTask`]); with no sensors, the ramp, A.
+    /// The stop's current, `since` ticks into it, from the request's current `asked_a`, slewed
+    /// from `applied_a`, on `sensed` (module docs); `ramp_from` is where its ramp began, set
+    /// here at the window's end, A.
     #[inline]
-    pub fn watchdog(&self, applied_a: f64, since: u64, sensed: Option<&PlantIn>) -> f64 {
-        let neutral = ramp_to_neutral(applied_a, self.slew_a);
-        match sensed {
-            Some(p) if since >= self.winch.brake_delay_ticks => self.halt(applied_a, p),
-            Some(p) => self.guard(neutral, applied_a, p),
-            None => neutral,
-        }
+    fn stop_valve(
+        &self,
+        kind: Stop,
+        since: u64,
+        ramp_from: &mut Option<f64>,
+        (asked_a, applied_a): (f64, f64),
+        p: &PlantIn,
+    ) -> f64 {
+        let window = self.winch.brake_delay_ticks;
+        let target = match kind {
+            Stop::Halt => self.winch.halt(p),
+            Stop::Ramp if since >= window => {
+                let w0 = *ramp_from.get_or_insert(p.winch_speed_rad_s);
+                self.winch.stop(p, w0, since - window)
+            }
+            Stop::Ramp => return self.guard(asked_a, applied_a, p),
+        };
+        target.clamp(applied_a - self.slew_a, applied_a + self.slew_a)
     }
 
-    /// The halt loop on `sensed`, slewed from `applied_a`, A.
+    /// The halt loop on `sensed`, slewed from `applied_a`, A: what a drive that must stop now
+    /// applies (lockstep's plant-process with no heave to integrate on), the brake set with it.
     #[inline]
     pub fn halt(&self, applied_a: f64, sensed: &PlantIn) -> f64 {
-        self.winch
-            .halt(sensed)
-            .clamp(applied_a - self.slew_a, applied_a + self.slew_a)
+        self.stop_valve(Stop::Halt, 0, &mut None, (applied_a, applied_a), sensed)
+    }
+
+    /// Whether the stop sets the brake this tick, `since` ticks into it (module docs).
+    #[inline]
+    fn sets_brake(&self, kind: Stop, since: u64, sensed: Option<&PlantIn>) -> bool {
+        let window = self.winch.brake_delay_ticks;
+        kind == Stop::Halt
+            || since >= self.winch.stop_timeout_ticks
+            || sensed.is_none_or(|p| since >= window && self.winch.still(p))
     }
 
     pub fn state(&self) -> DriveState {
         DriveState {
             last: None,
             applied_a: self.hold_a,
+            stop: None,
         }
     }
 
@@ -156,31 +199,53 @@ impl Drive {
             s.last = Some(c);
         }
         let age = s.last.map_or(k + 1, |c| k.saturating_sub(c.seq));
-        let applied = match s.last {
-            _ if age >= self.safe_after_ticks => Applied {
-                valve_a: self.watchdog(s.applied_a, age - self.safe_after_ticks, sensed),
-                brake: Some(BrakeCause::NoCommand),
-            },
-            Some(c) if c.brake_request => Applied {
-                // The controller's safe-state current (held, or its halt loop), to the bounds.
-                valve_a: match sensed {
-                    Some(p) => self.guard(c.valve_at(k), s.applied_a, p),
-                    None => c.valve_at(k),
-                },
-                brake: Some(BrakeCause::Requested),
-            },
-            Some(c) => Applied {
+        let request = match s.last {
+            _ if age >= self.safe_after_ticks => Some((
+                BrakeCause::NoCommand,
+                Stop::Ramp,
+                ramp_to_neutral(s.applied_a, self.slew_a),
+            )),
+            Some(c) => c
+                .brake_request
+                .map(|kind| (BrakeCause::Requested, kind, c.valve_at(k))),
+            None => None,
+        };
+        let applied = match (request, s.last) {
+            (Some((cause, kind, asked_a)), _) => {
+                let applied_a = s.applied_a;
+                let stop = s.stop.get_or_insert(StopState {
+                    from: k,
+                    brake_set: false,
+                    ramp_from_rad_s: None,
+                });
+                let since = k - stop.from;
+                stop.brake_set |= self.sets_brake(kind, since, sensed);
+                let ramp = &mut stop.ramp_from_rad_s;
+                Applied {
+                    valve_a: sensed.map_or(asked_a, |p| {
+                        self.stop_valve(kind, since, ramp, (asked_a, applied_a), p)
+                    }),
+                    brake: Some(cause),
+                    brake_set: stop.brake_set,
+                }
+            }
+            (None, Some(c)) => Applied {
                 valve_a: match sensed {
                     Some(p) => self.guard(c.valve_at(k), s.applied_a, p),
                     None => c.valve_at(k),
                 },
                 brake: None,
+                brake_set: false,
             },
-            None => Applied {
+            (None, None) => Applied {
                 valve_a: self.hold_a,
                 brake: None,
+                brake_set: false,
             },
         };
+        if applied.brake.is_none() {
+            s.stop = None;
+        }
         s.applied_a = applied.valve_a;
         applied
     }
@@ -195,6 +260,7 @@ impl Drive {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ahc_plant::Plant;
 
     fn drive() -> Drive {
         let plant = ahc_plant::Plant::new(ahc_plant::PlantParams::table2()).expect("table 2");
@@ -215,7 +281,7 @@ mod tests {
             seq,
             valve_a,
             plan_valve_a,
-            brake_request: false,
+            brake_request: None,
         }
     }
 
@@ -258,9 +324,11 @@ mod tests {
         let d = drive();
         let mut s = d.state();
         let mut c = set_point(3, 0.05);
-        c.brake_request = true;
+        c.brake_request = Some(Stop::Ramp);
         let a = d.tick(&mut s, 3, Some(c), None);
         assert_eq!((a.valve_a, a.brake), (0.05, Some(BrakeCause::Requested)));
+        // With no sensors to tell the drum's speed, the brake is set at once.
+        assert!(a.brake_set);
     }
 
     #[test]
@@ -286,11 +354,132 @@ mod tests {
             seq: 100,
             valve_a: 5e-5,
             plan_valve_a: plan,
-            brake_request: false,
+            brake_request: None,
         };
         assert_eq!(c.valve_at(100), 5e-5);
         assert_eq!(c.valve_at(101), 1e-4);
         assert_eq!(c.valve_at(116), plan[15]);
         assert_eq!(c.valve_at(500), plan[15]);
+    }
+
+    /// The Table 2 winch with its run's drive (the real slew and ride-through), the drum paying
+    /// out at `omega` rad/s with the rope moving with it.
+    fn winch_at(omega: f64) -> (Plant, Drive, ahc_plant::PlantState) {
+        let plant = Plant::new(ahc_plant::PlantParams::table2()).expect("table 2");
+        let cfg = TaskConfig::for_plant(&plant, crate::DEFAULT_STALE_TICKS);
+        let d = Drive::new(&cfg, plant.equilibrium_current_a());
+        let mut x = plant.equilibrium();
+        x.omega = omega;
+        x.s_dot = -plant.rope_ratio() * omega;
+        (plant, d, x)
+    }
+
+    /// What a stop of `kind` asked for at tick 0 (the controller holding the current that
+    /// carries the load) does to the drum at 13 rad/s over 3 s, no heave: the tick the brake was
+    /// set, the tick the drum first stood still, and the rope's tension range, N.
+    fn stop_from_speed(kind: Stop) -> (u64, u64, f64, f64) {
+        let (plant, d, mut x) = winch_at(-13.0);
+        let eq = plant.equilibrium_current_a();
+        let mut s = d.state();
+        let (mut set_at, mut still_at, mut t_lo, mut t_hi) = (None, None, f64::MAX, f64::MIN);
+        for k in 0..3000u64 {
+            let p = PlantIn::sensed(k, &plant.outputs(&x));
+            let c = SetPoint {
+                seq: k,
+                valve_a: eq,
+                plan_valve_a: [eq; PLAN_TICKS],
+                brake_request: Some(kind),
+            };
+            let a = d.tick(&mut s, k, Some(c), Some(&p));
+            if a.brake_set && set_at.is_none() {
+                set_at = Some(k);
+                let at = p.winch_speed_rad_s;
+                assert!(kind == Stop::Halt || d.winch.still(&p), "set at {at} rad/s");
+            }
+            if x.omega.abs() < 1e-9 && still_at.is_none() {
+                still_at = Some(k);
+            }
+            (t_lo, t_hi) = (t_lo.min(p.tension_n), t_hi.max(p.tension_n));
+            let u = ahc_plant::PlantInput {
+                valve_a: a.valve_a,
+                brake: a.brake_set,
+                ..Default::default()
+            };
+            plant.step(&mut x, &u, crate::TICK_S, 10);
+        }
+        let (set, still) = (set_at.expect("brake set"), still_at.expect("drum at rest"));
+        (set, still, t_lo, t_hi)
+    }
+
+    /// Issue 27: a lost input's stop (a safe stop 1) holds the displacement for the short-loss
+    /// window, slows the drum at about its limited deceleration and sets the brake only once it
+    /// is still; the rope's tension moves by a fraction of what the halt at once gives it.
+    #[test]
+    fn a_lost_input_slows_the_drum_then_brakes_it_still() {
+        let window = winch_at(0.0).1.winch.brake_delay_ticks;
+        let (set, still, lo, hi) = stop_from_speed(Stop::Ramp);
+        let (h_set, h_still, h_lo, h_hi) = stop_from_speed(Stop::Halt);
+        println!(
+            "ramp: brake set at {set}, still at {still}, tension {lo:.0}-{hi:.0} N; \
+             halt: {h_set}, {h_still}, {h_lo:.0}-{h_hi:.0} N"
+        );
+        // 13 rad/s at 25 rad/s², taken up over 0.2 s: under 0.5 rad/s 0.6 s after the window
+        // (measured 0.577 s; the halt at once stops it within the window).
+        let slowing = (set - window) as f64 * crate::TICK_S;
+        assert!((0.45..0.75).contains(&slowing), "{slowing} s");
+        assert!(still >= set, "{still} {set}");
+        assert_eq!(h_set, 0, "a trip's brake is set at once");
+        assert!(
+            hi - lo < 0.5 * (h_hi - h_lo),
+            "{lo}-{hi} against {h_lo}-{h_hi}"
+        );
+    }
+
+    /// A drum that does not slow (a unit that cannot hold it) gets the brake at the stop's
+    /// time-out, not before; a fresh command without a request ends the stop and releases it.
+    #[test]
+    fn a_stop_sets_the_brake_at_its_time_out_and_a_fresh_command_releases_it() {
+        let (plant, d, x) = winch_at(0.0);
+        let y = plant.outputs(&x);
+        let running = |k: u64| PlantIn {
+            winch_speed_rad_s: -5.0,
+            ..PlantIn::sensed(k, &y)
+        };
+        let mut s = d.state();
+        let timeout = d.winch.stop_timeout_ticks;
+        // No command at all: the watchdog's stop from the ride-through on.
+        let from = d.safe_after_ticks - 1;
+        for k in 0..from + timeout {
+            let a = d.tick(&mut s, k, None, Some(&running(k)));
+            assert!(!a.brake_set, "{k}");
+        }
+        let k = from + timeout;
+        let a = d.tick(&mut s, k, None, Some(&running(k)));
+        assert_eq!((a.brake, a.brake_set), (Some(BrakeCause::NoCommand), true));
+        let a = d.tick(
+            &mut s,
+            k + 1,
+            Some(set_point(k + 1, 0.0)),
+            Some(&running(k)),
+        );
+        assert_eq!((a.brake, a.brake_set, s.stop), (None, false, None));
+    }
+
+    /// A trip's halt sets the brake at once; a lost input's stop, on a still drum, only after
+    /// its short-loss window, so that a loss that ends there resumes without a stop.
+    #[test]
+    fn a_halt_brakes_at_once_a_ramp_after_its_window() {
+        let (plant, d, x) = winch_at(0.0);
+        let p = PlantIn::sensed(0, &plant.outputs(&x));
+        let window = d.winch.brake_delay_ticks;
+        for (kind, first) in [(Stop::Halt, 0), (Stop::Ramp, window)] {
+            let mut s = d.state();
+            for k in 0..=window {
+                let mut c = set_point(k, plant.equilibrium_current_a());
+                c.brake_request = Some(kind);
+                let a = d.tick(&mut s, k, Some(c), Some(&p));
+                assert_eq!(a.brake_set, k >= first, "{kind:?} {k}");
+            }
+        }
     }
 }

@@ -120,6 +120,17 @@ pub fn halt_valve(cfg: &TaskConfig, p: &PlantIn, last_a: f64) -> f64 {
     cfg.winch.halt(p).clamp(last_a - slew, last_a + slew)
 }
 
+/// The safe stop 1's current on plant sample `p`, `since` ticks past the short-loss window, its
+/// ramp from `from_rad_s` ([`winch::WinchEnvelope::stop`]), slewed from `last_a`: the safe
+/// state's valve after a lost input's window, the task's and the drive's alike.
+#[inline]
+pub fn stop_valve(cfg: &TaskConfig, p: &PlantIn, from_rad_s: f64, since: u64, last_a: f64) -> f64 {
+    let slew = cfg.envelope.valve_slew_a;
+    cfg.winch
+        .stop(p, from_rad_s, since)
+        .clamp(last_a - slew, last_a + slew)
+}
+
 /// `valve_a` one tick nearer neutral at the slew `slew_a` (A per tick): the safe state's valve
 /// with no sensors to close the halt loop on.
 #[inline]

@@ -48,11 +48,11 @@ pub mod winch;
 pub use account::{Accounts, Input};
 use account::{Bookkeeper, InputSeen};
 pub use ahc_types::{
-    BrakeCause, ChangeKind, Motion, PLAN_TICKS, Requester, STALL_BINS_TICKS, SafeCause,
+    BrakeCause, ChangeKind, Motion, PLAN_TICKS, Requester, STALL_BINS_TICKS, SafeCause, Stop,
 };
 pub use change::{Ack, Change, ControlEnd, LastChange, MAILBOX, Mailbox, Scheduled, mailbox};
-pub use drive::{Applied, Drive, DriveState, SetPoint};
-pub use envelope::{Envelope, EnvelopeError, halt_valve, held_valve, ramp_to_neutral};
+pub use drive::{Applied, Drive, DriveState, SetPoint, StopState};
+pub use envelope::{Envelope, EnvelopeError, halt_valve, held_valve, ramp_to_neutral, stop_valve};
 pub use inputs::{
     HeaveIn, PlantIn, control_inputs, equilibrium_operating_point, operating_point_at,
 };
@@ -87,7 +87,8 @@ pub struct Command {
     pub valve_a: f64,
     pub winch_speed_ref_rad_s: f64,
     pub piston_ref_m: f64,
-    pub brake_request: bool,
+    /// The brake asked for (the safe state), and how the drive is to stop the drum first.
+    pub brake_request: Option<Stop>,
     /// The heave and plant samples the command was computed from (`None`: held or safe state).
     pub from: Option<(HeaveIn, PlantIn)>,
 }
@@ -434,6 +435,7 @@ impl<C: Law> ControllerTask<C> {
                 self.safety = Safety::Safe {
                     brake_from: Some(k),
                     trip: None,
+                    ramp_from: None,
                 };
                 self.book.enter(cause, self.origins());
                 return;
@@ -519,7 +521,7 @@ impl<C: Law> ControllerTask<C> {
             valve_a: out.valve_a,
             winch_speed_ref_rad_s: out.winch_speed_ref_rad_s,
             piston_ref_m: out.piston_ref_m,
-            brake_request: false,
+            brake_request: None,
             from,
         }
     }

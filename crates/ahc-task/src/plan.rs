@@ -148,7 +148,7 @@ impl<C: ahc_control::Law> ControllerTask<C> {
             // The safe state's as the task commands it (`safe_command`): the valve ramped to
             // neutral (the drive holds it to the bounds), the set-points on the last sample.
             let neutral = |out: ControlOutputs, from: u64| {
-                let (speed, piston) = self.safe_set_points(self.halting(k, from));
+                let (speed, piston) = self.safe_set_points(k, from);
                 ControlOutputs {
                     valve_a: ramp_to_neutral(out.valve_a, slew),
                     winch_speed_ref_rad_s: speed,

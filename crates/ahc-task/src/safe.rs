@@ -4,8 +4,8 @@
 //! with the engagement's blend after the brake held).
 
 use crate::{
-    Change, Command, ControllerTask, HeaveIn, PlantIn, SafeCause, TICK_S, halt_valve, held_valve,
-    ramp_to_neutral, winch,
+    Change, Command, ControllerTask, HeaveIn, PlantIn, SafeCause, Stop, TICK_S, halt_valve,
+    held_valve, ramp_to_neutral, stop_valve, winch,
 };
 use ahc_control::{ControlInputs, ControlOutputs, Law};
 
@@ -79,6 +79,9 @@ pub(crate) enum Safety {
         brake_from: Option<u64>,
         /// A trip of the winch's envelope holding it ([`ControllerTask::trip_holds`]).
         trip: Option<TripLatch>,
+        /// The drum's speed where a lost input's stop ramp began (the short-loss window's end,
+        /// on the task's newest plant sample), rad/s ([`winch::WinchEnvelope::stop_aim`]).
+        ramp_from: Option<f64>,
     },
 }
 
@@ -93,6 +96,7 @@ impl Safety {
             *self = Self::Safe {
                 brake_from: None,
                 trip: None,
+                ramp_from: None,
             };
         }
     }
@@ -101,6 +105,14 @@ impl Safety {
     pub(crate) fn brake_from(&self) -> Option<u64> {
         match self {
             Self::Safe { brake_from, .. } => *brake_from,
+            Self::Compensating => None,
+        }
+    }
+
+    /// Where the stop's ramp began, if it has.
+    fn ramp_from(&self) -> Option<f64> {
+        match self {
+            Self::Safe { ramp_from, .. } => *ramp_from,
             Self::Compensating => None,
         }
     }
@@ -162,6 +174,7 @@ impl<C: Law> ControllerTask<C> {
             self.safety = Safety::Safe {
                 brake_from: Some(k - skipped - 1 + self.cfg.safe_after_ticks()),
                 trip: None,
+                ramp_from: None,
             };
         } else if plant.is_some_and(|p| p.drive_watchdog) {
             // The drive braked on its own while this task ran (not for a stall of its own,
@@ -173,6 +186,7 @@ impl<C: Law> ControllerTask<C> {
             self.safety = Safety::Safe {
                 brake_from: Some(self.prev_plant.map_or(k, |q| q.seq)),
                 trip: None,
+                ramp_from: None,
             };
         }
     }
@@ -215,6 +229,7 @@ impl<C: Law> ControllerTask<C> {
                 at_k: k,
                 latched: self.trips > winch::TRIP_REARMS,
             }),
+            ramp_from: self.safety.ramp_from(),
         };
     }
 
@@ -273,37 +288,74 @@ impl<C: Law> ControllerTask<C> {
             Safety::Safe { brake_from, .. } => *brake_from.get_or_insert(k),
             Safety::Compensating => k,
         };
-        let halting = self.halting(k, from);
+        let stopping = self.stopping(k, from);
         let neutral = ramp_to_neutral(self.last_valve_a, self.cfg.envelope.valve_slew_a);
-        self.last_valve_a = match self.fresh_plant(k) {
-            Some(p) if halting => halt_valve(&self.cfg, &p, self.last_valve_a),
-            Some(p) => held_valve(&self.cfg, &p, neutral, self.last_valve_a),
-            None => neutral,
+        self.last_valve_a = match (self.fresh_plant(k), stopping) {
+            (Some(p), Some(Stop::Halt)) => halt_valve(&self.cfg, &p, self.last_valve_a),
+            (Some(p), Some(Stop::Ramp)) => {
+                let since = k - (from + self.cfg.winch.brake_delay_ticks);
+                let w0 = self.ramp_from(p.winch_speed_rad_s);
+                stop_valve(&self.cfg, &p, w0, since, self.last_valve_a)
+            }
+            (Some(p), None) => held_valve(&self.cfg, &p, neutral, self.last_valve_a),
+            (None, _) => neutral,
         };
-        let (speed, piston) = self.safe_set_points(halting);
+        let (speed, piston) = self.safe_set_points(k, from);
         Command {
             seq: k,
             valve_a: self.last_valve_a,
             winch_speed_ref_rad_s: speed,
             piston_ref_m: piston,
-            brake_request: true,
+            brake_request: Some(self.stop_kind()),
             from: None,
         }
     }
 
-    /// Whether the safe state's command at tick `k`, the brake asked for since tick `from`, is
-    /// the halt loop's: once the brake has gripped, or after a trip of the winch's envelope.
-    #[inline]
-    pub(crate) fn halting(&self, k: u64, from: u64) -> bool {
-        k >= from + self.cfg.winch.brake_delay_ticks || self.safety.trip().is_some()
+    /// Where the stop's ramp began: as set, else here at drum speed `omega`, rad/s.
+    fn ramp_from(&mut self, omega: f64) -> f64 {
+        match &mut self.safety {
+            Safety::Safe { ramp_from, .. } => *ramp_from.get_or_insert(omega),
+            Safety::Compensating => omega,
+        }
     }
 
-    /// The safe state's set-points, on the newest plant sample: the drum speed as it runs
-    /// (held) or 0 (`halting`), rad/s; the piston where it is, m.
+    /// How the safe state asks the drive to stop: at once after a trip of the winch's envelope,
+    /// else (an input lost) the safe stop 1 after the short-loss window (`crate::drive`).
     #[inline]
-    pub(crate) fn safe_set_points(&self, halting: bool) -> (f64, f64) {
+    pub(crate) fn stop_kind(&self) -> Stop {
+        match self.safety.trip() {
+            Some(_) => Stop::Halt,
+            None => Stop::Ramp,
+        }
+    }
+
+    /// Whether, and how, the safe state's command at tick `k`, the brake asked for since tick
+    /// `from`, stops the drum: after a trip at once, else once the short-loss window (the
+    /// brake's delay) is over; before, the displacement is held (`None`).
+    #[inline]
+    pub(crate) fn stopping(&self, k: u64, from: u64) -> Option<Stop> {
+        let kind = self.stop_kind();
+        (kind == Stop::Halt || k >= from + self.cfg.winch.brake_delay_ticks).then_some(kind)
+    }
+
+    /// The safe state's set-points at tick `k`, the brake asked for since tick `from`, on the
+    /// newest plant sample: the drum speed as it runs (held), the stop's ramp (from where it
+    /// began, or from the newest sample's speed for a controller that has had none since: the
+    /// drive runs the stop on its own sensors), or 0 (halting), rad/s; the piston where it
+    /// is, m.
+    #[inline]
+    pub(crate) fn safe_set_points(&self, k: u64, from: u64) -> (f64, f64) {
+        let window_end = from + self.cfg.winch.brake_delay_ticks;
         self.last_plant.map_or((0.0, 0.0), |p| {
-            let speed = if halting { 0.0 } else { p.winch_speed_rad_s };
+            let w = p.winch_speed_rad_s;
+            let speed = match self.stopping(k, from) {
+                None => w,
+                Some(Stop::Ramp) => {
+                    let w0 = self.safety.ramp_from().unwrap_or(w);
+                    self.cfg.winch.stop_aim(w0, k - window_end)
+                }
+                Some(Stop::Halt) => 0.0,
+            };
             (speed, p.piston_m)
         })
     }
@@ -311,9 +363,11 @@ impl<C: Law> ControllerTask<C> {
     /// Leaves the safe state: primes the active controller at the measured operating point,
     /// continuing from the valve applied last and the winch's current speed and piston position.
     ///
-    /// How depends on whether the brake has gripped (its delay since it was asked for):
-    /// - it has (or a trip held the winch, or this process restarted): the drum is at rest and
-    ///   the load off its reference by the motion of the loss; the reference is blended in over
+    /// How depends on whether the short-loss window (the brake's delay since it was asked for)
+    /// is over:
+    /// - it is (or a trip held the winch, or this process restarted): the drive has stopped the
+    ///   drum or is slowing it (`crate::drive`'s safe stop 1), and the load is off its reference
+    ///   by the motion of the loss; the reference is blended in over
     ///   [`ENGAGE_S`] from where the winch is, and the rates are taken as zero (the last two
     ///   samples' difference is the brake's stop, not a motion to follow: priming the ESOs with
     ///   it made the winch run away in a soak);

@@ -14,7 +14,8 @@
 //! 2. **Trips** ([`Trip`], [`Guard`]): overspeed, slack rope, overload, or the piston at its stop
 //!    while the valve pushes it further, each for [`WinchEnvelope::trip_ticks`], bring the safe
 //!    state; there [`WinchEnvelope::halt`] stops the drum by the same fixed loop aimed at zero
-//!    speed, and the brake holds what it then has to hold.
+//!    speed, and the brake holds what it then has to hold. A safe state for a lost input stops
+//!    it more gently ([`WinchEnvelope::stop`], below), the bounds cutting all the while.
 //!
 //! # Why the safe state stops the drum with the unit first, and brakes second (torques)
 //! At the motor shaft (Table 2 plant): the unit gives p_s·D_max/2π = 18 MPa · 40 mL / 2π =
@@ -31,6 +32,17 @@
 //! holds it with no load on its pads, and with the full 150 N·m in reserve should the unit lose
 //! pressure. With no fresh sensors the loop cannot run: the valve is ramped to neutral as before
 //! and the drive, which has the sensors, runs the same loop (`drive`).
+//!
+//! # Why a lost input stops the drum slowly and sets the brake last (a safe stop 1)
+//! Stopping a drum at the sea's 13 rad/s within 0.1 s (the brake's 150 N·m on the motor's small
+//! inertia, or the halt loop at the valve's slew) leaves the 1 t load running on an elastic rope:
+//! it rings the rope-load mode, and the resume meets the changed tension (issue 27: 9.8 →
+//! 12.3 kN, the valve to 2.2 mA). A winch whose envelope holds is in no hurry: after the
+//! short-loss window the drive slows the drum at [`STOP_DECEL_RAD_S2`] and sets the brake only
+//! once it is still ([`STILL_RAD_S`]), as IEC 61800-5-2's safe stop 1 does (a monitored
+//! deceleration, then the safe torque off and the brake), or after [`STOP_TIMEOUT_S`]. A trip
+//! (the winch outside its envelope, a drum running away) halts at once as above, the brake
+//! asked for at once to help the unit.
 //!
 //! Everything here is a pure function of the sensors and the last valve current: the task and
 //! the drive compute the same numbers from the same sample, so lockstep stays equal to `ahc sim`.
@@ -62,6 +74,24 @@ pub const SPEED_LOOP_RAD_S: f64 = 25.0;
 /// How long a tripped safe state is held at least, s, before the task may engage again: the brake
 /// grips after its delay (0.15 s) and the load's swing on the rope has settled.
 pub const TRIP_HOLD_S: f64 = 2.0;
+/// The stop after a lost input (a safe stop 1: [`WinchEnvelope::stop`], `crate::drive`): the
+/// drum's deceleration, rad/s², and the speed under which the brake is set, rad/s. Stopping a
+/// drum that pays out at the sea's 13 rad/s within 0.1 s (the brake gripping it, or the halt
+/// loop) decelerates the load on its elastic rope at about 1 m/s² and rings the rope-load mode
+/// (73 rad/s): the tension went 9.8 → 12.3 kN and the valve to 2.2 mA at the resume (issue 27,
+/// BENCHMARKS). At 25 rad/s² the load slows at 0.18 m/s² (R/i = 7.2 mm/rad), 180 N on the
+/// 1 t load; 13 rad/s take 0.5 s, n_max 2.8 s (the governor's and the tension's bounds still
+/// cut meanwhile). 0.5 rad/s is 3.6 mm/s of rope, which the 150 N·m brake stops within a tick.
+pub const STOP_DECEL_RAD_S2: f64 = 25.0;
+pub const STILL_RAD_S: f64 = 0.5;
+/// The stop's deceleration is taken up over this long from the end of the short-loss window, s:
+/// at once, the speed loop's aim stepping away from the drum's speed gave the valve a 1.41 mA
+/// kick (its piston loop's gain on the step of the piston's target); taken up over 0.2 s the
+/// piston's target moves at a rate the valve follows with a few hundredths of a mA.
+pub const STOP_RAMP_S: f64 = 0.2;
+/// A stop sets the brake after this long whatever the drum does, s (a unit that cannot slow the
+/// drum: the spring brake then holds what it can), longer than a stop from n_max.
+pub const STOP_TIMEOUT_S: f64 = 4.0;
 /// Trips re-armed automatically in one run; after that the safe state latches (an operator must
 /// restart the run), as a drive's fault auto-reset gives up after a few attempts.
 pub const TRIP_REARMS: u32 = 3;
@@ -125,8 +155,16 @@ pub struct WinchEnvelope {
     /// Ticks a trip holds the safe state at least.
     pub hold_ticks: u64,
     /// Ticks from the brake's request to its grip (the plant's `brake_delay`): a safe state
-    /// for an input lost holds the displacement within the bounds that long, then halts.
+    /// for an input lost holds the displacement within the bounds that long (the short-loss
+    /// window: a loss that ends inside it resumes without a stop), then stops the drum.
     pub brake_delay_ticks: u64,
+    /// The stop's deceleration, rad/s², taken up over `stop_ramp_s`, s ([`STOP_DECEL_RAD_S2`],
+    /// [`STOP_RAMP_S`]).
+    pub stop_decel_rad_s2: f64,
+    pub stop_ramp_s: f64,
+    /// Below this drum speed a stop sets the brake, rad/s; after `stop_timeout_ticks` anyway.
+    pub still_rad_s: f64,
+    pub stop_timeout_ticks: u64,
     /// Whether [`WinchEnvelope::bound`] cuts (`false`: the trips only, for the admission check,
     /// which must see a law's own behaviour, not the envelope's).
     pub bounds: bool,
@@ -164,6 +202,10 @@ impl WinchEnvelope {
             trip_ticks: TRIP_TICKS,
             hold_ticks: (TRIP_HOLD_S / TICK_S).round() as u64,
             brake_delay_ticks: (p.brake_delay_s / TICK_S).round() as u64,
+            stop_decel_rad_s2: STOP_DECEL_RAD_S2,
+            stop_ramp_s: STOP_RAMP_S,
+            still_rad_s: STILL_RAD_S,
+            stop_timeout_ticks: (STOP_TIMEOUT_S / TICK_S).round() as u64,
             bounds: true,
         }
     }
@@ -237,12 +279,54 @@ impl WinchEnvelope {
         (v, v != valve_a)
     }
 
-    /// The safe state's current: the fixed speed loop aimed at rest, inside the band, A (the
-    /// caller slews and clamps it to the valve's envelope).
+    /// The safe state's current after a trip: the fixed speed loop aimed at rest, inside the
+    /// band, A (the caller slews it).
     #[inline]
     pub fn halt(&self, p: &PlantIn) -> f64 {
+        self.speed_loop_a(0.0, p)
+    }
+
+    /// The safe state's current after a lost input, `since` ticks past its short-loss window (a
+    /// safe stop 1): the fixed speed loop held on the stop's ramp from `from_rad_s`, the drum's
+    /// speed where it began ([`Self::stop_aim`]), inside the band, A (the caller slews it).
+    #[inline]
+    pub fn stop(&self, p: &PlantIn, from_rad_s: f64, since: u64) -> f64 {
+        self.speed_loop_a(self.stop_aim(from_rad_s, since), p)
+    }
+
+    /// Eq. W5, the stop's ramp: the speed `since` ticks past the short-loss window of a drum
+    /// that ran at `from_rad_s` there, decelerated at a (`stop_decel_rad_s2`) taken up linearly
+    /// over t_r (`stop_ramp_s`): |ω| = |ω₀| − a t²/(2 t_r) for t < t_r, |ω₀| − a (t − t_r/2)
+    /// after, and rest once it gets there, rad/s. A ramp in time, not a step below the drum's
+    /// own speed: the ship lifting the load on the rope decelerates the drum too, and a step
+    /// below its speed followed it down at 65-110 rad/s² (the loop's aim never resists that).
+    #[inline]
+    pub fn stop_aim(&self, from_rad_s: f64, since: u64) -> f64 {
+        let (t, tr, a) = (
+            since as f64 * TICK_S,
+            self.stop_ramp_s,
+            self.stop_decel_rad_s2,
+        );
+        let slowed = if t < tr {
+            a * t * t / (2.0 * tr)
+        } else {
+            a * (t - 0.5 * tr)
+        };
+        from_rad_s - from_rad_s.clamp(-slowed, slowed)
+    }
+
+    /// Whether the drum is slow enough for a stop to set the brake.
+    #[inline]
+    pub fn still(&self, p: &PlantIn) -> bool {
+        p.winch_speed_rad_s.abs() < self.still_rad_s
+    }
+
+    /// Eqs. W3-W4: the valve current of the fixed loops aimed at `aim_rad_s`, the piston held
+    /// to the band and the current to the valve's range, A.
+    #[inline]
+    fn speed_loop_a(&self, aim_rad_s: f64, p: &PlantIn) -> f64 {
         let (lo, hi) = self.band_m(p);
-        let target = self.speed_loop_m(0.0, p).clamp(lo, hi);
+        let target = self.speed_loop_m(aim_rad_s, p).clamp(lo, hi);
         self.piston_loop_a(target, p)
             .clamp(-self.valve_max_a, self.valve_max_a)
     }

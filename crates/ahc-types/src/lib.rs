@@ -28,6 +28,34 @@ pub enum BrakeCause {
     Requested = 2,
 }
 
+/// How a brake request wants the drum stopped before the brake sets (the drive's safe stop 1,
+/// `ahc_task::drive`). On the wire, `ValveCommand::brake_request` carries [`Stop::code`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Stop {
+    /// An input lost: the displacement held for the short-loss window (a loss that ends inside
+    /// it resumes without a stop), then the drum slowed at a limited deceleration.
+    Ramp = 1,
+    /// A trip of the winch's envelope: the drum brought to rest at once.
+    Halt = 2,
+}
+
+impl Stop {
+    /// The wire's code: 0 no request, else the kind's.
+    pub fn code(s: Option<Self>) -> u32 {
+        s.map_or(0, |s| s as u32)
+    }
+
+    /// From the wire's code. A code this build does not know is taken as the firmest stop.
+    pub fn from_code(c: u32) -> Option<Self> {
+        match c {
+            0 => None,
+            1 => Some(Self::Ramp),
+            _ => Some(Self::Halt),
+        }
+    }
+}
+
 /// Who asked for a controller change.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[repr(u32)]
