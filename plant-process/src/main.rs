@@ -280,9 +280,9 @@ fn run_realtime(w: &mut Winch, t0: u64) {
         reporter_done.clone(),
         |cause| {
             if cause == BrakeCause::NoCommand as u32 {
-                "command missing or stale: brake applied, the drum stopped by the halt loop"
+                "command missing or stale: stopping the drum (its safe stop), then the brake"
             } else {
-                "the controller asks for the brake (its safe state): brake applied, the drum stopped by the halt loop"
+                "the controller asks for the brake (its safe state): stopping the drum, then the brake"
             }
         },
         "fresh commands again: brake released",

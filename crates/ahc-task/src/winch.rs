@@ -80,14 +80,14 @@ pub const TRIP_HOLD_S: f64 = 2.0;
 /// loop) decelerates the load on its elastic rope at about 1 m/s² and rings the rope-load mode
 /// (73 rad/s): the tension went 9.8 → 12.3 kN and the valve to 2.2 mA at the resume (issue 27,
 /// BENCHMARKS). At 25 rad/s² the load slows at 0.18 m/s² (R/i = 7.2 mm/rad), 180 N on the
-/// 1 t load; 13 rad/s take 0.5 s, n_max 2.8 s (the governor's and the tension's bounds still
-/// cut meanwhile). 0.5 rad/s is 3.6 mm/s of rope, which the 150 N·m brake stops within a tick.
+/// 1 t load; with the ramp's onset ([`STOP_RAMP_S`]) 13 rad/s take 0.62 s, n_max 2.9 s (the
+/// governor's and the tension's bounds still cut meanwhile). 0.5 rad/s is 3.6 mm/s of rope, which the 150 N·m brake stops within a tick.
 pub const STOP_DECEL_RAD_S2: f64 = 25.0;
 pub const STILL_RAD_S: f64 = 0.5;
 /// The stop's deceleration is taken up over this long from the end of the short-loss window, s:
 /// at once, the speed loop's aim stepping away from the drum's speed gave the valve a 1.41 mA
-/// kick (its piston loop's gain on the step of the piston's target); taken up over 0.2 s the
-/// piston's target moves at a rate the valve follows with a few hundredths of a mA.
+/// kick (its piston loop's gain on the step of the piston's target); taken up over 0.2 s, the
+/// valve's peak over a 200 ms loss on the paper's sea was 0.04 mA, over a 3 s one 0.15 mA.
 pub const STOP_RAMP_S: f64 = 0.2;
 /// A stop sets the brake after this long whatever the drum does, s (a unit that cannot slow the
 /// drum: the spring brake then holds what it can), longer than a stop from n_max.
